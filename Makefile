@@ -1,0 +1,44 @@
+# shipstudy: `make help` lists the targets.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+ARGS ?=
+
+.DEFAULT_GOAL := help
+.PHONY: help install test lint study run report bench clean
+
+help: ## list the targets
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-8s %s\n", $$1, $$2}'
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+install: $(STAMP) ## create .venv and install -e .[dev] (skipped when up to date)
+
+lint: install ## ruff check
+	$(BIN)/ruff check .
+
+test: install ## ruff, then the whole pytest suite
+	$(BIN)/ruff check .
+	$(BIN)/python -m pytest -q
+
+study: install ## run the full paper study (study=paper), then its report
+	$(BIN)/python -m pipeline.run study=paper $(ARGS)
+	$(BIN)/python -m pipeline.report study=paper $(ARGS)
+
+run: install ## run the pipeline with any overrides: make run ARGS='sweep=speed load.m=20'
+	$(BIN)/python -m pipeline.run $(ARGS)
+
+report: install ## build the report of a run: make report ARGS='study=paper'
+	$(BIN)/python -m pipeline.report $(ARGS)
+
+bench: install ## benchmarks: batch solver vs solve_ivp, runner throughput, memory; writes results/bench/bench.json
+	$(BIN)/python -m benchmarks.run_all $(ARGS)
+
+clean: ## remove caches (keeps .venv and results)
+	rm -rf .pytest_cache .ruff_cache .hypothesis
+	find . -name __pycache__ -type d -prune -not -path './.venv/*' -exec rm -rf {} +

@@ -1,0 +1,50 @@
+"""shipmodel: heave and pitch of a rigid hull under a moving mass or force (the physics core).
+
+Pure functions over frozen dataclasses; no file, config or Hydra I/O. The model and its
+corrections to the paper are in ``physics.md``.
+"""
+
+from importlib import metadata as _metadata
+
+from .batch import (
+    METRICS,
+    PHASES,
+    TIMESERIES,
+    BatchResult,
+    CaseArrays,
+    SolverSettings,
+    solve_batch,
+    step_exponential,
+    steps_for,
+    validate_loads,
+)
+from .model import (
+    contact_force,
+    contact_time,
+    damping_matrix,
+    free_duration,
+    load_vector,
+    mass_matrix,
+    natural_frequencies,
+    static_equilibrium,
+    stiffness_matrix,
+)
+from .paper import paper_load, paper_ship
+from .parameters import COEFFICIENTS, MODELS, MovingLoad, ParameterError, ShipParameters
+from .reference import ReferenceResult, solve_reference
+from .units import load_to_si, rescale_load, rescale_ship, to_si
+
+try:
+    __version__ = _metadata.version("shipstudy")
+except _metadata.PackageNotFoundError:  # running from a source tree that is not installed
+    __version__ = "0+unknown"
+
+__all__ = [
+    "BatchResult", "CaseArrays", "COEFFICIENTS", "METRICS", "MODELS", "MovingLoad",
+    "ParameterError", "PHASES", "ReferenceResult", "ShipParameters", "SolverSettings",
+    "TIMESERIES", "contact_force", "contact_time", "damping_matrix", "free_duration",
+    "load_to_si", "load_vector", "mass_matrix", "natural_frequencies", "paper_load",
+    "paper_ship", "rescale_load", "rescale_ship", "solve_batch", "solve_reference",
+    "static_equilibrium", "step_exponential", "steps_for", "stiffness_matrix",
+    "to_si", "validate_loads",
+]  # fmt: skip

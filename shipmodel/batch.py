@@ -1,0 +1,806 @@
+"""The batch solver: many cases at once, vectorised over the case axis.
+
+The contact phase of the moving mass has time-dependent coefficients (eqs. 18-19): it is
+integrated in normalised time ``tau = t / t1`` with the eighth-order Dormand-Prince tableau
+(DOP853) at a fixed step chosen per case from the accuracy target. Because the equations are
+linear in the state, one step of any Runge-Kutta method is an affine map
+``y_{k+1} = Phi_k y_k + psi_k`` whose coefficients depend on the time only; they are computed
+for every step of every case at once, and the states then follow from a two-level scan over
+the steps (``O(sqrt(n))`` vectorised Python iterations instead of ``n``).
+
+The moving force (eqs. 1-2 with ``P = m g0``) and the free vibration after the load has left
+have constant coefficients and a forcing that is polynomial in ``t``: their steps are the exact
+matrix exponential of the augmented first-order system (general, non-proportional damping).
+
+At every sample the second to fourth derivatives of ``q`` follow from the equations, so that
+extrema, the loss of contact and the time series are refined with quintic Hermite
+interpolation (:mod:`shipmodel.hermite`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import ArrayLike, NDArray
+from scipy.integrate import DOP853
+
+from . import hermite
+from .model import (
+    contact_force,
+    contact_force_derivatives,
+    contact_time,
+    damping_entries,
+    mass_entries,
+    natural_frequencies,
+    state_derivatives,
+    static_equilibrium,
+    stiffness_entries,
+)
+from .parameters import COEFFICIENTS, MovingLoad, ParameterError, ShipParameters
+
+__all__ = [
+    "CaseArrays",
+    "SolverSettings",
+    "BatchResult",
+    "METRICS",
+    "TIMESERIES",
+    "PHASES",
+    "solve_batch",
+    "step_exponential",
+    "steps_for",
+]
+
+Array = NDArray[np.float64]
+
+#: Per-case metrics, in output order (their definitions are in the README).
+METRICS: tuple[str, ...] = (
+    "z_st",
+    "theta_st",
+    "t1",
+    "v0_norm",
+    "mass_ratio",
+    "z_max_norm",
+    "z_max_norm_free",
+    "theta_max_norm",
+    "theta_min_norm",
+    "theta_absmax_norm",
+    "theta_absmax_norm_free",
+    "P_min_ratio",
+    "P_max_ratio",
+    "separated",
+    "tau_sep",
+    "tau_z_max",
+    "tau_theta_absmax",
+    "tau_P_min",
+    "n_steps",
+)
+#: Time-series columns (besides ``tau`` and ``phase``).
+TIMESERIES: tuple[str, ...] = (
+    "t",
+    "z",
+    "theta",
+    "zdot",
+    "thetadot",
+    "P",
+    "z_norm",
+    "theta_norm",
+    "P_norm",
+    "P_ratio",
+)
+#: Phase codes of the time series: 0 = contact, 1 = free vibration.
+PHASES: tuple[str, ...] = ("contact", "free")
+
+_SHIP_FIELDS = COEFFICIENTS + ("L", "Lg", "g0")
+# Error model of the fixed-step DOP853 on these equations: global error ~ C (rho h)^8 (rho t1),
+# with rho the largest rate of the first-order system. C was measured on the paper's ship
+# (tests/shipmodel/test_convergence.py checks the order and that the target is met).
+_RK_ERROR_CONSTANT = 3.0e-6
+_RK_ORDER = 8
+# Quintic Hermite interpolation error bound: max|f^(6)| h^6 / 46080.
+_HERMITE_CONSTANT = 1.0 / 46080.0
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """Settings of the batch solver.
+
+    Attributes
+    ----------
+    rtol : accuracy target of the solution relative to its scale (the static response)
+    free_periods : length of the free-vibration window after the contact phase, in periods of
+        the slowest undamped mode of the unloaded hull
+    min_steps : fewest steps of the contact phase
+    max_entries : largest number of (case, step) pairs integrated at once; bounds the memory
+        of the step propagators (about 2 kB per pair)
+    fixed_steps : contact-phase steps for every case, overriding ``rtol`` (convergence
+        studies); None chooses them per case from ``rtol``
+    """
+
+    rtol: float = 1.0e-8
+    free_periods: float = 3.0
+    min_steps: int = 24
+    max_entries: int = 60_000
+    fixed_steps: int | None = None
+
+    def __post_init__(self) -> None:
+        if not (0 < self.rtol < 1e-2):
+            raise ParameterError("solver.rtol", self.rtol, "expected 0 < rtol < 1e-2")
+        if not (self.free_periods > 0 and np.isfinite(self.free_periods)):
+            raise ParameterError("solver.free_periods", self.free_periods, "expected > 0")
+        if self.min_steps < 2:
+            raise ParameterError("solver.min_steps", self.min_steps, "expected >= 2")
+        if self.max_entries < 1000:
+            raise ParameterError("solver.max_entries", self.max_entries, "expected >= 1000")
+        if self.fixed_steps is not None and self.fixed_steps < 1:
+            raise ParameterError("solver.fixed_steps", self.fixed_steps, "expected >= 1")
+
+
+@dataclass(frozen=True)
+class CaseArrays:
+    """N cases as per-case arrays: the ship's coefficients (eq. 22) and the load's parameters.
+
+    Every field is a 1-D array of length N (``is_mass`` bool, the rest float). ``M_ref`` is the
+    reference mass of the mass ratio [slug]. Build it with :meth:`from_cases` or
+    :meth:`broadcast`; sweeps over ship parameters simply give different coefficients per case.
+    """
+
+    a: Array
+    b: Array
+    c: Array
+    d: Array
+    e: Array
+    g: Array
+    A: Array
+    B: Array
+    C: Array
+    D: Array
+    E: Array
+    G: Array
+    L: Array
+    Lg: Array
+    g0: Array
+    m: Array
+    x0: Array
+    v0: Array
+    is_mass: NDArray[np.bool_]
+    M_ref: Array
+
+    def __len__(self) -> int:
+        return int(self.m.shape[0])
+
+    def take(self, idx: ArrayLike) -> CaseArrays:
+        """The cases at ``idx``."""
+        return CaseArrays(**{f.name: getattr(self, f.name)[idx] for f in fields(self)})
+
+    def column(self) -> CaseArrays:
+        """A view with every array shaped ``(N, 1)``, to broadcast against a sample axis."""
+        return CaseArrays(**{f.name: getattr(self, f.name)[:, None] for f in fields(self)})
+
+    @classmethod
+    def from_cases(
+        cls,
+        ships: list[ShipParameters] | ShipParameters,
+        loads: list[MovingLoad],
+        mass_reference: str = "virtual",
+    ) -> CaseArrays:
+        """Cases from validated objects; one ship for all loads, or one ship per load."""
+        if isinstance(ships, ShipParameters):
+            ships = [ships] * len(loads)
+        if len(ships) != len(loads):
+            raise ValueError(f"{len(ships)} ships for {len(loads)} loads")
+        for s, ld in zip(ships, loads, strict=True):
+            ld.check_on(s)
+        cols = {k: np.array([getattr(s, k) for s in ships], float) for k in _SHIP_FIELDS}
+        return cls(
+            **cols,
+            m=np.array([ld.m for ld in loads], float),
+            x0=np.array([ld.x0 for ld in loads], float),
+            v0=np.array([ld.v0 for ld in loads], float),
+            is_mass=np.array([ld.model == "mass" for ld in loads], bool),
+            M_ref=np.array([s.reference_mass(mass_reference) for s in ships], float),
+        )
+
+    @classmethod
+    def broadcast(
+        cls,
+        ship: ShipParameters,
+        model: ArrayLike,
+        m: ArrayLike,
+        x0: ArrayLike,
+        v0: ArrayLike,
+        mass_reference: str = "virtual",
+    ) -> CaseArrays:
+        """Cases of one ship with load parameters broadcast against each other (no validation
+        of the loads: use :func:`validate_loads`)."""
+        model_arr, m, x0, v0 = np.broadcast_arrays(np.asarray(model), m, x0, v0)
+        n = m.size
+        cols = {k: np.full(n, float(getattr(ship, k))) for k in _SHIP_FIELDS}
+        return cls(
+            **cols,
+            m=np.asarray(m, float).ravel().copy(),
+            x0=np.asarray(x0, float).ravel().copy(),
+            v0=np.asarray(v0, float).ravel().copy(),
+            is_mass=(model_arr.ravel() == "mass").copy(),
+            M_ref=np.full(n, ship.reference_mass(mass_reference)),
+        )
+
+
+def validate_loads(cases: CaseArrays) -> None:
+    """Raise :class:`ParameterError` for the first case whose load parameters are out of range."""
+    for key, bad, allowed in (
+        ("m", ~(cases.m > 0) | ~np.isfinite(cases.m), "the load mass must be finite and > 0"),
+        ("v0", ~(cases.v0 > 0) | ~np.isfinite(cases.v0), "the speed must be finite and > 0"),
+        (
+            "x0",
+            ~((cases.x0 >= 0) & (cases.x0 < cases.L)),
+            "the start must be on the deck, 0 <= x0 < L",
+        ),
+    ):
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise ParameterError(key, float(getattr(cases, key)[i]), allowed)
+
+
+@dataclass
+class BatchResult:
+    """Output of :func:`solve_batch`.
+
+    Attributes
+    ----------
+    metrics : per-case arrays keyed by :data:`METRICS`
+    tau : the time-series grid [-], or None
+    series : per-case arrays ``(N, len(tau))`` keyed by :data:`TIMESERIES`, plus ``phase``
+        (int8 codes into :data:`PHASES`), or None
+    """
+
+    metrics: dict[str, NDArray]
+    tau: Array | None = None
+    series: dict[str, NDArray] | None = None
+
+
+# --------------------------------------------------------------------------------------------
+# first-order form
+
+
+def _second_order_rows(cc: CaseArrays, m_eff, m_force, Lt):
+    """``q'' = W q + V q' + w``: the entries of ``W = -M^-1 K``, ``V = -M^-1 Cd`` and
+    ``w = M^-1 F`` (each broadcast like ``Lt``)."""
+    M = mass_entries(cc, m_eff, Lt)
+    Cd = damping_entries(cc, m_eff, cc.v0, Lt)
+    K = stiffness_entries(cc)
+    det = M[0] * M[3] - M[1] * M[2]
+    i11, i12, i21, i22 = M[3] / det, -M[1] / det, -M[2] / det, M[0] / det
+    W = (
+        -(i11 * K[0] + i12 * K[2]),
+        -(i11 * K[1] + i12 * K[3]),
+        -(i21 * K[0] + i22 * K[2]),
+        -(i21 * K[1] + i22 * K[3]),
+    )
+    V = (
+        -(i11 * Cd[0] + i12 * Cd[2]),
+        -(i11 * Cd[1] + i12 * Cd[3]),
+        -(i21 * Cd[0] + i22 * Cd[2]),
+        -(i21 * Cd[1] + i22 * Cd[3]),
+    )
+    wgt = m_force * cc.g0
+    w = (i11 * wgt + i12 * wgt * Lt, i21 * wgt + i22 * wgt * Lt)
+    return W, V, w
+
+
+def _rate_bound(cc: CaseArrays, m_eff, Lt) -> Array:
+    """An estimate of the largest rate [1/s] of the first-order system: the highest undamped
+    frequency plus the largest eigenvalue modulus of ``M^-1 Cd``."""
+    _, w_hi = natural_frequencies(cc, m_eff, Lt)
+    _, V, _ = _second_order_rows(cc, m_eff, 0.0, Lt)
+    half_tr = 0.5 * (V[0] + V[3])
+    disc = np.sqrt((half_tr**2 - (V[0] * V[3] - V[1] * V[2])).astype(complex))
+    damp = np.maximum(np.abs(half_tr + disc), np.abs(half_tr - disc))
+    return w_hi + damp
+
+
+def steps_for(cases: CaseArrays, settings: SolverSettings) -> NDArray[np.int64]:
+    """Steps of the contact phase per case, from the accuracy target.
+
+    Moving mass: the fixed-step DOP853 error ``C (rho h)^8 rho t1`` must stay below ``rtol``,
+    so a case that spans many natural periods (a slow one) takes proportionally more steps.
+    Both models: the quintic Hermite interpolation between samples must also meet ``rtol``.
+    """
+    t1 = contact_time(cases, cases.x0, cases.v0)
+    m_eff = np.where(cases.is_mass, cases.m, 0.0)
+    rho = np.zeros(len(cases))
+    for tau in (0.0, 0.5, 1.0):
+        Lt = cases.Lg - cases.x0 - cases.v0 * t1 * tau
+        rho = np.maximum(rho, _rate_bound(cases, m_eff, Lt))
+    span = rho * t1  # radians of the fastest rate covered by the contact phase
+    x_rk = (settings.rtol / (_RK_ERROR_CONSTANT * np.maximum(span, 1.0))) ** (1.0 / _RK_ORDER)
+    x_int = (0.1 * settings.rtol / _HERMITE_CONSTANT) ** (1.0 / 6.0)
+    x = np.where(cases.is_mass, np.minimum(x_rk, x_int), x_int)
+    return np.maximum(settings.min_steps, np.ceil(span / x)).astype(np.int64)
+
+
+def _bucket(n: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Round step counts up to a geometric ladder (ratio 2^(1/4)), so that a batch holds a few
+    groups of equal step count, each integrated as one rectangular array."""
+    level = np.ceil(4.0 * np.log2(np.maximum(n, 1)) - 1e-9)
+    return np.maximum(n, np.ceil(2.0 ** (level / 4.0))).astype(np.int64)
+
+
+# --------------------------------------------------------------------------------------------
+# step propagators and the scan
+
+
+def _weighted_sum(weights: Array, stack: Array) -> Array:
+    """``sum_j weights[j] * stack[j]``, accumulated in a fixed order element by element (a BLAS
+    call may round differently with the array's length, and a case's result must not depend on
+    the cases beside it)."""
+    total = stack[0] * weights[0]
+    for j in range(1, len(weights)):
+        if weights[j] != 0.0:
+            total += stack[j] * weights[j]
+    return total
+
+
+def _rk_propagators(cc: CaseArrays, n: int) -> Array:
+    """The DOP853 step maps of the moving-mass contact phase, ``(n, 4, 5, Nb)``.
+
+    The state is ``y = [z, theta, z', theta', 1]`` (velocities in physical time) and the
+    independent variable is ``tau``: ``dy/dtau = t1 A(t) y`` with the augmented matrix
+    ``A = [[0, I, 0], [W, V, w], [0, 0, 0]]``. For a linear system the stages of one step
+    applied to the identity give the step map itself: ``K_i = t1 A_i S_i``,
+    ``S_i = I + h sum_j a_ij K_j`` and ``Phi = I + h sum_i b_i K_i``. The last row of every
+    map is ``[0, 0, 0, 0, 1]`` and is not stored.
+    """
+    a_tab, b_tab, c_tab = DOP853.A, DOP853.B, DOP853.C
+    n_stages = len(b_tab)
+    nb = len(cc)
+    h = 1.0 / n
+    tau0 = (np.arange(n) * h)[:, None]  # (n, 1) against the cases (Nb,)
+    t1 = contact_time(cc, cc.x0, cc.v0)
+    eye45 = np.zeros((4, 5, 1, 1))
+    eye45[np.arange(4), np.arange(4)] = 1.0
+    ks = np.empty((n_stages, 4, 5, n, nb))
+    for i in range(n_stages):
+        Lt = cc.Lg - cc.x0 - cc.v0 * (t1 * (tau0 + c_tab[i] * h))
+        W, V, w = _second_order_rows(cc, cc.m, cc.m, Lt)
+        G = ((W[0], W[1], V[0], V[1]), (W[2], W[3], V[2], V[3]))
+        if i == 0:
+            S = np.broadcast_to(eye45, (4, 5, n, nb))
+        else:
+            S = _weighted_sum(a_tab[i, :i] * h, ks)
+            S += eye45
+        K = ks[i]
+        np.multiply(S[2:4], t1, out=K[0:2])
+        for r in (0, 1):
+            Gr = G[r]
+            np.multiply(S[0], Gr[0], out=K[2 + r])
+            for j in (1, 2, 3):
+                K[2 + r] += S[j] * Gr[j]
+            K[2 + r, 4] += w[r]
+            K[2 + r] *= t1
+    phi = _weighted_sum(b_tab * h, ks)
+    phi += eye45
+    return np.ascontiguousarray(phi.transpose(2, 0, 1, 3))
+
+
+def _scan(step: Array, y0: Array, n: int) -> Array:
+    """States ``Y[k + 1] = step_k @ Y[k]`` from ``Y[0] = y0``: ``(n + 1, d, Nb)``.
+
+    ``step`` is ``(n, r, d, Nb)`` (one map per step) or ``(r, d, Nb)`` (the same map every
+    step); rows ``r..d-1`` of the state are constants of the augmentation and are carried
+    along. One vectorised product per step, over all the cases of the group.
+    """
+    r = step.shape[-3]
+    d, nb = y0.shape
+    Y = np.empty((n + 1, d, nb))
+    Y[0] = y0
+    Y[1:, r:] = y0[r:]
+    varying = step.ndim == 4
+    for k in range(n):
+        np.add.reduce((step[k] if varying else step) * Y[k], axis=1, out=Y[k + 1, :r])
+    return Y
+
+
+def _mul(a: Array, b: Array) -> Array:
+    """Matrix product over the case axis: ``a (i, k, ..., N) @ b (k, j, ..., N)``.
+
+    Accumulated term by term with elementwise operations, so that each case's result is the
+    same whatever the other cases of the batch (a BLAS or einsum kernel may change its
+    rounding with the array's shape).
+    """
+    out = a[:, :1] * b[:1]
+    for k in range(1, a.shape[1]):
+        out += a[:, k : k + 1] * b[k : k + 1]
+    return out
+
+
+def _scan_constant(step: Array, y0: Array, n: int) -> Array:
+    """States ``Y[k] = step^k @ y0`` for ``k = 0..n``: ``(n + 1, d, Nb)``, for a map
+    ``step (d, d, Nb)`` that is the same at every step (constant coefficients).
+
+    Two levels of about ``sqrt(n)`` vectorised products each: the powers ``step^s`` inside a
+    block, the block starts ``step^(b bs) y0`` in sequence, then every state at once.
+    """
+    d, nb = y0.shape
+    bs = max(1, int(np.ceil(np.sqrt(n + 1))))
+    nblk = -(-(n + 1) // bs)
+    powers = [np.broadcast_to(np.eye(d)[:, :, None], (d, d, nb))]
+    for _ in range(1, bs):
+        powers.append(_mul(step, powers[-1]))
+    jump = _mul(step, powers[-1])
+    starts = [y0[:, None, :]]
+    for _ in range(1, nblk):
+        starts.append(_mul(jump, starts[-1]))
+    # states[b, s] = powers[s] @ starts[b], with the block axes after the matrix axes
+    pw = np.stack(powers, axis=2)[:, :, None, :, :]  # (d, d, 1, bs, Nb)
+    st = np.stack(starts, axis=2)[:, :, :, None, :]  # (d, 1, nblk, 1, Nb)
+    states = _mul(pw, st)[:, 0]  # (d, nblk, bs, Nb)
+    return states.reshape(d, nblk * bs, nb).transpose(1, 0, 2)[: n + 1]
+
+
+def step_exponential(a: Array) -> Array:
+    """``exp(a)`` for a stack of matrices ``a (d, d, N)`` (case axis last), vectorised.
+
+    Scaling and squaring with a degree-18 Taylor polynomial: each matrix is scaled by its own
+    ``2^-s`` until its 1-norm is at most 1/2, where the truncation error is below 1e-22
+    relative, and squared back ``s`` times. ``scipy.linalg.expm`` gives the same to rounding
+    (a test checks it) but loops over a stack in Python at ~20 us a matrix; the step maps of a
+    batch are thousands of small matrices of small norm.
+    """
+    d = a.shape[0]
+    norm = np.abs(a).sum(axis=0).max(axis=0)
+    s = np.maximum(0, np.ceil(np.log2(np.maximum(norm, 1e-300) / 0.5))).astype(np.int64)
+    b = a / np.ldexp(1.0, s)
+    eye = np.eye(d)[:, :, None]
+    p = eye + b / 18.0
+    for j in range(17, 0, -1):
+        p = eye + _mul(b, p) / j
+    for j in range(int(s.max(initial=0))):
+        p = np.where(s > j, _mul(p, p), p)
+    return p
+
+
+def _constant_first_order(cc: CaseArrays, m_force) -> Array:
+    """Augmented matrix ``(N, 6, 6)`` of the bare hull (``M0``, ``C0``, ``K``) in physical time,
+    state ``[z, theta, z', theta', 1, t]``, forcing ``m g0 [1, Lg - x0 - v0 t]`` (eqs. 1-2)."""
+    W, V, _ = _second_order_rows(cc, 0.0, 0.0, 0.0)
+    M = mass_entries(cc, 0.0, 0.0)
+    det = M[0] * M[3] - M[1] * M[2]
+    i11, i12, i21, i22 = M[3] / det, -M[1] / det, -M[2] / det, M[0] / det
+    wgt = m_force * cc.g0
+    arm = cc.Lg - cc.x0
+    n = len(cc)
+    a = np.zeros((n, 6, 6))
+    a[:, 0, 2] = a[:, 1, 3] = 1.0
+    a[:, 2, 0], a[:, 2, 1], a[:, 3, 0], a[:, 3, 1] = W
+    a[:, 2, 2], a[:, 2, 3], a[:, 3, 2], a[:, 3, 3] = V
+    a[:, 2, 4] = i11 * wgt + i12 * wgt * arm
+    a[:, 3, 4] = i21 * wgt + i22 * wgt * arm
+    a[:, 2, 5] = -i12 * wgt * cc.v0
+    a[:, 3, 5] = -i22 * wgt * cc.v0
+    a[:, 5, 4] = 1.0
+    return a
+
+
+# --------------------------------------------------------------------------------------------
+# one group of cases with the same number of steps
+
+
+@dataclass
+class _Phase:
+    """Samples of one phase: times ``t (N, S)``, ``q[k]`` the k-th derivative pair
+    ``(z, theta)`` for k = 0..4, and a validity mask."""
+
+    t: Array
+    q: list[tuple[Array, Array]]
+    valid: NDArray[np.bool_]
+
+
+def _derivs(cc_col, m_eff, m_force, t, z, th, zd, thd):
+    Lt = cc_col.Lg - cc_col.x0 - cc_col.v0 * t
+    q2, q3, q4 = state_derivatives(cc_col, m_eff, m_force, cc_col.v0, Lt, (z, th), (zd, thd))
+    return [(z, th), (zd, thd), q2, q3, q4], Lt
+
+
+def _contact_force_samples(cc_col, is_mass, q, Lt):
+    """``P, P', P''`` at the samples: eq. (17) for the mass, ``m g0`` for the force."""
+    m, v0 = cc_col.m, cc_col.v0
+    if is_mass:
+        P = contact_force(m, cc_col.g0, v0, Lt, q[1][1], q[2][0], q[2][1])
+        dP, ddP = contact_force_derivatives(m, v0, Lt, q[2][1], q[3][0], q[3][1], q[4][0], q[4][1])
+        return P, dP, ddP
+    P = np.broadcast_to(m * cc_col.g0, Lt.shape).copy()
+    return P, np.zeros_like(P), np.zeros_like(P)
+
+
+def _interp_at(ph: _Phase, k: Array, s: Array, h: Array, rows: Array, order: int, comp: int):
+    """Quintic Hermite value of the ``order``-th derivative of component ``comp`` (0 = z,
+    1 = theta) on the intervals ``(rows, k)`` at the fractions ``s``."""
+    f, d, dd = (ph.q[order + j][comp] for j in range(3))
+    c = hermite.quintic_coefficients(
+        h, f[rows, k], d[rows, k], dd[rows, k], f[rows, k + 1], d[rows, k + 1], dd[rows, k + 1]
+    )
+    return hermite.quintic_eval(c, s)
+
+
+def _solve_group(
+    cc: CaseArrays, n: int, is_mass: bool, settings: SolverSettings, tau_grid: Array | None
+) -> tuple[dict[str, Array], dict[str, Array] | None]:
+    nb = len(cc)
+    col = cc.column()
+    t1 = contact_time(cc, cc.x0, cc.v0)
+    z_st, th_st = static_equilibrium(cc, cc.m, cc.x0)
+    m_eff = col.m if is_mass else 0.0
+
+    # ---- contact phase ------------------------------------------------------------------
+    zeros, ones = np.zeros(nb), np.ones(nb)
+    if is_mass:
+        step = _rk_propagators(cc, n)
+        y0 = np.stack([z_st, th_st, zeros, zeros, ones])
+    else:
+        a_aug = _constant_first_order(cc, cc.m)
+        step = step_exponential((a_aug * (t1 / n)[:, None, None]).transpose(1, 2, 0))
+        y0 = np.stack([z_st, th_st, zeros, zeros, ones, zeros])
+    scan = _scan if is_mass else _scan_constant
+    Y = scan(step, y0, n).transpose(2, 0, 1)  # (Nb, n + 1, d)
+    del step
+    t = t1[:, None] * (np.arange(n + 1) / n)[None, :]
+    q, Lt = _derivs(col, m_eff, col.m, t, *(np.ascontiguousarray(Y[..., j]) for j in range(4)))
+    P = _contact_force_samples(col, is_mass, q, Lt)
+    valid = np.ones((nb, n + 1), bool)
+
+    # ---- loss of contact: where P first falls below zero, refined between samples ----------
+    if is_mass:
+        separated, t_sep, k_sep = hermite.first_crossing_below(t, *P, valid)
+    else:
+        separated = np.zeros(nb, bool)
+        t_sep, k_sep = np.full(nb, np.nan), np.full(nb, -1)
+    t_end = np.where(separated, t_sep, t1)
+    rows = np.nonzero(separated)[0]
+    if rows.size:
+        k = k_sep[rows]
+        h = t[rows, k + 1] - t[rows, k]
+        s = (t_sep[rows] - t[rows, k]) / h
+        ph = _Phase(t, q, valid)
+        ze = _interp_at(ph, k, s, h, rows, 0, 0)
+        the = _interp_at(ph, k, s, h, rows, 0, 1)
+        zde = _interp_at(ph, k, s, h, rows, 1, 0)
+        thde = _interp_at(ph, k, s, h, rows, 1, 1)
+        # the contact phase ends at t_sep: the sample after it becomes the end point
+        sub = col.take(rows)
+        qe, Lte = _derivs(
+            sub,
+            sub.m,
+            sub.m,
+            t_sep[rows, None],
+            ze[:, None],
+            the[:, None],
+            zde[:, None],
+            thde[:, None],
+        )
+        Pe = _contact_force_samples(sub, True, qe, Lte)
+        t[rows, k + 1] = t_sep[rows]
+        for j in range(5):
+            for comp in range(2):
+                q[j][comp][rows, k + 1] = qe[j][comp][:, 0]
+        for j in range(3):
+            P[j][rows, k + 1] = Pe[j][:, 0]
+        after = np.arange(n + 1)[None, :] > (k + 1)[:, None]
+        valid[rows] = ~after
+    contact = _Phase(t, q, valid)
+
+    # ---- contact-phase metrics -------------------------------------------------------------
+    def norm_max(ph: _Phase, comp: int, scale: Array, sign: float = 1.0):
+        f, d, dd = (sign * ph.q[j][comp] / scale[:, None] for j in range(3))
+        return hermite.refined_max(ph.t, f, d, dd, ph.valid)
+
+    out: dict[str, Array] = {}
+    out["z_max_norm"], tz = norm_max(contact, 0, z_st)
+    out["theta_max_norm"], tth_max = norm_max(contact, 1, th_st)
+    neg_min, tth_min = norm_max(contact, 1, th_st, -1.0)
+    out["theta_min_norm"] = -neg_min
+    weight = cc.m * cc.g0
+    pmax, _ = hermite.refined_max(t, *(p / weight[:, None] for p in P), valid)
+    neg_pmin, tp = hermite.refined_max(t, *(-p / weight[:, None] for p in P), valid)
+    out["P_max_ratio"] = pmax
+    # 0 as the minimum when contact is lost (the refined value there is ~1e-16)
+    out["P_min_ratio"] = np.where(separated, 0.0, -neg_pmin)
+    out["tau_P_min"] = np.where(separated, t_sep / t1, tp / t1)
+    out["theta_absmax_norm"] = np.maximum(out["theta_max_norm"], -out["theta_min_norm"])
+    out["tau_theta_absmax"] = (
+        np.where(out["theta_max_norm"] >= -out["theta_min_norm"], tth_max, tth_min) / t1
+    )
+    out["tau_z_max"] = tz / t1
+
+    # ---- free vibration from the end of contact (exact) ------------------------------------
+    end_idx = np.where(separated, k_sep + 1, n)
+    r_all = np.arange(nb)
+    y_end = np.column_stack(
+        [
+            q[0][0][r_all, end_idx],
+            q[0][1][r_all, end_idx],
+            q[1][0][r_all, end_idx],
+            q[1][1][r_all, end_idx],
+        ]
+    )
+    out["y_end"], out["t_end"] = y_end, t_end
+
+    out.update(
+        z_st=z_st,
+        theta_st=th_st,
+        t1=t1,
+        v0_norm=cc.v0 / np.sqrt(cc.L * cc.g0),
+        mass_ratio=cc.m / cc.M_ref,
+        separated=separated,
+        tau_sep=np.where(separated, t_sep / t1, np.nan),
+        n_steps=np.full(nb, n, np.int64),
+    )
+    if tau_grid is None:
+        return out, None
+    a0 = _constant_first_order(cc, 0.0)[:, :4, :4]
+    exact_contact = None if is_mass else (a_aug, Y)
+    series = _series(
+        cc, contact, P, (a0, y_end), exact_contact, t1, t_end, n, z_st, th_st, tau_grid
+    )
+    return out, series
+
+
+def _free_metrics(cases: CaseArrays, y_end: Array, t_end: Array, settings: SolverSettings):
+    """Maxima of ``z/z_st`` and ``|theta/theta_st|`` over the free-vibration window.
+
+    The window spans ``free_periods`` periods of the slowest undamped mode of the bare hull,
+    from the end of contact (``t_end``, state ``y_end (N, 4)``). It is sampled with the exact
+    step map at a spacing chosen per case from ``rtol`` (so that a case's result never depends
+    on the other cases of the batch) and refined between samples. All the cases of a batch with
+    the same number of samples are propagated together, whatever their contact phase was.
+    """
+    n_cases = len(cases)
+    window = settings.free_periods * 2.0 * np.pi / natural_frequencies(cases)[0]
+    x_int = (0.1 * settings.rtol / _HERMITE_CONSTANT) ** (1.0 / 6.0)
+    rate = _rate_bound(cases, 0.0, 0.0)
+    n_win = _bucket(np.maximum(8, np.ceil(window * rate / x_int)).astype(np.int64))
+    z_st, th_st = static_equilibrium(cases, cases.m, cases.x0)
+    z_free, th_free = np.empty(n_cases), np.empty(n_cases)
+    for n in np.unique(n_win):
+        group = np.nonzero(n_win == n)[0]
+        per = max(1, settings.max_entries // int(n + 1))
+        for lo in range(0, group.size, per):
+            idx = group[lo : lo + per]
+            sub = cases.take(idx)
+            dt = window[idx] / n
+            a0 = _constant_first_order(sub, 0.0)[:, :4, :4]
+            step = step_exponential((a0 * dt[:, None, None]).transpose(1, 2, 0))
+            Yf = _scan_constant(step, y_end[idx].T, int(n)).transpose(2, 0, 1)
+            tf = t_end[idx, None] + dt[:, None] * np.arange(n + 1)[None, :]
+            qf, _ = _derivs(
+                sub.column(), 0.0, 0.0, tf, *(np.ascontiguousarray(Yf[..., j]) for j in range(4))
+            )
+            valid = np.ones(tf.shape, bool)
+            zs, ths = z_st[idx, None], th_st[idx, None]
+            z_free[idx], _ = hermite.refined_max(tf, *(qf[j][0] / zs for j in range(3)), valid)
+            hi, _ = hermite.refined_max(tf, *(qf[j][1] / ths for j in range(3)), valid)
+            lo_, _ = hermite.refined_max(tf, *(-qf[j][1] / ths for j in range(3)), valid)
+            th_free[idx] = np.maximum(hi, lo_)
+    return z_free, th_free
+
+
+def _exact_at(a_mat: Array, t_samp: Array, Y: Array, tq: Array) -> Array:
+    """Exact states at the times ``tq (N, Q)`` of a constant-coefficient phase: the matrix
+    exponential from the sample just before (``Y (N, S, d)`` at the uniform times ``t_samp``)."""
+    n_s = t_samp.shape[1]
+    dt = t_samp[:, 1] - t_samp[:, 0]
+    k = np.clip(np.floor((tq - t_samp[:, :1]) / dt[:, None]).astype(np.int64), 0, n_s - 1)
+    rows = np.broadcast_to(np.arange(len(Y))[:, None], tq.shape)
+    delta = tq - t_samp[rows, k]
+    step = scipy.linalg.expm(a_mat[:, None] * delta[..., None, None])
+    return np.add.reduce(step * Y[rows, k][..., None, :], axis=-1)
+
+
+def _series(cc, contact, P, free_exact, exact_contact, t1, t_end, n, z_st, th_st, tau_grid):
+    """The solution on the ``tau`` grid.
+
+    Phases with constant coefficients (the moving force, the free vibration) are evaluated
+    exactly (matrix exponential from the nearest earlier sample); the moving-mass contact phase
+    by quintic Hermite interpolation of its samples, to the accuracy target.
+    """
+    nb = len(cc)
+    tq = t1[:, None] * tau_grid[None, :]
+    in_contact = tq <= t_end[:, None]
+    a0, y_end = free_exact
+    step = scipy.linalg.expm(a0[:, None] * np.maximum(tq - t_end[:, None], 0.0)[..., None, None])
+    free_y = np.add.reduce(step * y_end[:, None, None, :], axis=-1)
+    if exact_contact is not None:
+        a_aug, Y = exact_contact
+        tc = contact.t
+        contact_y = _exact_at(a_aug, tc, Y, np.minimum(tq, t_end[:, None]))[..., :4]
+        p_contact = np.broadcast_to((cc.m * cc.g0)[:, None], tq.shape)
+    else:
+        rows = np.broadcast_to(np.arange(nb)[:, None], tq.shape)
+        # uniform steps of t1 / n; the last one is shortened at a separation
+        last = np.where(contact.valid.all(axis=1), n - 1, np.argmax(~contact.valid, axis=1) - 2)
+        k = np.clip(np.floor(tau_grid[None, :] * n).astype(np.int64), 0, last[:, None])
+        h = contact.t[rows, k + 1] - contact.t[rows, k]
+        s = np.clip((tq - contact.t[rows, k]) / h, 0.0, 1.0)
+        contact_y = np.stack(
+            [
+                _interp_at(contact, k, s, h, rows, order, comp)
+                for order in (0, 1)
+                for comp in (0, 1)
+            ],
+            axis=-1,
+        )
+        c = hermite.quintic_coefficients(h, *(p[rows, k] for p in P), *(p[rows, k + 1] for p in P))
+        p_contact = hermite.quintic_eval(c, s)
+    y = np.where(in_contact[..., None], contact_y, free_y)
+    series = {"t": tq, "z": y[..., 0], "theta": y[..., 1], "zdot": y[..., 2], "thetadot": y[..., 3]}
+    series["P"] = np.where(in_contact, p_contact, 0.0)
+    series["z_norm"] = series["z"] / z_st[:, None]
+    series["theta_norm"] = series["theta"] / th_st[:, None]
+    series["P_norm"] = series["P"] / (cc.M_ref * cc.g0)[:, None]
+    series["P_ratio"] = series["P"] / (cc.m * cc.g0)[:, None]
+    series["phase"] = np.where(in_contact, 0, 1).astype(np.int8)
+    return series
+
+
+def solve_batch(
+    cases: CaseArrays,
+    settings: SolverSettings | None = None,
+    tau: ArrayLike | None = None,
+) -> BatchResult:
+    """Solve N cases at once: contact phase, loss of contact, free vibration and metrics.
+
+    Moving-mass cases are integrated (eqs. 18-19) with a step count chosen per case from
+    ``settings.rtol`` (:func:`steps_for`); moving-force cases (eqs. 1-2, ``P = m g0``) and the
+    free vibration are exact. Cases are grouped by step count; within a group every operation
+    is vectorised over the cases.
+
+    Parameters
+    ----------
+    cases : the cases (per-case arrays of ship and load parameters)
+    settings : accuracy target, free-vibration window, memory bound
+    tau : normalised times ``t / t1`` [-] at which to return the time series, or None
+
+    Returns
+    -------
+    BatchResult
+        ``metrics[name]`` of shape ``(N,)`` for every name of :data:`METRICS`;
+        with ``tau``, ``series[name]`` of shape ``(N, len(tau))``.
+    """
+    settings = settings or SolverSettings()
+    validate_loads(cases)
+    n_cases = len(cases)
+    tau_grid = None if tau is None else np.asarray(tau, float).ravel()
+    if tau_grid is not None and (tau_grid.size == 0 or tau_grid.min() < 0):
+        raise ParameterError("tau", tau, "expected a non-empty grid of tau >= 0")
+    if settings.fixed_steps is None:
+        n_steps = _bucket(steps_for(cases, settings))
+    else:
+        n_steps = np.full(n_cases, settings.fixed_steps, np.int64)
+    metrics = {
+        k: np.empty(n_cases, bool if k == "separated" else np.int64 if k == "n_steps" else float)
+        for k in METRICS
+    }
+    series = None
+    if tau_grid is not None:
+        series = {k: np.empty((n_cases, tau_grid.size)) for k in TIMESERIES}
+        series["phase"] = np.empty((n_cases, tau_grid.size), np.int8)
+    y_end, t_end = np.empty((n_cases, 4)), np.empty(n_cases)
+    keys = np.stack([cases.is_mass.astype(np.int64), n_steps])
+    for is_mass, n in np.unique(keys, axis=1).T:
+        idx = np.nonzero((cases.is_mass == bool(is_mass)) & (n_steps == n))[0]
+        per = max(1, settings.max_entries // int(n + 1))
+        for lo in range(0, idx.size, per):
+            sub = idx[lo : lo + per]
+            m, s = _solve_group(cases.take(sub), int(n), bool(is_mass), settings, tau_grid)
+            for k in METRICS:
+                if k in m:
+                    metrics[k][sub] = m[k]
+            y_end[sub], t_end[sub] = m["y_end"], m["t_end"]
+            if series is not None:
+                for k in series:
+                    series[k][sub] = s[k]
+    metrics["z_max_norm_free"], metrics["theta_absmax_norm_free"] = _free_metrics(
+        cases, y_end, t_end, settings
+    )
+    return BatchResult(metrics=metrics, tau=tau_grid, series=series)

@@ -1,0 +1,223 @@
+"""The reference solver: one case at a time with ``scipy.integrate.solve_ivp``.
+
+It shares the matrices of :mod:`shipmodel.model` and nothing else with the batch solver: the
+contact phase and the free vibration are integrated with DOP853 at tight tolerances, loss of
+contact is a terminal event on ``P`` (eq. 17), and extrema are refined on the dense output with
+Brent's method. It is the oracle of the tests and the baseline of the benchmarks, not the
+production path.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq, minimize_scalar
+
+from .model import (
+    accelerations,
+    contact_force,
+    contact_time,
+    free_duration,
+    lever_arm,
+    natural_frequencies,
+    static_equilibrium,
+)
+from .parameters import MovingLoad, ShipParameters
+
+__all__ = ["ReferenceResult", "solve_reference"]
+
+
+@dataclass
+class ReferenceResult:
+    """Metrics (the names of :data:`shipmodel.batch.METRICS`) and, on request, the series."""
+
+    metrics: dict[str, float]
+    series: dict[str, NDArray] | None = None
+
+
+def _refine_max(fun, t_grid: NDArray, values: NDArray, deriv=None) -> tuple[float, float]:
+    """Largest value of ``fun`` on ``[t_grid[0], t_grid[-1]]``: every local maximum of the
+    samples, the two ends included, is polished on its neighbouring intervals (root of
+    ``deriv`` by brentq when given, else bounded Brent on ``-fun``)."""
+    n = len(values)
+    best_i = int(np.argmax(values))
+    best, t_best = float(values[best_i]), float(t_grid[best_i])
+    left = np.r_[True, values[1:] >= values[:-1]]
+    right = np.r_[values[:-1] >= values[1:], True]
+    flat = np.r_[values[1:] == values[:-1], False] & np.r_[False, values[1:] == values[:-1]]
+    for i in np.nonzero(left & right & ~flat)[0]:
+        lo, hi = t_grid[max(i - 1, 0)], t_grid[min(i + 1, n - 1)]
+        cands = []
+        if deriv is not None:
+            pts = [lo, t_grid[i], hi]
+            ds = [deriv(x) for x in pts]
+            for j in range(2):
+                a, b, da, db = pts[j], pts[j + 1], ds[j], ds[j + 1]
+                if b > a and da >= 0 >= db:
+                    cands.append(a if da == db else brentq(deriv, a, b, xtol=1e-15, rtol=1e-15))
+        else:
+            res = minimize_scalar(
+                lambda s: -fun(s),
+                bounds=(lo, hi),
+                method="bounded",
+                options={"xatol": 1e-13 * max(1.0, hi)},
+            )
+            cands.append(float(res.x))
+        for t_star in cands:
+            v = float(fun(t_star))
+            if v > best:
+                best, t_best = v, float(t_star)
+    return best, t_best
+
+
+def solve_reference(
+    ship: ShipParameters,
+    load: MovingLoad,
+    *,
+    rtol: float = 1e-12,
+    free_periods: float = 3.0,
+    mass_reference: str = "virtual",
+    tau: ArrayLike | None = None,
+    method: str = "DOP853",
+    samples_per_period: int = 64,
+) -> ReferenceResult:
+    """One case with ``solve_ivp``: the same metrics as :func:`shipmodel.batch.solve_batch`.
+
+    Parameters
+    ----------
+    ship, load : the case
+    rtol : relative tolerance of ``solve_ivp`` (``atol`` is ``rtol`` times the static scale)
+    free_periods : free-vibration window in periods of the slowest mode of the bare hull
+    tau : normalised times at which to return the series, or None
+    method : the ``solve_ivp`` method (DOP853 as the oracle; RK45 for the benchmark baseline)
+    samples_per_period : density of the dense-output scan for extremum candidates
+    """
+    load.check_on(ship)
+    is_mass = load.model == "mass"
+    m, x0, v0, g0 = load.m, load.x0, load.v0, ship.g0
+    m_eff = m if is_mass else 0.0
+    t1 = float(contact_time(ship, x0, v0))
+    z_st, th_st = (float(x) for x in static_equilibrium(ship, m, x0))
+    w_hi = float(natural_frequencies(ship)[1])
+    scale = np.array([abs(z_st), abs(th_st), abs(z_st) * w_hi, abs(th_st) * w_hi])
+    atol = rtol * max(scale.max(), 1e-300) * np.ones(4)
+
+    def rhs_contact(t, y):
+        Lt = lever_arm(ship, x0, v0, t)
+        z2, th2 = accelerations(ship, m_eff, m, v0, Lt, (y[0], y[1]), (y[2], y[3]))
+        return [y[2], y[3], float(z2), float(th2)]
+
+    def force_at(t, y):
+        if not is_mass:
+            return m * g0 + 0.0 * np.asarray(t)
+        Lt = lever_arm(ship, x0, v0, t)
+        z2, th2 = accelerations(ship, m_eff, m, v0, Lt, (y[0], y[1]), (y[2], y[3]))
+        return contact_force(m, g0, v0, Lt, y[3], z2, th2)
+
+    def event(t, y):
+        return float(force_at(t, y))
+
+    event.terminal, event.direction = True, -1
+    sol_c = solve_ivp(
+        rhs_contact,
+        (0.0, t1),
+        [z_st, th_st, 0.0, 0.0],
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        dense_output=True,
+        events=event if is_mass else None,
+    )
+    if not sol_c.success:
+        raise RuntimeError(f"solve_ivp failed in the contact phase: {sol_c.message}")
+    separated = bool(is_mass and sol_c.t_events[0].size > 0)
+    t_end = float(sol_c.t_events[0][0]) if separated else t1
+    y_end = sol_c.sol(t_end)
+
+    def rhs_free(t, y):
+        z2, th2 = accelerations(ship, 0.0, 0.0, 0.0, 0.0, (y[0], y[1]), (y[2], y[3]))
+        return [y[2], y[3], float(z2), float(th2)]
+
+    window = float(free_duration(ship, free_periods))
+    t_stop = t_end + window
+    if tau is not None:
+        t_stop = max(t_stop, float(np.max(tau)) * t1)
+    sol_f = solve_ivp(
+        rhs_free, (t_end, t_stop), y_end, method=method, rtol=rtol, atol=atol, dense_output=True
+    )
+    if not sol_f.success:
+        raise RuntimeError(f"solve_ivp failed in the free phase: {sol_f.message}")
+
+    period = 2 * np.pi / w_hi
+
+    def grid(a, b):
+        return np.linspace(a, b, max(65, int(np.ceil((b - a) / period * samples_per_period)) + 1))
+
+    tc, tf = grid(0.0, t_end), grid(t_end, t_end + window)
+
+    def extremum(sol, ts, comp, scale, sign):
+        def f(s):
+            return sign * sol.sol(s)[comp] / scale
+
+        def df(s):
+            return sign * sol.sol(s)[comp + 2] / scale
+
+        return _refine_max(f, ts, f(ts), df)
+
+    met: dict[str, float] = {}
+    met["z_max_norm"], tz = extremum(sol_c, tc, 0, z_st, 1.0)
+    met["theta_max_norm"], tthmax = extremum(sol_c, tc, 1, th_st, 1.0)
+    v, tthmin = extremum(sol_c, tc, 1, th_st, -1.0)
+    met["theta_min_norm"] = -v
+    met["theta_absmax_norm"] = max(met["theta_max_norm"], -met["theta_min_norm"])
+    met["tau_theta_absmax"] = (
+        tthmax if met["theta_max_norm"] >= -met["theta_min_norm"] else tthmin
+    ) / t1
+    met["tau_z_max"] = tz / t1
+    met["z_max_norm_free"], _ = extremum(sol_f, tf, 0, z_st, 1.0)
+    a1, _ = extremum(sol_f, tf, 1, th_st, 1.0)
+    a2, _ = extremum(sol_f, tf, 1, th_st, -1.0)
+    met["theta_absmax_norm_free"] = max(a1, a2)
+    weight = m * g0
+
+    def p_ratio(s):
+        return force_at(s, sol_c.sol(s)) / weight
+
+    pr = p_ratio(tc)
+    met["P_max_ratio"], _ = _refine_max(p_ratio, tc, pr)
+    pmin, tpmin = _refine_max(lambda s: -p_ratio(s), tc, -pr)
+    met["P_min_ratio"] = 0.0 if separated else -pmin
+    met["tau_P_min"] = (t_end if separated else tpmin) / t1
+    met.update(
+        z_st=z_st,
+        theta_st=th_st,
+        t1=t1,
+        v0_norm=v0 / np.sqrt(ship.L * g0),
+        mass_ratio=m / ship.reference_mass(mass_reference),
+        separated=separated,
+        tau_sep=t_end / t1 if separated else float("nan"),
+    )
+    series = None
+    if tau is not None:
+        tq = np.asarray(tau, float) * t1
+        in_c = tq <= t_end
+        y = np.where(in_c, sol_c.sol(np.minimum(tq, t_end)), sol_f.sol(np.maximum(tq, t_end)))
+        tc_q = np.minimum(tq, t_end)
+        P = np.where(in_c, force_at(tc_q, sol_c.sol(tc_q)), 0.0)
+        series = dict(
+            t=tq,
+            z=y[0],
+            theta=y[1],
+            zdot=y[2],
+            thetadot=y[3],
+            P=P,
+            z_norm=y[0] / z_st,
+            theta_norm=y[1] / th_st,
+            P_norm=P / (ship.reference_mass(mass_reference) * g0),
+            P_ratio=P / weight,
+            phase=np.where(in_c, 0, 1).astype(np.int8),
+        )
+    return ReferenceResult(metrics=met, series=series)
