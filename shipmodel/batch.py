@@ -315,7 +315,7 @@ def steps_for(cases: CaseArrays, settings: SolverSettings) -> NDArray[np.int64]:
         rho = np.maximum(rho, _rate_bound(cases, m_eff, Lt))
     span = rho * t1  # radians of the fastest rate covered by the contact phase
     x_rk = (settings.rtol / (_RK_ERROR_CONSTANT * np.maximum(span, 1.0))) ** (1.0 / _RK_ORDER)
-    x_int = (0.1 * settings.rtol / _HERMITE_CONSTANT) ** (1.0 / 6.0)
+    x_int = (settings.rtol / _HERMITE_CONSTANT) ** (1.0 / 6.0)
     x = np.where(cases.is_mass, np.minimum(x_rk, x_int), x_int)
     return np.maximum(settings.min_steps, np.ceil(span / x)).astype(np.int64)
 
@@ -657,7 +657,7 @@ def _free_metrics(cases: CaseArrays, y_end: Array, t_end: Array, settings: Solve
     """
     n_cases = len(cases)
     window = settings.free_periods * 2.0 * np.pi / natural_frequencies(cases)[0]
-    x_int = (0.1 * settings.rtol / _HERMITE_CONSTANT) ** (1.0 / 6.0)
+    x_int = (settings.rtol / _HERMITE_CONSTANT) ** (1.0 / 6.0)
     rate = _rate_bound(cases, 0.0, 0.0)
     n_win = _bucket(np.maximum(8, np.ceil(window * rate / x_int)).astype(np.int64))
     z_st, th_st = static_equilibrium(cases, cases.m, cases.x0)
