@@ -71,8 +71,10 @@ def test_moving_force_response_is_linear_in_the_load(data, factor):
     ship = data.draw(ships())
     load = data.draw(loads(ship, model="force"))
     a, b = _solve(ship, load), _solve(ship, MovingLoad("force", load.m * factor, load.x0, load.v0))
+    # exact in exact arithmetic; numerically a rounding can move a refined peak from one sample
+    # interval to the next, which changes it by at most the interpolation error (rtol = 1e-8)
     for k in ("z_max_norm", "z_max_norm_free", "theta_absmax_norm", "theta_absmax_norm_free"):
-        np.testing.assert_allclose(b[k], a[k], rtol=1e-10, err_msg=k)
+        np.testing.assert_allclose(b[k], a[k], rtol=1e-8, err_msg=k)
 
 
 @SLOW
