@@ -42,6 +42,7 @@ from .parameters import COEFFICIENTS, MovingLoad, ParameterError, ShipParameters
 
 __all__ = [
     "CaseArrays",
+    "SolverError",
     "SolverSettings",
     "BatchResult",
     "METRICS",
@@ -102,6 +103,10 @@ _RK_ORDER = 8
 _HERMITE_CONSTANT = 1.0 / 46080.0
 
 
+class SolverError(RuntimeError):
+    """A case that cannot be solved numerically (valid inputs, but out of the solver's reach)."""
+
+
 @dataclass(frozen=True)
 class SolverSettings:
     """Settings of the batch solver.
@@ -116,6 +121,9 @@ class SolverSettings:
         of the step propagators (about 2 kB per pair)
     fixed_steps : contact-phase steps for every case, overriding ``rtol`` (convergence
         studies); None chooses them per case from ``rtol``
+    max_steps : most steps a case may take; a slower case (``v0`` so small that its contact
+        phase spans millions of periods) raises :class:`SolverError` instead of exhausting
+        memory
     """
 
     rtol: float = 1.0e-8
@@ -123,6 +131,7 @@ class SolverSettings:
     min_steps: int = 24
     max_entries: int = 60_000
     fixed_steps: int | None = None
+    max_steps: int = 2_000_000
 
     def __post_init__(self) -> None:
         if not (0 < self.rtol < 1e-2):
@@ -777,6 +786,12 @@ def solve_batch(
         n_steps = _bucket(steps_for(cases, settings))
     else:
         n_steps = np.full(n_cases, settings.fixed_steps, np.int64)
+    if n_cases and n_steps.max() > settings.max_steps:
+        i = int(np.argmax(n_steps))
+        raise SolverError(
+            f"case {i} needs {int(n_steps[i])} steps (more than max_steps={settings.max_steps}): "
+            f"v0={cases.v0[i]!r} is too slow for its hull"
+        )
     metrics = {
         k: np.empty(n_cases, bool if k == "separated" else np.int64 if k == "n_steps" else float)
         for k in METRICS

@@ -1,0 +1,160 @@
+"""``python -m pipeline.run [overrides]``: compose, check, expand, solve, write.
+
+Thin Hydra entry point over :func:`run_study`, which tests call without Hydra. Exit codes:
+0 success, 2 invalid configuration (one line on stderr, nothing written), 3 the run completed
+but some cases failed (the closing log line gives their number).
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+import time
+from pathlib import Path
+
+import hydra
+import numpy as np
+import pandas as pd
+from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
+from omegaconf import DictConfig
+
+import shipmodel
+
+from . import schema  # noqa: F401  (registers the structured-config schema)
+from .config import ConfigError, StudySpec, load_study
+from .expand import expand_cases
+from .solve import solve_cases
+from .tables import atomic_write_text, git_commit, summary_schema, timeseries_schema, write_table
+
+__all__ = ["RunResult", "run_study", "main", "EXIT_CONFIG", "EXIT_FAILED_CASES"]
+
+log = logging.getLogger("shipstudy")
+EXIT_CONFIG = 2
+EXIT_FAILED_CASES = 3
+
+
+class RunResult:
+    """What a run produced: the folder, the tables and the counts."""
+
+    def __init__(
+        self,
+        folder: Path,
+        summary: pd.DataFrame,
+        timeseries: pd.DataFrame | None,
+        counts: dict[str, int],
+        wall_s: float,
+    ) -> None:
+        self.folder, self.summary, self.timeseries = folder, summary, timeseries
+        self.counts, self.wall_s = counts, wall_s
+
+
+def _setup_logging(folder: Path) -> logging.Handler:
+    log.setLevel(logging.INFO)
+    log.propagate = False
+    if not any(
+        isinstance(h, logging.StreamHandler) and getattr(h, "_shipstudy", False)
+        for h in log.handlers
+    ):
+        stream = logging.StreamHandler(sys.stderr)
+        stream.setFormatter(logging.Formatter("[shipstudy] %(message)s"))
+        stream._shipstudy = True  # type: ignore[attr-defined]
+        log.addHandler(stream)
+    folder.mkdir(parents=True, exist_ok=True)
+    fh = logging.FileHandler(folder / "run.log", mode="w")
+    fh.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
+    log.addHandler(fh)
+    return fh
+
+
+def _metadata(spec: StudySpec) -> dict[str, str]:
+    return {
+        "shipstudy.config": spec.config_yaml,
+        "shipstudy.version": shipmodel.__version__,
+        "shipstudy.git_commit": git_commit(),
+        "shipstudy.units": spec.ship.units,
+        "shipstudy.mass_reference": spec.mass_reference,
+        "shipstudy.study": spec.name,
+    }
+
+
+def run_study(spec: StudySpec, job_subdir: str = "") -> RunResult:
+    """Expand the study into cases, solve them, and write ``summary.parquet``,
+    ``timeseries.parquet`` (when an experiment keeps series), ``config.yaml`` and ``run.log``
+    into ``<results_dir>/<name>[/<job_subdir>]``."""
+    start = time.perf_counter()
+    folder = spec.folder / job_subdir if job_subdir else spec.folder
+    table = expand_cases(spec)
+    handler = _setup_logging(folder)
+    try:
+        log.info(
+            "study %s: %d experiment(s), %d cases -> %s",
+            spec.name,
+            len(spec.experiments),
+            len(table),
+            folder,
+        )
+        unique = table.drop_duplicates("case_id")
+        series_ids = set(table.loc[table["timeseries"], "case_id"])
+        metrics, series, counts = solve_cases(unique, spec, series_ids)
+        summary = table.drop(columns=["timeseries"]).merge(metrics, on="case_id", how="left")
+        summary["mass_reference"] = spec.mass_reference
+        meta = _metadata(spec)
+        ts = None
+        if series_ids:
+            pairs = table.loc[table["timeseries"], ["case_id", "experiment"]]
+            ts = pairs.merge(series, on="case_id", how="left")
+            write_table(ts, timeseries_schema(spec.ship.units), folder / "timeseries.parquet", meta)
+        else:
+            (folder / "timeseries.parquet").unlink(missing_ok=True)
+        write_table(summary, summary_schema(spec.ship.units), folder / "summary.parquet", meta)
+        atomic_write_text(folder / "config.yaml", spec.config_yaml)
+        wall = time.perf_counter() - start
+        n = len(table)
+        log.info(
+            "done: %d cases (%d solved, %d cached, %d failed) in %.2f s, %.0f cases/s",
+            n,
+            counts["solved"],
+            counts["cached"],
+            counts["failed"],
+            wall,
+            n / max(wall, 1e-9),
+        )
+        return RunResult(folder, summary, ts, counts, wall)
+    finally:
+        log.removeHandler(handler)
+        handler.close()
+
+
+def _job_subdir() -> str:
+    """Each job of a multirun lands in its own subfolder, named by its overrides."""
+    try:
+        hc = HydraConfig.get()
+    except ValueError:
+        return ""
+    if hc.mode != RunMode.MULTIRUN:
+        return ""
+    name = hc.job.override_dirname or f"job{hc.job.num}"
+    return name.replace("/", "_")
+
+
+@hydra.main(version_base="1.3", config_path="../conf", config_name="config")
+def _hydra_main(cfg: DictConfig) -> None:
+    try:
+        spec = load_study(cfg)
+    except ConfigError as err:
+        print(f"shipstudy: invalid configuration: {err}", file=sys.stderr)
+        sys.exit(EXIT_CONFIG)
+    result = run_study(spec, _job_subdir())
+    if result.counts["failed"]:
+        sys.exit(EXIT_FAILED_CASES)
+
+
+def main() -> None:
+    """Console script ``shipstudy-run``."""
+    np.seterr(all="ignore")
+    _hydra_main()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,142 @@
+"""Structured-config schemas of ``conf/`` (Hydra's ConfigStore).
+
+Every YAML file of the config tree is merged into these dataclasses at composition, so an
+unknown or misspelt key, or a value of the wrong type, fails there with Hydra's message. The
+values themselves (ranges, physics) are checked afterwards by :func:`pipeline.config.load_study`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import MISSING
+
+
+@dataclass
+class ShipConf:
+    """The hull: the coefficients of eq. (22) under the paper's symbols, and eq. (23)."""
+
+    a: float = MISSING
+    b: float = MISSING
+    c: float = MISSING
+    d: float = MISSING
+    e: float = MISSING
+    g: float = MISSING
+    A: float = MISSING
+    B: float = MISSING
+    C: float = MISSING
+    D: float = MISSING
+    E: float = MISSING
+    G: float = MISSING
+    L: float = MISSING
+    Lg: float = MISSING
+    g0: float = MISSING
+    displacement: float = MISSING
+    units: str = "US"
+    label: str = "custom"
+
+
+@dataclass
+class LoadConf:
+    """A load case: ``model`` is ``mass``, ``force`` or a list of both (each is run).
+
+    Exactly one of ``m`` / ``mass_ratio`` and one of ``v0`` / ``v0_norm`` is set (here or by a
+    sweep axis)."""
+
+    model: Any = "mass"
+    m: float | None = None
+    mass_ratio: float | None = None
+    x0: float = 0.0
+    v0: float | None = None
+    v0_norm: float | None = None
+    label: str = "custom"
+
+
+@dataclass
+class SweepConf:
+    """Sweep axes: each ``null`` (keep the load case's value), a list, or ``{start, stop, num}``
+    (evenly spaced, both ends included). The cases are the cartesian product."""
+
+    model: Any = None
+    v0: Any = None
+    v0_norm: Any = None
+    m: Any = None
+    mass_ratio: Any = None
+    x0: Any = None
+    label: str = "custom"
+
+
+@dataclass
+class ExperimentConf:
+    """One experiment of a study: a load case, a sweep and whether to keep time series."""
+
+    load: LoadConf = field(default_factory=LoadConf)
+    sweep: SweepConf = field(default_factory=SweepConf)
+    timeseries: bool = False
+
+
+@dataclass
+class StudyConf:
+    name: str = MISSING
+    description: str = ""
+    experiments: dict[str, ExperimentConf] = field(default_factory=dict)
+
+
+@dataclass
+class SolverConf:
+    """Batch-solver settings and the time-series sampling (``tau = t / t1``)."""
+
+    rtol: float = 1.0e-8
+    free_periods: float = 3.0
+    min_steps: int = 24
+    max_entries: int = 60_000
+    tau_start: float = 0.0
+    tau_stop: float = 2.0
+    tau_num: int = 401
+
+
+@dataclass
+class RunnerConf:
+    """Where and how the cases are solved."""
+
+    backend: str = "loky"
+    n_jobs: int = 2
+    chunk_size: int = 1024
+    cache: bool = True
+    progress: bool = True
+    max_cases: int = 1_000_000
+    address: str | None = None
+
+
+@dataclass
+class ReportConf:
+    """Report settings (``pipeline.report``)."""
+
+    peak_window: str = "overall"
+    dpi: int = 150
+
+
+@dataclass
+class Config:
+    ship: ShipConf = MISSING
+    load: LoadConf = MISSING
+    sweep: SweepConf = MISSING
+    study: StudyConf | None = None
+    solver: SolverConf = MISSING
+    runner: RunnerConf = MISSING
+    report: ReportConf = field(default_factory=ReportConf)
+    name: str | None = None
+    results_dir: str = "results"
+    mass_reference: str = "virtual"
+    timeseries: bool | None = None
+
+
+def register() -> None:
+    """Store the schema as ``base_config``, the first entry of ``config.yaml``'s defaults: every
+    group option is merged into its typed field and validated there."""
+    ConfigStore.instance().store(name="base_config", node=Config)
+
+
+register()

@@ -1,0 +1,248 @@
+"""The Arrow schemas of the results, with units and descriptions, and atomic Parquet writes.
+
+One schema per table, defined here and nowhere else; every field carries ``unit`` and
+``description`` metadata, and every file the resolved config, the package version, the git
+commit and the unit system. Unexpected columns are rejected rather than written silently.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import tempfile
+from pathlib import Path
+
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from .config import PROJECT_ROOT
+
+__all__ = [
+    "UNITS",
+    "summary_schema",
+    "timeseries_schema",
+    "write_table",
+    "atomic_write_text",
+    "git_commit",
+    "COLUMN_DOCS",
+]
+
+#: Base units of the two unit systems.
+UNITS = {
+    "US": {"length": "ft", "mass": "slug", "force": "lbf", "time": "s"},
+    "SI": {"length": "m", "mass": "kg", "force": "N", "time": "s"},
+}
+_SHIP_UNITS = {
+    "US": dict(
+        a="slug",
+        b="lbf s/ft",
+        c="lbf/ft",
+        d="slug ft",
+        e="lbf s",
+        g="lbf/rad",
+        A="slug ft^2",
+        B="lbf s ft",
+        C="lbf ft/rad",
+        D="slug ft",
+        E="lbf s",
+        G="lbf",
+        L="ft",
+        Lg="ft",
+        g0="ft/s^2",
+    ),
+    "SI": dict(
+        a="kg",
+        b="N s/m",
+        c="N/m",
+        d="kg m",
+        e="N s",
+        g="N/rad",
+        A="kg m^2",
+        B="N s m",
+        C="N m/rad",
+        D="kg m",
+        E="N s",
+        G="N",
+        L="m",
+        Lg="m",
+        g0="m/s^2",
+    ),
+}
+_SHIP_DOCS = dict(
+    a="heave inertia with added mass (eq. 22)", b="heave damping", c="heave stiffness",
+    d="heave-pitch inertia coupling", e="heave-pitch damping coupling",
+    g="heave-pitch stiffness coupling", A="pitch inertia with added inertia",
+    B="pitch damping", C="pitch stiffness", D="pitch-heave inertia coupling",
+    E="pitch-heave damping coupling", G="pitch-heave stiffness coupling", L="hull length",
+    Lg="distance of G from the stern", g0="gravitational acceleration",
+)  # fmt: skip
+
+# name -> (arrow type, unit key or literal unit, description)
+_SUMMARY = [
+    ("case_id", pa.string(), "-", "content hash of the case's inputs (model, ship, m, x0, v0)"),
+    ("experiment", pa.string(), "-", "experiment of the study this row belongs to"),
+    ("model", pa.string(), "-", "mass (eqs. 18-19) or force (eqs. 1-2, P = m g0)"),
+    ("m", pa.float64(), "mass", "load mass"),
+    ("mass_ratio", pa.float64(), "-", "m/M, M = a (virtual) or displacement/g0 (mass_reference)"),
+    ("v0", pa.float64(), "velocity", "load speed along the deck"),
+    ("v0_norm", pa.float64(), "-", "v0 / sqrt(L g0)"),
+    ("x0", pa.float64(), "length", "start of the load, measured from the stern"),
+    ("z_st", pa.float64(), "length", "static heave with the load at x0 (eq. 21, corrected), positive down"),
+    ("theta_st", pa.float64(), "rad", "static pitch with the load at x0 (eq. 21, corrected)"),
+    ("t1", pa.float64(), "s", "time to reach the bow, (L - x0) / v0"),
+    ("z_max_norm", pa.float64(), "-", "max of z/z_st over the contact phase, refined between samples"),
+    ("z_max_norm_free", pa.float64(), "-", "max of z/z_st over the free phase (free_periods periods)"),
+    ("theta_max_norm", pa.float64(), "-", "max of theta/theta_st over the contact phase"),
+    ("theta_min_norm", pa.float64(), "-", "min of theta/theta_st over the contact phase"),
+    ("theta_absmax_norm", pa.float64(), "-", "max of |theta/theta_st| over the contact phase"),
+    ("theta_absmax_norm_free", pa.float64(), "-", "max of |theta/theta_st| over the free phase"),
+    ("P_min_ratio", pa.float64(), "-", "min of P/(m g0) over the contact phase; 0 when contact is lost"),
+    ("P_max_ratio", pa.float64(), "-", "max of P/(m g0) over the contact phase"),
+    ("separated", pa.bool_(), "-", "the contact force fell to zero: the load left the deck (free vibration follows)"),
+    ("tau_sep", pa.float64(), "-", "t_sep / t1 at loss of contact; NaN when not separated"),
+    ("tau_z_max", pa.float64(), "-", "t / t1 where z_max_norm is reached"),
+    ("tau_theta_absmax", pa.float64(), "-", "t / t1 where theta_absmax_norm is reached"),
+    ("tau_P_min", pa.float64(), "-", "t / t1 where P_min_ratio is reached"),
+    ("n_steps", pa.int64(), "-", "contact-phase steps (samples) of the batch solver"),
+    ("status", pa.string(), "-", "ok, or failed (the metrics are then NaN)"),
+    ("message", pa.string(), "-", "why a case failed; empty when ok"),
+]  # fmt: skip
+_TIMESERIES = [
+    ("case_id", pa.string(), "-", "content hash of the case's inputs (joins summary.case_id)"),
+    ("experiment", pa.string(), "-", "experiment of the study"),
+    ("tau", pa.float64(), "-", "normalised time t / t1"),
+    ("t", pa.float64(), "s", "time since the load started"),
+    ("phase", pa.dictionary(pa.int8(), pa.string()), "-", "contact, or free (load gone or separated)"),
+    ("z", pa.float64(), "length", "heave of G, positive down"),
+    ("theta", pa.float64(), "rad", "pitch"),
+    ("zdot", pa.float64(), "velocity", "heave velocity"),
+    ("thetadot", pa.float64(), "rad/s", "pitch rate"),
+    ("P", pa.float64(), "force", "contact force (eq. 17; m g0 for the force model; 0 in the free phase)"),
+    ("z_norm", pa.float64(), "-", "z / z_st"),
+    ("theta_norm", pa.float64(), "-", "theta / theta_st"),
+    ("P_norm", pa.float64(), "-", "P / (M g0), the paper's normalisation"),
+    ("P_ratio", pa.float64(), "-", "P / (m g0)"),
+]  # fmt: skip
+
+
+def _unit(kind: str, units: str) -> str:
+    base = UNITS[units]
+    if kind == "velocity":
+        return f"{base['length']}/s"
+    return base.get(kind, kind)
+
+
+def _schema(rows, units: str, extra) -> pa.Schema:
+    fields = [
+        pa.field(n, t, metadata={"unit": _unit(u, units), "description": d}) for n, t, u, d in rows
+    ]
+    fields += extra
+    return pa.schema(fields)
+
+
+def summary_schema(units: str) -> pa.Schema:
+    """Schema of ``summary.parquet`` for the unit system ``units`` (``US`` or ``SI``)."""
+    ship = [
+        pa.field(k, pa.float64(), metadata={"unit": u, "description": _SHIP_DOCS[k]})
+        for k, u in _SHIP_UNITS[units].items()
+    ]
+    ship.append(
+        pa.field(
+            "mass_reference",
+            pa.string(),
+            metadata={"unit": "-", "description": "reference mass M: virtual (a) or displacement"},
+        )
+    )
+    return _schema(_SUMMARY, units, ship)
+
+
+def timeseries_schema(units: str) -> pa.Schema:
+    """Schema of ``timeseries.parquet`` for the unit system ``units``."""
+    return _schema(_TIMESERIES, units, [])
+
+
+#: Column name -> (unit in US units, description), for the README and the report.
+COLUMN_DOCS = {
+    f.name: (f.metadata[b"unit"].decode(), f.metadata[b"description"].decode())
+    for f in list(summary_schema("US")) + list(timeseries_schema("US"))
+}
+
+
+def git_commit() -> str:
+    """The project's git commit, or ``unknown``."""
+    try:
+        out = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            cwd=PROJECT_ROOT,
+            capture_output=True,
+            text=True,
+            timeout=5,
+            check=True,
+        )
+        return out.stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+_UMASK = os.umask(0)
+os.umask(_UMASK)
+
+
+def _fsync_replace(tmp: Path, path: Path) -> None:
+    os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp creates 0600; give the file the usual mode
+    os.replace(tmp, path)
+    try:
+        fd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+    except OSError:
+        pass
+
+
+def write_table(df: pd.DataFrame, schema: pa.Schema, path: Path, metadata: dict[str, str]) -> None:
+    """Write ``df`` as Parquet at ``path`` atomically (temporary file in the same folder, then
+    rename), with ``schema`` and file-level ``metadata``.
+
+    Raises
+    ------
+    ValueError
+        ``df`` has a column the schema does not know, or lacks one it requires.
+    """
+    extra = set(df.columns) - set(schema.names)
+    missing = set(schema.names) - set(df.columns)
+    if extra or missing:
+        raise ValueError(
+            f"columns do not match the schema: unexpected {sorted(extra)}, missing {sorted(missing)}"
+        )
+    table = pa.Table.from_pandas(df[schema.names], schema=schema, preserve_index=False)
+    table = table.replace_schema_metadata({**(schema.metadata or {}), **metadata})
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        pq.write_table(table, tmp_path, compression="zstd")
+        with open(tmp_path, "rb+") as fh:
+            os.fsync(fh.fileno())
+        _fsync_replace(tmp_path, path)
+    except BaseException:
+        tmp_path.unlink(missing_ok=True)
+        raise
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write a text file atomically."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        _fsync_replace(Path(tmp), path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
