@@ -33,6 +33,12 @@ hydra:
   output_subdir: null
   job:
     chdir: false
+    config:
+      override_dirname:
+        # a multirun job's subfolder is named by its overrides, less these run-wide ones
+        exclude_keys: [results_dir, name, study, runner, runner.n_jobs, runner.backend,
+                       runner.chunk_size, runner.cache, runner.progress, runner.address,
+                       runner.max_cases]
   run:
     dir: ${oc.env:TMPDIR,/tmp}/shipstudy-hydra/run
   sweep:
