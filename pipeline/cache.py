@@ -20,7 +20,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 import shipmodel
-from shipmodel import SolverSettings
+from shipmodel import METRICS, SolverSettings
 
 from .tables import write_table
 
@@ -30,7 +30,7 @@ __all__ = ["ResultCache"]
 def _key(settings: SolverSettings, tau: np.ndarray | None) -> str:
     fields = asdict(settings)
     fields.pop("max_entries")  # memory bound only: results do not depend on it
-    payload = {"solver": fields, "version": shipmodel.__version__}
+    payload = {"solver": fields, "version": shipmodel.__version__, "columns": list(METRICS)}
     if tau is not None:
         payload["tau"] = hashlib.sha256(np.ascontiguousarray(tau, "<f8").tobytes()).hexdigest()
     text = json.dumps(payload, sort_keys=True)

@@ -104,6 +104,8 @@ _SUMMARY = [
     ("tau_z_max", pa.float64(), "-", "t / t1 where z_max_norm is reached"),
     ("tau_theta_absmax", pa.float64(), "-", "t / t1 where theta_absmax_norm is reached"),
     ("tau_P_min", pa.float64(), "-", "t / t1 where P_min_ratio is reached"),
+    ("z_qs_max_norm", pa.float64(), "-", "quasi-static envelope: max over load positions in [x0, L] of z_static/z_st"),
+    ("theta_qs_absmax_norm", pa.float64(), "-", "quasi-static envelope: max over load positions of |theta_static/theta_st|"),
     ("n_steps", pa.int64(), "-", "contact-phase steps (samples) of the batch solver"),
     ("status", pa.string(), "-", "ok, or failed (the metrics are then NaN)"),
     ("message", pa.string(), "-", "why a case failed; empty when ok"),

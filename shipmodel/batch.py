@@ -34,6 +34,7 @@ from .model import (
     damping_entries,
     mass_entries,
     natural_frequencies,
+    quasi_static_envelope,
     state_derivatives,
     static_equilibrium,
     stiffness_entries,
@@ -645,6 +646,7 @@ def _solve_group(
         tau_sep=np.where(separated, t_sep / t1, np.nan),
         n_steps=np.full(nb, n, np.int64),
     )
+    out["z_qs_max_norm"], out["theta_qs_absmax_norm"] = quasi_static_envelope(cc, cc.m, cc.x0)
     if tau_grid is None:
         return out, None
     a0 = _constant_first_order(cc, 0.0)[:, :4, :4]

@@ -26,6 +26,7 @@ __all__ = [
     "stiffness_matrix",
     "load_vector",
     "static_equilibrium",
+    "quasi_static_envelope",
     "accelerations",
     "state_derivatives",
     "contact_force",
@@ -160,6 +161,19 @@ def static_equilibrium(ship: Hull, m: ArrayLike, x0: ArrayLike) -> tuple[Array, 
     z_st = w * (ship.C + ship.g * arm) / det
     theta_st = w * (ship.G + ship.c * arm) / det
     return np.asarray(z_st, dtype=float), np.asarray(theta_st, dtype=float)
+
+
+def quasi_static_envelope(ship: Hull, m: ArrayLike, x0: ArrayLike) -> tuple[Array, Array]:
+    """The largest static response over the load's path, normalised: ``max z_qs / z_st`` and
+    ``max |theta_qs / theta_st|`` for the load standing anywhere in ``[x0, L]``.
+
+    ``q_qs(u) = K^-1 m g0 [1, Lg - u]`` (eqs. 20-21 with the load at ``u``) is linear in ``u``,
+    so its extremes lie at the ends of the path. Dividing a dynamic maximum by this envelope
+    separates the dynamic amplification from the load simply moving towards the bow.
+    """
+    z0, th0 = static_equilibrium(ship, m, x0)
+    z1, th1 = static_equilibrium(ship, m, ship.L)
+    return np.maximum(1.0, z1 / z0), np.maximum(1.0, np.abs(th1 / th0))
 
 
 def _solve2(m11, m12, m21, m22, r1, r2):

@@ -155,3 +155,15 @@ def test_step_exponential_matches_scipy_expm():
         mine = step_exponential(a.transpose(1, 2, 0)).transpose(2, 0, 1)
         ref = scipy.linalg.expm(a)
         np.testing.assert_allclose(mine, ref, rtol=1e-12, atol=1e-13 * np.abs(ref).max())
+
+
+def test_quasi_static_envelope_is_the_largest_static_response_along_the_deck():
+    """Brute force over 2001 load positions against the closed form (ends of the path)."""
+    from shipmodel.model import quasi_static_envelope
+
+    for x0 in (0.0, 5.0, 12.0):
+        u = np.linspace(x0, SHIP.L, 2001)
+        z, th = static_equilibrium(SHIP, 10.0, u)
+        z_env, th_env = quasi_static_envelope(SHIP, 10.0, x0)
+        np.testing.assert_allclose(z_env, np.max(z / z[0]), rtol=1e-13)
+        np.testing.assert_allclose(th_env, np.max(np.abs(th / th[0])), rtol=1e-13)
