@@ -18,6 +18,8 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from shipmodel import MODELS, ParameterError, ShipParameters, SolverSettings
 
+from .paths import PROJECT_ROOT, study_name
+
 __all__ = [
     "AXES",
     "ConfigError",
@@ -29,8 +31,6 @@ __all__ = [
     "load_study",
 ]
 
-#: The project root (the folder holding ``conf/``): relative ``results_dir`` resolve here.
-PROJECT_ROOT = Path(__file__).resolve().parents[1]
 #: Sweep axes, in the order of the cartesian product (outermost first; speed innermost).
 AXES: tuple[str, ...] = ("model", "m", "mass_ratio", "x0", "v0", "v0_norm")
 _BACKENDS = ("loky", "threading", "multiprocessing", "dask")
@@ -323,11 +323,9 @@ def load_study(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> StudySpec:
             _experiment(n, f"study.experiments.{n}.", e.load, e.sweep, e.timeseries, ship)
             for n, e in cfg.study.experiments.items()
         )
-        default_name = str(cfg.study.name)
     else:
         experiments = (_experiment("main", "", cfg.load, cfg.sweep, cfg.timeseries, ship),)
-        default_name = f"{cfg.load.label}-{cfg.sweep.label}"
-    name = default_name if cfg.name is None else str(cfg.name)
+    name = study_name(cfg)
     if not name or "/" in name or name in (".", "..") or name.startswith("."):
         raise ConfigError("name", name, "expected a folder name (no '/', not starting with '.')")
     total = sum(e.n_cases for e in experiments)

@@ -16,7 +16,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from .config import PROJECT_ROOT
+from .paths import PROJECT_ROOT
 
 __all__ = [
     "UNITS",

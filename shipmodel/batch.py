@@ -76,6 +76,8 @@ METRICS: tuple[str, ...] = (
     "tau_z_max",
     "tau_theta_absmax",
     "tau_P_min",
+    "z_qs_max_norm",
+    "theta_qs_absmax_norm",
     "n_steps",
 )
 #: Time-series columns (besides ``tau`` and ``phase``).

@@ -20,15 +20,37 @@ SUMMARY_COLUMNS = [
     "P_max_ratio", "separated", "tau_sep", "status",
     "a", "b", "c", "d", "e", "g", "A", "B", "C", "D", "E", "G", "L", "Lg", "g0",
 ]  # fmt: skip
-TIMESERIES_COLUMNS = ["case_id", "tau", "t", "phase", "z", "theta", "zdot", "thetadot", "P",
-                      "z_norm", "theta_norm", "P_norm", "P_ratio"]
+TIMESERIES_COLUMNS = [
+    "case_id",
+    "tau",
+    "t",
+    "phase",
+    "z",
+    "theta",
+    "zdot",
+    "thetadot",
+    "P",
+    "z_norm",
+    "theta_norm",
+    "P_norm",
+    "P_ratio",
+]
 
 
 @pytest.fixture(scope="module")
 def small_run(tmp_path_factory):
     results = tmp_path_factory.mktemp("e2e") / "results"
-    proc = run_cli([f"results_dir={results}", "name=small", "sweep.v0=[5,20,60]",
-                    "sweep.x0=[0,4.5]", "ship.b=150", "timeseries=true", "solver.tau_num=41"])
+    proc = run_cli(
+        [
+            f"results_dir={results}",
+            "name=small",
+            "sweep.v0=[5,20,60]",
+            "sweep.x0=[0,4.5]",
+            "ship.b=150",
+            "timeseries=true",
+            "solver.tau_num=41",
+        ]
+    )
     assert proc.returncode == 0, proc.stderr
     return results / "small", proc
 
@@ -79,12 +101,18 @@ def test_values_against_reference_solver(small_run):
         ship = ShipParameters(**{k: row[k] for k in ship_cols}, displacement=2837.76)
         assert ship.b == 150
         ref = solve_reference(ship, MovingLoad(row["model"], row["m"], row["x0"], row["v0"]))
-        for k in ("z_max_norm", "z_max_norm_free", "theta_absmax_norm", "P_min_ratio",
-                  "theta_absmax_norm_free"):
+        for k in (
+            "z_max_norm",
+            "z_max_norm_free",
+            "theta_absmax_norm",
+            "P_min_ratio",
+            "theta_absmax_norm_free",
+        ):
             np.testing.assert_allclose(row[k], ref.metrics[k], rtol=1e-6, err_msg=k)
     ts = pd.read_parquet(folder / "timeseries.parquet")
     one = df.iloc[0]
-    ref = solve_reference(ship, MovingLoad(one["model"], one["m"], one["x0"], one["v0"]),
-                          tau=np.linspace(0, 2, 41)).series
+    ref = solve_reference(
+        ship, MovingLoad(one["model"], one["m"], one["x0"], one["v0"]), tau=np.linspace(0, 2, 41)
+    ).series
     mine = ts[ts["case_id"] == one["case_id"]]
     np.testing.assert_allclose(mine["z_norm"], ref["z_norm"], rtol=1e-6, atol=1e-8)

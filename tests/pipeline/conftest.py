@@ -25,12 +25,19 @@ def spec_for(overrides: list[str]):
     return load_study(compose_cfg(overrides))
 
 
-def run_cli(args: list[str], module: str = "pipeline.run", cwd: Path | None = None,
-            timeout: float = 600) -> subprocess.CompletedProcess:
+def run_cli(
+    args: list[str], module: str = "pipeline.run", cwd: Path | None = None, timeout: float = 600
+) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONHASHSEED": "0"}
     env.pop("HYDRA_FULL_ERROR", None)
-    return subprocess.run([sys.executable, "-m", module, *args], capture_output=True, text=True,
-                          cwd=cwd or PROJECT_ROOT, env=env, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", module, *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd or PROJECT_ROOT,
+        env=env,
+        timeout=timeout,
+    )
 
 
 @pytest.fixture

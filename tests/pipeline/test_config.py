@@ -9,8 +9,10 @@ from pipeline.config import PROJECT_ROOT, ConfigError
 from shipmodel import paper_ship, to_si
 from tests.pipeline.conftest import CONF, compose_cfg, spec_for
 
-GROUPS = {g: sorted(p.stem for p in (CONF / g).glob("*.yaml"))
-          for g in ("ship", "load", "sweep", "study", "solver", "runner")}
+GROUPS = {
+    g: sorted(p.stem for p in (CONF / g).glob("*.yaml"))
+    for g in ("ship", "load", "sweep", "study", "solver", "runner")
+}
 
 
 @pytest.mark.parametrize(("group", "option"), [(g, o) for g, opts in GROUPS.items() for o in opts])
@@ -47,8 +49,12 @@ def test_paper_study_experiments():
     spec = spec_for(["study=paper"])
     assert spec.name == "paper"
     ex = {e.name: e for e in spec.experiments}
-    assert set(ex) == {"time_histories", "speed_sweep", "mass_ratio_sweep",
-                       "contact_force_histories"}
+    assert set(ex) == {
+        "time_histories",
+        "speed_sweep",
+        "mass_ratio_sweep",
+        "contact_force_histories",
+    }
     assert ex["time_histories"].timeseries and ex["contact_force_histories"].timeseries
     v = ex["speed_sweep"].axes["v0_norm"]
     assert v.size >= 2000 and v[0] == 0.02 and v[-1] == 4.0

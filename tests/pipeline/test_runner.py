@@ -10,8 +10,13 @@ import pytest
 from pipeline.run import run_study
 from tests.pipeline.conftest import run_cli, spec_for
 
-SMALL = ["name=repro", "sweep.v0_norm={start:0.05,stop:3.0,num:40}", "sweep.mass_ratio=[0.05,0.2]",
-         "sweep.x0=[0,3]", "load.m=null"]
+SMALL = [
+    "name=repro",
+    "sweep.v0_norm={start:0.05,stop:3.0,num:40}",
+    "sweep.mass_ratio=[0.05,0.2]",
+    "sweep.x0=[0,3]",
+    "load.m=null",
+]
 
 
 def _summary(results, extra):
@@ -80,13 +85,29 @@ def test_case_ids_are_stable_content_hashes(tmp_path, reference_summary):
 
 @pytest.mark.slow
 def test_multirun_jobs_read_as_one_table(tmp_path):
-    proc = run_cli(["-m", f"results_dir={tmp_path}", "name=multi", "ship.b=80,106.7,130",
-                    "sweep=speed", "sweep.v0_norm.num=20"])
+    proc = run_cli(
+        [
+            "-m",
+            f"results_dir={tmp_path}",
+            "name=multi",
+            "ship.b=80,106.7,130",
+            "sweep=speed",
+            "sweep.v0_norm.num=20",
+        ]
+    )
     assert proc.returncode == 0, proc.stderr
     folders = sorted(p.name for p in (tmp_path / "multi").iterdir())
     assert len(folders) == 3 and all("ship.b=" in f for f in folders)
-    table = ds.dataset(tmp_path / "multi", format="parquet", exclude_invalid_files=True,
-                       ignore_prefixes=[".", "_", "timeseries"]).to_table().to_pandas()
+    table = (
+        ds.dataset(
+            tmp_path / "multi",
+            format="parquet",
+            exclude_invalid_files=True,
+            ignore_prefixes=[".", "_", "timeseries"],
+        )
+        .to_table()
+        .to_pandas()
+    )
     assert sorted(table["b"].unique()) == [80.0, 106.7, 130.0]
     assert len(table) == 3 * 40
     assert not (tmp_path / "outputs").exists() and not (tmp_path / "multirun").exists()
