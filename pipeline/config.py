@@ -28,6 +28,8 @@ __all__ = [
     "RunnerSpec",
     "StudySpec",
     "PROJECT_ROOT",
+    "compose",
+    "compose_study",
     "load_study",
 ]
 
@@ -260,6 +262,23 @@ def _ship(cfg: DictConfig) -> ShipParameters:
         return ShipParameters(**values, units=str(cfg.ship.units))
     except ParameterError as err:
         raise ConfigError(f"ship.{err.key}", err.value, err.allowed) from None
+
+
+def compose(overrides: list[str] | tuple[str, ...] = ()) -> DictConfig:
+    """The config tree of ``conf/`` composed with Hydra's compose API (as the command line
+    would, without running anything)."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+
+    from . import schema  # noqa: F401  (registers the structured-config schema)
+
+    with initialize_config_dir(config_dir=str(PROJECT_ROOT / "conf"), version_base="1.3"):
+        return hydra_compose(config_name="config", overrides=list(overrides))
+
+
+def compose_study(overrides: list[str] | tuple[str, ...] = ()) -> StudySpec:
+    """:func:`compose` then :func:`load_study`: the study the command line would run."""
+    return load_study(compose(overrides))
 
 
 def load_study(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> StudySpec:

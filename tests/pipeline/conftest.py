@@ -8,21 +8,13 @@ import sys
 from pathlib import Path
 
 import pytest
-from hydra import compose, initialize_config_dir
 
-from pipeline import schema  # noqa: F401  (registers the structured-config schema)
-from pipeline.config import PROJECT_ROOT, load_study
+from pipeline.config import PROJECT_ROOT, compose_study
+from pipeline.config import compose as compose_cfg
 
 CONF = PROJECT_ROOT / "conf"
-
-
-def compose_cfg(overrides: list[str]):
-    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        return compose(config_name="config", overrides=overrides)
-
-
-def spec_for(overrides: list[str]):
-    return load_study(compose_cfg(overrides))
+spec_for = compose_study
+__all__ = ["CONF", "compose_cfg", "spec_for", "run_cli"]
 
 
 def run_cli(

@@ -1,0 +1,245 @@
+"""``make bench``: the batch solver against a per-case solve_ivp loop, the runner's throughput,
+memory on a large grid, and the whole paper study's wall time.
+
+Prints a table and writes ``results/bench/bench.json``. Every number is measured here, in this
+run; see the README's "Performance" section for what each field means.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+import shipmodel  # noqa: E402
+from pipeline.paths import PROJECT_ROOT  # noqa: E402
+from shipmodel import CaseArrays, MovingLoad, paper_ship, solve_batch, solve_reference  # noqa: E402
+
+COMPARED = ("z_max_norm", "theta_absmax_norm", "P_min_ratio")
+TARGET_ERR = 1e-6
+
+
+def _median_time(fn, repeats: int) -> float:
+    fn()  # warm-up
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
+def _max_rel_err(got: list[dict], truth: list[dict]) -> float:
+    err = 0.0
+    for g, t in zip(got, truth, strict=True):
+        for k in COMPARED:
+            err = max(err, abs(g[k] - t[k]) / max(abs(t[k]), 1e-12))
+    return err
+
+
+def bench_solver(n_speeds: int, n_sub: int, repeats: int) -> dict:
+    ship = paper_ship()
+    v_ref = float(np.sqrt(ship.L * ship.g0))
+    v_norm = np.linspace(0.02, 4.0, n_speeds)
+    m = 0.06 * ship.a
+    models = np.repeat(["mass", "force"], n_speeds)
+    cases = CaseArrays.broadcast(ship, models, m, 0.0, np.tile(v_norm, 2) * v_ref)
+    sub_idx = np.unique(np.linspace(0, n_speeds - 1, n_sub).round().astype(int))
+    sub = [(model, i) for model in ("mass", "force") for i in sub_idx]
+    loads = [MovingLoad(model, m, 0.0, v_norm[i] * v_ref) for model, i in sub]
+    print(f"reference (DOP853, rtol 1e-12) on {len(loads)} cases ...", file=sys.stderr)
+    truth = [solve_reference(ship, ld, rtol=1e-12).metrics for ld in loads]
+
+    # the baseline's tolerance: the loosest RK45 rtol whose own error meets the target
+    baseline_rtol, baseline_err = None, None
+    for rtol in (1e-6, 1e-7, 1e-8, 1e-9, 1e-10):
+        got = [solve_reference(ship, ld, rtol=rtol, method="RK45").metrics for ld in loads]
+        err = _max_rel_err(got, truth)
+        print(f"  RK45 rtol={rtol:.0e}: max rel err {err:.2e}", file=sys.stderr)
+        if err <= TARGET_ERR:
+            baseline_rtol, baseline_err = rtol, err
+            break
+
+    def baseline():
+        for ld in loads:
+            solve_reference(ship, ld, rtol=baseline_rtol, method="RK45")
+
+    t_base = _median_time(baseline, repeats=max(1, repeats // 2))
+    t_batch = _median_time(lambda: solve_batch(cases), repeats=repeats)
+    res = solve_batch(cases)
+    rows = [i if model == "mass" else n_speeds + i for model, i in sub]
+    got = [{k: float(res.metrics[k][r]) for k in COMPARED} for r in rows]
+    return {
+        "workload": f"speed sweep v0/sqrt(L g0) 0.02..4, {n_speeds} speeds, m/M = 0.06, "
+        "mass and force",
+        "cases_batch": len(cases),
+        "cases_baseline": len(loads),
+        "baseline_method": "solve_ivp RK45, one call per case",
+        "baseline_rtol": baseline_rtol,
+        "baseline_us_per_case": t_base / len(loads) * 1e6,
+        "batch_us_per_case": t_batch / len(cases) * 1e6,
+        "speedup_vs_solve_ivp": (t_base / len(loads)) / (t_batch / len(cases)),
+        "max_rel_err_batch": _max_rel_err(got, truth),
+        "max_rel_err_baseline": baseline_err,
+    }
+
+
+def bench_runner(repeats: int) -> dict:
+    from pipeline.config import compose_study
+    from pipeline.run import run_study
+
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = compose_study(
+            [
+                f"results_dir={tmp}",
+                "name=bench",
+                "sweep=speed",
+                "load.m=null",
+                "sweep.mass_ratio=[0.06]",
+                "runner.n_jobs=2",
+                "runner.cache=false",
+                "runner.progress=false",
+            ]
+        )
+        t = _median_time(lambda: run_study(spec), repeats=repeats)
+    n = spec.n_cases
+    return {"runner_cases": n, "runner_wall_s": t, "runner_cases_per_s": n / t}
+
+
+def _tree_rss_mb(pid: int) -> float:
+    import psutil
+
+    try:
+        proc = psutil.Process(pid)
+        procs = [proc, *proc.children(recursive=True)]
+    except psutil.NoSuchProcess:
+        return 0.0
+    total = 0
+    for p in procs:
+        try:
+            total += p.memory_info().rss
+        except psutil.NoSuchProcess:
+            pass
+    return total / 2**20
+
+
+def _run_measured(args: list[str]) -> tuple[float, float, subprocess.CompletedProcess]:
+    """Wall time and peak resident memory (the process and all its workers, summed)."""
+    peak = [0.0]
+    t = time.perf_counter()
+    proc = subprocess.Popen(
+        args, cwd=PROJECT_ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    stop = threading.Event()
+
+    def poll():
+        while not stop.is_set():
+            peak[0] = max(peak[0], _tree_rss_mb(proc.pid))
+            stop.wait(0.05)
+
+    th = threading.Thread(target=poll, daemon=True)
+    th.start()
+    out, err = proc.communicate()
+    wall = time.perf_counter() - t
+    stop.set()
+    th.join()
+    done = subprocess.CompletedProcess(args, proc.returncode, out, err)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(args)} failed:\n{err}")
+    return wall, peak[0], done
+
+
+def bench_large(num: int) -> dict:
+    with tempfile.TemporaryDirectory() as tmp:
+        args = [
+            sys.executable,
+            "-m",
+            "pipeline.run",
+            f"results_dir={tmp}",
+            "name=large",
+            "load=paper_case",
+            "load.m=null",
+            "sweep=speed",
+            f"sweep.v0_norm.num={num}",
+            "sweep.mass_ratio=[0.02,0.04,0.06,0.08,0.1]",
+            "runner.cache=false",
+            "runner.progress=false",
+            "runner.n_jobs=2",
+        ]
+        wall, peak, _ = _run_measured(args)
+    cases = 2 * 5 * num
+    return {"cases_large": cases, "peak_rss_mb_large": peak, "large_wall_s": wall}
+
+
+def bench_study() -> dict:
+    with tempfile.TemporaryDirectory() as tmp:
+        common = [f"results_dir={tmp}", "study=paper", "runner.progress=false"]
+        t = time.perf_counter()
+        _run_measured([sys.executable, "-m", "pipeline.run", *common])
+        _run_measured([sys.executable, "-m", "pipeline.report", *common])
+        wall = time.perf_counter() - t
+    return {"study_wall_s": wall}
+
+
+TARGETS = {
+    "speedup_vs_solve_ivp": (">=", 300),
+    "max_rel_err_batch": ("<=", 1e-6),
+    "runner_cases_per_s": (">=", 10_000),
+    "peak_rss_mb_large": ("<=", 1024),
+    "cases_large": (">=", 100_000),
+    "study_wall_s": ("<=", 60),
+}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--speeds", type=int, default=2000, help="speeds of the sweep (>= 2000)")
+    ap.add_argument("--subsample", type=int, default=50, help="speeds timed with solve_ivp")
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument(
+        "--large", type=int, default=10_000, help="speeds of the large grid (x10 cases)"
+    )
+    ap.add_argument("--out", type=Path, default=PROJECT_ROOT / "results" / "bench" / "bench.json")
+    args = ap.parse_args()
+    out: dict = {
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python "
+        f"{platform.python_version()}",
+        "shipstudy": shipmodel.__version__,
+    }
+    out.update(bench_solver(args.speeds, args.subsample, args.repeats))
+    out.update(bench_runner(max(3, args.repeats // 2)))
+    out.update(bench_large(args.large))
+    out.update(bench_study())
+    print(f"\n{'field':28s} {'measured':>14s}  target")
+    for k, v in out.items():
+        if isinstance(v, float):
+            t = TARGETS.get(k)
+            mark = ""
+            if t:
+                ok = v >= t[1] if t[0] == ">=" else v <= t[1]
+                mark = f"{t[0]} {t[1]:g}  {'ok' if ok else 'MISSED'}"
+            print(f"{k:28s} {v:14.4g}  {mark}")
+        elif k in TARGETS:
+            print(f"{k:28s} {v:14}  {TARGETS[k][0]} {TARGETS[k][1]}")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = args.out.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(out, indent=2) + "\n")
+    tmp.replace(args.out)
+    print(f"\nwrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
