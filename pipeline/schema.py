@@ -90,7 +90,7 @@ class SolverConf:
 
     rtol: float = 1.0e-8
     free_periods: float = 3.0
-    min_steps: int = 24
+    min_steps: int = 8
     max_entries: int = 60_000
     tau_start: float = 0.0
     tau_stop: float = 2.0

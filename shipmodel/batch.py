@@ -13,7 +13,7 @@ have constant coefficients and a forcing that is polynomial in ``t``: their step
 matrix exponential of the augmented first-order system (general, non-proportional damping).
 
 At every sample the second to fourth derivatives of ``q`` follow from the equations, so that
-extrema, the loss of contact and the time series are refined with quintic Hermite
+extrema, the loss of contact and the time series are refined with Hermite
 interpolation (:mod:`shipmodel.hermite`).
 """
 
@@ -102,8 +102,12 @@ _SHIP_FIELDS = COEFFICIENTS + ("L", "Lg", "g0")
 # (tests/shipmodel/test_convergence.py checks the order and that the target is met).
 _RK_ERROR_CONSTANT = 3.0e-6
 _RK_ORDER = 8
-# Quintic Hermite interpolation error bound: max|f^(6)| h^6 / 46080.
-_HERMITE_CONSTANT = 1.0 / 46080.0
+
+
+def _x_interp(rtol: float, k: int) -> float:
+    """Largest ``rate * h`` at which Hermite interpolation with ``k`` conditions per end meets
+    ``rtol`` (``k = 4``, septic, for heave, pitch and the contact force)."""
+    return (rtol / hermite.error_constant(k)) ** (1.0 / (2 * k))
 
 
 class SolverError(RuntimeError):
@@ -131,7 +135,7 @@ class SolverSettings:
 
     rtol: float = 1.0e-8
     free_periods: float = 3.0
-    min_steps: int = 24
+    min_steps: int = 8
     max_entries: int = 60_000
     fixed_steps: int | None = None
     max_steps: int = 2_000_000
@@ -303,12 +307,17 @@ def _second_order_rows(cc: CaseArrays, m_eff, m_force, Lt):
 
 def _rate_bound(cc: CaseArrays, m_eff, Lt) -> Array:
     """An estimate of the largest rate [1/s] of the first-order system: the highest undamped
-    frequency plus the largest eigenvalue modulus of ``M^-1 Cd``."""
+    frequency plus the norm of ``M^-1 Cd``.
+
+    The norm, not the eigenvalues: a fast, heavy load's Coriolis term ``-2 m v0`` makes
+    ``M^-1 Cd`` strongly non-normal, and the integrator's error follows the norm. Heave and
+    pitch are put on one scale by the hull's radius of gyration ``r = sqrt(A / a)``, so the
+    estimate does not depend on the unit system.
+    """
     _, w_hi = natural_frequencies(cc, m_eff, Lt)
     _, V, _ = _second_order_rows(cc, m_eff, 0.0, Lt)
-    half_tr = 0.5 * (V[0] + V[3])
-    disc = np.sqrt((half_tr**2 - (V[0] * V[3] - V[1] * V[2])).astype(complex))
-    damp = np.maximum(np.abs(half_tr + disc), np.abs(half_tr - disc))
+    r = np.sqrt(np.asarray(cc.A) / cc.a)
+    damp = np.maximum(np.abs(V[0]) + np.abs(V[1]) / r, np.abs(V[2]) * r + np.abs(V[3]))
     return w_hi + damp
 
 
@@ -317,7 +326,7 @@ def steps_for(cases: CaseArrays, settings: SolverSettings) -> NDArray[np.int64]:
 
     Moving mass: the fixed-step DOP853 error ``C (rho h)^8 rho t1`` must stay below ``rtol``,
     so a case that spans many natural periods (a slow one) takes proportionally more steps.
-    Both models: the quintic Hermite interpolation between samples must also meet ``rtol``.
+    Both models: the septic Hermite interpolation between samples must also meet ``rtol``.
     """
     t1 = contact_time(cases, cases.x0, cases.v0)
     m_eff = np.where(cases.is_mass, cases.m, 0.0)
@@ -327,7 +336,7 @@ def steps_for(cases: CaseArrays, settings: SolverSettings) -> NDArray[np.int64]:
         rho = np.maximum(rho, _rate_bound(cases, m_eff, Lt))
     span = rho * t1  # radians of the fastest rate covered by the contact phase
     x_rk = (settings.rtol / (_RK_ERROR_CONSTANT * np.maximum(span, 1.0))) ** (1.0 / _RK_ORDER)
-    x_int = (settings.rtol / _HERMITE_CONSTANT) ** (1.0 / 6.0)
+    x_int = _x_interp(settings.rtol, 4)
     x = np.where(cases.is_mass, np.minimum(x_rk, x_int), x_int)
     return np.maximum(settings.min_steps, np.ceil(span / x)).astype(np.int64)
 
@@ -354,8 +363,10 @@ def _weighted_sum(weights: Array, stack: Array) -> Array:
     return total
 
 
-def _rk_propagators(cc: CaseArrays, n: int) -> Array:
-    """The DOP853 step maps of the moving-mass contact phase, ``(n, 4, 5, Nb)``.
+def _rk_propagators(cc: CaseArrays, tau0: Array, h: Array) -> Array:
+    """The DOP853 step maps of the moving-mass contact phase, ``(4, 5, E)``, for E steps:
+    ``cc`` holds each step's case (arrays of length E), ``tau0`` its start and ``h`` its
+    length in ``tau``.
 
     The state is ``y = [z, theta, z', theta', 1]`` (velocities in physical time) and the
     independent variable is ``tau``: ``dy/dtau = t1 A(t) y`` with the augmented matrix
@@ -366,21 +377,20 @@ def _rk_propagators(cc: CaseArrays, n: int) -> Array:
     """
     a_tab, b_tab, c_tab = DOP853.A, DOP853.B, DOP853.C
     n_stages = len(b_tab)
-    nb = len(cc)
-    h = 1.0 / n
-    tau0 = (np.arange(n) * h)[:, None]  # (n, 1) against the cases (Nb,)
+    n_ent = len(cc)
     t1 = contact_time(cc, cc.x0, cc.v0)
-    eye45 = np.zeros((4, 5, 1, 1))
+    eye45 = np.zeros((4, 5, 1))
     eye45[np.arange(4), np.arange(4)] = 1.0
-    ks = np.empty((n_stages, 4, 5, n, nb))
+    ks = np.empty((n_stages, 4, 5, n_ent))
     for i in range(n_stages):
         Lt = cc.Lg - cc.x0 - cc.v0 * (t1 * (tau0 + c_tab[i] * h))
         W, V, w = _second_order_rows(cc, cc.m, cc.m, Lt)
         G = ((W[0], W[1], V[0], V[1]), (W[2], W[3], V[2], V[3]))
         if i == 0:
-            S = np.broadcast_to(eye45, (4, 5, n, nb))
+            S = np.broadcast_to(eye45, (4, 5, n_ent))
         else:
-            S = _weighted_sum(a_tab[i, :i] * h, ks)
+            S = _weighted_sum(a_tab[i, :i], ks)
+            S *= h
             S += eye45
         K = ks[i]
         np.multiply(S[2:4], t1, out=K[0:2])
@@ -391,9 +401,30 @@ def _rk_propagators(cc: CaseArrays, n: int) -> Array:
                 K[2 + r] += S[j] * Gr[j]
             K[2 + r, 4] += w[r]
             K[2 + r] *= t1
-    phi = _weighted_sum(b_tab * h, ks)
+    phi = _weighted_sum(b_tab, ks)
+    phi *= h
     phi += eye45
-    return np.ascontiguousarray(phi.transpose(2, 0, 1, 3))
+    return phi
+
+
+def _mass_step_maps(cases: CaseArrays, plan: list[tuple[int, Array]]) -> list[Array]:
+    """Step maps ``(n, 4, 5, Nb)`` of several groups of moving-mass cases at once: every step
+    of every case in one vectorised pass, so that a group's size costs nothing extra."""
+    case_idx, tau0, h = [], [], []
+    for n, idx in plan:
+        k = np.repeat(np.arange(n), idx.size)  # step-major: (n, Nb)
+        case_idx.append(np.tile(idx, n))
+        tau0.append(k / n)
+        h.append(np.full(k.size, 1.0 / n))
+    phi = _rk_propagators(
+        cases.take(np.concatenate(case_idx)), np.concatenate(tau0), np.concatenate(h)
+    )
+    out, lo = [], 0
+    for n, idx in plan:
+        block = phi[:, :, lo : lo + n * idx.size].reshape(4, 5, n, idx.size)
+        out.append(np.ascontiguousarray(block.transpose(2, 0, 1, 3)))
+        lo += n * idx.size
+    return out
 
 
 def _scan(step: Array, y0: Array, n: int) -> Array:
@@ -473,6 +504,38 @@ def step_exponential(a: Array) -> Array:
     return p
 
 
+def _affine_particular(cc: CaseArrays) -> tuple[Array, Array]:
+    """``q_p(t) = alpha + beta t`` solving eqs. (1)-(2) with ``P = m g0`` exactly:
+    ``K beta = m g0 [0, -v0]`` and ``K alpha = m g0 [1, Lg - x0] - C0 beta``; ``(2, N)`` each."""
+    K = stiffness_entries(cc)
+    Cd = damping_entries(cc, 0.0, cc.v0, 0.0)
+    w = cc.m * cc.g0
+    det = K[0] * K[3] - K[1] * K[2]
+
+    def solve(r1, r2):
+        return np.stack([(K[3] * r1 - K[1] * r2) / det, (K[0] * r2 - K[2] * r1) / det])
+
+    beta = solve(0.0 * w, -w * cc.v0)
+    alpha = solve(
+        w - Cd[0] * beta[0] - Cd[1] * beta[1],
+        w * (cc.Lg - cc.x0) - Cd[2] * beta[0] - Cd[3] * beta[1],
+    )
+    return alpha, beta
+
+
+def _affine_state(alpha: Array, beta: Array, t: Array) -> Array:
+    """``[q_p, q_p']`` at the times ``t (N, S)``: ``(N, S, 4)``."""
+    return np.stack(
+        [
+            alpha[0][:, None] + beta[0][:, None] * t,
+            alpha[1][:, None] + beta[1][:, None] * t,
+            np.broadcast_to(beta[0][:, None], t.shape),
+            np.broadcast_to(beta[1][:, None], t.shape),
+        ],
+        axis=-1,
+    )
+
+
 def _constant_first_order(cc: CaseArrays, m_force) -> Array:
     """Augmented matrix ``(N, 6, 6)`` of the bare hull (``M0``, ``C0``, ``K``) in physical time,
     state ``[z, theta, z', theta', 1, t]``, forcing ``m g0 [1, Lg - x0 - v0 t]`` (eqs. 1-2)."""
@@ -511,8 +574,8 @@ class _Phase:
 
 def _derivs(cc_col, m_eff, m_force, t, z, th, zd, thd):
     Lt = cc_col.Lg - cc_col.x0 - cc_col.v0 * t
-    q2, q3, q4 = state_derivatives(cc_col, m_eff, m_force, cc_col.v0, Lt, (z, th), (zd, thd))
-    return [(z, th), (zd, thd), q2, q3, q4], Lt
+    q2, q3, q4, q5 = state_derivatives(cc_col, m_eff, m_force, cc_col.v0, Lt, (z, th), (zd, thd))
+    return [(z, th), (zd, thd), q2, q3, q4, q5], Lt
 
 
 def _contact_force_samples(cc_col, is_mass, q, Lt):
@@ -520,24 +583,31 @@ def _contact_force_samples(cc_col, is_mass, q, Lt):
     m, v0 = cc_col.m, cc_col.v0
     if is_mass:
         P = contact_force(m, cc_col.g0, v0, Lt, q[1][1], q[2][0], q[2][1])
-        dP, ddP = contact_force_derivatives(m, v0, Lt, q[2][1], q[3][0], q[3][1], q[4][0], q[4][1])
-        return P, dP, ddP
+        dP = contact_force_derivatives(
+            m, v0, Lt, q[2][1], q[3][0], q[3][1], q[4][0], q[4][1], q[5][0], q[5][1]
+        )
+        return (P, *dP)
     P = np.broadcast_to(m * cc_col.g0, Lt.shape).copy()
-    return P, np.zeros_like(P), np.zeros_like(P)
+    return P, np.zeros_like(P), np.zeros_like(P), np.zeros_like(P)
 
 
 def _interp_at(ph: _Phase, k: Array, s: Array, h: Array, rows: Array, order: int, comp: int):
-    """Quintic Hermite value of the ``order``-th derivative of component ``comp`` (0 = z,
-    1 = theta) on the intervals ``(rows, k)`` at the fractions ``s``."""
-    f, d, dd = (ph.q[order + j][comp] for j in range(3))
-    c = hermite.quintic_coefficients(
-        h, f[rows, k], d[rows, k], dd[rows, k], f[rows, k + 1], d[rows, k + 1], dd[rows, k + 1]
+    """Septic Hermite value of the ``order``-th derivative (0 or 1) of component ``comp``
+    (0 = z, 1 = theta) on the intervals ``(rows, k)`` at the fractions ``s``."""
+    derivs = [ph.q[order + j][comp] for j in range(4)]
+    c = hermite.hermite_coefficients(
+        h, [d[rows, k] for d in derivs], [d[rows, k + 1] for d in derivs]
     )
-    return hermite.quintic_eval(c, s)
+    return hermite.poly_eval(c, s)
 
 
 def _solve_group(
-    cc: CaseArrays, n: int, is_mass: bool, settings: SolverSettings, tau_grid: Array | None
+    cc: CaseArrays,
+    n: int,
+    is_mass: bool,
+    settings: SolverSettings,
+    tau_grid: Array | None,
+    step: Array | None = None,
 ) -> tuple[dict[str, Array], dict[str, Array] | None]:
     nb = len(cc)
     col = cc.column()
@@ -548,23 +618,27 @@ def _solve_group(
     # ---- contact phase ------------------------------------------------------------------
     zeros, ones = np.zeros(nb), np.ones(nb)
     if is_mass:
-        step = _rk_propagators(cc, n)
         y0 = np.stack([z_st, th_st, zeros, zeros, ones])
+        Y = _scan(step, y0, n).transpose(2, 0, 1)  # (Nb, n + 1, 5)
     else:
-        a_aug = _constant_first_order(cc, cc.m)
-        step = step_exponential((a_aug * (t1 / n)[:, None, None]).transpose(1, 2, 0))
-        y0 = np.stack([z_st, th_st, zeros, zeros, ones, zeros])
-    scan = _scan if is_mass else _scan_constant
-    Y = scan(step, y0, n).transpose(2, 0, 1)  # (Nb, n + 1, d)
+        # exact: y = y_h + y_p, with the affine particular solution of the linear forcing and
+        # the homogeneous part propagated by the exact step map of the bare hull
+        a0 = _constant_first_order(cc, 0.0)[:, :4, :4]
+        alpha, beta = _affine_particular(cc)
+        step = step_exponential((a0 * (t1 / n)[:, None, None]).transpose(1, 2, 0))
+        yh0 = np.stack([z_st - alpha[0], th_st - alpha[1], -beta[0], -beta[1]])
+        Yh = _scan_constant(step, yh0, n).transpose(2, 0, 1)  # (Nb, n + 1, 4)
     del step
     t = t1[:, None] * (np.arange(n + 1) / n)[None, :]
+    if not is_mass:
+        Y = Yh + _affine_state(alpha, beta, t)
     q, Lt = _derivs(col, m_eff, col.m, t, *(np.ascontiguousarray(Y[..., j]) for j in range(4)))
     P = _contact_force_samples(col, is_mass, q, Lt)
     valid = np.ones((nb, n + 1), bool)
 
     # ---- loss of contact: where P first falls below zero, refined between samples ----------
     if is_mass:
-        separated, t_sep, k_sep = hermite.first_crossing_below(t, *P, valid)
+        separated, t_sep, k_sep = hermite.first_crossing_below(t, P, valid)
     else:
         separated = np.zeros(nb, bool)
         t_sep, k_sep = np.full(nb, np.nan), np.full(nb, -1)
@@ -593,10 +667,10 @@ def _solve_group(
         )
         Pe = _contact_force_samples(sub, True, qe, Lte)
         t[rows, k + 1] = t_sep[rows]
-        for j in range(5):
+        for j in range(6):
             for comp in range(2):
                 q[j][comp][rows, k + 1] = qe[j][comp][:, 0]
-        for j in range(3):
+        for j in range(4):
             P[j][rows, k + 1] = Pe[j][:, 0]
         after = np.arange(n + 1)[None, :] > (k + 1)[:, None]
         valid[rows] = ~after
@@ -604,8 +678,8 @@ def _solve_group(
 
     # ---- contact-phase metrics -------------------------------------------------------------
     def norm_max(ph: _Phase, comp: int, scale: Array, sign: float = 1.0):
-        f, d, dd = (sign * ph.q[j][comp] / scale[:, None] for j in range(3))
-        return hermite.refined_max(ph.t, f, d, dd, ph.valid)
+        derivs = [sign * ph.q[j][comp] / scale[:, None] for j in range(4)]
+        return hermite.refined_max(ph.t, derivs, ph.valid)
 
     out: dict[str, Array] = {}
     out["z_max_norm"], tz = norm_max(contact, 0, z_st)
@@ -613,8 +687,8 @@ def _solve_group(
     neg_min, tth_min = norm_max(contact, 1, th_st, -1.0)
     out["theta_min_norm"] = -neg_min
     weight = cc.m * cc.g0
-    pmax, _ = hermite.refined_max(t, *(p / weight[:, None] for p in P), valid)
-    neg_pmin, tp = hermite.refined_max(t, *(-p / weight[:, None] for p in P), valid)
+    pmax, _ = hermite.refined_max(t, [p / weight[:, None] for p in P], valid)
+    neg_pmin, tp = hermite.refined_max(t, [-p / weight[:, None] for p in P], valid)
     out["P_max_ratio"] = pmax
     # 0 as the minimum when contact is lost (the refined value there is ~1e-16)
     out["P_min_ratio"] = np.where(separated, 0.0, -neg_pmin)
@@ -651,8 +725,11 @@ def _solve_group(
     out["z_qs_max_norm"], out["theta_qs_absmax_norm"] = quasi_static_envelope(cc, cc.m, cc.x0)
     if tau_grid is None:
         return out, None
-    a0 = _constant_first_order(cc, 0.0)[:, :4, :4]
-    exact_contact = None if is_mass else (a_aug, Y)
+    if is_mass:
+        a0 = _constant_first_order(cc, 0.0)[:, :4, :4]
+        exact_contact = None
+    else:
+        exact_contact = (a0, Yh, alpha, beta)
     series = _series(
         cc, contact, P, (a0, y_end), exact_contact, t1, t_end, n, z_st, th_st, tau_grid
     )
@@ -670,7 +747,7 @@ def _free_metrics(cases: CaseArrays, y_end: Array, t_end: Array, settings: Solve
     """
     n_cases = len(cases)
     window = settings.free_periods * 2.0 * np.pi / natural_frequencies(cases)[0]
-    x_int = (settings.rtol / _HERMITE_CONSTANT) ** (1.0 / 6.0)
+    x_int = _x_interp(settings.rtol, 4)
     rate = _rate_bound(cases, 0.0, 0.0)
     n_win = _bucket(np.maximum(8, np.ceil(window * rate / x_int)).astype(np.int64))
     z_st, th_st = static_equilibrium(cases, cases.m, cases.x0)
@@ -691,9 +768,9 @@ def _free_metrics(cases: CaseArrays, y_end: Array, t_end: Array, settings: Solve
             )
             valid = np.ones(tf.shape, bool)
             zs, ths = z_st[idx, None], th_st[idx, None]
-            z_free[idx], _ = hermite.refined_max(tf, *(qf[j][0] / zs for j in range(3)), valid)
-            hi, _ = hermite.refined_max(tf, *(qf[j][1] / ths for j in range(3)), valid)
-            lo_, _ = hermite.refined_max(tf, *(-qf[j][1] / ths for j in range(3)), valid)
+            z_free[idx], _ = hermite.refined_max(tf, [qf[j][0] / zs for j in range(4)], valid)
+            hi, _ = hermite.refined_max(tf, [qf[j][1] / ths for j in range(4)], valid)
+            lo_, _ = hermite.refined_max(tf, [-qf[j][1] / ths for j in range(4)], valid)
             th_free[idx] = np.maximum(hi, lo_)
     return z_free, th_free
 
@@ -715,7 +792,7 @@ def _series(cc, contact, P, free_exact, exact_contact, t1, t_end, n, z_st, th_st
 
     Phases with constant coefficients (the moving force, the free vibration) are evaluated
     exactly (matrix exponential from the nearest earlier sample); the moving-mass contact phase
-    by quintic Hermite interpolation of its samples, to the accuracy target.
+    by Hermite interpolation of its samples, to the accuracy target.
     """
     nb = len(cc)
     tq = t1[:, None] * tau_grid[None, :]
@@ -724,9 +801,9 @@ def _series(cc, contact, P, free_exact, exact_contact, t1, t_end, n, z_st, th_st
     step = scipy.linalg.expm(a0[:, None] * np.maximum(tq - t_end[:, None], 0.0)[..., None, None])
     free_y = np.add.reduce(step * y_end[:, None, None, :], axis=-1)
     if exact_contact is not None:
-        a_aug, Y = exact_contact
-        tc = contact.t
-        contact_y = _exact_at(a_aug, tc, Y, np.minimum(tq, t_end[:, None]))[..., :4]
+        a0c, Yh, alpha, beta = exact_contact
+        tqc = np.minimum(tq, t_end[:, None])
+        contact_y = _exact_at(a0c, contact.t, Yh, tqc) + _affine_state(alpha, beta, tqc)
         p_contact = np.broadcast_to((cc.m * cc.g0)[:, None], tq.shape)
     else:
         rows = np.broadcast_to(np.arange(nb)[:, None], tq.shape)
@@ -743,8 +820,8 @@ def _series(cc, contact, P, free_exact, exact_contact, t1, t_end, n, z_st, th_st
             ],
             axis=-1,
         )
-        c = hermite.quintic_coefficients(h, *(p[rows, k] for p in P), *(p[rows, k + 1] for p in P))
-        p_contact = hermite.quintic_eval(c, s)
+        c = hermite.hermite_coefficients(h, [p[rows, k] for p in P], [p[rows, k + 1] for p in P])
+        p_contact = hermite.poly_eval(c, s)
     y = np.where(in_contact[..., None], contact_y, free_y)
     series = {"t": tq, "z": y[..., 0], "theta": y[..., 1], "zdot": y[..., 2], "thetadot": y[..., 3]}
     series["P"] = np.where(in_contact, p_contact, 0.0)
@@ -805,20 +882,40 @@ def solve_batch(
         series = {k: np.empty((n_cases, tau_grid.size)) for k in TIMESERIES}
         series["phase"] = np.empty((n_cases, tau_grid.size), np.int8)
     y_end, t_end = np.empty((n_cases, 4)), np.empty(n_cases)
+    # groups of equal step count, in sub-batches of at most max_entries (case, step) pairs;
+    # the moving-mass step maps of consecutive sub-batches are built together
+    plan: list[tuple[bool, int, Array]] = []
     keys = np.stack([cases.is_mass.astype(np.int64), n_steps])
     for is_mass, n in np.unique(keys, axis=1).T:
         idx = np.nonzero((cases.is_mass == bool(is_mass)) & (n_steps == n))[0]
-        per = max(1, settings.max_entries // int(n + 1))
-        for lo in range(0, idx.size, per):
-            sub = idx[lo : lo + per]
-            m, s = _solve_group(cases.take(sub), int(n), bool(is_mass), settings, tau_grid)
-            for k in METRICS:
-                if k in m:
-                    metrics[k][sub] = m[k]
-            y_end[sub], t_end[sub] = m["y_end"], m["t_end"]
-            if series is not None:
-                for k in series:
-                    series[k][sub] = s[k]
+        per = max(1, settings.max_entries // int(n))
+        plan += [(bool(is_mass), int(n), idx[lo : lo + per]) for lo in range(0, idx.size, per)]
+    pending: list[tuple[int, Array]] = []
+
+    def run(is_mass: bool, n: int, sub: Array, step: Array | None) -> None:
+        m, s = _solve_group(cases.take(sub), n, is_mass, settings, tau_grid, step)
+        for k in METRICS:
+            if k in m:
+                metrics[k][sub] = m[k]
+        y_end[sub], t_end[sub] = m["y_end"], m["t_end"]
+        if series is not None:
+            for k in series:
+                series[k][sub] = s[k]
+
+    def flush() -> None:
+        for (n, sub), step in zip(pending, _mass_step_maps(cases, pending), strict=True):
+            run(True, n, sub, step)
+        pending.clear()
+
+    for is_mass, n, sub in plan:
+        if not is_mass:
+            run(False, n, sub, None)
+            continue
+        if pending and sum(k * i.size for k, i in pending) + n * sub.size > settings.max_entries:
+            flush()
+        pending.append((n, sub))
+    if pending:
+        flush()
     metrics["z_max_norm_free"], metrics["theta_absmax_norm_free"] = _free_metrics(
         cases, y_end, t_end, settings
     )

@@ -212,20 +212,21 @@ def state_derivatives(
     Lt: ArrayLike,
     q: tuple[ArrayLike, ArrayLike],
     qd: tuple[ArrayLike, ArrayLike],
-) -> tuple[tuple[Array, Array], tuple[Array, Array], tuple[Array, Array]]:
-    """Second, third and fourth time derivatives of ``q`` from the equations of motion.
+) -> tuple[tuple[Array, Array], ...]:
+    """Second to fifth time derivatives of ``q`` from the equations of motion.
 
     Differentiating ``M q'' + Cd q' + K q = F`` with ``Lt' = -v0`` gives
-    ``M q''' = F' - (M' + Cd) q'' - (Cd' + K) q'`` and
-    ``M q'''' = -(2 M' + Cd) q''' - (M'' + 2 Cd' + K) q''``, where
-    ``M' = m [[0, -v0], [-v0, -2 v0 Lt]]``, ``M'' = m [[0, 0], [0, 2 v0^2]]``,
+    ``M q''' = F' - (M' + Cd) q'' - (Cd' + K) q'``,
+    ``M q'''' = -(2 M' + Cd) q''' - (M'' + 2 Cd' + K) q''`` and
+    ``M q''''' = -(3 M' + Cd) q'''' - (3 M'' + 3 Cd' + K) q'''``, where
+    ``M' = m [[0, -v0], [-v0, -2 v0 Lt]]``, ``M'' = m [[0, 0], [0, 2 v0^2]]``, ``M''' = 0``,
     ``Cd' = m [[0, 0], [0, 2 v0^2]]``, ``Cd'' = 0``, ``F' = m g0 [0, -v0]`` and ``F'' = 0``.
-    They feed the quintic Hermite interpolation of the solution between samples and the
-    derivatives of the contact force (eq. 17).
+    They feed the Hermite interpolation of the solution between samples and the derivatives
+    of the contact force (eq. 17).
 
     Returns
     -------
-    (z'', theta''), (z''', theta'''), (z'''', theta'''') [ft/s^k, rad/s^k]
+    The pairs (z, theta) of the 2nd, 3rd, 4th and 5th derivatives [ft/s^k, rad/s^k]
     """
     (z, th), (zd, thd) = q, qd
     m_eff, v0, Lt = np.asarray(m_eff), np.asarray(v0), np.asarray(Lt)
@@ -254,7 +255,13 @@ def state_derivatives(
         -((2 * dm12 + Cd[2]) * z3 + (2 * dm22 + Cd[3]) * th3)
         - (K[2] * z2 + (ddm22 + 2 * dcd22 + K[3]) * th2),
     )
-    return (z2, th2), (z3, th3), (z4, th4)
+    z5, th5 = _solve2(
+        *M,
+        -(Cd[0] * z4 + (3 * dm12 + Cd[1]) * th4) - (K[0] * z3 + K[1] * th3),
+        -((3 * dm12 + Cd[2]) * z4 + (3 * dm22 + Cd[3]) * th4)
+        - (K[2] * z3 + (3 * ddm22 + 3 * dcd22 + K[3]) * th3),
+    )
+    return (z2, th2), (z3, th3), (z4, th4), (z5, th5)
 
 
 def contact_force(
@@ -285,14 +292,17 @@ def contact_force_derivatives(
     th3: ArrayLike,
     z4: ArrayLike,
     th4: ArrayLike,
-) -> tuple[Array, Array]:
-    """``P'`` [lbf/s] and ``P''`` [lbf/s^2] from eq. (17) with ``Lt' = -v0``.
-
-    ``P' = m [-z''' + 3 v0 theta'' - Lt theta''']``,
-    ``P'' = m [-z'''' + 4 v0 theta''' - Lt theta'''']``.
-    """
+    z5: ArrayLike,
+    th5: ArrayLike,
+) -> tuple[Array, Array, Array]:
+    """``P'`` [lbf/s], ``P''`` [lbf/s^2] and ``P'''`` [lbf/s^3] from eq. (17), ``Lt' = -v0``:
+    ``P^(k) = m [-z^(k+2) + (k+2) v0 theta^(k+1) - Lt theta^(k+2)]``."""
     m, v0 = np.asarray(m), np.asarray(v0)
-    return m * (-z3 + 3 * v0 * th2 - Lt * th3), m * (-z4 + 4 * v0 * th3 - Lt * th4)
+    return (
+        m * (-z3 + 3 * v0 * th2 - Lt * th3),
+        m * (-z4 + 4 * v0 * th3 - Lt * th4),
+        m * (-z5 + 5 * v0 * th4 - Lt * th5),
+    )
 
 
 def contact_time(ship: Hull, x0: ArrayLike, v0: ArrayLike) -> Array:

@@ -51,11 +51,12 @@ def test_loss_of_contact_matches_reference(solved):
     _, metrics, refs = solved
     np.testing.assert_array_equal(metrics["separated"], [r["separated"] for r in refs])
     sep = metrics["separated"]
-    # the event instant: reference event location vs refined crossing, both in tau
+    # the event instant, reference event location vs refined crossing, to the tolerance of
+    # every metric here (test_loss_of_contact.py holds a fast case to 1e-8)
     np.testing.assert_allclose(
         metrics["tau_sep"][sep],
         [r["tau_sep"] for r, s in zip(refs, sep, strict=True) if s],
-        rtol=0,
-        atol=1e-8,
+        rtol=RTOL,
+        atol=ATOL,
     )
     assert np.isnan(metrics["tau_sep"][~sep]).all()
