@@ -504,6 +504,14 @@ def step_exponential(a: Array) -> Array:
     return p
 
 
+def _force_step_maps(cc: CaseArrays, n: NDArray[np.int64]) -> Array:
+    """Exact step maps ``exp(A0 t1 / n)`` of the bare hull, ``(4, 4, N)``, for the moving
+    force's contact phase of every case at once."""
+    a0 = _constant_first_order(cc, 0.0)[:, :4, :4]
+    t1 = contact_time(cc, cc.x0, cc.v0)
+    return step_exponential((a0 * (t1 / n)[:, None, None]).transpose(1, 2, 0))
+
+
 def _affine_particular(cc: CaseArrays) -> tuple[Array, Array]:
     """``q_p(t) = alpha + beta t`` solving eqs. (1)-(2) with ``P = m g0`` exactly:
     ``K beta = m g0 [0, -v0]`` and ``K alpha = m g0 [1, Lg - x0] - C0 beta``; ``(2, N)`` each."""
@@ -625,7 +633,8 @@ def _solve_group(
         # the homogeneous part propagated by the exact step map of the bare hull
         a0 = _constant_first_order(cc, 0.0)[:, :4, :4]
         alpha, beta = _affine_particular(cc)
-        step = step_exponential((a0 * (t1 / n)[:, None, None]).transpose(1, 2, 0))
+        if step is None:
+            step = _force_step_maps(cc, np.full(nb, n))
         yh0 = np.stack([z_st - alpha[0], th_st - alpha[1], -beta[0], -beta[1]])
         Yh = _scan_constant(step, yh0, n).transpose(2, 0, 1)  # (Nb, n + 1, 4)
     del step
@@ -677,18 +686,16 @@ def _solve_group(
     contact = _Phase(t, q, valid)
 
     # ---- contact-phase metrics -------------------------------------------------------------
-    def norm_max(ph: _Phase, comp: int, scale: Array, sign: float = 1.0):
-        derivs = [sign * ph.q[j][comp] / scale[:, None] for j in range(4)]
-        return hermite.refined_max(ph.t, derivs, ph.valid)
-
+    # z/z_st, theta/theta_st and P/(m g0) with their derivatives; maxima and minima at once
     out: dict[str, Array] = {}
-    out["z_max_norm"], tz = norm_max(contact, 0, z_st)
-    out["theta_max_norm"], tth_max = norm_max(contact, 1, th_st)
-    neg_min, tth_min = norm_max(contact, 1, th_st, -1.0)
-    out["theta_min_norm"] = -neg_min
     weight = cc.m * cc.g0
-    pmax, _ = hermite.refined_max(t, [p / weight[:, None] for p in P], valid)
-    neg_pmin, tp = hermite.refined_max(t, [-p / weight[:, None] for p in P], valid)
+    zq = [contact.q[j][0] / z_st[:, None] for j in range(4)]
+    thq = [contact.q[j][1] / th_st[:, None] for j in range(4)]
+    pq = [p / weight[:, None] for p in P]
+    extrema = hermite.refined_maxima(t, [zq, thq, [-x for x in thq], pq, [-x for x in pq]], valid)
+    (out["z_max_norm"], tz), (out["theta_max_norm"], tth_max), (neg_min, tth_min) = extrema[:3]
+    (pmax, _), (neg_pmin, tp) = extrema[3:]
+    out["theta_min_norm"] = -neg_min
     out["P_max_ratio"] = pmax
     # 0 as the minimum when contact is lost (the refined value there is ~1e-16)
     out["P_min_ratio"] = np.where(separated, 0.0, -neg_pmin)
@@ -768,9 +775,11 @@ def _free_metrics(cases: CaseArrays, y_end: Array, t_end: Array, settings: Solve
             )
             valid = np.ones(tf.shape, bool)
             zs, ths = z_st[idx, None], th_st[idx, None]
-            z_free[idx], _ = hermite.refined_max(tf, [qf[j][0] / zs for j in range(4)], valid)
-            hi, _ = hermite.refined_max(tf, [qf[j][1] / ths for j in range(4)], valid)
-            lo_, _ = hermite.refined_max(tf, [-qf[j][1] / ths for j in range(4)], valid)
+            zq = [qf[j][0] / zs for j in range(4)]
+            thq = [qf[j][1] / ths for j in range(4)]
+            (z_free[idx], _), (hi, _), (lo_, _) = hermite.refined_maxima(
+                tf, [zq, thq, [-x for x in thq]], valid
+            )
             th_free[idx] = np.maximum(hi, lo_)
     return z_free, th_free
 
@@ -891,6 +900,9 @@ def solve_batch(
         per = max(1, settings.max_entries // int(n))
         plan += [(bool(is_mass), int(n), idx[lo : lo + per]) for lo in range(0, idx.size, per)]
     pending: list[tuple[int, Array]] = []
+    force_idx = np.nonzero(~cases.is_mass)[0]
+    if force_idx.size:
+        force_steps = _force_step_maps(cases.take(force_idx), n_steps[force_idx])
 
     def run(is_mass: bool, n: int, sub: Array, step: Array | None) -> None:
         m, s = _solve_group(cases.take(sub), n, is_mass, settings, tau_grid, step)
@@ -909,7 +921,7 @@ def solve_batch(
 
     for is_mass, n, sub in plan:
         if not is_mass:
-            run(False, n, sub, None)
+            run(False, n, sub, force_steps[:, :, np.searchsorted(force_idx, sub)])
             continue
         if pending and sum(k * i.size for k, i in pending) + n * sub.size > settings.max_entries:
             flush()

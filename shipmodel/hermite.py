@@ -24,6 +24,7 @@ __all__ = [
     "poly_eval",
     "error_constant",
     "refined_max",
+    "refined_maxima",
     "first_crossing_below",
 ]
 
@@ -131,7 +132,10 @@ def refined_max(t: Array, derivs: Sequence[Array], valid: Array) -> tuple[Array,
 
     Every interval whose end derivatives go from ``>= 0`` to ``< 0`` holds a local maximum of
     the interpolant; it is located by bisection and Newton on ``p'`` and compared with the
-    largest valid sample (which covers maxima at the ends of the window).
+    largest valid sample (which covers maxima at the ends of the window). An interval whose
+    higher end lies more than ``h^2 max|f''| / 4`` below the largest sample is skipped: a peak
+    inside it is within ``h / 2`` of an end, so it rises at most ``h^2 max|f''| / 8`` above
+    that end, and the bound doubles that for safety.
 
     Parameters
     ----------
@@ -154,7 +158,10 @@ def refined_max(t: Array, derivs: Sequence[Array], valid: Array) -> tuple[Array,
     if n_samp < 2:
         return best, t_best
     both = valid[:, :-1] & valid[:, 1:]
-    r, k = np.nonzero(both & (d[:, :-1] >= 0) & (d[:, 1:] < 0))
+    dd = np.abs(derivs[2])
+    h_all = np.diff(t, axis=1)
+    reach = np.maximum(f[:, :-1], f[:, 1:]) + 0.25 * h_all**2 * np.maximum(dd[:, :-1], dd[:, 1:])
+    r, k = np.nonzero(both & (d[:, :-1] >= 0) & (d[:, 1:] < 0) & (reach >= best[:, None]))
     if r.size:
         h, c = _intervals(t, derivs, r, k)
         zeros = np.zeros_like(h)
@@ -169,6 +176,18 @@ def refined_max(t: Array, derivs: Sequence[Array], valid: Array) -> tuple[Array,
         best[rr[better]] = vv[better]
         t_best[rr[better]] = tt[better]
     return best, t_best
+
+
+def refined_maxima(
+    t: Array, quantities: Sequence[Sequence[Array]], valid: Array
+) -> list[tuple[Array, Array]]:
+    """:func:`refined_max` of several quantities sampled at the same times, in one pass (their
+    rows stacked, so that the root polishing runs once for all of them)."""
+    n = len(quantities)
+    stacked = [np.concatenate([q[j] for q in quantities]) for j in range(len(quantities[0]))]
+    vals, times = refined_max(np.tile(t, (n, 1)), stacked, np.tile(valid, (n, 1)))
+    rows = t.shape[0]
+    return [(vals[i * rows : (i + 1) * rows], times[i * rows : (i + 1) * rows]) for i in range(n)]
 
 
 def first_crossing_below(
