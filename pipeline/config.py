@@ -301,6 +301,7 @@ def load_study(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> StudySpec:
             free_periods=float(s.free_periods),
             min_steps=int(s.min_steps),
             max_entries=int(s.max_entries),
+            max_steps=int(s.max_steps),
         )
     except ParameterError as err:
         raise ConfigError(err.key, err.value, err.allowed) from None

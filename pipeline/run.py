@@ -96,7 +96,12 @@ def run_study(spec: StudySpec, job_subdir: str = "") -> RunResult:
         )
         unique = table.drop_duplicates("case_id")
         series_ids = set(table.loc[table["timeseries"], "case_id"])
+        for stale in folder.glob(".*.parquet.*.tmp"):  # left by a run killed mid-write
+            stale.unlink(missing_ok=True)
         metrics, series, counts = solve_cases(unique, spec, series_ids)
+        failed = metrics[metrics["status"] != "ok"]
+        for _, row in failed.head(10).iterrows():
+            log.warning("case %s failed: %s", row["case_id"], row["message"])
         summary = table.drop(columns=["timeseries"]).merge(metrics, on="case_id", how="left")
         summary["mass_reference"] = spec.mass_reference
         meta = _metadata(spec)
@@ -145,7 +150,11 @@ def _hydra_main(cfg: DictConfig) -> None:
     except ConfigError as err:
         print(f"shipstudy: invalid configuration: {err}", file=sys.stderr)
         sys.exit(EXIT_CONFIG)
-    result = run_study(spec, _job_subdir())
+    try:
+        result = run_study(spec, _job_subdir())
+    except OSError as err:
+        print(f"shipstudy: cannot write the results: {err}", file=sys.stderr)
+        sys.exit(1)
     if result.counts["failed"]:
         sys.exit(EXIT_FAILED_CASES)
 

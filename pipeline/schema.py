@@ -92,6 +92,7 @@ class SolverConf:
     free_periods: float = 3.0
     min_steps: int = 8
     max_entries: int = 60_000
+    max_steps: int = 2_000_000
     tau_start: float = 0.0
     tau_stop: float = 2.0
     tau_num: int = 401

@@ -151,6 +151,8 @@ class SolverSettings:
             raise ParameterError("solver.max_entries", self.max_entries, "expected >= 1000")
         if self.fixed_steps is not None and self.fixed_steps < 1:
             raise ParameterError("solver.fixed_steps", self.fixed_steps, "expected >= 1")
+        if self.max_steps < 1:
+            raise ParameterError("solver.max_steps", self.max_steps, "expected >= 1")
 
 
 @dataclass(frozen=True)
