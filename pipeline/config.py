@@ -173,6 +173,15 @@ def _experiment(
 ) -> ExperimentSpec:
     lk = f"{key}load" if key else "load"
     sk = f"{key}sweep" if key else "sweep"
+    # the load case's own values are checked even where a sweep axis replaces them
+    for name_ in ("m", "mass_ratio", "v0", "v0_norm"):
+        if load[name_] is not None:
+            _finite(f"{lk}.{name_}", load[name_], positive=True)
+    x0_load = _finite(f"{lk}.x0", load.x0)
+    if not 0 <= x0_load < ship.L:
+        raise ConfigError(
+            f"{lk}.x0", x0_load, f"the start must be on the deck, 0 <= x0 < L = {ship.L}"
+        )
     axes_raw = {a: _axis(f"{sk}.{a}", sweep[a]) for a in AXES}
     for a, b in (("v0", "v0_norm"), ("m", "mass_ratio")):
         if axes_raw[a] is not None and axes_raw[b] is not None:

@@ -195,9 +195,11 @@ def solve_cases(
     )
 
     M = spec.ship.reference_mass(spec.mass_reference)
-    work = cases[todo]
+    # chunks mix models and speeds (ordered by the hash), so that they cost about the same and
+    # the workers stay balanced; a case's result does not depend on its chunk
+    work = cases[todo].assign(_series=wants_s[todo]).sort_values("case_id", kind="stable")
     # time-series cases in their own chunks (they also return series)
-    groups = [(work[~wants_s[todo]], None), (work[wants_s[todo]], spec.tau)]
+    groups = [(work[~work["_series"]], None), (work[work["_series"]], spec.tau)]
     tasks = []
     for df, tau in groups:
         for sl in _chunks(len(df), spec.runner.chunk_size):
