@@ -220,7 +220,12 @@ def solve_cases(
         with (
             _backend(spec),
             tqdm(
-                total=n_todo, unit="case", disable=not show, file=sys.stderr, mininterval=0.5
+                total=n_todo,
+                unit="case",
+                disable=not show,
+                file=sys.stderr,
+                delay=1.0,
+                mininterval=0.5,
             ) as bar,
         ):
             results = joblib.Parallel(return_as="generator_unordered")(

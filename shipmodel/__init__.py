@@ -7,6 +7,7 @@ corrections to the paper are in ``physics.md``.
 from importlib import metadata as _metadata
 
 from .batch import (
+    DEFAULT_TAU,
     METRICS,
     PHASES,
     TIMESERIES,
@@ -43,6 +44,7 @@ except _metadata.PackageNotFoundError:  # running from a source tree that is not
 __all__ = [
     "BatchResult",
     "CaseArrays",
+    "DEFAULT_TAU",
     "COEFFICIENTS",
     "METRICS",
     "MODELS",

@@ -43,6 +43,7 @@ from .parameters import COEFFICIENTS, MovingLoad, ParameterError, ShipParameters
 
 __all__ = [
     "CaseArrays",
+    "DEFAULT_TAU",
     "SolverError",
     "SolverSettings",
     "BatchResult",
@@ -93,6 +94,9 @@ TIMESERIES: tuple[str, ...] = (
     "P_norm",
     "P_ratio",
 )
+#: The default time-series grid, ``tau = t / t1`` from 0 to 2 [-]: the contact phase, then as
+#: long again of free vibration (``physics.md``: the figures' horizontal range).
+DEFAULT_TAU = np.linspace(0.0, 2.0, 401)
 #: Phase codes of the time series: 0 = contact, 1 = free vibration.
 PHASES: tuple[str, ...] = ("contact", "free")
 
@@ -111,12 +115,13 @@ def _x_interp(rtol: float, k: int) -> float:
 
 
 class SolverError(RuntimeError):
-    """A case that cannot be solved numerically (valid inputs, but out of the solver's reach)."""
+    """A case that cannot be solved numerically: valid inputs, but out of the solver's reach
+    (e.g. a contact phase of eqs. 18-19 spanning millions of periods [s])."""
 
 
 @dataclass(frozen=True)
 class SolverSettings:
-    """Settings of the batch solver.
+    """Settings of the batch solver of eqs. (1)-(2) and (18)-(19); all values dimensionless.
 
     Attributes
     ----------
@@ -246,7 +251,8 @@ class CaseArrays:
 
 
 def validate_loads(cases: CaseArrays) -> None:
-    """Raise :class:`ParameterError` for the first case whose load parameters are out of range."""
+    """Raise :class:`ParameterError` for the first case whose load (eq. 23) is out of range:
+    ``m > 0`` [slug], ``v0 > 0`` [ft/s], ``0 <= x0 < L`` [ft]."""
     for key, bad, allowed in (
         ("m", ~(cases.m > 0) | ~np.isfinite(cases.m), "the load mass must be finite and > 0"),
         ("v0", ~(cases.v0 > 0) | ~np.isfinite(cases.v0), "the speed must be finite and > 0"),
@@ -263,7 +269,7 @@ def validate_loads(cases: CaseArrays) -> None:
 
 @dataclass
 class BatchResult:
-    """Output of :func:`solve_batch`.
+    """Output of :func:`solve_batch`: metrics and time series of eqs. (1)-(2), (17)-(19).
 
     Attributes
     ----------
@@ -324,7 +330,7 @@ def _rate_bound(cc: CaseArrays, m_eff, Lt) -> Array:
 
 
 def steps_for(cases: CaseArrays, settings: SolverSettings) -> NDArray[np.int64]:
-    """Steps of the contact phase per case, from the accuracy target.
+    """Steps of the contact phase (``0 <= t <= t1`` [s]) per case, from the accuracy target.
 
     Moving mass: the fixed-step DOP853 error ``C (rho h)^8 rho t1`` must stay below ``rtol``,
     so a case that spans many natural periods (a slow one) takes proportionally more steps.
@@ -485,7 +491,8 @@ def _scan_constant(step: Array, y0: Array, n: int) -> Array:
 
 
 def step_exponential(a: Array) -> Array:
-    """``exp(a)`` for a stack of matrices ``a (d, d, N)`` (case axis last), vectorised.
+    """``exp(a)`` for a stack of matrices ``a (d, d, N)`` (case axis last), vectorised: the
+    exact step maps of the constant-coefficient eqs. (1)-(2) (``a = A dt``, dimensionless).
 
     Scaling and squaring with a degree-18 Taylor polynomial: each matrix is scaled by its own
     ``2^-s`` until its 1-norm is at most 1/2, where the truncation error is below 1e-22
@@ -860,7 +867,8 @@ def solve_batch(
     ----------
     cases : the cases (per-case arrays of ship and load parameters)
     settings : accuracy target, free-vibration window, memory bound
-    tau : normalised times ``t / t1`` [-] at which to return the time series, or None
+    tau : normalised times ``t / t1`` [-] at which to return the time series (for instance
+        :data:`DEFAULT_TAU`, 0 to 2), or None for the metrics only
 
     Returns
     -------

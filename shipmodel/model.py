@@ -306,14 +306,16 @@ def contact_force_derivatives(
 
 
 def contact_time(ship: Hull, x0: ArrayLike, v0: ArrayLike) -> Array:
-    """Time the load takes to reach the bow, ``t1 = (L - x0) / v0`` [s] (section 3)."""
+    """Time the load takes to reach the bow, ``t1 = (L - x0) / v0`` [s] (section 3, with
+    ``u = x0 + v0 t`` of eq. 23's assumptions)."""
     return (np.asarray(ship.L) - np.asarray(x0)) / np.asarray(v0)
 
 
 def natural_frequencies(
     ship: Hull, m_eff: ArrayLike = 0.0, Lt: ArrayLike = 0.0
 ) -> tuple[Array, Array]:
-    """Undamped natural frequencies ``(omega_low, omega_high)`` [rad/s] of ``M q'' + K q = 0``.
+    """Undamped natural frequencies ``(omega_low, omega_high)`` [rad/s] of ``M q'' + K q = 0``
+    (eqs. 1-2 or 18-19 without damping and forcing).
 
     The eigenvalues of the 2x2 matrix ``M^-1 K`` in closed form; their moduli are used should a
     coupling make them complex. ``m_eff = 0`` gives the unloaded hull.
@@ -333,7 +335,7 @@ def natural_frequencies(
 
 
 def free_duration(ship: Hull, free_periods: float) -> Array:
-    """Length of the free-vibration window: ``free_periods`` periods of the slowest undamped
-    mode of the unloaded hull [s]."""
+    """Length of the free-vibration window [s]: ``free_periods`` periods of the slowest
+    undamped mode of the unloaded hull (eqs. 1-2 with ``P = 0``)."""
     w_low, _ = natural_frequencies(ship)
     return free_periods * 2.0 * np.pi / w_low

@@ -20,7 +20,8 @@ MODELS: tuple[str, ...] = ("mass", "force")
 
 
 class ParameterError(ValueError):
-    """An invalid model parameter. ``key`` names the field, ``value`` is what was given."""
+    """An invalid model parameter (of eqs. 1-2, 18-19 or 22-23). ``key`` names the field,
+    ``value`` is what was given (in the field's unit), ``allowed`` says what is valid."""
 
     def __init__(self, key: str, value: object, allowed: str) -> None:
         self.key, self.value, self.allowed = key, value, allowed

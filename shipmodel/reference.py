@@ -32,7 +32,8 @@ __all__ = ["ReferenceResult", "solve_reference"]
 
 @dataclass
 class ReferenceResult:
-    """Metrics (the names of :data:`shipmodel.batch.METRICS`) and, on request, the series."""
+    """Metrics (the names and units of :data:`shipmodel.batch.METRICS`, normalised as in
+    section 3) and, on request, the series of eqs. (1)-(2), (17)-(19) on a ``tau`` grid."""
 
     metrics: dict[str, float]
     series: dict[str, NDArray] | None = None
@@ -85,6 +86,10 @@ def solve_reference(
     samples_per_period: int = 64,
 ) -> ReferenceResult:
     """One case with ``solve_ivp``: the same metrics as :func:`shipmodel.batch.solve_batch`.
+
+    Integrates eqs. (18)-(19) (mass) or (1)-(2) with ``P = m g0`` (force) in physical time
+    [s], with a terminal event where the contact force of eq. (17) [lbf] reaches zero, then the
+    free vibration; times in the result are normalised by ``t1`` [s].
 
     Parameters
     ----------

@@ -30,7 +30,8 @@ DIMENSIONS: dict[str, tuple[int, int, int]] = {
 def rescale_ship(
     ship: ShipParameters, length: float, mass: float, time: float, units: str | None = None
 ) -> ShipParameters:
-    """The same hull with lengths, masses and times multiplied by the given factors."""
+    """The same hull (eq. 22) with lengths, masses and times multiplied by the given factors
+    (new unit per old unit), each coefficient scaled by its dimension (:data:`DIMENSIONS`)."""
     values = {
         k: getattr(ship, k) * length**lx * mass**mx * time**tx
         for k, (lx, mx, tx) in DIMENSIONS.items()
@@ -39,7 +40,8 @@ def rescale_ship(
 
 
 def rescale_load(load: MovingLoad, length: float, mass: float, time: float) -> MovingLoad:
-    """The same load with lengths, masses and times multiplied by the given factors."""
+    """The same load (eq. 23) with lengths, masses and times multiplied by the given factors
+    (new unit per old unit, e.g. ``length=0.3048`` for ft -> m)."""
     return replace(load, m=load.m * mass, x0=load.x0 * length, v0=load.v0 * length / time)
 
 
@@ -51,5 +53,5 @@ def to_si(ship: ShipParameters) -> ShipParameters:
 
 
 def load_to_si(load: MovingLoad) -> MovingLoad:
-    """The same load in SI units."""
+    """The same load (eq. 23) in SI units: ``m`` [kg], ``x0`` [m], ``v0`` [m/s]."""
     return rescale_load(load, FT, SLUG, 1.0)
