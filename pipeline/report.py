@@ -137,13 +137,15 @@ def _first_case(s: pd.DataFrame, model: str) -> pd.DataFrame:
     return rows[rows["case_id"] == rows["case_id"].iloc[0]] if len(rows) else rows
 
 
-def _history(data: _Data, column: str, ylabel: str, title: str, extra=None):
+def _history(data: _Data, column: str, ylabel: str, title: str, extra=None, contact_only=False):
     s = data.history_experiment("time_histories", need_models=True)
     if s is None:
         return None, "no time series with both a moving mass and a moving force"
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     for model in ("mass", "force"):
         c = _first_case(s, model)
+        if contact_only:
+            c = c[c["phase"].astype(str) == "contact"]
         ax.plot(c["tau"], c[column], MASS_STYLE[model], color="k", lw=1.2, label=f"moving {model}")
     r = _first_case(s, "mass").iloc[0]
     _tau_line(ax)
@@ -174,9 +176,8 @@ def fig07(data):
         sec = ax.secondary_yaxis("right", functions=(lambda p: p / mr, lambda r: r * mr))
         sec.set_ylabel("P / (m g0) [-]")
 
-    return _history(
-        data, "P_norm", "P / (M g0) [-]", "Contact force against time (Fig. 7)", second_axis
-    )
+    title = "Contact force until the load leaves (Fig. 7)"
+    return _history(data, "P_norm", "P / (M g0) [-]", title, second_axis, contact_only=True)
 
 
 def _sweep_plot(data, groups, column, ylabel, title, style_by="model"):
@@ -292,6 +293,9 @@ def cmp_ratio(data):
     ]
     if pairs.empty:
         return None, "no speed sweep with both models"
+    exps = list(dict.fromkeys(pairs["experiment"]))
+    exp = "mass_ratio_sweep" if "mass_ratio_sweep" in exps else exps[0]
+    pairs = pairs[pairs["experiment"] == exp]
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     ratios = sorted(pairs["mass_ratio"].unique())
     for i, r in enumerate(ratios):
@@ -316,9 +320,10 @@ def cmp_ratio(data):
     ax.axhline(1.0, color="0.6", lw=0.8, ls=":")
     ax.set_xlabel("v0 / sqrt(L g0) [-]")
     ax.set_ylabel("moving mass / moving force [-]")
-    ax.set_title(f"Ratio of the maxima ({data.peak_label('')[4:]}), mass over force", fontsize=9)
+    window = "contact and free phase" if data.peak_window == "overall" else "contact phase"
+    ax.set_title(f"Ratio of the maxima over the {window}, mass over force", fontsize=9)
     ax.legend(fontsize=7, ncol=2)
-    return fig, "all speed sweeps with both models"
+    return fig, f"experiment {exp}"
 
 
 def cmp_map(data):
@@ -348,7 +353,14 @@ def cmp_map(data):
 
 
 def cmp_pmin(data):
-    groups = [(k, g) for k, g in data.sweeps if k["model"] == "mass"]
+    groups = [
+        (k, g)
+        for k, g in data.sweep_groups("mass_ratio_sweep", multi_ratio=True)
+        if k["model"] == "mass"
+    ]
+    if not groups:  # any one experiment's speed sweeps of the moving mass
+        groups = [(k, g) for k, g in data.sweeps if k["model"] == "mass"]
+        groups = [(k, g) for k, g in groups if k["experiment"] == groups[0][0]["experiment"]]
     if not groups:
         return None, "no speed sweep of the moving mass"
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
@@ -375,7 +387,7 @@ def cmp_pmin(data):
     ax.set_ylabel("min P / (m g0) over the contact phase [-]")
     ax.set_title("Minimum contact force of the moving mass", fontsize=9)
     ax.legend(fontsize=8)
-    return fig, "all speed sweeps of the moving mass"
+    return fig, f"experiment {groups[0][0]['experiment']}"
 
 
 def cmp_amp(data):
