@@ -756,10 +756,11 @@ def _free_metrics(cases: CaseArrays, y_end: Array, t_end: Array, settings: Solve
     """Maxima of ``z/z_st`` and ``|theta/theta_st|`` over the free-vibration window.
 
     The window spans ``free_periods`` periods of the slowest undamped mode of the bare hull,
-    from the end of contact (``t_end``, state ``y_end (N, 4)``). It is sampled with the exact
-    step map at a spacing chosen per case from ``rtol`` (so that a case's result never depends
-    on the other cases of the batch) and refined between samples. All the cases of a batch with
-    the same number of samples are propagated together, whatever their contact phase was.
+    from the end of contact (``t_end``, state ``y_end (N, 4)``). It is sampled at a spacing
+    chosen per case from ``rtol`` and refined between samples. The samples and their
+    derivatives are linear in ``y_end``: for each distinct hull the maps
+    ``[I, A0, A0^2] exp(A0 k dt)`` are built once (from the hull alone, so a case's result
+    never depends on the other cases of the batch) and applied to all its cases at once.
     """
     n_cases = len(cases)
     window = settings.free_periods * 2.0 * np.pi / natural_frequencies(cases)[0]
@@ -768,29 +769,49 @@ def _free_metrics(cases: CaseArrays, y_end: Array, t_end: Array, settings: Solve
     n_win = _bucket(np.maximum(8, np.ceil(window * rate / x_int)).astype(np.int64))
     z_st, th_st = static_equilibrium(cases, cases.m, cases.x0)
     z_free, th_free = np.empty(n_cases), np.empty(n_cases)
-    for n in np.unique(n_win):
-        group = np.nonzero(n_win == n)[0]
-        per = max(1, settings.max_entries // int(n + 1))
+    hulls = np.column_stack([getattr(cases, k) for k in _SHIP_FIELDS])
+    _, hull_of = np.unique(hulls, axis=0, return_inverse=True)
+    for g in np.unique(hull_of):
+        group = np.nonzero(hull_of.ravel() == g)[0]
+        n = int(n_win[group[0]])
+        dt = float(window[group[0]])
+        maps = _free_maps(cases.take(group[:1]), n, dt / n)  # (n + 1, 8, 4)
+        per = max(1, settings.max_entries // (n + 1))
         for lo in range(0, group.size, per):
             idx = group[lo : lo + per]
-            sub = cases.take(idx)
-            dt = window[idx] / n
-            a0 = _constant_first_order(sub, 0.0)[:, :4, :4]
-            step = step_exponential((a0 * dt[:, None, None]).transpose(1, 2, 0))
-            Yf = _scan_constant(step, y_end[idx].T, int(n)).transpose(2, 0, 1)
-            tf = t_end[idx, None] + dt[:, None] * np.arange(n + 1)[None, :]
-            qf, _ = _derivs(
-                sub.column(), 0.0, 0.0, tf, *(np.ascontiguousarray(Yf[..., j]) for j in range(4))
-            )
+            y = y_end[idx].T  # (4, Nb)
+            vals = maps[:, :, :1] * y[0]
+            for j in (1, 2, 3):
+                vals += maps[:, :, j : j + 1] * y[j]
+            vals = vals.transpose(1, 2, 0)  # (8, Nb, n + 1): z, theta, then their derivatives
+            tf = t_end[idx, None] + (dt / n) * np.arange(n + 1)[None, :]
             valid = np.ones(tf.shape, bool)
             zs, ths = z_st[idx, None], th_st[idx, None]
-            zq = [qf[j][0] / zs for j in range(4)]
-            thq = [qf[j][1] / ths for j in range(4)]
+            zq = [vals[2 * j] / zs for j in range(4)]
+            thq = [vals[2 * j + 1] / ths for j in range(4)]
             (z_free[idx], _), (hi, _), (lo_, _) = hermite.refined_maxima(
                 tf, [zq, thq, [-x for x in thq]], valid
             )
             th_free[idx] = np.maximum(hi, lo_)
     return z_free, th_free
+
+
+def _free_maps(hull: CaseArrays, n: int, dt: float) -> Array:
+    """``(n + 1, 8, 4)``: the linear maps from the state at the end of contact to
+    ``z, theta`` and their first three derivatives (interleaved) at the free-phase samples
+    ``t_end + k dt``, ``k = 0..n``, of one bare hull (eqs. 1-2 with ``P = 0``)."""
+    a0 = _constant_first_order(hull, 0.0)[0, :4, :4][:, :, None]  # (4, 4, 1)
+    step = step_exponential(a0 * dt)
+    a0_sq = _mul(a0, a0)
+    powers = [np.broadcast_to(np.eye(4)[:, :, None], (4, 4, 1))]
+    for _ in range(n):
+        powers.append(_mul(step, powers[-1]))
+    out = np.empty((n + 1, 8, 4))
+    for k, pk in enumerate(powers):
+        out[k, 0:4] = pk[:, :, 0]  # z, theta and their first derivatives
+        out[k, 4:6] = _mul(a0, pk)[2:4, :, 0]  # second derivatives
+        out[k, 6:8] = _mul(a0_sq, pk)[2:4, :, 0]  # third derivatives
+    return out
 
 
 def _exact_at(a_mat: Array, t_samp: Array, Y: Array, tq: Array) -> Array:
