@@ -769,8 +769,11 @@ def _free_metrics(cases: CaseArrays, y_end: Array, t_end: Array, settings: Solve
     n_win = _bucket(np.maximum(8, np.ceil(window * rate / x_int)).astype(np.int64))
     z_st, th_st = static_equilibrium(cases, cases.m, cases.x0)
     z_free, th_free = np.empty(n_cases), np.empty(n_cases)
-    hulls = np.column_stack([getattr(cases, k) for k in _SHIP_FIELDS])
-    _, hull_of = np.unique(hulls, axis=0, return_inverse=True)
+    # distinct hulls: rows of coefficients compared as raw bytes (much faster than axis=0)
+    hulls = np.ascontiguousarray(np.column_stack([getattr(cases, k) for k in _SHIP_FIELDS]))
+    _, hull_of = np.unique(
+        hulls.view(np.dtype((np.void, hulls.shape[1] * 8))).ravel(), return_inverse=True
+    )
     for g in np.unique(hull_of):
         group = np.nonzero(hull_of.ravel() == g)[0]
         n = int(n_win[group[0]])
@@ -925,9 +928,10 @@ def solve_batch(
     # groups of equal step count, in sub-batches of at most max_entries (case, step) pairs;
     # the moving-mass step maps of consecutive sub-batches are built together
     plan: list[tuple[bool, int, Array]] = []
-    keys = np.stack([cases.is_mass.astype(np.int64), n_steps])
-    for is_mass, n in np.unique(keys, axis=1).T:
-        idx = np.nonzero((cases.is_mass == bool(is_mass)) & (n_steps == n))[0]
+    keys = 2 * n_steps + cases.is_mass
+    for key in np.unique(keys):
+        n, is_mass = divmod(int(key), 2)
+        idx = np.nonzero(keys == key)[0]
         per = max(1, settings.max_entries // int(n))
         plan += [(bool(is_mass), int(n), idx[lo : lo + per]) for lo in range(0, idx.size, per)]
     pending: list[tuple[int, Array]] = []
