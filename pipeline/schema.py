@@ -104,7 +104,7 @@ class RunnerConf:
 
     backend: str = "loky"
     n_jobs: int = 2
-    chunk_size: int = 1024
+    chunk_size: int = 2048
     cache: bool = True
     progress: bool = True
     max_cases: int = 1_000_000

@@ -1,7 +1,7 @@
 # Solve on a Dask cluster through joblib's Dask backend.
 backend: dask
 n_jobs: 2            # workers of the local cluster started when address is null
-chunk_size: 1024
+chunk_size: 2048
 cache: true
 progress: true
 max_cases: 1000000
