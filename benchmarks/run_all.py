@@ -77,8 +77,20 @@ def bench_solver(n_speeds: int, n_sub: int, repeats: int) -> dict:
         for ld in loads:
             solve_reference(ship, ld, rtol=baseline_rtol, method="RK45")
 
-    t_base = _median_time(baseline, repeats=max(1, repeats // 2))
-    t_batch = _median_time(lambda: solve_batch(cases), repeats=repeats)
+    # both sides timed alternately in this process, after a warm-up: the medians, and the
+    # median of the per-repeat ratios (robust to the machine's speed drifting during the run)
+    baseline()
+    solve_batch(cases)
+    t_bases, t_batches = [], []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        baseline()
+        t_bases.append((time.perf_counter() - t) / len(loads))
+        t = time.perf_counter()
+        solve_batch(cases)
+        t_batches.append((time.perf_counter() - t) / len(cases))
+    t_base, t_batch = statistics.median(t_bases), statistics.median(t_batches)
+    ratio = statistics.median(b / s for b, s in zip(t_bases, t_batches, strict=True))
     res = solve_batch(cases)
     rows = [i if model == "mass" else n_speeds + i for model, i in sub]
     got = [{k: float(res.metrics[k][r]) for k in COMPARED} for r in rows]
@@ -89,9 +101,10 @@ def bench_solver(n_speeds: int, n_sub: int, repeats: int) -> dict:
         "cases_baseline": len(loads),
         "baseline_method": "solve_ivp RK45, one call per case",
         "baseline_rtol": baseline_rtol,
-        "baseline_us_per_case": t_base / len(loads) * 1e6,
-        "batch_us_per_case": t_batch / len(cases) * 1e6,
-        "speedup_vs_solve_ivp": (t_base / len(loads)) / (t_batch / len(cases)),
+        "baseline_us_per_case": t_base * 1e6,
+        "batch_us_per_case": t_batch * 1e6,
+        "speedup_vs_solve_ivp": ratio,
+        "repeats": repeats,
         "max_rel_err_batch": _max_rel_err(got, truth),
         "max_rel_err_baseline": baseline_err,
     }
