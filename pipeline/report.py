@@ -197,12 +197,20 @@ def _sweep_plot(data, groups, column, ylabel, title, style_by="model"):
     return fig, ax
 
 
-def fig08(data):
+def _fig8_sweeps(data) -> tuple[list, float | None]:
+    """The speed sweeps of Fig. 8: both models at the first mass ratio of the preferred
+    experiment (``speed_sweep``, else the first with both models)."""
     groups = data.sweep_groups("speed_sweep", multi_ratio=False)
     if not groups:
-        return None, "no speed sweep with both models"
+        return [], None
     ratio = groups[0][0]["mass_ratio"]
-    groups = [(k, g) for k, g in groups if k["mass_ratio"] == ratio]
+    return [(k, g) for k, g in groups if k["mass_ratio"] == ratio], ratio
+
+
+def fig08(data):
+    groups, ratio = _fig8_sweeps(data)
+    if not groups:
+        return None, "no speed sweep with both models"
     fig, _ = _sweep_plot(
         data,
         groups,
@@ -271,11 +279,9 @@ def fig10(data):
 
 
 def cmp_pitch(data):
-    groups = data.sweep_groups("speed_sweep", multi_ratio=False)
+    groups, ratio = _fig8_sweeps(data)
     if not groups:
         return None, "no speed sweep with both models"
-    ratio = groups[0][0]["mass_ratio"]
-    groups = [(k, g) for k, g in groups if k["mass_ratio"] == ratio]
     fig, _ = _sweep_plot(
         data,
         groups,
@@ -391,11 +397,9 @@ def cmp_pmin(data):
 
 
 def cmp_amp(data):
-    groups = data.sweep_groups("speed_sweep", multi_ratio=False)
+    groups, ratio = _fig8_sweeps(data)
     if not groups:
         return None, "no speed sweep with both models"
-    ratio = groups[0][0]["mass_ratio"]
-    groups = [(k, g) for k, g in groups if k["mass_ratio"] == ratio]
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4.0))
     for keys, g in groups:
         ls = MASS_STYLE[keys["model"]]
