@@ -25,7 +25,6 @@ __all__ = [
     "write_table",
     "atomic_write_text",
     "git_commit",
-    "COLUMN_DOCS",
 ]
 
 #: Base units of the two unit systems.
@@ -162,13 +161,6 @@ def summary_schema(units: str) -> pa.Schema:
 def timeseries_schema(units: str) -> pa.Schema:
     """Schema of ``timeseries.parquet`` for the unit system ``units``."""
     return _schema(_TIMESERIES, units, [])
-
-
-#: Column name -> (unit in US units, description), for the README and the report.
-COLUMN_DOCS = {
-    f.name: (f.metadata[b"unit"].decode(), f.metadata[b"description"].decode())
-    for f in list(summary_schema("US")) + list(timeseries_schema("US"))
-}
 
 
 def git_commit() -> str:

@@ -519,7 +519,7 @@ def step_exponential(a: Array) -> Array:
 def _force_step_maps(cc: CaseArrays, n: NDArray[np.int64]) -> Array:
     """Exact step maps ``exp(A0 t1 / n)`` of the bare hull, ``(4, 4, N)``, for the moving
     force's contact phase of every case at once."""
-    a0 = _constant_first_order(cc, 0.0)[:, :4, :4]
+    a0 = _bare_hull_matrix(cc)
     t1 = contact_time(cc, cc.x0, cc.v0)
     return step_exponential((a0 * (t1 / n)[:, None, None]).transpose(1, 2, 0))
 
@@ -556,25 +556,14 @@ def _affine_state(alpha: Array, beta: Array, t: Array) -> Array:
     )
 
 
-def _constant_first_order(cc: CaseArrays, m_force) -> Array:
-    """Augmented matrix ``(N, 6, 6)`` of the bare hull (``M0``, ``C0``, ``K``) in physical time,
-    state ``[z, theta, z', theta', 1, t]``, forcing ``m g0 [1, Lg - x0 - v0 t]`` (eqs. 1-2)."""
+def _bare_hull_matrix(cc: CaseArrays) -> Array:
+    """``A0 (N, 4, 4)``: the first-order form ``y' = A0 y`` of the bare hull (``M0``, ``C0``,
+    ``K``; eqs. 1-2 without forcing) in physical time, state ``[z, theta, z', theta']``."""
     W, V, _ = _second_order_rows(cc, 0.0, 0.0, 0.0)
-    M = mass_entries(cc, 0.0, 0.0)
-    det = M[0] * M[3] - M[1] * M[2]
-    i11, i12, i21, i22 = M[3] / det, -M[1] / det, -M[2] / det, M[0] / det
-    wgt = m_force * cc.g0
-    arm = cc.Lg - cc.x0
-    n = len(cc)
-    a = np.zeros((n, 6, 6))
+    a = np.zeros((len(cc), 4, 4))
     a[:, 0, 2] = a[:, 1, 3] = 1.0
     a[:, 2, 0], a[:, 2, 1], a[:, 3, 0], a[:, 3, 1] = W
     a[:, 2, 2], a[:, 2, 3], a[:, 3, 2], a[:, 3, 3] = V
-    a[:, 2, 4] = i11 * wgt + i12 * wgt * arm
-    a[:, 3, 4] = i21 * wgt + i22 * wgt * arm
-    a[:, 2, 5] = -i12 * wgt * cc.v0
-    a[:, 3, 5] = -i22 * wgt * cc.v0
-    a[:, 5, 4] = 1.0
     return a
 
 
@@ -643,7 +632,7 @@ def _solve_group(
     else:
         # exact: y = y_h + y_p, with the affine particular solution of the linear forcing and
         # the homogeneous part propagated by the exact step map of the bare hull
-        a0 = _constant_first_order(cc, 0.0)[:, :4, :4]
+        a0 = _bare_hull_matrix(cc)
         alpha, beta = _affine_particular(cc)
         if step is None:
             step = _force_step_maps(cc, np.full(nb, n))
@@ -745,7 +734,7 @@ def _solve_group(
     if tau_grid is None:
         return out, None
     if is_mass:
-        a0 = _constant_first_order(cc, 0.0)[:, :4, :4]
+        a0 = _bare_hull_matrix(cc)
         exact_contact = None
     else:
         exact_contact = (a0, Yh, alpha, beta)
@@ -806,7 +795,7 @@ def _free_maps(hull: CaseArrays, n: int, dt: float) -> Array:
     """``(n + 1, 8, 4)``: the linear maps from the state at the end of contact to
     ``z, theta`` and their first three derivatives (interleaved) at the free-phase samples
     ``t_end + k dt``, ``k = 0..n``, of one bare hull (eqs. 1-2 with ``P = 0``)."""
-    a0 = _constant_first_order(hull, 0.0)[0, :4, :4][:, :, None]  # (4, 4, 1)
+    a0 = _bare_hull_matrix(hull)[0][:, :, None]  # (4, 4, 1)
     step = step_exponential(a0 * dt)
     a0_sq = _mul(a0, a0)
     powers = [np.broadcast_to(np.eye(4)[:, :, None], (4, 4, 1))]

@@ -234,11 +234,7 @@ def state_derivatives(
     Cd = damping_entries(ship, m_eff, v0, Lt)
     K = stiffness_entries(ship)
     w = np.asarray(m) * ship.g0
-    z2, th2 = _solve2(
-        *M,
-        w - Cd[0] * zd - Cd[1] * thd - K[0] * z - K[1] * th,
-        w * Lt - Cd[2] * zd - Cd[3] * thd - K[2] * z - K[3] * th,
-    )
+    z2, th2 = accelerations(ship, m_eff, m, v0, Lt, (z, th), (zd, thd))
     # M' entries (12, 21, 22); (11) is zero.
     dm12 = -m_eff * v0
     dm22 = -2.0 * m_eff * v0 * Lt
