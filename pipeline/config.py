@@ -128,8 +128,9 @@ def _finite(key: str, value: Any, *, positive: bool = False) -> float:
     return float(value)
 
 
-def _axis(key: str, value: Any) -> list | np.ndarray | None:
-    """A sweep axis: null, a non-empty list, or ``{start, stop, num}`` with ``num >= 1``."""
+def _axis(key: str, value: Any) -> np.ndarray | None:
+    """A numeric sweep axis: null, a non-empty list of finite numbers, or ``{start, stop, num}``
+    with ``num >= 1`` and ``stop >= start``."""
     if value is None:
         return None
     if isinstance(value, DictConfig | dict):
@@ -152,8 +153,8 @@ def _axis(key: str, value: Any) -> list | np.ndarray | None:
             raise ConfigError(
                 key, value, "an empty axis gives no cases: use null to keep the load's value"
             )
-        return items
-    return [value]
+        return np.array([_finite(key, v) for v in items])
+    return np.array([_finite(key, value)])
 
 
 def _models(key: str, value: Any) -> tuple[str, ...]:
@@ -182,50 +183,39 @@ def _experiment(
         raise ConfigError(
             f"{lk}.x0", x0_load, f"the start must be on the deck, 0 <= x0 < L = {ship.L}"
         )
-    axes_raw = {a: _axis(f"{sk}.{a}", sweep[a]) for a in AXES}
+    axes_raw = {a: _axis(f"{sk}.{a}", sweep[a]) for a in AXES if a != "model"}
     for a, b in (("v0", "v0_norm"), ("m", "mass_ratio")):
         if axes_raw[a] is not None and axes_raw[b] is not None:
             raise ConfigError(f"{sk}.{b}", sweep[b], f"sweep either {a} or {b}, not both")
-    models = _models(f"{lk}.model", load.model)
-    if axes_raw["model"] is not None:
-        models = _models(f"{sk}.model", axes_raw["model"])
+    if sweep.model is None:
+        models = _models(f"{lk}.model", load.model)
+    else:
+        models = _models(f"{sk}.model", sweep.model)
 
     def pick(a: str, b: str) -> dict[str, np.ndarray]:
-        """The axis of the pair a/b: a sweep axis, else the load's one value."""
-        for name_ in (a, b):
-            if axes_raw[name_] is not None:
-                vals = (
-                    np.array([_finite(f"{sk}.{name_}", v, positive=True) for v in axes_raw[name_]])
-                    if not isinstance(axes_raw[name_], np.ndarray)
-                    else axes_raw[name_]
-                )
-                bad = ~(vals > 0)
-                if bad.any():
-                    raise ConfigError(f"{sk}.{name_}", float(vals[bad][0]), "expected values > 0")
-                return {name_: vals}
-        set_ = [n for n in (a, b) if load[n] is not None]
-        if len(set_) != 1:
+        """The axis of the pair a/b: a sweep axis (values > 0), else the load's one value."""
+        for n in (a, b):
+            vals = axes_raw[n]
+            if vals is not None:
+                if (vals <= 0).any():
+                    raise ConfigError(f"{sk}.{n}", float(vals[vals <= 0][0]), "expected values > 0")
+                return {n: vals}
+        given = [n for n in (a, b) if load[n] is not None]
+        if len(given) != 1:
             raise ConfigError(
-                f"{lk}.{a}",
-                load[a],
-                f"set exactly one of {lk}.{a} and {lk}.{b} (or sweep one of them)",
+                f"{lk}.{a}", load[a], f"set exactly one of {lk}.{a} and {lk}.{b} (or sweep one)"
             )
-        n = set_[0]
-        return {n: np.array([_finite(f"{lk}.{n}", load[n], positive=True)])}
+        return {given[0]: np.array([float(load[given[0]])])}
 
     axes: dict[str, np.ndarray] = {"model": np.array(models, dtype=object)}
     axes.update(pick("m", "mass_ratio"))
-    if axes_raw["x0"] is not None:
-        xs = axes_raw["x0"]
-        x0 = xs if isinstance(xs, np.ndarray) else np.array([_finite(f"{sk}.x0", v) for v in xs])
-        key_x0 = f"{sk}.x0"
-    else:
-        x0 = np.array([_finite(f"{lk}.x0", load.x0)])
-        key_x0 = f"{lk}.x0"
-    bad = ~((x0 >= 0) & (x0 < ship.L))
-    if bad.any():
+    x0 = axes_raw["x0"]
+    if x0 is None:
+        x0 = np.array([x0_load])
+    off = ~((x0 >= 0) & (x0 < ship.L))
+    if off.any():
         raise ConfigError(
-            key_x0, float(x0[bad][0]), f"the start must be on the deck, 0 <= x0 < L = {ship.L}"
+            f"{sk}.x0", float(x0[off][0]), f"the start must be on the deck, 0 <= x0 < L = {ship.L}"
         )
     axes["x0"] = x0
     axes.update(pick("v0", "v0_norm"))
@@ -238,7 +228,7 @@ def _experiment(
         v0_norm=load.v0_norm,
         label=str(load.label),
     )
-    swept = any(v is not None for v in axes_raw.values())
+    swept = sweep.model is not None or any(v is not None for v in axes_raw.values())
     keep = (not swept) if timeseries is None else bool(timeseries)
     return ExperimentSpec(name=name, load=spec_load, axes=axes, timeseries=keep, key=key)
 
