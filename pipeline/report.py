@@ -221,12 +221,18 @@ def fig08(data):
     return fig, f"experiment {groups[0][0]['experiment']}"
 
 
-def fig09(data):
-    groups = [
+def _fig9_sweeps(data) -> list:
+    """The speed sweeps of Fig. 9: the moving mass at two or more mass ratios, from the
+    preferred experiment (``mass_ratio_sweep``, else the first that has them)."""
+    return [
         (k, g)
         for k, g in data.sweep_groups("mass_ratio_sweep", multi_ratio=True)
         if k["model"] == "mass"
     ]
+
+
+def fig09(data):
+    groups = _fig9_sweeps(data)
     if not groups:
         return None, "no speed sweeps of the moving mass at two or more mass ratios"
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4.0))
@@ -359,11 +365,7 @@ def cmp_map(data):
 
 
 def cmp_pmin(data):
-    groups = [
-        (k, g)
-        for k, g in data.sweep_groups("mass_ratio_sweep", multi_ratio=True)
-        if k["model"] == "mass"
-    ]
+    groups = _fig9_sweeps(data)
     if not groups:  # any one experiment's speed sweeps of the moving mass
         groups = [(k, g) for k, g in data.sweeps if k["model"] == "mass"]
         groups = [(k, g) for k, g in groups if k["experiment"] == groups[0][0]["experiment"]]

@@ -10,6 +10,7 @@ from __future__ import annotations
 import logging
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import hydra
@@ -34,19 +35,16 @@ EXIT_CONFIG = 2
 EXIT_FAILED_CASES = 3
 
 
+@dataclass
 class RunResult:
-    """What a run produced: the folder, the tables and the counts."""
+    """What a run produced: the folder, the tables, the counts (``solved``, ``cached``,
+    ``failed``) and the wall time [s]."""
 
-    def __init__(
-        self,
-        folder: Path,
-        summary: pd.DataFrame,
-        timeseries: pd.DataFrame | None,
-        counts: dict[str, int],
-        wall_s: float,
-    ) -> None:
-        self.folder, self.summary, self.timeseries = folder, summary, timeseries
-        self.counts, self.wall_s = counts, wall_s
+    folder: Path
+    summary: pd.DataFrame
+    timeseries: pd.DataFrame | None
+    counts: dict[str, int]
+    wall_s: float
 
 
 def _setup_logging(folder: Path) -> logging.Handler:

@@ -25,6 +25,7 @@ from shipmodel import METRICS, PHASES, TIMESERIES, CaseArrays, SolverSettings, s
 from .cache import ResultCache
 from .config import StudySpec
 from .expand import SHIP_COLUMNS
+from .tables import summary_schema, timeseries_schema
 
 __all__ = ["METRIC_COLUMNS", "SERIES_COLUMNS", "solve_cases", "solve_chunk"]
 
@@ -136,18 +137,16 @@ def _backend(spec: StudySpec):
             cluster.close()
 
 
-def _metrics_schema() -> pa.Schema:
-    from .tables import summary_schema
-
-    full = summary_schema("US")
-    return pa.schema([full.field(k) for k in ("case_id",) + METRIC_COLUMNS + ("status", "message")])
-
-
-def _series_schema() -> pa.Schema:
-    from .tables import timeseries_schema
-
-    full = timeseries_schema("US")
-    return pa.schema([full.field("case_id")] + [full.field(k) for k in SERIES_COLUMNS])
+# The cache's tables: the summary's and the time series' own fields (units do not matter
+# there: the cache holds the solver's numbers, whatever the unit system).
+_SUMMARY = summary_schema("US")
+_TIMESERIES = timeseries_schema("US")
+METRICS_SCHEMA = pa.schema(
+    [_SUMMARY.field(k) for k in ("case_id",) + METRIC_COLUMNS + ("status", "message")]
+)
+SERIES_SCHEMA = pa.schema(
+    [_TIMESERIES.field("case_id")] + [_TIMESERIES.field(k) for k in SERIES_COLUMNS]
+)
 
 
 def _series_frame(
@@ -235,12 +234,12 @@ def solve_cases(
                 mdf = pd.DataFrame(res["metrics"])
                 ok = mdf["status"] == "ok"
                 failed += int((~ok).sum())
-                m_cache.store(mdf[ok], _metrics_schema())
+                m_cache.store(mdf[ok], METRICS_SCHEMA)
                 metrics_parts.append(mdf)
                 if res["series"] is not None:
                     sdf = _series_frame(res["metrics"]["case_id"], spec.tau, res["series"])
                     ok_ids = set(mdf.loc[ok, "case_id"])
-                    s_cache.store(sdf[sdf["case_id"].isin(ok_ids)], _series_schema())
+                    s_cache.store(sdf[sdf["case_id"].isin(ok_ids)], SERIES_SCHEMA)
                     series_parts.append(sdf)
                 bar.update(len(mdf))
     metrics = pd.concat(metrics_parts, ignore_index=True).drop_duplicates("case_id", keep="last")
