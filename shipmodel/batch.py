@@ -441,18 +441,17 @@ def _mass_step_maps(cases: CaseArrays, plan: list[tuple[int, Array]]) -> list[Ar
 def _scan(step: Array, y0: Array, n: int) -> Array:
     """States ``Y[k + 1] = step_k @ Y[k]`` from ``Y[0] = y0``: ``(n + 1, d, Nb)``.
 
-    ``step`` is ``(n, r, d, Nb)`` (one map per step) or ``(r, d, Nb)`` (the same map every
-    step); rows ``r..d-1`` of the state are constants of the augmentation and are carried
-    along. One vectorised product per step, over all the cases of the group.
+    ``step`` is ``(n, r, d, Nb)``, one map per step; rows ``r..d-1`` of the state are constants
+    of the augmentation and are carried along. One vectorised product per step, over all the
+    cases of the group.
     """
     r = step.shape[-3]
     d, nb = y0.shape
     Y = np.empty((n + 1, d, nb))
     Y[0] = y0
     Y[1:, r:] = y0[r:]
-    varying = step.ndim == 4
     for k in range(n):
-        np.add.reduce((step[k] if varying else step) * Y[k], axis=1, out=Y[k + 1, :r])
+        np.add.reduce(step[k] * Y[k], axis=1, out=Y[k + 1, :r])
     return Y
 
 
