@@ -751,7 +751,8 @@ def _free_metrics(cases: CaseArrays, y_end: Array, t_end: Array, settings: Solve
     chosen per case from ``rtol`` and refined between samples. The samples and their
     derivatives are linear in ``y_end``: for each distinct hull the maps
     ``[I, A0, A0^2] exp(A0 k dt)`` are built once (from the hull alone, so a case's result
-    never depends on the other cases of the batch) and applied to all its cases at once.
+    never depends on the other cases of the batch; vectorised over the hulls, so a sweep over
+    ship parameters costs no Python loop per hull) and applied to all its cases.
     """
     n_cases = len(cases)
     window = settings.free_periods * 2.0 * np.pi / natural_frequencies(cases)[0]
@@ -762,23 +763,30 @@ def _free_metrics(cases: CaseArrays, y_end: Array, t_end: Array, settings: Solve
     z_free, th_free = np.empty(n_cases), np.empty(n_cases)
     # distinct hulls: rows of coefficients compared as raw bytes (much faster than axis=0)
     hulls = np.ascontiguousarray(np.column_stack([getattr(cases, k) for k in _SHIP_FIELDS]))
-    _, hull_of = np.unique(
-        hulls.view(np.dtype((np.void, hulls.shape[1] * 8))).ravel(), return_inverse=True
+    _, first, hull_of = np.unique(
+        hulls.view(np.dtype((np.void, hulls.shape[1] * 8))).ravel(),
+        return_index=True,
+        return_inverse=True,
     )
-    for g in np.unique(hull_of):
-        group = np.nonzero(hull_of.ravel() == g)[0]
-        n = int(n_win[group[0]])
-        dt = float(window[group[0]])
-        maps = _free_maps(cases.take(group[:1]), n, dt / n)  # (n + 1, 8, 4)
+    hull_of = hull_of.ravel()
+    for n in np.unique(n_win[first]):
+        n = int(n)
+        hulls_n = np.nonzero(n_win[first] == n)[0]  # the distinct hulls with n samples
+        local = np.full(first.size, -1)
+        local[hulls_n] = np.arange(hulls_n.size)
+        maps = _free_maps(cases.take(first[hulls_n]), n, window[first[hulls_n]] / n)
+        group = np.nonzero(local[hull_of] >= 0)[0]
         per = max(1, settings.max_entries // (n + 1))
         for lo in range(0, group.size, per):
             idx = group[lo : lo + per]
+            m = maps[..., local[hull_of[idx]]]  # (n + 1, 8, 4, Nb)
             y = y_end[idx].T  # (4, Nb)
-            vals = maps[:, :, :1] * y[0]
+            vals = m[:, :, 0] * y[0]
             for j in (1, 2, 3):
-                vals += maps[:, :, j : j + 1] * y[j]
+                vals += m[:, :, j] * y[j]
             vals = vals.transpose(1, 2, 0)  # (8, Nb, n + 1): z, theta, then their derivatives
-            tf = t_end[idx, None] + (dt / n) * np.arange(n + 1)[None, :]
+            dt = window[idx] / n
+            tf = t_end[idx, None] + dt[:, None] * np.arange(n + 1)[None, :]
             valid = np.ones(tf.shape, bool)
             zs, ths = z_st[idx, None], th_st[idx, None]
             zq = [vals[2 * j] / zs for j in range(4)]
@@ -790,21 +798,21 @@ def _free_metrics(cases: CaseArrays, y_end: Array, t_end: Array, settings: Solve
     return z_free, th_free
 
 
-def _free_maps(hull: CaseArrays, n: int, dt: float) -> Array:
-    """``(n + 1, 8, 4)``: the linear maps from the state at the end of contact to
-    ``z, theta`` and their first three derivatives (interleaved) at the free-phase samples
-    ``t_end + k dt``, ``k = 0..n``, of one bare hull (eqs. 1-2 with ``P = 0``)."""
-    a0 = _bare_hull_matrix(hull)[0][:, :, None]  # (4, 4, 1)
+def _free_maps(hulls: CaseArrays, n: int, dt: Array) -> Array:
+    """``(n + 1, 8, 4, H)``: for each of H bare hulls (eqs. 1-2 with ``P = 0``), the linear
+    maps from the state at the end of contact to ``z, theta`` and their first three
+    derivatives (interleaved) at the free-phase samples ``t_end + k dt``, ``k = 0..n``."""
+    a0 = _bare_hull_matrix(hulls).transpose(1, 2, 0)  # (4, 4, H)
     step = step_exponential(a0 * dt)
     a0_sq = _mul(a0, a0)
-    powers = [np.broadcast_to(np.eye(4)[:, :, None], (4, 4, 1))]
+    powers = [np.broadcast_to(np.eye(4)[:, :, None], a0.shape)]
     for _ in range(n):
         powers.append(_mul(step, powers[-1]))
-    out = np.empty((n + 1, 8, 4))
+    out = np.empty((n + 1, 8, 4, a0.shape[2]))
     for k, pk in enumerate(powers):
-        out[k, 0:4] = pk[:, :, 0]  # z, theta and their first derivatives
-        out[k, 4:6] = _mul(a0, pk)[2:4, :, 0]  # second derivatives
-        out[k, 6:8] = _mul(a0_sq, pk)[2:4, :, 0]  # third derivatives
+        out[k, 0:4] = pk  # z, theta and their first derivatives
+        out[k, 4:6] = _mul(a0, pk)[2:4]  # second derivatives
+        out[k, 6:8] = _mul(a0_sq, pk)[2:4]  # third derivatives
     return out
 
 
