@@ -1,0 +1,307 @@
+"""Several loads on the deck, accelerating or decelerating (``physics.md``, "Extension: several
+loads"; not in the paper). This module holds the load description, its kinematics and a
+per-case reference solver (``solve_ivp``); the batched solver of this model is still to come.
+
+A load ``i`` sits at ``u_i(t)`` from the stern, lever arm ``Lt_i = Lg - u_i``. Either it moves
+from ``t = 0`` with ``x0, v0`` and a constant acceleration ``a`` (a take-off run for ``a > 0``;
+a landing roll-out for ``a < 0``, which parks where its speed reaches zero), or it is parked at
+``x0`` until ``t_start`` and then accelerates from rest. It leaves when it passes the bow or
+the stern, or when its contact force falls to zero (a mass).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.integrate import solve_ivp
+
+from .model import damping_entries, free_duration, mass_entries, stiffness_entries
+from .parameters import MODELS, ParameterError, ShipParameters
+
+__all__ = [
+    "DeckLoad",
+    "LoadsResult",
+    "kinematics",
+    "leave_time",
+    "system_matrices",
+    "solve_reference_loads",
+]
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class DeckLoad:
+    """One load on the deck.
+
+    Attributes
+    ----------
+    model : ``"mass"`` or ``"force"`` (a constant force ``m g0``)
+    m : mass [slug]
+    x0 : start, measured from the stern [ft], ``0 <= x0 < L``
+    v0 : speed at ``t = 0`` [ft/s], ``>= 0``; must be 0 when ``t_start > 0``
+    a : constant acceleration along the deck [ft/s^2]; negative decelerates, then parks
+    t_start : time until which the load stays parked at ``x0`` [s]
+    h : height of the deck above G [ft] (tangential moment, and eq. 16's ``h theta theta''``)
+    driven : the deck drives the load tangentially (catapult, arresting wire, brakes): the
+        force ``m a`` on the deck adds the pitch moment ``m h u''`` to eq. (2)
+    """
+
+    model: str
+    m: float
+    x0: float
+    v0: float = 0.0
+    a: float = 0.0
+    t_start: float = 0.0
+    h: float = 0.0
+    driven: bool = False
+
+    def __post_init__(self) -> None:
+        if self.model not in MODELS:
+            raise ParameterError("model", self.model, f"expected one of {list(MODELS)}")
+        for key in ("m", "x0", "v0", "a", "t_start", "h"):
+            value = getattr(self, key)
+            if not (isinstance(value, int | float) and math.isfinite(value)):
+                raise ParameterError(key, value, "expected a finite number")
+        if self.m <= 0:
+            raise ParameterError("m", self.m, "the load mass must be > 0")
+        if self.x0 < 0:
+            raise ParameterError("x0", self.x0, "the start must be on the deck, x0 >= 0")
+        if self.v0 < 0:
+            raise ParameterError("v0", self.v0, "expected v0 >= 0 (loads move towards the bow)")
+        if self.t_start < 0:
+            raise ParameterError("t_start", self.t_start, "expected t_start >= 0")
+        if self.t_start > 0 and self.v0 != 0:
+            raise ParameterError("v0", self.v0, "a load parked until t_start starts from rest")
+
+    @property
+    def stop_time(self) -> float:
+        """When a decelerating load comes to rest and parks [s] (inf if it never does)."""
+        if self.a < 0 and self.v0 > 0:
+            return -self.v0 / self.a
+        return math.inf
+
+
+def kinematics(load: DeckLoad, t: ArrayLike) -> tuple[Array, Array, Array]:
+    """Position ``u`` [ft], speed ``u'`` [ft/s] and acceleration ``u''`` [ft/s^2] at ``t`` [s]."""
+    t = np.asarray(t, float)
+    tau = np.maximum(t - load.t_start, 0.0)  # time since it started moving
+    moving = t >= load.t_start
+    if load.v0 == 0 and load.a <= 0:
+        moving = np.zeros_like(t, bool)  # a load at rest that is not pushed stays parked
+    t_run = np.minimum(tau, load.stop_time)
+    u = load.x0 + load.v0 * t_run + 0.5 * load.a * t_run**2
+    ud = np.where(moving & (tau < load.stop_time), load.v0 + load.a * t_run, 0.0)
+    udd = np.where(moving & (tau < load.stop_time), load.a, 0.0)
+    return u, ud, udd
+
+
+def leave_time(load: DeckLoad, L: float) -> float:
+    """When the load passes the bow (``u = L``) or the stern (``u = 0``) [s]; inf if never."""
+    v0, a = load.v0, load.a
+    if v0 == 0 and a <= 0:
+        return math.inf
+    if a == 0:
+        return load.t_start + (L - load.x0) / v0
+    # u(tau) = x0 + v0 tau + a tau^2 / 2 reaches L (or, decelerating, parks before it)
+    disc = v0 * v0 + 2 * a * (L - load.x0)
+    if disc < 0:
+        return math.inf  # parks on the deck
+    tau = (-v0 + math.sqrt(disc)) / a
+    if a < 0 and tau > load.stop_time:
+        return math.inf
+    return load.t_start + tau
+
+
+def system_matrices(
+    ship: ShipParameters,
+    loads: list[DeckLoad],
+    on: list[bool],
+    t: float,
+    theta: float = 0.0,
+    theta_term: bool = False,
+):
+    """``M, Cd, F`` [2x2, 2x2, 2] at ``t`` with the loads flagged ``on`` the deck:
+    ``M = M0 + sum m_i [[1, Lt_i], [Lt_i, Lt_i^2]]``,
+    ``Cd = C0 + sum [[0, -2 m_i u_i'], [0, -2 m_i u_i' Lt_i]]`` (masses) and
+    ``F = sum m_i g0 [1, Lt_i] + [0, m_i h_i u_i'']`` (the last for driven loads). With
+    ``theta_term``, eq. (16)'s ``+ h theta theta''`` in ``P_i`` adds ``-m_i h_i theta`` to the
+    ``theta''`` column of ``M`` (row 1) and ``-m_i h_i theta Lt_i`` (row 2)."""
+    M = np.array(mass_entries(ship, 0.0, 0.0), float).reshape(2, 2)
+    Cd = np.array(damping_entries(ship, 0.0, 0.0, 0.0), float).reshape(2, 2)
+    F = np.zeros(2)
+    for load, here in zip(loads, on, strict=True):
+        if not here:
+            continue
+        u, ud, udd = (float(x) for x in kinematics(load, t))
+        lt = ship.Lg - u
+        w = load.m * ship.g0
+        F += w * np.array([1.0, lt])
+        if load.driven:
+            F[1] += load.m * load.h * udd
+        if load.model == "mass":
+            M += load.m * np.array([[1.0, lt], [lt, lt * lt]])
+            Cd += np.array([[0.0, -2 * load.m * ud], [0.0, -2 * load.m * ud * lt]])
+            if theta_term:
+                M[0, 1] -= load.m * load.h * theta
+                M[1, 1] -= load.m * load.h * theta * lt
+    return M, Cd, F, np.array(stiffness_entries(ship), float).reshape(2, 2)
+
+
+@dataclass
+class LoadsResult:
+    """The time series of :func:`solve_reference_loads` and per-load events.
+
+    Attributes
+    ----------
+    t : times [s]; z [ft], theta [rad], zdot [ft/s], thetadot [rad/s]
+    P : ``(n_loads, len(t))`` contact forces [lbf], 0 where the load is off the deck
+    z_st, theta_st : the static response with every load at its start [ft, rad]
+    separated : per load, whether it lost contact; t_sep : when [s] (NaN if not)
+    t_leave : per load, when it passed the bow or stern [s] (inf if it parks on the deck)
+    """
+
+    t: Array
+    z: Array
+    theta: Array
+    zdot: Array
+    thetadot: Array
+    P: Array
+    z_st: float
+    theta_st: float
+    separated: list[bool]
+    t_sep: list[float]
+    t_leave: list[float]
+
+
+def solve_reference_loads(
+    ship: ShipParameters,
+    loads: list[DeckLoad],
+    *,
+    t_end: float | None = None,
+    rtol: float = 1e-11,
+    free_periods: float = 3.0,
+    theta_term: bool = False,
+    samples: int = 2001,
+) -> LoadsResult:
+    """Several loads, one case, with ``solve_ivp`` (DOP853): the reference for the extension.
+
+    Integrates ``M(t) q'' + Cd(t) q' + K q = F(t)`` of :func:`system_matrices` [s] from the
+    static equilibrium with every load at its start, in segments between the kinematic
+    instants (a start, a stop, a departure), with a terminal event where a mass's contact
+    force ``P_i = m_i [g0 - z'' + 2 u_i' theta' - theta'' Lt_i]`` (eq. 17 with ``v0 -> u_i'``)
+    reaches zero. The run ends at ``t_end`` [s], by default ``free_periods`` periods of the
+    slowest mode after the last departure.
+    """
+    for ld in loads:
+        if not ld.x0 < ship.L:
+            raise ParameterError("x0", ld.x0, f"the start must be on the deck, x0 < L = {ship.L}")
+    leave = [leave_time(ld, ship.L) for ld in loads]
+    finite = [t for t in leave if math.isfinite(t)]
+    if t_end is None:
+        last = max(
+            finite
+            + [ld.t_start + (ld.stop_time if math.isfinite(ld.stop_time) else 0.0) for ld in loads]
+            + [0.0]
+        )
+        t_end = last + float(free_duration(ship, free_periods))
+    K = np.array(stiffness_entries(ship), float).reshape(2, 2)
+    f0 = sum(ld.m * ship.g0 * np.array([1.0, ship.Lg - ld.x0]) for ld in loads)
+    q0 = np.linalg.solve(K, f0)
+    separated = [False] * len(loads)
+    t_sep = [math.nan] * len(loads)
+
+    def on_deck(t: float) -> list[bool]:
+        return [t < leave[i] and not separated[i] for i in range(len(loads))]
+
+    def accel(t, y, on):
+        M, Cd, F, Kk = system_matrices(ship, loads, on, t, y[1], theta_term)
+        return np.linalg.solve(M, F - Cd @ y[2:] - Kk @ y[:2])
+
+    def force(i, t, y, on):
+        ld = loads[i]
+        if ld.model == "force":
+            return ld.m * ship.g0
+        qdd = accel(t, y, on)
+        u, ud, _ = (float(x) for x in kinematics(ld, t))
+        p = ld.m * (ship.g0 - qdd[0] + 2 * ud * y[3] - qdd[1] * (ship.Lg - u))
+        if theta_term:
+            p += ld.m * ld.h * y[1] * qdd[1]
+        return p
+
+    marks = {0.0, t_end}
+    for ld, tl in zip(loads, leave, strict=True):
+        for tm in (ld.t_start, ld.t_start + ld.stop_time, tl):
+            if 0 < tm < t_end:
+                marks.add(tm)
+    marks = sorted(marks)
+    y = np.concatenate([q0, [0.0, 0.0]])
+    pieces = []
+    t = 0.0
+    scale = max(abs(q0).max(), 1e-12)
+    for tb in marks[1:]:
+        while t < tb:
+            on = on_deck(t + 1e-12 * max(1.0, tb))
+            events = []
+            for i, ld in enumerate(loads):
+                if on[i] and ld.model == "mass":
+
+                    def ev(tt, yy, i=i, on=on):
+                        return force(i, tt, yy, on)
+
+                    ev.terminal, ev.direction = True, -1
+                    events.append((i, ev))
+
+            def rhs(tt, yy, on=on):
+                return np.concatenate([yy[2:], accel(tt, yy, on)])
+
+            sol = solve_ivp(
+                rhs,
+                (t, tb),
+                y,
+                method="DOP853",
+                rtol=rtol,
+                atol=rtol * scale,
+                dense_output=True,
+                events=[e for _, e in events] or None,
+            )
+            if not sol.success:
+                raise RuntimeError(f"solve_ivp failed: {sol.message}")
+            pieces.append((t, sol.t[-1], sol.sol, on))
+            y = sol.y[:, -1]
+            hit = [
+                (sol.t_events[k][0], i) for k, (i, _) in enumerate(events) if sol.t_events[k].size
+            ]
+            if hit:
+                te, i = min(hit)
+                separated[i], t_sep[i] = True, float(te)
+                t = float(te)
+            else:
+                t = tb
+    ts = np.linspace(0.0, t_end, samples)
+    out = np.empty((4, samples))
+    P = np.zeros((len(loads), samples))
+    for k, tk in enumerate(ts):
+        for ta, tb_, fn, on in pieces:
+            if ta <= tk <= tb_:
+                out[:, k] = fn(tk)
+                for i in range(len(loads)):
+                    if on[i]:
+                        P[i, k] = force(i, tk, out[:, k], on)
+                break
+    return LoadsResult(
+        t=ts,
+        z=out[0],
+        theta=out[1],
+        zdot=out[2],
+        thetadot=out[3],
+        P=P,
+        z_st=float(q0[0]),
+        theta_st=float(q0[1]),
+        separated=separated,
+        t_sep=t_sep,
+        t_leave=leave,
+    )
