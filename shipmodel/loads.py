@@ -148,7 +148,7 @@ def system_matrices(
             if theta_term:
                 M[0, 1] -= load.m * load.h * theta
                 M[1, 1] -= load.m * load.h * theta * lt
-    return M, Cd, F, np.array(stiffness_entries(ship), float).reshape(2, 2)
+    return M, Cd, F
 
 
 @dataclass
@@ -218,14 +218,14 @@ def solve_reference_loads(
         return [t < leave[i] and not separated[i] for i in range(len(loads))]
 
     def accel(t, y, on):
-        M, Cd, F, Kk = system_matrices(ship, loads, on, t, y[1], theta_term)
-        return np.linalg.solve(M, F - Cd @ y[2:] - Kk @ y[:2])
+        M, Cd, F = system_matrices(ship, loads, on, t, y[1], theta_term)
+        return np.linalg.solve(M, F - Cd @ y[2:] - K @ y[:2])
 
-    def force(i, t, y, on):
+    def force(i, t, y, qdd):
+        """Contact force of load i [lbf] given the accelerations ``qdd`` at (t, y)."""
         ld = loads[i]
         if ld.model == "force":
             return ld.m * ship.g0
-        qdd = accel(t, y, on)
         u, ud, _ = (float(x) for x in kinematics(ld, t))
         p = ld.m * (ship.g0 - qdd[0] + 2 * ud * y[3] - qdd[1] * (ship.Lg - u))
         if theta_term:
@@ -250,7 +250,7 @@ def solve_reference_loads(
                 if on[i] and ld.model == "mass":
 
                     def ev(tt, yy, i=i, on=on):
-                        return force(i, tt, yy, on)
+                        return force(i, tt, yy, accel(tt, yy, on))
 
                     ev.terminal, ev.direction = True, -1
                     events.append((i, ev))
@@ -288,9 +288,10 @@ def solve_reference_loads(
         for ta, tb_, fn, on in pieces:
             if ta <= tk <= tb_:
                 out[:, k] = fn(tk)
+                qdd = accel(tk, out[:, k], on)  # once per sample, for every load
                 for i in range(len(loads)):
                     if on[i]:
-                        P[i, k] = force(i, tk, out[:, k], on)
+                        P[i, k] = force(i, tk, out[:, k], qdd)
                 break
     return LoadsResult(
         t=ts,

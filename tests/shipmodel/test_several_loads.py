@@ -74,8 +74,8 @@ def test_the_tangential_push_adds_m_h_a_to_the_pitch_moment():
     rolling = DeckLoad("mass", 10.0, 4.0, a=6.0)
     t = 0.5
     u = 4.0 + 0.5 * 6.0 * t * t
-    _, _, f_d, _ = system_matrices(SHIP, [driven], [True], t)
-    _, _, f_r, _ = system_matrices(SHIP, [rolling], [True], t)
+    _, _, f_d = system_matrices(SHIP, [driven], [True], t)
+    _, _, f_r = system_matrices(SHIP, [rolling], [True], t)
     w = 10.0 * SHIP.g0
     np.testing.assert_allclose(f_r, [w, w * (SHIP.Lg - u)], rtol=1e-14)
     np.testing.assert_allclose(f_d - f_r, [0.0, 10.0 * 2.0 * 6.0], rtol=1e-14)
