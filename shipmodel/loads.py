@@ -5,8 +5,9 @@ per-case reference solver (``solve_ivp``); the batched solver of this model is s
 A load ``i`` sits at ``u_i(t)`` from the stern, lever arm ``Lt_i = Lg - u_i``. Either it moves
 from ``t = 0`` with ``x0, v0`` and a constant acceleration ``a`` (a take-off run for ``a > 0``;
 a landing roll-out for ``a < 0``, which parks where its speed reaches zero), or it is parked at
-``x0`` until ``t_start`` and then accelerates from rest. It leaves when it passes the bow or
-the stern, or when its contact force falls to zero (a mass).
+``x0`` until ``t_start`` and then accelerates from rest. Speeds and accelerations are positive
+towards the bow. It leaves when it passes the bow or the stern, or when its contact force falls
+to zero (a mass).
 """
 
 from __future__ import annotations
@@ -26,6 +27,8 @@ __all__ = [
     "LoadsResult",
     "kinematics",
     "leave_time",
+    "leave_times",
+    "stop_times",
     "system_matrices",
     "solve_reference_loads",
 ]
@@ -42,8 +45,9 @@ class DeckLoad:
     model : ``"mass"`` or ``"force"`` (a constant force ``m g0``)
     m : mass [slug]
     x0 : start, measured from the stern [ft], ``0 <= x0 < L``
-    v0 : speed at ``t = 0`` [ft/s], ``>= 0``; must be 0 when ``t_start > 0``
-    a : constant acceleration along the deck [ft/s^2]; negative decelerates, then parks
+    v0 : speed at ``t = 0`` [ft/s], positive towards the bow; must be 0 when ``t_start > 0``
+    a : constant acceleration along the deck [ft/s^2], positive towards the bow; one that
+        opposes ``v0`` decelerates the load until it parks
     t_start : time until which the load stays parked at ``x0`` [s]
     h : height of the deck above G [ft] (tangential moment, and eq. 16's ``h theta theta''``)
     driven : the deck drives the load tangentially (catapult, arresting wire, brakes): the
@@ -70,8 +74,6 @@ class DeckLoad:
             raise ParameterError("m", self.m, "the load mass must be > 0")
         if self.x0 < 0:
             raise ParameterError("x0", self.x0, "the start must be on the deck, x0 >= 0")
-        if self.v0 < 0:
-            raise ParameterError("v0", self.v0, "expected v0 >= 0 (loads move towards the bow)")
         if self.t_start < 0:
             raise ParameterError("t_start", self.t_start, "expected t_start >= 0")
         if self.t_start > 0 and self.v0 != 0:
@@ -79,10 +81,39 @@ class DeckLoad:
 
     @property
     def stop_time(self) -> float:
-        """When a decelerating load comes to rest and parks [s] (inf if it never does)."""
-        if self.a < 0 and self.v0 > 0:
-            return -self.v0 / self.a
-        return math.inf
+        """How long after it starts moving a decelerating load comes to rest and parks [s]
+        (inf if it never does)."""
+        return float(stop_times(self.v0, self.a))
+
+
+def stop_times(v0: ArrayLike, a: ArrayLike) -> Array:
+    """Time from the start of motion until the speed ``v0 + a t`` reaches zero [s], where the
+    acceleration opposes the initial speed (``a v0 < 0``); inf elsewhere. Vectorised."""
+    v0, a = np.asarray(v0, float), np.asarray(a, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(a * v0 < 0, -v0 / a, np.inf)
+
+
+def leave_times(x0: ArrayLike, v0: ArrayLike, a: ArrayLike, t_start: ArrayLike, L: ArrayLike):
+    """When a load passes the bow (``u = L``) or the stern (``u = 0``) [s]; inf if it parks on
+    the deck or never moves. Vectorised over any broadcastable arrays.
+
+    The motion ``u = x0 + v0 tau + a tau^2 / 2`` (``tau = t - t_start``) is monotonic until it
+    stops, so the load heads for the bow when ``v0 > 0`` (or ``v0 = 0``, ``a > 0``) and for
+    the stern otherwise; the first root of ``u(tau) = X`` before the stop is the departure."""
+    x0, v0, a, t_start, L = np.broadcast_arrays(
+        *(np.asarray(x, float) for x in (x0, v0, a, t_start, L))
+    )
+    heading = np.where(v0 != 0, np.sign(v0), np.sign(a))
+    gap = np.where(heading > 0, L, 0.0) - x0  # distance to the end it heads for [ft]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        disc = v0 * v0 + 2.0 * a * gap
+        root = np.sqrt(np.maximum(disc, 0.0))
+        # the root of a tau^2 / 2 + v0 tau - gap = 0 nearest zero, in the form without
+        # cancellation: tau = 2 gap / (v0 + heading sqrt(disc))
+        tau = np.where(a == 0, gap / v0, 2.0 * gap / (v0 + heading * root))
+    ok = (heading != 0) & (disc >= 0) & (tau >= 0) & (tau <= stop_times(v0, a))
+    return np.where(ok, t_start + np.where(ok, tau, 0.0), np.inf)
 
 
 def kinematics(load: DeckLoad, t: ArrayLike) -> tuple[Array, Array, Array]:
@@ -90,7 +121,7 @@ def kinematics(load: DeckLoad, t: ArrayLike) -> tuple[Array, Array, Array]:
     t = np.asarray(t, float)
     tau = np.maximum(t - load.t_start, 0.0)  # time since it started moving
     moving = t >= load.t_start
-    if load.v0 == 0 and load.a <= 0:
+    if load.v0 == 0 and load.a == 0:
         moving = np.zeros_like(t, bool)  # a load at rest that is not pushed stays parked
     t_run = np.minimum(tau, load.stop_time)
     u = load.x0 + load.v0 * t_run + 0.5 * load.a * t_run**2
@@ -101,19 +132,7 @@ def kinematics(load: DeckLoad, t: ArrayLike) -> tuple[Array, Array, Array]:
 
 def leave_time(load: DeckLoad, L: float) -> float:
     """When the load passes the bow (``u = L``) or the stern (``u = 0``) [s]; inf if never."""
-    v0, a = load.v0, load.a
-    if v0 == 0 and a <= 0:
-        return math.inf
-    if a == 0:
-        return load.t_start + (L - load.x0) / v0
-    # u(tau) = x0 + v0 tau + a tau^2 / 2 reaches L (or, decelerating, parks before it)
-    disc = v0 * v0 + 2 * a * (L - load.x0)
-    if disc < 0:
-        return math.inf  # parks on the deck
-    tau = (-v0 + math.sqrt(disc)) / a
-    if a < 0 and tau > load.stop_time:
-        return math.inf
-    return load.t_start + tau
+    return float(leave_times(load.x0, load.v0, load.a, load.t_start, L))
 
 
 def system_matrices(
@@ -186,6 +205,7 @@ def solve_reference_loads(
     free_periods: float = 3.0,
     theta_term: bool = False,
     samples: int = 2001,
+    times: ArrayLike | None = None,
 ) -> LoadsResult:
     """Several loads, one case, with ``solve_ivp`` (DOP853): the reference for the extension.
 
@@ -194,7 +214,8 @@ def solve_reference_loads(
     instants (a start, a stop, a departure), with a terminal event where a mass's contact
     force ``P_i = m_i [g0 - z'' + 2 u_i' theta' - theta'' Lt_i]`` (eq. 17 with ``v0 -> u_i'``)
     reaches zero. The run ends at ``t_end`` [s], by default ``free_periods`` periods of the
-    slowest mode after the last departure.
+    slowest mode after the last departure. The series are sampled at ``times`` [s] if given,
+    else at ``samples`` points from 0 to ``t_end``.
     """
     for ld in loads:
         if not ld.x0 < ship.L:
@@ -281,9 +302,9 @@ def solve_reference_loads(
                 t = float(te)
             else:
                 t = tb
-    ts = np.linspace(0.0, t_end, samples)
-    out = np.empty((4, samples))
-    P = np.zeros((len(loads), samples))
+    ts = np.linspace(0.0, t_end, samples) if times is None else np.asarray(times, float)
+    out = np.full((4, ts.size), np.nan)
+    P = np.zeros((len(loads), ts.size))
     for k, tk in enumerate(ts):
         for ta, tb_, fn, on in pieces:
             if ta <= tk <= tb_:

@@ -1,0 +1,920 @@
+"""The batch solver for several loads (``physics.md``, "Extension: several loads").
+
+Every case carries any number of loads (cases with fewer are padded with absent ones), each
+moving mass or force with its own kinematics (:mod:`shipmodel.loads`): constant speed, a
+take-off run, a roll-out that parks, or parked until ``t_start``. The run of each case is cut
+into pieces at its kinematic instants (a start, a stop, a departure over the bow or stern), so
+that the coefficients are smooth inside a piece, and at every loss of contact. A piece is
+integrated with fixed-step DOP853 and its dense output (the scipy tableau, applied to all
+cases of a group at once, elementwise); the pieces of all cases advance in rounds, the cases
+of a round grouped by their step count. Equations, with ``Lt_i = Lg - u_i``::
+
+    M = M0 + sum_i m_i [[1, Lt_i], [Lt_i, Lt_i^2]]              (masses on the deck)
+    Cd = Cd0 + sum_i [[0, -2 m_i u_i'], [0, -2 m_i u_i' Lt_i]]
+    F = sum_i m_i g0 [1, Lt_i] + [0, m_i h_i u_i'']            (the last for driven loads)
+    P_i = m_i [g0 - z'' + 2 u_i' theta' - theta'' Lt_i]        (eq. 17 with v0 -> u_i')
+
+and, with ``theta_term``, eq. (16)'s ``+ h_i theta theta''`` in ``P_i`` (the system is then
+no longer linear in the state; the integrator does not need it to be).
+
+A case with one load at constant speed from ``t = 0`` is the paper's model: it goes through
+:func:`shipmodel.batch.solve_batch` and gives its metrics bit for bit (``general=True``
+integrates it here instead; a test holds the two together).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.integrate._ivp import dop853_coefficients as _dop
+
+from .batch import (
+    _RK_ERROR_CONSTANT,
+    _RK_ORDER,
+    _SHIP_FIELDS,
+    METRICS,
+    TIMESERIES,
+    CaseArrays,
+    SolverError,
+    SolverSettings,
+    _weighted_sum,
+    solve_batch,
+)
+from .loads import DeckLoad, leave_times, stop_times
+from .model import natural_frequencies, stiffness_entries
+from .parameters import ParameterError, ShipParameters
+
+__all__ = [
+    "DEPARTURES",
+    "LOAD_METRICS",
+    "LOAD_TIMESERIES",
+    "LoadCases",
+    "LoadsBatchResult",
+    "solve_loads_batch",
+]
+
+Array = NDArray[np.float64]
+
+#: Per-load metrics (arrays ``(N, n_loads)``; definitions in the README).
+LOAD_METRICS: tuple[str, ...] = (
+    "P_min_ratio",
+    "P_max_ratio",
+    "separated",
+    "tau_sep",
+    "t_sep",
+    "t_leave",
+    "tau_leave",
+    "departure",
+)
+#: How a load left the deck (codes of the ``departure`` metric).
+DEPARTURES: tuple[str, ...] = ("bow", "stern", "separated", "stays")
+#: Per-load time series (arrays ``(N, n_loads, len(tau))``).
+LOAD_TIMESERIES: tuple[str, ...] = ("u", "P", "P_ratio", "on_deck")
+
+_N_STAGES = _dop.N_STAGES  # 12 stages of the step, 3 more for the dense output
+_GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
+_GOLDEN_ITERATIONS = 48  # brackets shrink to 1e-10 of a step: far below any rtol
+_BISECTIONS = 60
+
+
+@dataclass(frozen=True)
+class LoadCases:
+    """N cases of several loads: the hull per case, the loads as ``(N, n_loads)`` arrays.
+
+    Ship fields as in :class:`shipmodel.batch.CaseArrays`; per load ``is_mass``, ``m``
+    [slug], ``x0`` [ft], ``v0`` [ft/s], ``acc`` (the acceleration ``a`` of
+    :class:`shipmodel.loads.DeckLoad`) [ft/s^2], ``t_start`` [s], ``h`` [ft], ``driven`` and
+    ``present`` (False for the padding of cases with fewer loads).
+    """
+
+    a: Array
+    b: Array
+    c: Array
+    d: Array
+    e: Array
+    g: Array
+    A: Array
+    B: Array
+    C: Array
+    D: Array
+    E: Array
+    G: Array
+    L: Array
+    Lg: Array
+    g0: Array
+    M_ref: Array
+    is_mass: NDArray[np.bool_]
+    m: Array
+    x0: Array
+    v0: Array
+    acc: Array
+    t_start: Array
+    h: Array
+    driven: NDArray[np.bool_]
+    present: NDArray[np.bool_]
+
+    def __len__(self) -> int:
+        return int(self.M_ref.shape[0])
+
+    @property
+    def n_loads(self) -> int:
+        return int(self.m.shape[1])
+
+    def take(self, idx: ArrayLike) -> LoadCases:
+        """The cases at ``idx``."""
+        return LoadCases(**{f.name: getattr(self, f.name)[idx] for f in fields(self)})
+
+    @classmethod
+    def from_cases(
+        cls,
+        ships: list[ShipParameters] | ShipParameters,
+        cases: list[list[DeckLoad]],
+        mass_reference: str = "virtual",
+    ) -> LoadCases:
+        """Cases from validated objects: one list of loads per case; one ship for all cases or
+        one per case. Each load must start on its ship's deck."""
+        if isinstance(ships, ShipParameters):
+            ships = [ships] * len(cases)
+        if len(ships) != len(cases):
+            raise ValueError(f"{len(ships)} ships for {len(cases)} cases")
+        n_loads = max([len(c) for c in cases] + [1])
+        shape = (len(cases), n_loads)
+        arr = {k: np.zeros(shape) for k in ("m", "x0", "v0", "acc", "t_start", "h")}
+        flags = {k: np.zeros(shape, bool) for k in ("is_mass", "driven", "present")}
+        for i, (ship, loads) in enumerate(zip(ships, cases, strict=True)):
+            if not loads:
+                raise ParameterError("loads", [], "a case needs at least one load")
+            for j, ld in enumerate(loads):
+                if not ld.x0 < ship.L:
+                    raise ParameterError(
+                        "x0", ld.x0, f"the start must be on the deck, x0 < L = {ship.L}"
+                    )
+                for k, v in (("m", ld.m), ("x0", ld.x0), ("v0", ld.v0), ("acc", ld.a)):
+                    arr[k][i, j] = v
+                arr["t_start"][i, j], arr["h"][i, j] = ld.t_start, ld.h
+                flags["is_mass"][i, j] = ld.model == "mass"
+                flags["driven"][i, j] = ld.driven
+                flags["present"][i, j] = True
+        cols = {k: np.array([getattr(s, k) for s in ships], float) for k in _SHIP_FIELDS}
+        refs = np.array([s.reference_mass(mass_reference) for s in ships], float)
+        return cls(**cols, M_ref=refs, **arr, **flags)
+
+
+@dataclass
+class LoadsBatchResult:
+    """Output of :func:`solve_loads_batch`.
+
+    Attributes
+    ----------
+    metrics : per-case arrays ``(N,)`` keyed by :data:`shipmodel.batch.METRICS` (``t1`` is
+        the time scale of ``tau``: the last departure, or the end of the run), plus
+        ``t_end`` (the end of the run [s]) and ``general`` (solved by the several-loads
+        integrator rather than the single-load solver)
+    load_metrics : per-load arrays ``(N, n_loads)`` keyed by :data:`LOAD_METRICS`
+    tau : the time-series grid [-] or None; series ``(N, Q)`` keyed by
+        :data:`shipmodel.batch.TIMESERIES` plus ``phase`` (``P`` the sum over the loads);
+        load_series ``(N, n_loads, Q)`` keyed by :data:`LOAD_TIMESERIES`
+    """
+
+    metrics: dict[str, NDArray]
+    load_metrics: dict[str, NDArray]
+    tau: Array | None = None
+    series: dict[str, NDArray] | None = None
+    load_series: dict[str, NDArray] | None = None
+
+
+# --------------------------------------------------------------------------------------------
+# the equations, elementwise over the cases (loads on the last axis)
+
+
+def _lsum(x: Array) -> Array:
+    """Sum over the loads (last axis) in a fixed order: absent loads add exact zeros, so a
+    case's sums do not depend on how many loads the batch is padded to."""
+    total = x[..., 0].copy()
+    for j in range(1, x.shape[-1]):
+        total += x[..., j]
+    return total
+
+
+@dataclass
+class _Mode:
+    """What holds for one piece of each case: which loads are ``on`` the deck, which ``run``
+    (move with their acceleration), and the frozen time of motion ``t_frozen`` [s] of the
+    others (0 before the start, the stop time once parked)."""
+
+    on: NDArray[np.bool_]
+    run: NDArray[np.bool_]
+    t_frozen: Array
+
+    def take(self, idx: ArrayLike) -> _Mode:
+        return _Mode(self.on[idx], self.run[idx], self.t_frozen[idx])
+
+
+def _mode_at(lc: LoadCases, t: Array, leave: Array, separated: NDArray[np.bool_]) -> _Mode:
+    """The mode of the piece that contains ``t`` (its midpoint) [s]."""
+    since = t[:, None] - lc.t_start
+    stop = stop_times(lc.v0, lc.acc)
+    still = (lc.v0 == 0) & (lc.acc == 0)
+    run = (since >= 0) & (since < stop) & ~still
+    frozen = np.where(since < 0, 0.0, np.minimum(np.maximum(since, 0.0), stop))
+    on = lc.present & ~separated & (t[:, None] < leave)
+    return _Mode(on, run, np.where(run, 0.0, np.where(still, 0.0, frozen)))
+
+
+def _kinematics(lc: LoadCases, mode: _Mode, t: Array):
+    """``u, u', u''`` of every load [ft, ft/s, ft/s^2] at ``t`` (broadcast ``(..., N, 1)``):
+    a polynomial in ``t`` inside a piece, as the mode fixes the branch of each load."""
+    tr = np.where(mode.run, t - lc.t_start, mode.t_frozen)
+    u = lc.x0 + lc.v0 * tr + 0.5 * lc.acc * tr * tr
+    ud = np.where(mode.run, lc.v0 + lc.acc * tr, 0.0)
+    udd = np.where(mode.run, lc.acc, 0.0)
+    return u, ud, udd
+
+
+def _accel(lc: LoadCases, mode: _Mode, t: Array, y: Array, theta_term: bool):
+    """``z'', theta''`` [ft/s^2, rad/s^2] at ``t`` [s] and state ``y = [z, theta, z', theta']``
+    (each ``(..., N)``), and the kinematics and ``(sum, contact weight)`` terms reused for
+    ``P_i``."""
+    z, th, zd, thd = y[0], y[1], y[2], y[3]
+    u, ud, udd = _kinematics(lc, mode, t[..., None])
+    lt = lc.Lg[:, None] - u
+    mm = np.where(mode.on & lc.is_mass, lc.m, 0.0)  # masses in contact
+    mw = np.where(mode.on, lc.m, 0.0)  # weights in contact (masses and forces)
+    s1 = _lsum(mm * lt)
+    m11 = lc.a + _lsum(mm)
+    m12 = -lc.d + s1
+    m21 = -lc.D + s1
+    m22 = lc.A + _lsum(mm * lt * lt)
+    if theta_term:  # eq. (16): + h theta theta'' in P_i moves -m_i h_i theta to the theta'' column
+        m12 = m12 - _lsum(mm * lc.h) * th
+        m22 = m22 - _lsum(mm * lc.h * lt) * th
+    c12 = -lc.e - 2.0 * _lsum(mm * ud)
+    c22 = lc.B - 2.0 * _lsum(mm * ud * lt)
+    moment = _lsum(np.where(mode.on & lc.driven, lc.m * lc.h * udd, 0.0))
+    r1 = lc.g0 * _lsum(mw) - lc.b * zd - c12 * thd - lc.c * z + lc.g * th
+    r2 = lc.g0 * _lsum(mw * lt) + moment + lc.E * zd - c22 * thd + lc.G * z - lc.C * th
+    det = m11 * m22 - m12 * m21
+    return (m22 * r1 - m12 * r2) / det, (m11 * r2 - m21 * r1) / det, (u, ud, lt)
+
+
+def _contact_forces(lc, mode, y, zdd, thdd, kin, theta_term: bool) -> Array:
+    """``P_i`` [lbf] of every load, ``(..., N, n_loads)``: eq. (17) with ``v0 -> u_i'`` for
+    a mass, ``m g0`` for a force, 0 off the deck."""
+    _, ud, lt = kin
+    p = lc.m * (lc.g0[:, None] - zdd[..., None] + 2.0 * ud * y[3][..., None] - thdd[..., None] * lt)
+    if theta_term:
+        p = p + lc.m * lc.h * (y[1] * thdd)[..., None]
+    p = np.where(lc.is_mass, p, lc.m * lc.g0[:, None])
+    return np.where(mode.on, p, 0.0)
+
+
+def _rate(lc: LoadCases, mode: _Mode, t: Array) -> Array:
+    """The largest rate of the first-order system [1/s] at ``t``: the higher undamped
+    frequency plus the norm of ``M^-1 Cd`` on the scale ``r = sqrt(A/a)``, as for one load
+    (:func:`shipmodel.batch._rate_bound`)."""
+    u, ud, _ = _kinematics(lc, mode, t[:, None])
+    lt = lc.Lg[:, None] - u
+    mm = np.where(mode.on & lc.is_mass, lc.m, 0.0)
+    s1 = _lsum(mm * lt)
+    m11, m12, m21, m22 = lc.a + _lsum(mm), -lc.d + s1, -lc.D + s1, lc.A + _lsum(mm * lt * lt)
+    k11, k12, k21, k22 = stiffness_entries(lc)
+    det = m11 * m22 - m12 * m21
+    p11, p12 = (m22 * k11 - m12 * k21) / det, (m22 * k12 - m12 * k22) / det
+    p21, p22 = (m11 * k21 - m21 * k11) / det, (m11 * k22 - m21 * k12) / det
+    half = 0.5 * (p11 + p22)
+    disc = np.sqrt((half * half - (p11 * p22 - p12 * p21)).astype(complex))
+    w_hi = np.sqrt(np.maximum(np.abs(half - disc), np.abs(half + disc)))
+    c12, c22 = -lc.e - 2.0 * _lsum(mm * ud), lc.B - 2.0 * _lsum(mm * ud * lt)
+    v11, v12 = (m22 * lc.b - m12 * -lc.E) / det, (m22 * c12 - m12 * c22) / det
+    v21, v22 = (m11 * -lc.E - m21 * lc.b) / det, (m11 * c22 - m21 * c12) / det
+    r = np.sqrt(lc.A / lc.a)
+    return w_hi + np.maximum(np.abs(v11) + np.abs(v12) / r, np.abs(v21) * r + np.abs(v22))
+
+
+# --------------------------------------------------------------------------------------------
+# one piece of a group of cases: fixed-step DOP853 with dense output
+
+
+def _integrate(lc, mode, t0, t1, y0, n: int, theta_term: bool):
+    """``n`` DOP853 steps from ``t0`` to ``t1`` [s] (per case) from ``y0 (4, Nb)``.
+
+    Returns the sample times ``(n + 1, Nb)``, states ``(n + 1, 4, Nb)``, accelerations at
+    the samples ``(n + 1, 2, Nb)`` and the dense-output coefficients ``(n, 7, 4, Nb)`` of
+    scipy's ``Dop853DenseOutput``."""
+    A, B, C, D = _dop.A, _dop.B, _dop.C, _dop.D
+    nb = y0.shape[1]
+    h = (t1 - t0) / n
+    ts = t0[None, :] + h[None, :] * np.arange(n + 1)[:, None]
+    ts[n] = t1
+    Y = np.empty((n + 1, 4, nb))
+    acc = np.empty((n + 1, 2, nb))
+    dense = np.empty((n, 7, 4, nb))
+    Y[0] = y0
+    K = np.empty((_dop.N_STAGES_EXTENDED, 4, nb))
+
+    def f(t, y, out):
+        zdd, thdd, _ = _accel(lc, mode, t, y, theta_term)
+        out[0], out[1], out[2], out[3] = y[2], y[3], zdd, thdd
+
+    f(ts[0], Y[0], K[0])
+    for k in range(n):
+        y, t = Y[k], ts[k]
+        for s in range(1, _N_STAGES):
+            f(t + C[s] * h, y + h * _weighted_sum(A[s, :s], K[:s]), K[s])
+        Y[k + 1] = y + h * _weighted_sum(B, K[:_N_STAGES])
+        f(ts[k + 1], Y[k + 1], K[_N_STAGES])
+        for s in range(_N_STAGES + 1, _dop.N_STAGES_EXTENDED):
+            f(t + C[s] * h, y + h * _weighted_sum(A[s, :s], K[:s]), K[s])
+        dy = Y[k + 1] - y
+        dense[k, 0] = dy
+        dense[k, 1] = h * K[0] - dy
+        dense[k, 2] = 2.0 * dy - h * (K[_N_STAGES] + K[0])
+        for i in range(4):
+            dense[k, 3 + i] = h * _weighted_sum(D[i], K)
+        acc[k] = K[0, 2:4]
+        K[0] = K[_N_STAGES]  # first-same-as-last
+    acc[n] = K[0, 2:4]
+    return ts, Y, acc, dense
+
+
+def _dense_eval(t0: Array, h: Array, y0: Array, coef: Array, t: Array) -> Array:
+    """The DOP853 dense output ``(4, Q)`` at ``t`` in steps starting at ``t0`` of length
+    ``h`` (``y0 (4, Q)``, ``coef (7, 4, Q)``), as scipy's ``Dop853DenseOutput``."""
+    x = (t - t0) / h
+    y = np.zeros_like(y0)
+    for i, c in enumerate(coef[::-1]):
+        y = (y + c) * (x if i % 2 == 0 else 1.0 - x)
+    return y + y0
+
+
+@dataclass
+class _Records:
+    """Every accepted step of every case, sorted by case and time: the solution anywhere."""
+
+    case: NDArray[np.int64]
+    t0: Array
+    h: Array
+    t_end: Array  # end of validity: t0 + h, or the loss of contact inside the step
+    y0: Array  # (4, R)
+    coef: Array  # (7, 4, R)
+    mode: _Mode  # (R, n_loads)
+    first: NDArray[np.int64]  # (N + 1,): the records of case i are first[i]:first[i + 1]
+
+    def locate(self, case: NDArray[np.int64], t: Array) -> NDArray[np.int64]:
+        """The record of each ``(case, t)``: the last one of the case starting before ``t``
+        (the first at ``t = 0``). At a piece boundary this is the piece that ends there, so
+        that a load counts as on the deck at the instant it departs, as for one load."""
+        lo, hi = self.first[case].copy(), self.first[case + 1] - 1
+        for _ in range(int(np.ceil(np.log2(max(2, int(np.diff(self.first).max()))))) + 1):
+            mid = (lo + hi + 1) // 2
+            go = self.t0[np.minimum(mid, len(self.t0) - 1)] < t
+            lo, hi = np.where(go, mid, lo), np.where(go, hi, mid - 1)
+        return lo
+
+    def state(self, r: NDArray[np.int64], t: Array) -> Array:
+        return _dense_eval(self.t0[r], self.h[r], self.y0[:, r], self.coef[:, :, r], t)
+
+
+def _evaluate(lc: LoadCases, rec: _Records, r, t, theta_term: bool):
+    """State ``(4, Q)``, accelerations and contact forces ``(Q, n_loads)`` at the records
+    ``r`` and times ``t`` (flat arrays); ``lc`` indexed by the records' cases."""
+    sub = lc.take(rec.case[r])
+    mode = rec.mode.take(r)
+    y = rec.state(r, t)
+    zdd, thdd, kin = _accel(sub, mode, t, y, theta_term)
+    return y, sub, mode, _contact_forces(sub, mode, y, zdd, thdd, kin, theta_term)
+
+
+# --------------------------------------------------------------------------------------------
+# the rounds: pieces of all cases, grouped by step count
+
+
+def _pow2(n: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Step counts rounded up to a power of two: few groups per round, each one array."""
+    return (2 ** np.ceil(np.log2(np.maximum(n, 1)) - 1e-9)).astype(np.int64)
+
+
+def _first_separation(lc, mode, t0, Y, acc, ts, dense, theta_term):
+    """First sample index ``k`` (``(Nb,)``, -1 if none) at which a mass on the deck has
+    ``P_i < 0``, the load ``i`` and its refined instant [s] (a root of ``P_i`` in the step
+    before ``k``, by bisection on the dense output; ``t0`` itself when ``k = 0``)."""
+    nb = Y.shape[2]
+    u, ud, _ = _kinematics(lc, mode, ts[..., None])
+    kin = (u, ud, lc.Lg[:, None] - u)
+    P = _contact_forces(lc, mode, Y.transpose(1, 0, 2), acc[:, 0], acc[:, 1], kin, theta_term)
+    neg = (P < 0) & (mode.on & lc.is_mass)[None]  # (n + 1, Nb, n_loads)
+    any_neg = neg.any(axis=2)
+    hit = any_neg.any(axis=0)
+    k = np.where(hit, np.argmax(any_neg, axis=0), -1)
+    rows = np.nonzero(hit)[0]
+    load = np.full(nb, -1)
+    t_hit = np.full(nb, np.nan)
+    if not rows.size:
+        return k, load, t_hit
+    kr = k[rows]
+    at_start = kr == 0
+    # at the first sample: the load with the most negative force leaves at once
+    p_k = np.where(neg[kr, rows], P[kr, rows], np.inf)
+    load[rows] = np.argmin(p_k, axis=1)
+    t_hit[rows[at_start]] = t0[rows[at_start]]
+    inner = rows[~at_start]
+    if inner.size:
+        ki = k[inner] - 1
+        sub, sm = lc.take(inner), mode.take(inner)
+        lo, hi = ts[ki, inner].copy(), ts[ki + 1, inner].copy()
+        h = ts[ki + 1, inner] - ts[ki, inner]
+        y0, coef = Y[ki, :, inner].T, dense[ki, :, :, inner].transpose(1, 2, 0)
+        # every load that goes negative in this step: its root, then the earliest
+        cand = neg[ki + 1, inner]
+        best_t = np.full(inner.size, np.inf)
+        best_i = np.full(inner.size, -1)
+        for i in range(lc.n_loads):
+            rows_i = cand[:, i]
+            if not rows_i.any():
+                continue
+            a_, b_ = lo.copy(), hi.copy()
+            for _ in range(_BISECTIONS):
+                mid = 0.5 * (a_ + b_)
+                y = _dense_eval(ts[ki, inner], h, y0, coef, mid)
+                zdd, thdd, kn = _accel(sub, sm, mid, y, theta_term)
+                p = _contact_forces(sub, sm, y, zdd, thdd, kn, theta_term)[:, i]
+                below = p < 0
+                a_, b_ = np.where(below, a_, mid), np.where(below, mid, b_)
+            better = rows_i & (b_ < best_t)
+            best_t, best_i = np.where(better, b_, best_t), np.where(better, i, best_i)
+        t_hit[inner], load[inner] = best_t, best_i
+    return k, load, t_hit
+
+
+def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
+    """Integrate every case to the end of its run; return the records and per-case data."""
+    n_cases, n_loads = len(lc), lc.n_loads
+    k11, k12, k21, k22 = stiffness_entries(lc)
+    pres = np.where(lc.present, lc.m, 0.0)
+    f1, f2 = lc.g0 * _lsum(pres), lc.g0 * _lsum(pres * (lc.Lg[:, None] - lc.x0))
+    det = k11 * k22 - k12 * k21
+    z_st, th_st = (k22 * f1 - k12 * f2) / det, (k11 * f2 - k21 * f1) / det
+    leave = np.where(
+        lc.present, leave_times(lc.x0, lc.v0, lc.acc, lc.t_start, lc.L[:, None]), np.inf
+    )
+    stop = lc.t_start + stop_times(lc.v0, lc.acc)
+    instants = np.concatenate([lc.t_start, stop, leave], axis=1)
+    instants = np.where(np.concatenate([lc.present] * 3, axis=1), instants, np.inf)
+    finite = np.where(np.isfinite(instants), instants, 0.0)
+    t_last = finite.max(axis=1)
+    all_leave = np.isfinite(leave).all(axis=1)
+    window = settings.free_periods * 2.0 * np.pi / natural_frequencies(lc)[0]
+    t_run = np.where(all_leave, np.maximum(t_last + window, 2.0 * t_last), t_last + window)
+    marks = np.sort(np.column_stack([np.where(instants > 0, instants, np.inf), t_run]), axis=1)
+    marks = np.where(marks <= t_run[:, None], marks, np.inf)
+
+    t_cur = np.zeros(n_cases)
+    y_cur = np.zeros((4, n_cases))
+    y_cur[0], y_cur[1] = z_st, th_st
+    separated = np.zeros((n_cases, n_loads), bool)
+    t_sep = np.full((n_cases, n_loads), np.nan)
+    parts: list[dict[str, NDArray]] = []
+    n_steps = np.zeros(n_cases, np.int64)
+    # every step of a case has rho h <= x_step [rad]: from the error model of the single-load
+    # solver, C (rho h)^8 rho T <= rtol over the whole run T (rho at the start), and at most
+    # 0.5, so that the dense output between the samples is as accurate
+    span = _rate(lc, _mode_at(lc, t_cur, leave, separated), t_cur) * t_run
+    x_rk = (settings.rtol / (_RK_ERROR_CONSTANT * np.maximum(span, 1.0))) ** (1.0 / _RK_ORDER)
+    x_step = np.minimum(x_rk, 0.5)
+    while True:
+        active = np.nonzero(t_cur < t_run)[0]
+        if not active.size:
+            break
+        sub = lc.take(active)
+        tc = t_cur[active]
+        tn = np.where(marks[active] > tc[:, None], marks[active], np.inf).min(axis=1)
+        mode = _mode_at(sub, 0.5 * (tc + tn), leave[active], separated[active])
+        rho = np.maximum.reduce([_rate(sub, mode, t) for t in (tc, 0.5 * (tc + tn), tn)])
+        need = np.ceil(rho * (tn - tc) / x_step[active]).astype(np.int64)
+        n = _pow2(np.maximum(settings.min_steps, need))
+        if n.max() > settings.max_steps:
+            i = int(np.argmax(n))
+            raise SolverError(
+                f"case {int(active[i])} needs {int(n[i])} steps in one piece "
+                f"(more than max_steps={settings.max_steps})"
+            )
+        for nk in np.unique(n):
+            g = np.nonzero(n == nk)[0]
+            cases = active[g]
+            gl, gm = sub.take(g), mode.take(g)
+            ts, Y, acc, dense = _integrate(
+                gl, gm, tc[g], tn[g], y_cur[:, cases], int(nk), theta_term
+            )
+            k, load, t_hit = _first_separation(gl, gm, tc[g], Y, acc, ts, dense, theta_term)
+            # steps kept per case: all, or those up to the one holding the loss of contact
+            keep = np.where(k < 0, nk, np.maximum(k, 0))
+            steps = np.arange(int(nk))[:, None]
+            kept = steps < keep[None, :]  # (n, Nb)
+            si, ci = np.nonzero(kept)
+            t_end = ts[si + 1, ci].copy()
+            cut = (k[ci] > 0) & (si == k[ci] - 1)
+            t_end[cut] = t_hit[ci[cut]]
+            parts.append(
+                dict(
+                    case=cases[ci],
+                    t0=ts[si, ci],
+                    h=ts[si + 1, ci] - ts[si, ci],
+                    t_end=t_end,
+                    y0=Y[si, :, ci].T,
+                    coef=dense[si, :, :, ci].transpose(1, 2, 0),
+                    on=gm.on[ci],
+                    run=gm.run[ci],
+                    t_frozen=gm.t_frozen[ci],
+                )
+            )
+            n_steps[cases] += keep
+            done = k < 0
+            t_cur[cases[done]] = tn[g][done]
+            y_cur[:, cases[done]] = Y[int(nk), :, done].T
+            sep = np.nonzero(~done)[0]
+            if sep.size:
+                cs = cases[sep]
+                separated[cs, load[sep]] = True
+                t_sep[cs, load[sep]] = t_hit[sep]
+                t_cur[cs] = t_hit[sep]
+                at = k[sep] > 0
+                ks = np.maximum(k[sep] - 1, 0)
+                y_mid = _dense_eval(
+                    ts[ks, sep],
+                    ts[ks + 1, sep] - ts[ks, sep],
+                    Y[ks, :, sep].T,
+                    dense[ks, :, :, sep].transpose(1, 2, 0),
+                    t_hit[sep],
+                )
+                y_cur[:, cs] = np.where(at, y_mid, Y[0, :, sep].T)
+    cat = {
+        k: np.concatenate([p[k] for p in parts], axis=-1 if k in ("y0", "coef") else 0)
+        for k in parts[0]
+    }
+    order = np.lexsort((cat["t0"], cat["case"]))
+    rec = _Records(
+        case=cat["case"][order],
+        t0=cat["t0"][order],
+        h=cat["h"][order],
+        t_end=cat["t_end"][order],
+        y0=cat["y0"][:, order],
+        coef=cat["coef"][:, :, order],
+        mode=_Mode(cat["on"][order], cat["run"][order], cat["t_frozen"][order]),
+        first=np.searchsorted(cat["case"][order], np.arange(n_cases + 1)),
+    )
+    return rec, dict(
+        z_st=z_st,
+        theta_st=th_st,
+        leave=leave,
+        separated=separated,
+        t_sep=t_sep,
+        t_run=t_run,
+        n_steps=n_steps,
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# metrics: extrema refined on the dense output
+
+
+def _golden_max(fn, r: NDArray[np.int64], a: Array, b: Array) -> tuple[Array, Array]:
+    """Maximum of ``fn(r, t)`` over ``[a, b]`` per entry (golden-section search; a step is
+    short against the periods, so the quantity is unimodal on it)."""
+    c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
+    fc, fd = fn(r, c), fn(r, d)
+    for _ in range(_GOLDEN_ITERATIONS):
+        left = fc > fd
+        a, b = np.where(left, a, c), np.where(left, d, b)
+        c, d = np.where(left, b - _GOLDEN * (b - a), d), np.where(left, c, a + _GOLDEN * (b - a))
+        new = fn(r, np.where(left, c, d))
+        fc, fd = np.where(left, new, fd), np.where(left, fc, new)
+    return np.where(fc >= fd, fc, fd), np.where(fc >= fd, c, d)
+
+
+def _extremum(rec: _Records, fn, valid, lo: Array, hi: Array, n_cases: int):
+    """Largest value of ``fn`` per case over the records ``valid`` clipped to the window
+    ``[lo, hi]`` of the case [s], and its time. NaN where a case has no valid record.
+
+    ``fn`` is sampled at both ends of every step (one-sided at a piece boundary, where the
+    accelerations and the contact forces jump). Every local maximum of those samples is
+    refined by golden-section search in the steps on either side of it, so a peak between
+    samples is found wherever it lies, not only near the largest sample."""
+    ta = np.maximum(rec.t0, lo[rec.case])
+    tb = np.minimum(rec.t_end, hi[rec.case])
+    idx = np.nonzero(valid & (tb >= ta))[0]
+    value, t_at = np.full(n_cases, np.nan), np.full(n_cases, np.nan)
+    if not idx.size:
+        return value, t_at
+    case = rec.case[idx]
+    v = np.column_stack([fn(idx, ta[idx]), fn(idx, tb[idx])]).ravel()  # start, end, ...
+    tv = np.column_stack([ta[idx], tb[idx]]).ravel()
+    cv = np.repeat(case, 2)
+    prev = np.r_[-np.inf, v[:-1]]
+    nxt = np.r_[v[1:], -np.inf]
+    prev[1:][cv[1:] != cv[:-1]] = -np.inf
+    nxt[:-1][cv[1:] != cv[:-1]] = -np.inf
+    peak = np.nonzero((v >= prev) & (v >= nxt))[0]
+    pos = peak // 2
+    side = np.where(peak % 2 == 0, -1, 1)  # the step on the other side of the sample
+    other = pos + side
+    ok = (other >= 0) & (other < idx.size)
+    other = np.clip(other, 0, idx.size - 1)
+    ok &= case[other] == case[pos]
+    flagged = np.unique(np.concatenate([pos, other[ok]]))
+    r = idx[flagged]
+    g, gt = _golden_max(fn, r, ta[r], tb[r])
+    vals = np.concatenate([v, g])
+    times = np.concatenate([tv, gt])
+    cases = np.concatenate([cv, case[flagged]])
+    order = np.lexsort((-vals, cases))
+    head = order[np.r_[True, cases[order][1:] != cases[order][:-1]]]
+    value[cases[head]], t_at[cases[head]] = vals[head], times[head]
+    return value, t_at
+
+
+def _quasi_static(sub: LoadCases, mode: _Mode, t: Array):
+    """``K^-1 F(t)`` [ft, rad] with the loads on the deck at their places at ``t``."""
+    u, _, udd = _kinematics(sub, mode, t[:, None])
+    mw = np.where(mode.on, sub.m, 0.0)
+    f1 = sub.g0 * _lsum(mw)
+    f2 = sub.g0 * _lsum(mw * (sub.Lg[:, None] - u))
+    f2 = f2 + _lsum(np.where(mode.on & sub.driven, sub.m * sub.h * udd, 0.0))
+    k11, k12, k21, k22 = stiffness_entries(sub)
+    det = k11 * k22 - k12 * k21
+    return (k22 * f1 - k12 * f2) / det, (k11 * f2 - k21 * f1) / det
+
+
+def _general_metrics(lc, rec, info, settings, theta_term):
+    n_cases, n_loads = len(lc), lc.n_loads
+    z_st, th_st = info["z_st"], info["theta_st"]
+    leave, separated, t_sep, t_run = info["leave"], info["separated"], info["t_sep"], info["t_run"]
+    gone = np.where(separated, t_sep, leave)
+    all_gone = np.where(lc.present, np.isfinite(gone), True).all(axis=1)
+    # tau's scale: the last departure over the bow or stern (as t1 for one load, whether or
+    # not a load lost contact before), or the end of the run when a load stays on the deck
+    all_leave = np.where(lc.present, np.isfinite(leave), True).all(axis=1)
+    t_ref = np.where(all_leave, np.where(lc.present, leave, 0.0).max(axis=1), t_run)
+    # the contact phase lasts until the last load is gone (departure or loss of contact)
+    t_contact = np.where(all_gone, np.where(lc.present, gone, 0.0).max(axis=1), t_run)
+    window = settings.free_periods * 2.0 * np.pi / natural_frequencies(lc)[0]
+    zero = np.zeros(n_cases)
+    free_lo, free_hi = t_contact, np.where(all_gone, t_contact + window, -np.inf)
+    all_rec = np.ones(len(rec.t0), bool)
+
+    def state_fn(row: int, scale: Array, sign: float = 1.0):
+        def fn(r, t):
+            return sign * rec.state(r, t)[row] / scale[rec.case[r]]
+
+        return fn
+
+    out: dict[str, NDArray] = {}
+    lm: dict[str, NDArray] = {}
+    out["z_max_norm"], tz = _extremum(rec, state_fn(0, z_st), all_rec, zero, t_contact, n_cases)
+    out["z_max_norm_free"], _ = _extremum(
+        rec, state_fn(0, z_st), all_rec, free_lo, free_hi, n_cases
+    )
+    th_hi, t_hi = _extremum(rec, state_fn(1, th_st), all_rec, zero, t_contact, n_cases)
+    th_lo, t_lo = _extremum(rec, state_fn(1, th_st, -1.0), all_rec, zero, t_contact, n_cases)
+    out["theta_max_norm"], out["theta_min_norm"] = th_hi, -th_lo
+    out["theta_absmax_norm"] = np.maximum(th_hi, th_lo)
+    out["tau_theta_absmax"] = np.where(th_hi >= th_lo, t_hi, t_lo) / t_ref
+    out["tau_z_max"] = tz / t_ref
+    fh, _ = _extremum(rec, state_fn(1, th_st), all_rec, free_lo, free_hi, n_cases)
+    fl, _ = _extremum(rec, state_fn(1, th_st, -1.0), all_rec, free_lo, free_hi, n_cases)
+    out["theta_absmax_norm_free"] = np.maximum(fh, fl)
+
+    p_min = np.full((n_cases, n_loads), np.nan)
+    p_max = np.full((n_cases, n_loads), np.nan)
+    t_pmin = np.full((n_cases, n_loads), np.nan)
+    for i in range(n_loads):
+        weight = lc.m[:, i] * lc.g0
+
+        def p_fn(r, t, i=i, sign=1.0, weight=weight):
+            _, _, _, P = _evaluate(lc, rec, r, t, theta_term)
+            return sign * P[:, i] / weight[rec.case[r]]
+
+        valid = rec.mode.on[:, i]
+        p_max[:, i], _ = _extremum(rec, p_fn, valid, zero, t_run, n_cases)
+        neg, t_pmin[:, i] = _extremum(
+            rec, lambda r, t, i=i, w=weight: p_fn(r, t, i, -1.0, w), valid, zero, t_run, n_cases
+        )
+        p_min[:, i] = -neg
+    # a load that loses contact has 0 as its minimum (the refined value there is ~1e-16)
+    p_min = np.where(separated, 0.0, p_min)
+    t_pmin = np.where(separated, t_sep, t_pmin)
+    lm["P_min_ratio"], lm["P_max_ratio"] = p_min, p_max
+    lm["separated"], lm["t_sep"] = separated, np.where(separated, t_sep, np.nan)
+    lm["tau_sep"] = lm["t_sep"] / t_ref[:, None]
+    lm["t_leave"] = np.where(lc.present, gone, np.nan)
+    lm["tau_leave"] = lm["t_leave"] / t_ref[:, None]
+    heading = np.where(lc.v0 != 0, np.sign(lc.v0), np.sign(lc.acc))
+    dep = np.where(np.isfinite(leave), np.where(heading > 0, 0, 1), 3)
+    lm["departure"] = np.where(separated, 2, dep).astype(np.int8)
+    pm = np.where(lc.present, p_min, np.inf)
+    first = np.argmin(pm, axis=1)
+    rows = np.arange(n_cases)
+    out["P_min_ratio"] = pm[rows, first]
+    out["tau_P_min"] = t_pmin[rows, first] / t_ref
+    out["P_max_ratio"] = np.where(lc.present, p_max, -np.inf).max(axis=1)
+    out["separated"] = separated.any(axis=1)
+    first_sep = np.where(separated, t_sep, np.inf).min(axis=1)
+    out["tau_sep"] = np.where(out["separated"], first_sep, np.nan) / t_ref
+
+    def qs_fn(row: int, scale: Array, absolute: bool):
+        """The quasi-static response along the loads' paths, whether or not they are in
+        contact (as the single-load envelope, over every position up to the departure)."""
+
+        def fn(r, t):
+            c = rec.case[r]
+            sub = lc.take(c)
+            mid = rec.t0[r] + 0.5 * rec.h[r]
+            on = sub.present & (mid[:, None] < leave[c])
+            mode = _Mode(on, rec.mode.run[r], rec.mode.t_frozen[r])
+            v = _quasi_static(sub, mode, t)[row] / scale[c]
+            return np.abs(v) if absolute else v
+
+        return fn
+
+    zq, _ = _extremum(rec, qs_fn(0, z_st, False), all_rec, zero, t_ref, n_cases)
+    thq, _ = _extremum(rec, qs_fn(1, th_st, True), all_rec, zero, t_ref, n_cases)
+    out["z_qs_max_norm"], out["theta_qs_absmax_norm"] = np.maximum(1.0, zq), np.maximum(1.0, thq)
+    total = _lsum(np.where(lc.present, lc.m, 0.0))
+    out.update(
+        z_st=z_st,
+        theta_st=th_st,
+        t1=t_ref,
+        v0_norm=np.full(n_cases, np.nan),
+        mass_ratio=total / lc.M_ref,
+        n_steps=info["n_steps"],
+        t_end=t_run,
+    )
+    return out, lm, t_ref, t_contact
+
+
+def _general_series(lc, rec, info, t_ref, t_contact, tau, theta_term):
+    """The solution on ``tau`` (times ``tau t1``), NaN beyond the end of the run; the phase
+    is contact until the last load is gone (``t_contact`` [s])."""
+    n_cases, n_loads, q = len(lc), lc.n_loads, tau.size
+    t = t_ref[:, None] * tau[None, :]
+    case = np.repeat(np.arange(n_cases), q)
+    tf = t.ravel()
+    inside = tf <= info["t_run"][case] * (1 + 1e-14)
+    r = rec.locate(case, np.minimum(tf, info["t_run"][case]))
+    y, sub, mode, P = _evaluate(lc, rec, r, np.minimum(tf, info["t_run"][case]), theta_term)
+    u, _, _ = _kinematics(sub, mode, tf[:, None])
+    nan = np.where(inside, 1.0, np.nan)
+    series = {"t": t}
+    for j, k in enumerate(("z", "theta", "zdot", "thetadot")):
+        series[k] = (y[j] * nan).reshape(n_cases, q)
+    ptot = (_lsum(P) * nan).reshape(n_cases, q)
+    weights = _lsum(np.where(lc.present, lc.m, 0.0)) * lc.g0
+    series["P"] = ptot
+    series["z_norm"] = series["z"] / info["z_st"][:, None]
+    series["theta_norm"] = series["theta"] / info["theta_st"][:, None]
+    series["P_norm"] = ptot / (lc.M_ref * lc.g0)[:, None]
+    series["P_ratio"] = ptot / weights[:, None]
+    series["phase"] = np.where(t <= t_contact[:, None], 0, 1).astype(np.int8)
+    on = (mode.on & inside[:, None]).reshape(n_cases, q, n_loads).transpose(0, 2, 1)
+    loads = {
+        "u": np.where(on, u.reshape(n_cases, q, n_loads).transpose(0, 2, 1), np.nan),
+        "P": (P * nan[:, None]).reshape(n_cases, q, n_loads).transpose(0, 2, 1),
+        "on_deck": on,
+    }
+    with np.errstate(invalid="ignore", divide="ignore"):  # padding: 0 / 0
+        loads["P_ratio"] = loads["P"] / (lc.m * lc.g0[:, None])[:, :, None]
+    return series, loads
+
+
+# --------------------------------------------------------------------------------------------
+# the entry point
+
+
+def _is_single(lc: LoadCases, theta_term: bool) -> NDArray[np.bool_]:
+    """Cases that are the paper's model: one load, moving at constant speed from ``t = 0``
+    (then neither the tangential push nor, with ``h = 0`` or the option off, eq. 16's term
+    acts)."""
+    one = lc.present.sum(axis=1) == 1
+    j = np.argmax(lc.present, axis=1)
+    rows = np.arange(len(lc))
+    ok = (lc.acc[rows, j] == 0) & (lc.t_start[rows, j] == 0) & (lc.v0[rows, j] > 0)
+    if theta_term:
+        ok &= ~lc.is_mass[rows, j] | (lc.h[rows, j] == 0)
+    return one & ok
+
+
+def solve_loads_batch(
+    cases: LoadCases,
+    settings: SolverSettings | None = None,
+    tau: ArrayLike | None = None,
+    *,
+    theta_term: bool = False,
+    general: bool = False,
+) -> LoadsBatchResult:
+    """Solve N cases of several loads: contact of every load, its loss, departures, parking,
+    the free vibration after the last departure, and the metrics.
+
+    Parameters
+    ----------
+    cases : the cases (:meth:`LoadCases.from_cases`)
+    settings : accuracy target (``rtol``), free-vibration window, step bounds
+    tau : normalised times ``t / t1`` [-] of the time series, or None (``t1`` is the last
+        departure, or the end of the run when a load stays on the deck)
+    theta_term : include eq. (16)'s ``h theta theta''`` in the contact forces
+    general : integrate the single constant-speed loads here too, instead of with
+        :func:`shipmodel.batch.solve_batch` (for tests; the results agree to ``rtol``)
+
+    Returns
+    -------
+    LoadsBatchResult
+        The run ends ``free_periods`` periods of the slowest mode of the bare hull after the
+        last kinematic instant (a start, a stop or a departure), and no earlier than twice
+        that instant when every load leaves, so that ``tau`` in [0, 2] is covered.
+    """
+    settings = settings or SolverSettings()
+    n_cases, n_loads = len(cases), cases.n_loads
+    tau_grid = None if tau is None else np.asarray(tau, float).ravel()
+    if tau_grid is not None and (tau_grid.size == 0 or tau_grid.min() < 0):
+        raise ParameterError("tau", tau, "expected a non-empty grid of tau >= 0")
+    single = np.zeros(n_cases, bool) if general else _is_single(cases, theta_term)
+    metrics = {
+        k: np.full(n_cases, np.nan)
+        for k in METRICS + ("t_end",)
+        if k not in ("separated", "n_steps")
+    }
+    metrics["separated"] = np.zeros(n_cases, bool)
+    metrics["n_steps"] = np.zeros(n_cases, np.int64)
+    metrics["general"] = ~single
+    lmet = {k: np.full((n_cases, n_loads), np.nan) for k in LOAD_METRICS}
+    lmet["separated"] = np.zeros((n_cases, n_loads), bool)
+    lmet["departure"] = np.full((n_cases, n_loads), 3, np.int8)
+    series = lseries = None
+    if tau_grid is not None:
+        q = tau_grid.size
+        series = {k: np.full((n_cases, q), np.nan) for k in TIMESERIES}
+        series["phase"] = np.zeros((n_cases, q), np.int8)
+        lseries = {k: np.full((n_cases, n_loads, q), np.nan) for k in LOAD_TIMESERIES}
+        lseries["on_deck"] = np.zeros((n_cases, n_loads, q), bool)
+
+    idx = np.nonzero(single)[0]
+    if idx.size:
+        sub = cases.take(idx)
+        j = np.argmax(sub.present, axis=1)
+        rows = np.arange(idx.size)
+        one = CaseArrays(
+            **{k: getattr(sub, k) for k in _SHIP_FIELDS},
+            m=sub.m[rows, j],
+            x0=sub.x0[rows, j],
+            v0=sub.v0[rows, j],
+            is_mass=sub.is_mass[rows, j],
+            M_ref=sub.M_ref,
+        )
+        res = solve_batch(one, settings, tau_grid)
+        for k in METRICS:
+            metrics[k][idx] = res.metrics[k]
+        window = settings.free_periods * 2.0 * np.pi / natural_frequencies(one)[0]
+        t1 = res.metrics["t1"]
+        metrics["t_end"][idx] = np.maximum(t1 + window, 2.0 * t1)  # as for several loads
+        sep = res.metrics["separated"]
+        t1 = res.metrics["t1"]
+        gone = np.where(sep, res.metrics["tau_sep"] * t1, t1)
+        for k, v in (
+            ("P_min_ratio", res.metrics["P_min_ratio"]),
+            ("P_max_ratio", res.metrics["P_max_ratio"]),
+            ("separated", sep),
+            ("tau_sep", res.metrics["tau_sep"]),
+            ("t_sep", np.where(sep, gone, np.nan)),
+            ("t_leave", gone),
+            ("tau_leave", gone / t1),
+            ("departure", np.where(sep, 2, 0)),
+        ):
+            lmet[k][idx, j] = v
+        if series is not None:
+            for k in series:
+                series[k][idx] = res.series[k]
+            on = res.series["phase"] == 0
+            lseries["P"][idx, j] = res.series["P"]
+            lseries["P_ratio"][idx, j] = res.series["P_ratio"]
+            lseries["on_deck"][idx, j] = on
+            u = one.x0[:, None] + one.v0[:, None] * res.series["t"]
+            lseries["u"][idx, j] = np.where(on, u, np.nan)
+    idx = np.nonzero(~single)[0]
+    if idx.size:
+        sub = cases.take(idx)
+        rec, info = _solve_general(sub, settings, theta_term)
+        out, lm, t_ref, t_contact = _general_metrics(sub, rec, info, settings, theta_term)
+        for k, v in out.items():
+            metrics[k][idx] = v
+        for k, v in lm.items():
+            lmet[k][idx] = v
+        if series is not None:
+            s, ls = _general_series(sub, rec, info, t_ref, t_contact, tau_grid, theta_term)
+            for k in series:
+                series[k][idx] = s[k]
+            for k in lseries:
+                lseries[k][idx] = ls[k]
+    pad = ~cases.present
+    for k in ("P_min_ratio", "P_max_ratio", "tau_sep", "t_sep", "t_leave", "tau_leave"):
+        lmet[k][pad] = np.nan
+    return LoadsBatchResult(metrics, lmet, tau_grid, series, lseries)

@@ -1,0 +1,263 @@
+"""The batched solver for several loads (physics.md, "Extension: several loads").
+
+Oracles: the single-load batch solver (the reduction, bit for bit and to rtol), the per-case
+DOP853 reference of :mod:`shipmodel.loads` at rtol 1e-12, the static equilibrium of the loaded
+hull, and the hand-derived moment ``m h a`` of a driven load on a locked (very stiff) hull.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from shipmodel import METRICS, CaseArrays, SolverSettings, paper_ship, solve_batch
+from shipmodel.loads import DeckLoad as DL
+from shipmodel.loads import solve_reference_loads
+from shipmodel.loads_batch import DEPARTURES, LoadCases, solve_loads_batch
+
+SHIP = paper_ship()
+TAU = np.linspace(0.0, 2.0, 161)
+SINGLES = [
+    ("mass", 10.0, 0.0, 20.0),  # the paper's case
+    ("force", 10.0, 0.0, 20.0),
+    ("mass", 0.3 * SHIP.a, 0.0, 3.0 * np.sqrt(SHIP.L * SHIP.g0)),  # loses contact
+    ("mass", 20.0, 5.0, 3.0),  # slow: a long contact phase
+    ("force", 4.0, 12.0, 40.0),
+]
+# one case of each path: take-off, roll-out that parks, sequence, a force leaving over the
+# stern beside a parked mass, a loss of contact beside a catapult, eq. (16)'s term
+PATHS = {
+    "launch": [DL("mass", 10.0, 2.0, a=20.0, t_start=0.5, h=1.0, driven=True)],
+    "landing": [DL("mass", 10.0, 0.5, v0=20.0, a=-25.0, h=1.0, driven=True)],
+    "sequence": [
+        DL("mass", 10.0, 2.0, a=20.0, t_start=0.5 + 1.5 * k, h=1.0, driven=True) for k in range(3)
+    ],
+    "mixed": [
+        DL("mass", 15.0, 3.0, v0=10.0),
+        DL("force", 10.0, 12.0, v0=-6.0),
+        DL("mass", 25.0, 9.0),
+    ],
+    "stern": [DL("mass", 20.0, 10.0, v0=-8.0, a=-3.0)],
+    "separation": [
+        DL("mass", 50.0, 0.0, v0=60.0),
+        DL("mass", 20.0, 6.0, a=30.0, t_start=0.1, h=2.0, driven=True),
+    ],
+    "free_rolling": [DL("mass", 30.0, 2.0, a=25.0, t_start=0.3, h=3.0)],
+}
+
+
+def _single_cases(extra: list[list[DL]] | None = None) -> LoadCases:
+    return LoadCases.from_cases(SHIP, [[DL(*c)] for c in SINGLES] + (extra or []))
+
+
+def test_one_constant_speed_load_gives_the_single_load_metrics_bit_for_bit():
+    """The same cases through the single-load solver and the several-loads entry point, here
+    padded to three loads by a companion case: identical metrics and series."""
+    cases = _single_cases([PATHS["sequence"]])
+    many = solve_loads_batch(cases, tau=TAU)
+    one = solve_batch(CaseArrays.from_cases(SHIP, [_moving(c) for c in SINGLES]), tau=TAU)
+    n = len(SINGLES)
+    assert not many.metrics["general"][:n].any() and many.metrics["general"][n]
+    for k in METRICS:
+        np.testing.assert_array_equal(many.metrics[k][:n], one.metrics[k], err_msg=k)
+    for k in one.series:
+        np.testing.assert_array_equal(many.series[k][:n], one.series[k], err_msg=k)
+    lm = many.load_metrics
+    np.testing.assert_array_equal(lm["P_min_ratio"][:n, 0], one.metrics["P_min_ratio"])
+    np.testing.assert_array_equal(lm["separated"][:n, 0], one.metrics["separated"])
+    assert np.isnan(lm["P_min_ratio"][:n, 1:]).all()  # the padding
+
+
+def _moving(c):
+    from shipmodel import MovingLoad
+
+    return MovingLoad(*c)
+
+
+def test_the_general_integrator_reproduces_the_single_load_solver():
+    """Forced through the several-loads integrator, the paper's model agrees with the
+    single-load solver to the accuracy target on every metric (two independent routes)."""
+    cases = _single_cases()
+    gen = solve_loads_batch(cases, general=True)
+    one = solve_loads_batch(cases)
+    for k in METRICS:
+        if k in ("n_steps", "v0_norm"):
+            continue  # steps are counted differently; v0_norm is the single load's only
+        a, b = gen.metrics[k].astype(float), one.metrics[k].astype(float)
+        tol = 1e-6 if k.startswith("tau_") else 1e-7
+        np.testing.assert_allclose(a, b, rtol=0, atol=tol, equal_nan=True, err_msg=k)
+    for k in ("t_leave", "separated", "departure"):
+        np.testing.assert_allclose(
+            gen.load_metrics[k].astype(float), one.load_metrics[k].astype(float), atol=1e-8
+        )
+
+
+@pytest.mark.parametrize("theta_term", [False, True])
+def test_every_path_against_the_reference_solver(theta_term):
+    """Series, contact forces, losses of contact and departures of each kind of case against
+    DOP853 at rtol 1e-12, per case: within 1e-8 of their scales."""
+    names = list(PATHS)
+    res = solve_loads_batch(
+        LoadCases.from_cases(SHIP, list(PATHS.values())), tau=TAU, theta_term=theta_term
+    )
+    seen = set()
+    for i, name in enumerate(names):
+        loads = PATHS[name]
+        n = len(loads)
+        t = TAU * res.metrics["t1"][i]
+        t = t[t <= res.metrics["t_end"][i]]
+        ref = solve_reference_loads(
+            SHIP, loads, t_end=res.metrics["t_end"][i], rtol=1e-12, times=t, theta_term=theta_term
+        )
+        q = t.size
+        z_scale, th_scale = abs(ref.z_st), abs(ref.theta_st)
+        np.testing.assert_allclose(res.series["z"][i, :q], ref.z, rtol=0, atol=1e-8 * z_scale)
+        np.testing.assert_allclose(res.series["theta"][i, :q], ref.theta, atol=1e-8 * th_scale)
+        w = SHIP.g0 * max(ld.m for ld in loads)
+        np.testing.assert_allclose(res.load_series["P"][i, :n, :q], ref.P, rtol=0, atol=1e-8 * w)
+        np.testing.assert_array_equal(res.load_metrics["separated"][i, :n], ref.separated)
+        np.testing.assert_allclose(
+            np.nan_to_num(res.load_metrics["t_sep"][i, :n]), np.nan_to_num(ref.t_sep), atol=1e-8
+        )
+        leave = np.array(ref.t_leave)
+        departs = ~np.array(ref.separated)
+        np.testing.assert_allclose(res.load_metrics["t_leave"][i, :n][departs], leave[departs])
+        codes = [DEPARTURES[c] for c in res.load_metrics["departure"][i, :n]]
+        seen.update(codes)
+        # the refined maximum bounds every reference sample from above (closeness: below)
+        contact = t <= np.nanmax(np.where(departs, leave, ref.t_sep))
+        z_ref = np.max(ref.z[contact]) / ref.z_st
+        assert res.metrics["z_max_norm"][i] >= z_ref - 1e-9
+        assert res.metrics["z_max_norm"][i] <= z_ref + 1e-2
+    assert seen == set(DEPARTURES)
+
+
+def test_the_refined_extrema_match_a_dense_reference():
+    """z_max_norm, the pitch extremes and each load's P_min/P_max against the extremes of a
+    dense (20001-sample) reference series: within the sampling error, 1e-6."""
+    loads = PATHS["sequence"]
+    res = solve_loads_batch(LoadCases.from_cases(SHIP, [loads]))
+    t_c = res.metrics["t1"][0]
+    # the contact forces jump where a catapult starts (sample both sides) and end where a load
+    # departs (sample that instant, which counts as contact)
+    jumps = np.array([ld.t_start for ld in loads])
+    leave = res.load_metrics["t_leave"][0]
+    times = np.union1d(np.linspace(0, t_c, 20001), np.r_[jumps - 1e-10, jumps + 1e-10, leave])
+    ref = solve_reference_loads(SHIP, loads, rtol=1e-12, times=times)
+    assert res.metrics["z_max_norm"][0] == pytest.approx(ref.z.max() / ref.z_st, abs=1e-6)
+    th = ref.theta / ref.theta_st
+    assert res.metrics["theta_min_norm"][0] == pytest.approx(th.min(), abs=1e-6)
+    for i, ld in enumerate(loads):
+        on = ref.P[i] != 0
+        ratio = ref.P[i][on] / (ld.m * SHIP.g0)
+        assert res.load_metrics["P_max_ratio"][0, i] == pytest.approx(ratio.max(), abs=1e-6)
+        assert res.load_metrics["P_min_ratio"][0, i] == pytest.approx(ratio.min(), abs=1e-6)
+
+
+def test_two_half_loads_at_one_place_and_speed_are_one_load():
+    """Two loads of m/2 moving together give the response of one load of m (every metric
+    except the per-load forces, which halve in lbf and keep their ratio)."""
+    for kw in (dict(v0=15.0), dict(a=20.0, t_start=0.4, h=1.5, driven=True)):
+        one = [DL("mass", 12.0, 2.0, **kw)]
+        two = [DL("mass", 6.0, 2.0, **kw)] * 2
+        res = solve_loads_batch(LoadCases.from_cases(SHIP, [one, two]), tau=TAU, general=True)
+        for k in METRICS:
+            if k == "n_steps":
+                continue
+            np.testing.assert_allclose(
+                res.metrics[k][1].astype(float),
+                res.metrics[k][0].astype(float),
+                rtol=1e-9,
+                atol=1e-12,
+                equal_nan=True,
+                err_msg=k,
+            )
+        np.testing.assert_allclose(res.series["z"][1], res.series["z"][0], rtol=1e-9)
+        np.testing.assert_allclose(res.series["P"][1], res.series["P"][0], rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(
+            res.load_metrics["P_min_ratio"][1], res.load_metrics["P_min_ratio"][0, 0], rtol=1e-9
+        )
+
+
+def test_a_parked_load_is_a_static_added_mass():
+    """A load at rest that nothing pushes never moves: the hull stays in the static
+    equilibrium of the loaded hull, and the load's contact force is its weight."""
+    res = solve_loads_batch(LoadCases.from_cases(SHIP, [[DL("mass", 25.0, 6.0)]]), tau=TAU)
+    m = res.metrics
+    for k in ("z_max_norm", "theta_max_norm", "theta_min_norm", "P_min_ratio", "P_max_ratio"):
+        assert m[k][0] == pytest.approx(1.0, abs=1e-10), k
+    np.testing.assert_allclose(
+        res.series["z_norm"][0][np.isfinite(res.series["z"][0])], 1.0, rtol=1e-10
+    )
+    assert res.load_metrics["departure"][0, 0] == DEPARTURES.index("stays")
+    assert np.isnan(m["z_max_norm_free"][0])  # no free phase: the load never leaves
+
+
+def test_a_landing_roll_out_settles_to_the_static_equilibrium_where_it_parks():
+    """A decelerating load parks at ``x0 + v0^2 / (2 |a|)``; the response then decays to the
+    static equilibrium of the hull loaded there (the damping of eq. 22)."""
+    load = DL("mass", 10.0, 0.5, v0=20.0, a=-25.0)
+    settings = SolverSettings(free_periods=40.0)
+    res = solve_loads_batch(
+        LoadCases.from_cases(SHIP, [[load]]), settings, tau=np.linspace(0, 1, 401)
+    )
+    x_park = 0.5 + 20.0**2 / (2 * 25.0)
+    from shipmodel import static_equilibrium
+
+    z_park, th_park = static_equilibrium(SHIP, 10.0, x_park)
+    z_end, th_end = res.series["z"][0, -1], res.series["theta"][0, -1]
+    assert z_end == pytest.approx(float(z_park), rel=1e-4)
+    assert th_end == pytest.approx(float(th_park), rel=1e-4)
+    assert res.load_series["u"][0, 0, -1] == pytest.approx(x_park, rel=1e-12)
+
+
+def test_the_tangential_push_on_a_locked_hull_is_m_h_a():
+    """Hand derivation: on a hull that cannot accelerate (``z'' = theta'' = 0``), a load
+    driven along the deck with ``u'' = a`` needs the tangential force ``m a`` from the deck,
+    at the height ``h`` above G; its moment ``m h a`` adds to the weight's ``m g0 Lt``, so
+    the pitch offset is ``K^-1 [0, m h a]``. A very stiff, overdamped hull is that limit:
+    the driven run minus the free-rolling one tends to this offset once the onset has
+    decayed."""
+    stiff = replace(
+        SHIP,
+        **{k: getattr(SHIP, k) * 1e2 for k in ("c", "g", "G", "C")},  # 10x the frequencies
+        **{k: getattr(SHIP, k) * 2e2 for k in ("b", "e", "E", "B")},  # damping ratios ~1.5
+    )
+    m, h, a = 10.0, 2.0, 12.0
+    loads = [[DL("mass", m, 1.0, a=a, h=h, driven=d)] for d in (True, False)]
+    res = solve_loads_batch(LoadCases.from_cases(stiff, loads), tau=np.linspace(0, 1, 101))
+    det = stiff.c * stiff.C - stiff.g * stiff.G
+    # K = [[c, -g], [-G, C]], so K^-1 [0, M] = [g M, c M] / (c C - g G)
+    dz, dth = stiff.g * m * h * a / det, stiff.c * m * h * a / det
+    late = slice(50, 100)  # well after the onset, before the departure
+    diff_z = res.series["z"][0, late] - res.series["z"][1, late]
+    diff_th = res.series["theta"][0, late] - res.series["theta"][1, late]
+    np.testing.assert_allclose(diff_th, dth, rtol=1e-3)
+    np.testing.assert_allclose(diff_z, dz, rtol=1e-3)
+
+
+def test_a_case_does_not_depend_on_its_batch():
+    """Alone, or among others padded to more loads: identical metrics (elementwise work only)."""
+    alone = solve_loads_batch(LoadCases.from_cases(SHIP, [PATHS["launch"]]))
+    together = solve_loads_batch(LoadCases.from_cases(SHIP, list(PATHS.values())[::-1]))
+    i = len(PATHS) - 1 - list(PATHS).index("launch")
+    for k in alone.metrics:
+        np.testing.assert_array_equal(together.metrics[k][i], alone.metrics[k][0], err_msg=k)
+    np.testing.assert_array_equal(
+        together.load_metrics["P_min_ratio"][i, :1], alone.load_metrics["P_min_ratio"][0]
+    )
+
+
+def test_the_error_follows_rtol():
+    """Looser targets give larger, but bounded, errors: the solution meets each target."""
+    loads = PATHS["sequence"]
+    t = np.linspace(0.0, 5.0, 41)
+    ref = solve_reference_loads(SHIP, loads, rtol=1e-12, times=t)
+    for rtol in (1e-5, 1e-7, 1e-9):
+        res = solve_loads_batch(
+            LoadCases.from_cases(SHIP, [loads]), SolverSettings(rtol=rtol), tau=t / 4.8114877048604
+        )
+        err = np.max(np.abs(res.series["z"][0] - ref.z)) / abs(ref.z_st)
+        assert err <= rtol
