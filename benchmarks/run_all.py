@@ -27,6 +27,8 @@ import numpy as np  # noqa: E402
 import shipmodel  # noqa: E402
 from pipeline.paths import PROJECT_ROOT  # noqa: E402
 from shipmodel import CaseArrays, MovingLoad, paper_ship, solve_batch, solve_reference  # noqa: E402
+from shipmodel.loads import DeckLoad, solve_reference_loads  # noqa: E402
+from shipmodel.loads_batch import LoadCases, solve_loads_batch  # noqa: E402
 
 COMPARED = ("z_max_norm", "theta_absmax_norm", "P_min_ratio")
 TARGET_ERR = 1e-6
@@ -197,6 +199,42 @@ def bench_large(num: int) -> dict:
     return {"cases_large": cases, "peak_rss_mb_large": peak, "large_wall_s": wall}
 
 
+def bench_loads(repeats: int, n_ref: int = 3) -> dict:
+    """Several loads: the launch-sequence interval sweep (3 driven loads per case) through
+    ``solve_loads_batch``, against the per-case ``solve_ivp`` reference of ``shipmodel.loads``
+    at the same target (rtol 1e-8) for speed and at rtol 1e-12 for the error of the series."""
+    ship = paper_ship()
+    intervals = np.linspace(0.1, 3.0, 30)
+    cases = [
+        [
+            DeckLoad("mass", 10.0, 2.0, a=20.0, t_start=0.5 + k * iv, h=1.0, driven=True)
+            for k in range(3)
+        ]
+        for iv in intervals
+    ]
+    lc = LoadCases.from_cases(ship, cases)
+    tau = np.linspace(0.0, 2.0, 81)
+    t_batch = _median_time(lambda: solve_loads_batch(lc, tau=tau), max(1, repeats // 2))
+    res = solve_loads_batch(lc, tau=tau)
+    picks = np.unique(np.linspace(0, len(cases) - 1, n_ref).round().astype(int))
+    err, t_ref = 0.0, 0.0
+    for i in picks:
+        times = tau * res.metrics["t1"][i]
+        start = time.perf_counter()
+        solve_reference_loads(ship, cases[i], rtol=1e-8, times=times)
+        t_ref += time.perf_counter() - start
+        ref = solve_reference_loads(ship, cases[i], rtol=1e-12, times=times)
+        err = max(err, float(np.max(np.abs(res.series["z"][i] - ref.z)) / abs(ref.z_st)))
+    return {
+        "loads_workload": "launch sequence, 3 driven masses, 30 intervals 0.1..3 s, 81 samples",
+        "loads_cases": len(cases),
+        "loads_batch_us_per_case": t_batch / len(cases) * 1e6,
+        "loads_reference_us_per_case": t_ref / picks.size * 1e6,
+        "loads_speedup_vs_reference": (t_ref / picks.size) / (t_batch / len(cases)),
+        "loads_max_rel_err_series": err,
+    }
+
+
 def bench_study() -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         common = [f"results_dir={tmp}", "study=paper", "runner.progress=false"]
@@ -214,6 +252,7 @@ TARGETS = {
     "peak_rss_mb_large": ("<=", 1024),
     "cases_large": (">=", 100_000),
     "study_wall_s": ("<=", 60),
+    "loads_max_rel_err_series": ("<=", 1e-6),
 }
 
 
@@ -236,6 +275,7 @@ def main() -> None:
     out.update(bench_runner(max(3, args.repeats // 2)))
     out.update(bench_large(args.large))
     out.update(bench_study())
+    out.update(bench_loads(args.repeats))
     print(f"\n{'field':28s} {'measured':>14s}  target")
     for k, v in out.items():
         if isinstance(v, float):

@@ -38,7 +38,8 @@ def _key(settings: SolverSettings, tau: np.ndarray | None) -> str:
 
 
 class ResultCache:
-    """Per-case results under ``<root>/<kind>-<key>/``; ``kind`` is ``summary`` or ``series``."""
+    """Per-case results under ``<root>/<kind>-<key>/``; ``kind`` is ``summary``, ``series``,
+    ``loads`` or ``load_series``."""
 
     def __init__(
         self,
@@ -68,7 +69,8 @@ class ResultCache:
         if not parts:
             return None
         df = pd.concat(parts, ignore_index=True)
-        return df.drop_duplicates(["case_id"] + (["tau"] if "tau" in df else []), keep="last")
+        keys = ["case_id"] + [k for k in ("load", "tau") if k in df]  # one row per key
+        return df.drop_duplicates(keys, keep="last")
 
     def store(self, df: pd.DataFrame, schema: pa.Schema) -> None:
         """Add solved rows (a chunk) to the cache, atomically."""

@@ -8,6 +8,7 @@ allowed.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,11 +18,13 @@ import numpy as np
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from shipmodel import MODELS, ParameterError, ShipParameters, SolverSettings
+from shipmodel.loads import DeckLoad
 
 from .paths import PROJECT_ROOT, study_name
 
 __all__ = [
     "AXES",
+    "LOAD_AXES",
     "ConfigError",
     "ExperimentSpec",
     "LoadSpec",
@@ -35,6 +38,8 @@ __all__ = [
 
 #: Sweep axes, in the order of the cartesian product (outermost first; speed innermost).
 AXES: tuple[str, ...] = ("model", "m", "mass_ratio", "x0", "v0", "v0_norm")
+#: Sweep axes of a several-loads experiment; each sets its value for every load.
+LOAD_AXES: tuple[str, ...] = AXES + ("a", "interval")
 _BACKENDS = ("loky", "threading", "multiprocessing", "dask")
 _MASS_REFERENCES = ("virtual", "displacement")
 _PEAK_WINDOWS = ("overall", "contact")
@@ -69,16 +74,29 @@ class LoadSpec:
 
 @dataclass(frozen=True)
 class ExperimentSpec:
-    """One experiment: its name, load case, sweep axes (key -> 1-D values) and series flag."""
+    """One experiment: its name, load case, sweep axes (key -> 1-D values) and series flag.
+
+    A several-loads experiment also holds its cases, checked: ``load_sets`` (one tuple of
+    :class:`shipmodel.loads.DeckLoad` per case, in the order of the cartesian product of
+    ``axes``) and ``case_values`` (per case: ``model``, ``a`` and ``interval``, NaN where the
+    loads differ or no interval is set)."""
 
     name: str
     load: LoadSpec
     axes: dict[str, np.ndarray]
     timeseries: bool
     key: str  # config path of the experiment, for error messages ("" at the top level)
+    load_sets: tuple[tuple[DeckLoad, ...], ...] = ()
+    case_values: dict[str, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def several(self) -> bool:
+        return bool(self.load_sets)
 
     @property
     def n_cases(self) -> int:
+        if self.several:
+            return len(self.load_sets)
         return int(np.prod([len(v) for v in self.axes.values()]))
 
 
@@ -233,6 +251,174 @@ def _experiment(
     return ExperimentSpec(name=name, load=spec_load, axes=axes, timeseries=keep, key=key)
 
 
+def _is_several(load: DictConfig, sweep: DictConfig) -> bool:
+    """Several-loads mode: a ``loads`` list, or a key only the extension knows."""
+    return bool(load.loads) or any(
+        v is not None for v in (load.a, load.t_start, load.interval, sweep.a, sweep.interval)
+    )
+
+
+def _several_experiment(
+    name: str,
+    key: str,
+    load: DictConfig,
+    sweep: DictConfig,
+    timeseries: Any,
+    ship: ShipParameters,
+    mass_ref: float,
+    max_cases: int,
+) -> ExperimentSpec:
+    """A several-loads experiment: every case's loads built and checked here, so that a bad
+    value fails before anything runs. Precedence per load and key: the sweep axis, then the
+    entry of ``load.loads``, then the load case's key of the same name."""
+    lk = f"{key}load" if key else "load"
+    sk = f"{key}sweep" if key else "sweep"
+    for k in ("m", "mass_ratio", "v0_norm"):
+        if load[k] is not None:
+            _finite(f"{lk}.{k}", load[k], positive=True)
+    for k in ("v0", "a", "t_start", "interval"):
+        if load[k] is not None:
+            _finite(f"{lk}.{k}", load[k])
+    _finite(f"{lk}.h", load.h)
+    _finite(f"{lk}.x0", load.x0)
+    for k in ("t_start", "interval"):
+        if load[k] is not None and load[k] < 0:
+            raise ConfigError(f"{lk}.{k}", load[k], "expected a time >= 0")
+    entries = list(load.loads) or [None]
+    raw = {a: _axis(f"{sk}.{a}", sweep[a]) for a in LOAD_AXES if a != "model"}
+    for a, b in (("v0", "v0_norm"), ("m", "mass_ratio")):
+        if raw[a] is not None and raw[b] is not None:
+            raise ConfigError(f"{sk}.{b}", sweep[b], f"sweep either {a} or {b}, not both")
+    for a in ("m", "mass_ratio", "v0_norm"):
+        if raw[a] is not None and (raw[a] <= 0).any():
+            raise ConfigError(f"{sk}.{a}", float(raw[a][raw[a] <= 0][0]), "expected values > 0")
+    if raw["interval"] is not None and (raw["interval"] < 0).any():
+        bad = float(raw["interval"][raw["interval"] < 0][0])
+        raise ConfigError(f"{sk}.interval", bad, "expected times >= 0")
+    if sweep.model is not None:
+        models = _models(f"{sk}.model", sweep.model)
+    elif load.model is not None:
+        models = _models(f"{lk}.model", load.model)
+    else:
+        models = (None,)
+    axes: dict[str, np.ndarray] = {"model": np.array(models, dtype=object)}
+    axes.update({a: v for a, v in raw.items() if v is not None})
+    n_cases = int(np.prod([len(v) for v in axes.values()]))
+    if n_cases > max_cases:
+        raise ConfigError(
+            "runner.max_cases", max_cases, f"the study has {n_cases} cases; raise it to run them"
+        )
+    v_ref = float(np.sqrt(ship.L * ship.g0))
+    load_sets: list[tuple[DeckLoad, ...]] = []
+    values: dict[str, list] = {"model": [], "a": [], "interval": []}
+    names = list(axes)
+    for combo in itertools.product(*(axes[n] for n in names)):
+        point = dict(zip(names, combo, strict=True))
+        # the load case's own model (or list of them) comes after an entry's; sweep.model first
+        case_model = point.pop("model") if sweep.model is None else None
+        built = []
+        for k, entry in enumerate(entries):
+            built.append(
+                _deck_load(k, entry, point, case_model, load, lk, sk, ship, mass_ref, v_ref)
+            )
+        load_sets.append(tuple(built))
+        mods = {b.model for b in built}
+        accs = {b.a for b in built}
+        values["model"].append(mods.pop() if len(mods) == 1 else "mixed")
+        values["a"].append(accs.pop() if len(accs) == 1 else np.nan)
+        interval = point.get("interval", load.interval)
+        values["interval"].append(np.nan if interval is None else float(interval))
+    spec_load = LoadSpec(
+        models=tuple(m for m in models if m is not None),
+        m=load.m,
+        mass_ratio=load.mass_ratio,
+        x0=float(load.x0),
+        v0=load.v0,
+        v0_norm=load.v0_norm,
+        label=str(load.label),
+    )
+    swept = sweep.model is not None or any(v is not None for v in raw.values())
+    keep = (not swept) if timeseries is None else bool(timeseries)
+    return ExperimentSpec(
+        name=name,
+        load=spec_load,
+        axes=axes,
+        timeseries=keep,
+        key=key,
+        load_sets=tuple(load_sets),
+        case_values={
+            "model": np.array(values["model"], dtype=object),
+            "a": np.array(values["a"], float),
+            "interval": np.array(values["interval"], float),
+        },
+    )
+
+
+def _deck_load(k, entry, point, case_model, load, lk, sk, ship, mass_ref, v_ref) -> DeckLoad:
+    """Load ``k`` of one case: each key from the sweep point, the entry or the load case."""
+    ek = f"{lk}.loads.{k}"
+    src: dict[str, str] = {}
+
+    def pick(*names: str, default: Any = None) -> tuple[str | None, Any]:
+        """The first of ``names`` set on the sweep point, the entry, the load case."""
+        for where, get in (
+            (sk, lambda n: point.get(n)),
+            (ek, lambda n: None if entry is None else entry[n]),
+            (lk, lambda n: case_model if n == "model" else load[n] if n in load else None),
+        ):
+            for n in names:
+                v = get(n)
+                if v is not None:
+                    src[names[0]] = f"{where}.{n}"
+                    return n, v
+        src[names[0]] = f"{ek}.{names[0]}"
+        return None, default
+
+    if entry is not None:
+        for n in ("m", "mass_ratio", "v0", "v0_norm", "x0", "a", "t_start", "h"):
+            if entry[n] is not None:
+                _finite(f"{ek}.{n}", entry[n], positive=n in ("m", "mass_ratio", "v0_norm"))
+    model_key, model = pick("model")
+    if model is None:
+        raise ConfigError(f"{ek}.model", None, f"set {ek}.model or {lk}.model")
+    if model not in MODELS:
+        raise ConfigError(src["model"], model, f"expected one of {list(MODELS)}")
+    which, mv = pick("m", "mass_ratio")
+    if which is None:
+        raise ConfigError(f"{ek}.m", None, f"set {ek}.m or {ek}.mass_ratio (or {lk}.m)")
+    m = float(mv) * (mass_ref if which == "mass_ratio" else 1.0)
+    which, vv = pick("v0", "v0_norm", default=0.0)
+    v0 = float(vv) * (v_ref if which == "v0_norm" else 1.0)
+    _, x0 = pick("x0")
+    _, acc = pick("a", default=0.0)
+    _, t0 = pick("t_start", default=0.0)
+    _, h = pick("h", default=0.0)
+    _, driven = pick("driven", default=False)
+    interval = point.get("interval", load.interval)
+    t_start = float(t0) + (k * float(interval) if interval is not None else 0.0)
+    if not 0 <= float(x0) < ship.L:
+        raise ConfigError(
+            src["x0"], float(x0), f"the start must be on the deck, 0 <= x0 < L = {ship.L}"
+        )
+    try:
+        return DeckLoad(
+            model=str(model),
+            m=m,
+            x0=float(x0),
+            v0=v0,
+            a=float(acc),
+            t_start=t_start,
+            h=float(h),
+            driven=bool(driven),
+        )
+    except ParameterError as err:
+        if err.key == "v0" and t_start > 0 and v0 != 0:
+            raise ConfigError(
+                src["v0"], v0, f"a load parked until t_start = {t_start} s starts from rest"
+            ) from None
+        raise ConfigError(src.get(err.key, f"{ek}.{err.key}"), err.value, err.allowed) from None
+
+
 def _ship(cfg: DictConfig) -> ShipParameters:
     values = {
         k: cfg.ship[k]
@@ -301,6 +487,7 @@ def load_study(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> StudySpec:
             min_steps=int(s.min_steps),
             max_entries=int(s.max_entries),
             max_steps=int(s.max_steps),
+            theta_term=bool(s.theta_term),
         )
     except ParameterError as err:
         raise ConfigError(err.key, err.value, err.allowed) from None
@@ -335,15 +522,24 @@ def load_study(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> StudySpec:
     if cfg.report.dpi < 150:
         raise ConfigError("report.dpi", cfg.report.dpi, "expected at least 150")
 
+    mass_ref = ship.reference_mass(str(cfg.mass_reference))
+
+    def experiment(name: str, key: str, load, sweep, timeseries) -> ExperimentSpec:
+        if _is_several(load, sweep):
+            return _several_experiment(
+                name, key, load, sweep, timeseries, ship, mass_ref, runner.max_cases
+            )
+        return _experiment(name, key, load, sweep, timeseries, ship)
+
     if cfg.study is not None:
         if not cfg.study.experiments:
             raise ConfigError("study.experiments", {}, "a study needs at least one experiment")
         experiments = tuple(
-            _experiment(n, f"study.experiments.{n}.", e.load, e.sweep, e.timeseries, ship)
+            experiment(n, f"study.experiments.{n}.", e.load, e.sweep, e.timeseries)
             for n, e in cfg.study.experiments.items()
         )
     else:
-        experiments = (_experiment("main", "", cfg.load, cfg.sweep, cfg.timeseries, ship),)
+        experiments = (experiment("main", "", cfg.load, cfg.sweep, cfg.timeseries),)
     name = study_name(cfg)
     if not name or "/" in name or name in (".", "..") or name.startswith("."):
         raise ConfigError("name", name, "expected a folder name (no '/', not starting with '.')")

@@ -32,7 +32,7 @@ from .analysis import critical_speeds, pair_models, speed_sweeps, with_peaks  # 
 from .paths import results_dir, study_name  # noqa: E402
 from .tables import UNITS, atomic_write_text  # noqa: E402
 
-__all__ = ["Report", "build_report", "main"]
+__all__ = ["EXT_FIGURES", "FIGURES", "Report", "build_report", "main"]
 
 MASS_STYLE = {"mass": "-", "force": "--"}  # the paper: solid moving mass, dashed moving force
 RATIO_STYLES = ["-", "--", "-."]  # Figs. 9-10: m/M = 0.03, 0.06, 0.1
@@ -68,13 +68,28 @@ class _Data:
         self.commit = meta.get(b"shipstudy.git_commit", b"?").decode()
         self.mass_reference = meta.get(b"shipstudy.mass_reference", b"virtual").decode()
         self.peak_window = peak_window
-        self.summary = with_peaks(meta_table.to_pandas(), peak_window)
+        full = with_peaks(meta_table.to_pandas(), peak_window)
+        # the paper's figures and tables use the paper's model (one constant-speed load); the
+        # several-loads cases (a non-empty ``loads``) have figures of their own
+        several = (
+            full["loads"].fillna("") != "" if "loads" in full else pd.Series(False, full.index)
+        )
+        self.summary = full[~several].reset_index(drop=True)
+        self.several = full[several].reset_index(drop=True)
         ts_path = folder / "timeseries.parquet"
-        self.series = pd.read_parquet(ts_path) if ts_path.exists() else None
-        if self.series is not None:
-            info = self.summary.drop_duplicates("case_id").set_index("case_id")
+        self.series = self.several_series = None
+        if ts_path.exists():
+            series = pd.read_parquet(ts_path)
+            info = full.drop_duplicates("case_id").set_index("case_id")
             cols = ["model", "m", "mass_ratio", "v0", "v0_norm", "x0", "separated", "tau_sep"]
-            self.series = self.series.join(info[cols], on="case_id")
+            series = series.join(info[cols], on="case_id")
+            is_several = series["case_id"].isin(set(self.several["case_id"]))
+            self.series = series[~is_several] if (~is_several).any() else None
+            self.several_series = series[is_several] if is_several.any() else None
+        loads_path = folder / "loads.parquet"
+        self.loads = pd.read_parquet(loads_path) if loads_path.exists() else None
+        lts_path = folder / "load_timeseries.parquet"
+        self.load_series = pd.read_parquet(lts_path) if lts_path.exists() else None
         self.L = self.units and UNITS[self.units]["length"]
         self.sweeps = speed_sweeps(self.summary)
 
@@ -433,6 +448,118 @@ _BUILDERS: dict[str, tuple[Callable, str]] = {
 }  # fmt: skip
 
 
+# --- several loads (the extension beyond the paper) ------------------------------------------
+
+LOAD_GREYS = ["k", "0.45", "0.7", "0.2", "0.6"]  # load 0, 1, 2, ...
+EXT_FIGURES = (
+    "ext_time_histories", "ext_peak_vs_interval", "ext_peak_vs_acceleration", "ext_peak_vs_mass",
+)  # fmt: skip
+
+
+def ext_histories(data):
+    """Heave, pitch and each load's contact force against t/t1, one row per experiment."""
+    if data.several_series is None:
+        return None, "no several-loads time series"
+    exps = list(dict.fromkeys(data.several_series["experiment"]))[:4]
+    fig, axes = plt.subplots(len(exps), 3, figsize=(11.0, 2.9 * len(exps)), squeeze=False)
+    for row, exp in zip(axes, exps, strict=True):
+        s = data.several_series[data.several_series["experiment"] == exp]
+        for model in dict.fromkeys(s["model"]):
+            c = _first_case(s, model)
+            ls = MASS_STYLE.get(model, ":")
+            row[0].plot(c["tau"], c["z_norm"], ls, color="k", lw=1.1, label=f"moving {model}")
+            row[1].plot(c["tau"], c["theta_norm"], ls, color="k", lw=1.1, label=f"moving {model}")
+            if data.load_series is None:
+                continue
+            ld = data.load_series[data.load_series["case_id"] == c["case_id"].iloc[0]]
+            for k, g in ld.groupby("load"):
+                on = g[g["on_deck"]]
+                row[2].plot(
+                    on["tau"], on["P_ratio"], ls, color=LOAD_GREYS[int(k) % len(LOAD_GREYS)],
+                    lw=1.1, label=f"load {k}, {model}",
+                )  # fmt: skip
+        r = data.several[data.several["experiment"] == exp].iloc[0]
+        for ax, yl in zip(
+            row, ("z / z_st [-]", "theta / theta_st [-]", "P_i / (m_i g0) [-]"), strict=True
+        ):
+            ax.axvline(1.0, color="0.5", lw=0.8, ls=":")
+            ax.set_xlabel("t / t1 [-]")
+            ax.set_ylabel(yl)
+            ax.legend(fontsize=6)
+        row[0].set_title(
+            f"{exp}: {int(r['n_loads'])} load(s), m/M = {r['mass_ratio']:.3g} in all, "
+            f"t1 = {r['t1']:.3g} s",
+            fontsize=8, loc="left",
+        )  # fmt: skip
+    return fig, "experiments " + ", ".join(exps)
+
+
+def _ext_sweep(data, column: str, xlabel: str):
+    """Peaks of the several-loads experiment that sweeps ``column``, mass and force."""
+    ok = data.several[data.several["status"] == "ok"]
+    for exp, rows in ok.groupby("experiment", sort=False):
+        if rows[column].nunique() < 3:
+            continue
+        fig, axes = plt.subplots(1, 3, figsize=(11.0, 3.4))
+        for model, g in rows.groupby("model", sort=False):
+            g = g.sort_values(column)
+            ls = MASS_STYLE.get(model, ":")
+            axes[0].plot(g[column], g["z_peak"], ls, color="k", lw=1.1, label=f"moving {model}")
+            axes[1].plot(g[column], g["theta_peak"], ls, color="k", lw=1.1, label=f"moving {model}")
+            axes[2].plot(
+                g[column], g["P_min_ratio"], ls, color="k", lw=1.1, label=f"moving {model}"
+            )
+            sep = g[g["separated"]]
+            axes[2].plot(sep[column], sep["P_min_ratio"], "x", color="k", ms=5)
+        labels = (
+            data.peak_label("z / z_st") + " [-]",
+            data.peak_label("|theta / theta_st|") + " [-]",
+            "min P_i / (m_i g0) over the loads [-]",
+        )
+        for ax, yl in zip(axes, labels, strict=True):
+            ax.set_xlabel(xlabel)
+            ax.set_ylabel(yl, fontsize=8)
+            ax.legend(fontsize=7)
+        axes[0].set_title(f"experiment {exp}", fontsize=8, loc="left")
+        return fig, f"experiment {exp}"
+    return None, f"no several-loads experiment sweeps {column}"
+
+
+def ext_interval(data):
+    return _ext_sweep(data, "interval", "launch interval [s]")
+
+
+def ext_acceleration(data):
+    return _ext_sweep(data, "acceleration", f"acceleration along the deck [{data.L}/s^2]")
+
+
+def ext_mass(data):
+    return _ext_sweep(data, "mass_ratio", "m / M of all loads [-]")
+
+
+_EXT_BUILDERS: dict[str, tuple[Callable, str]] = {
+    "ext_time_histories": (ext_histories, "Several loads: heave, pitch and each load's contact force against t/t1 (t1: the last departure, or the end of the run); solid: moving mass, dashed: moving force."),
+    "ext_peak_vs_interval": (ext_interval, "Peak response against the interval between launches; crosses mark a loss of contact."),
+    "ext_peak_vs_acceleration": (ext_acceleration, "Peak response against the loads' acceleration along the deck."),
+    "ext_peak_vs_mass": (ext_mass, "Peak response against the loads' total mass ratio."),
+}  # fmt: skip
+
+
+def _several_table(data: _Data) -> pd.DataFrame:
+    """Per load, for the several-loads experiments that keep time series (the histories)."""
+    if data.loads is None or data.several_series is None:
+        return pd.DataFrame()
+    exps = set(data.several_series["experiment"])
+    peaks = data.several.drop_duplicates(["case_id", "experiment"])
+    peaks = peaks[["case_id", "experiment", "z_peak", "theta_peak", "t1"]]
+    rows = data.loads[data.loads["experiment"].isin(exps)].merge(
+        peaks, on=["case_id", "experiment"], how="left"
+    )
+    cols = ["experiment", "model", "load", "m", "x0", "v0", "a", "t_start", "z_peak",
+            "theta_peak", "P_min_ratio", "P_max_ratio", "separated", "t_leave", "departure"]  # fmt: skip
+    return rows[cols].reset_index(drop=True)
+
+
 # --- tables and conclusions ------------------------------------------------------------------
 
 
@@ -662,7 +789,10 @@ def build_report(folder: Path, peak_window: str = "overall", dpi: int = 150) -> 
     fig_dir.mkdir(exist_ok=True)
     tab_dir.mkdir(exist_ok=True)
     pngs: dict[str, bytes] = {}
-    for name, (builder, caption) in _BUILDERS.items():
+    builders = dict(_BUILDERS)
+    if len(data.several):
+        builders.update(_EXT_BUILDERS)
+    for name, (builder, caption) in builders.items():
         fig, note = builder(data)
         if fig is None:
             rep.skipped[name] = note
@@ -680,6 +810,9 @@ def build_report(folder: Path, peak_window: str = "overall", dpi: int = 150) -> 
     peaks = _paper_case_peaks(data)
     concl = _conclusions(data, crit, peaks)
     rep.tables = {"critical_speeds": crit, "paper_case_peaks": peaks, "conclusions": concl}
+    several = _several_table(data)
+    if len(data.several):
+        rep.tables["several_loads"] = several
     for name, df in rep.tables.items():
         df.to_csv(tab_dir / f"{name}.csv", index=False)
 
@@ -698,9 +831,16 @@ def build_report(folder: Path, peak_window: str = "overall", dpi: int = 150) -> 
         "## Peaks of the paper's case, mass and force\n",
         (peaks.attrs.get("case", "") + "\n\n") if len(peaks) else "",
         _md_table(peaks),
-        "## Figures\n",
     ]
-    for name in _BUILDERS:
+    if len(data.several):
+        md += [
+            "## Several loads (beyond the paper)\n",
+            "Per load, for the experiments with time series; t_leave [s] is NaN for a load "
+            "that stays on the deck. Units as in loads.parquet.\n",
+            _md_table(several),
+        ]
+    md.append("## Figures\n")
+    for name in builders:
         if name in rep.figures:
             md.append(f"![{name}](figures/{name}.png)\n\n{rep.captions[name]}\n")
         else:
@@ -720,9 +860,11 @@ def build_report(folder: Path, peak_window: str = "overall", dpi: int = 150) -> 
         "<h2>Peaks of the paper's case, mass and force</h2>",
         f"<p>{html.escape(peaks.attrs.get('case', ''))}</p>",
         _html_table(peaks),
-        "<h2>Figures</h2>",
     ]
-    for name in _BUILDERS:
+    if len(data.several):
+        parts += ["<h2>Several loads (beyond the paper)</h2>", _html_table(several)]
+    parts.append("<h2>Figures</h2>")
+    for name in builders:
         if name in pngs:
             b64 = base64.b64encode(pngs[name]).decode()
             parts.append(

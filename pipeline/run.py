@@ -24,9 +24,17 @@ import shipmodel
 
 from . import schema  # noqa: F401  (registers the structured-config schema)
 from .config import ConfigError, StudySpec, load_study
-from .expand import expand_cases
+from .expand import DECK_LOAD_FIELDS, expand_cases, parse_loads
 from .solve import solve_cases
-from .tables import atomic_write_text, git_commit, summary_schema, timeseries_schema, write_table
+from .tables import (
+    atomic_write_text,
+    git_commit,
+    load_series_schema,
+    loads_schema,
+    summary_schema,
+    timeseries_schema,
+    write_table,
+)
 
 __all__ = ["RunResult", "run_study", "main", "EXIT_CONFIG", "EXIT_FAILED_CASES"]
 
@@ -45,6 +53,23 @@ class RunResult:
     timeseries: pd.DataFrame | None
     counts: dict[str, int]
     wall_s: float
+    loads: pd.DataFrame | None = None
+    load_timeseries: pd.DataFrame | None = None
+
+
+def _load_rows(table: pd.DataFrame) -> pd.DataFrame:
+    """One row per (case row, load) of the several-loads cases: experiment and description."""
+    rows = []
+    for case_id, experiment, text in table[["case_id", "experiment", "loads"]].itertuples(
+        index=False
+    ):
+        if not text:
+            continue
+        for i, ld in enumerate(parse_loads(text)):
+            row = {"case_id": case_id, "experiment": experiment, "load": i}
+            row.update({k: getattr(ld, k) for k in DECK_LOAD_FIELDS})
+            rows.append(row)
+    return pd.DataFrame(rows)
 
 
 def _setup_logging(folder: Path) -> logging.Handler:
@@ -78,8 +103,9 @@ def _metadata(spec: StudySpec) -> dict[str, str]:
 
 def run_study(spec: StudySpec, job_subdir: str = "") -> RunResult:
     """Expand the study into cases, solve them, and write ``summary.parquet``,
-    ``timeseries.parquet`` (when an experiment keeps series), ``config.yaml`` and ``run.log``
-    into ``<results_dir>/<name>[/<job_subdir>]``."""
+    ``timeseries.parquet`` (when an experiment keeps series), ``loads.parquet`` and
+    ``load_timeseries.parquet`` (several-loads cases), ``config.yaml`` and ``run.log`` into
+    ``<results_dir>/<name>[/<job_subdir>]``."""
     start = time.perf_counter()
     folder = spec.folder / job_subdir if job_subdir else spec.folder
     table = expand_cases(spec)
@@ -96,7 +122,8 @@ def run_study(spec: StudySpec, job_subdir: str = "") -> RunResult:
         series_ids = set(table.loc[table["timeseries"], "case_id"])
         for stale in folder.glob(".*.parquet.*.tmp"):  # left by a run killed mid-write
             stale.unlink(missing_ok=True)
-        metrics, series, counts = solve_cases(unique, spec, series_ids)
+        solved = solve_cases(unique, spec, series_ids)
+        metrics, series, counts = solved.metrics, solved.series, solved.counts
         failed = metrics[metrics["status"] != "ok"]
         for _, row in failed.head(10).iterrows():
             log.warning("case %s failed: %s", row["case_id"], row["message"])
@@ -110,6 +137,21 @@ def run_study(spec: StudySpec, job_subdir: str = "") -> RunResult:
             write_table(ts, timeseries_schema(spec.ship.units), folder / "timeseries.parquet", meta)
         else:
             (folder / "timeseries.parquet").unlink(missing_ok=True)
+        loads = load_ts = None
+        if solved.loads is not None:
+            loads = _load_rows(table).merge(solved.loads, on=["case_id", "load"], how="left")
+            write_table(loads, loads_schema(spec.ship.units), folder / "loads.parquet", meta)
+        else:
+            (folder / "loads.parquet").unlink(missing_ok=True)
+        if solved.load_series is not None:
+            pairs = table.loc[
+                table["timeseries"] & (table["loads"] != ""), ["case_id", "experiment"]
+            ]
+            load_ts = pairs.merge(solved.load_series, on="case_id", how="inner")
+            path = folder / "load_timeseries.parquet"
+            write_table(load_ts, load_series_schema(spec.ship.units), path, meta)
+        else:
+            (folder / "load_timeseries.parquet").unlink(missing_ok=True)
         write_table(summary, summary_schema(spec.ship.units), folder / "summary.parquet", meta)
         atomic_write_text(folder / "config.yaml", spec.config_yaml)
         wall = time.perf_counter() - start
@@ -123,7 +165,7 @@ def run_study(spec: StudySpec, job_subdir: str = "") -> RunResult:
             wall,
             n / max(wall, 1e-9),
         )
-        return RunResult(folder, summary, ts, counts, wall)
+        return RunResult(folder, summary, ts, counts, wall, loads, load_ts)
     finally:
         log.removeHandler(handler)
         handler.close()

@@ -39,11 +39,34 @@ class ShipConf:
 
 
 @dataclass
+class DeckLoadConf:
+    """One of several loads (``load.loads``); a null value takes the load case's own key of
+    the same name (``load.m``, ``load.a``, ...), and a sweep axis replaces it for every load.
+    Units: m [mass], x0 [length], v0 [length/s], a [length/s^2], t_start [s], h [length]."""
+
+    model: str | None = None
+    m: float | None = None
+    mass_ratio: float | None = None
+    x0: float | None = None
+    v0: float | None = None
+    v0_norm: float | None = None
+    a: float | None = None
+    t_start: float | None = None
+    h: float | None = None
+    driven: bool | None = None
+    label: str = ""
+
+
+@dataclass
 class LoadConf:
     """A load case: ``model`` is ``mass``, ``force`` or a list of both (each is run).
 
     Exactly one of ``m`` / ``mass_ratio`` and one of ``v0`` / ``v0_norm`` is set (here or by a
-    sweep axis)."""
+    sweep axis). With ``loads`` (several loads), or any of ``a``, ``t_start``, ``interval``,
+    these keys are the defaults of every load: ``a`` its acceleration [length/s^2],
+    ``t_start`` how long it stays parked [s], ``h`` the deck's height above G [length],
+    ``driven`` whether the deck pushes it along, and ``interval`` [s] delays load k
+    (from 0) by ``k * interval`` (a launch sequence)."""
 
     model: Any = "mass"
     m: float | None = None
@@ -52,6 +75,12 @@ class LoadConf:
     v0: float | None = None
     v0_norm: float | None = None
     label: str = "custom"
+    loads: list[DeckLoadConf] = field(default_factory=list)
+    a: float | None = None
+    t_start: float | None = None
+    h: float = 0.0
+    driven: bool = False
+    interval: float | None = None
 
 
 @dataclass
@@ -65,6 +94,8 @@ class SweepConf:
     m: Any = None
     mass_ratio: Any = None
     x0: Any = None
+    a: Any = None
+    interval: Any = None
     label: str = "custom"
 
 
@@ -96,6 +127,7 @@ class SolverConf:
     tau_start: float = 0.0
     tau_stop: float = 2.0
     tau_num: int = 401
+    theta_term: bool = False
 
 
 @dataclass

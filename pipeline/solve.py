@@ -11,7 +11,7 @@ import contextlib
 import logging
 import sys
 from collections.abc import Iterator
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import joblib
@@ -20,20 +20,48 @@ import pandas as pd
 import pyarrow as pa
 from tqdm import tqdm
 
-from shipmodel import METRICS, PHASES, TIMESERIES, CaseArrays, SolverSettings, solve_batch
+from shipmodel import (
+    METRICS,
+    PHASES,
+    TIMESERIES,
+    CaseArrays,
+    SolverSettings,
+    free_duration,
+    solve_batch,
+)
+from shipmodel.loads_batch import (
+    DEPARTURES,
+    LOAD_METRICS,
+    LOAD_TIMESERIES,
+    LoadCases,
+    solve_loads_batch,
+)
 
 from .cache import ResultCache
 from .config import StudySpec
-from .expand import SHIP_COLUMNS
-from .tables import summary_schema, timeseries_schema
+from .expand import SHIP_COLUMNS, parse_loads
+from .tables import load_series_schema, loads_schema, summary_schema, timeseries_schema
 
-__all__ = ["METRIC_COLUMNS", "SERIES_COLUMNS", "solve_cases", "solve_chunk"]
+__all__ = [
+    "LOAD_COLUMNS",
+    "LOAD_SERIES_COLUMNS",
+    "METRIC_COLUMNS",
+    "SERIES_COLUMNS",
+    "solve_cases",
+    "solve_chunk",
+    "solve_loads_chunk",
+]
 
 log = logging.getLogger("shipstudy")
 
 #: Solver outputs of the summary (mass_ratio and v0_norm come from the case table).
-METRIC_COLUMNS: tuple[str, ...] = tuple(k for k in METRICS if k not in ("mass_ratio", "v0_norm"))
+METRIC_COLUMNS: tuple[str, ...] = tuple(
+    k for k in METRICS if k not in ("mass_ratio", "v0_norm")
+) + ("t_end",)
 SERIES_COLUMNS: tuple[str, ...] = ("tau",) + TIMESERIES + ("phase",)
+#: Solver outputs per load (``loads.parquet``, besides the loads' description).
+LOAD_COLUMNS: tuple[str, ...] = ("load",) + LOAD_METRICS
+LOAD_SERIES_COLUMNS: tuple[str, ...] = ("load", "tau", "t") + LOAD_TIMESERIES
 
 
 def _case_arrays(inputs: dict[str, np.ndarray]) -> CaseArrays:
@@ -47,11 +75,15 @@ def _case_arrays(inputs: dict[str, np.ndarray]) -> CaseArrays:
     )
 
 
-def _metrics_ok(metrics: dict[str, np.ndarray]) -> np.ndarray:
-    """Cases whose metrics are all finite (``tau_sep`` is NaN by definition when attached)."""
+def _metrics_ok(metrics: dict[str, np.ndarray], several: bool = False) -> np.ndarray:
+    """Cases whose metrics are all finite (``tau_sep`` is NaN by definition when attached;
+    with several loads, the free-phase maxima are NaN when a load stays on the deck)."""
     ok = np.ones(metrics["z_st"].shape, bool)
+    skip = ("separated", "tau_sep", "n_steps", "t_end")
+    if several:
+        skip += ("z_max_norm_free", "theta_absmax_norm_free")
     for k in METRIC_COLUMNS:
-        if k in ("separated", "tau_sep", "n_steps"):
+        if k in skip:
             continue
         ok &= np.isfinite(metrics[k])
     return ok
@@ -89,15 +121,98 @@ def solve_chunk(
                 status[i], message[i] = "failed", f"{type(err).__name__}: {err}"
                 continue
             for k in METRIC_COLUMNS:
-                metrics[k][i] = one.metrics[k][0]
+                if k in one.metrics:
+                    metrics[k][i] = one.metrics[k][0]
             if series is not None:
                 for k in series:
                     series[k][i] = one.series[k][0]
     bad = (status == "ok") & ~_metrics_ok(metrics)
     status[bad], message[bad] = "failed", "non-finite result"
-    out = {k: metrics[k] for k in METRIC_COLUMNS}
+    out = {k: metrics[k] for k in METRIC_COLUMNS if k != "t_end"}
+    # the end of the run, as for several loads: free_periods after t1, at least 2 t1
+    t1 = metrics["t1"]
+    out["t_end"] = np.maximum(t1 + free_duration(cases, solver.free_periods), 2.0 * t1)
     out.update(case_id=inputs["case_id"], status=status, message=message)
     return {"metrics": out, "series": series}
+
+
+def _failed_loads_result(n: int, n_loads: int, q: int | None):
+    metrics = {k: np.full(n, np.nan) for k in METRIC_COLUMNS}
+    metrics["separated"] = np.zeros(n, bool)
+    metrics["n_steps"] = np.zeros(n, np.int64)
+    lm = {k: np.full((n, n_loads), np.nan) for k in LOAD_METRICS}
+    lm["separated"] = np.zeros((n, n_loads), bool)
+    lm["departure"] = np.full((n, n_loads), DEPARTURES.index("stays"), np.int8)
+    series = lseries = None
+    if q is not None:
+        series = {k: np.full((n, q), np.nan) for k in TIMESERIES}
+        series["phase"] = np.zeros((n, q), np.int8)
+        lseries = {k: np.full((n, n_loads, q), np.nan) for k in LOAD_TIMESERIES}
+        lseries["on_deck"] = np.zeros((n, n_loads, q), bool)
+    return metrics, lm, series, lseries
+
+
+def solve_loads_chunk(
+    inputs: dict[str, np.ndarray], settings: dict[str, Any], tau: np.ndarray | None
+) -> dict[str, Any]:
+    """Solve one chunk of several-loads cases in a worker (``inputs["loads"]`` holds each
+    case's ``loads`` JSON): per-case metrics and status, per-load metrics as long rows, and
+    the time series if ``tau``. Failures are isolated case by case, as in
+    :func:`solve_chunk`."""
+    loads = [parse_loads(text) for text in inputs["loads"]]
+    n = len(loads)
+    n_loads = max(len(x) for x in loads)
+    cases = LoadCases.from_arrays({k: inputs[k] for k in SHIP_COLUMNS}, inputs["M_ref"], loads)
+    solver = SolverSettings(**settings)
+    status = np.full(n, "ok", dtype=object)
+    message = np.full(n, "", dtype=object)
+    try:
+        res = solve_loads_batch(cases, solver, tau)
+        metrics, lm, series, lseries = res.metrics, res.load_metrics, res.series, res.load_series
+    except Exception:  # noqa: BLE001 - isolated below, case by case
+        metrics, lm, series, lseries = _failed_loads_result(
+            n, n_loads, None if tau is None else tau.size
+        )
+        for i in range(n):
+            try:
+                one = solve_loads_batch(cases.take([i]), solver, tau)
+            except Exception as err:  # noqa: BLE001 - recorded as the case's status
+                status[i], message[i] = "failed", f"{type(err).__name__}: {err}"
+                continue
+            k_i = len(loads[i])
+            for k in METRIC_COLUMNS:
+                metrics[k][i] = one.metrics[k][0]
+            for k in LOAD_METRICS:
+                lm[k][i, :k_i] = one.load_metrics[k][0, :k_i]
+            if series is not None:
+                for k in series:
+                    series[k][i] = one.series[k][0]
+                for k in lseries:
+                    lseries[k][i, :k_i] = one.load_series[k][0, :k_i]
+    bad = (status == "ok") & ~_metrics_ok(metrics, several=True)
+    status[bad], message[bad] = "failed", "non-finite result"
+    out = {k: metrics[k] for k in METRIC_COLUMNS}
+    out.update(case_id=inputs["case_id"], status=status, message=message)
+    # long tables: one row per present load (and per tau)
+    present = cases.present
+    ci, li = np.nonzero(present)
+    per_load = {"case_id": inputs["case_id"][ci], "load": li.astype(np.int64)}
+    for k in LOAD_METRICS:
+        per_load[k] = lm[k][ci, li]
+    per_load["departure"] = np.array(DEPARTURES, dtype=object)[per_load["departure"]]
+    per_load["status"] = status[ci]
+    long_series = None
+    if series is not None:
+        q = tau.size
+        long_series = {
+            "case_id": np.repeat(inputs["case_id"][ci], q),
+            "load": np.repeat(li.astype(np.int64), q),
+            "tau": np.tile(tau, ci.size),
+            "t": series["t"][ci].ravel(),
+        }
+        for k in LOAD_TIMESERIES:
+            long_series[k] = lseries[k][ci, li].ravel()
+    return {"metrics": out, "series": series, "loads": per_load, "load_series": long_series}
 
 
 def _chunks(n: int, size: int) -> Iterator[slice]:
@@ -160,48 +275,90 @@ def _series_frame(
     return pd.DataFrame(df)
 
 
-def solve_cases(
-    cases: pd.DataFrame, spec: StudySpec, series_ids: set[str]
-) -> tuple[pd.DataFrame, pd.DataFrame | None, dict[str, int]]:
+@dataclass
+class Solved:
+    """What :func:`solve_cases` returns: one row per case id of ``metrics``; the long time
+    series (or None); per-load rows of the several-loads cases and their series (or None);
+    and the ``solved``, ``cached`` and ``failed`` counts."""
+
+    metrics: pd.DataFrame
+    series: pd.DataFrame | None
+    loads: pd.DataFrame | None
+    load_series: pd.DataFrame | None
+    counts: dict[str, int]
+
+
+def _load_cache_schemas() -> tuple[pa.Schema, pa.Schema]:
+    loads, series = loads_schema("US"), load_series_schema("US")
+    return (
+        pa.schema([loads.field(k) for k in ("case_id",) + LOAD_COLUMNS + ("status",)]),
+        pa.schema([series.field(k) for k in ("case_id",) + LOAD_SERIES_COLUMNS]),
+    )
+
+
+LOADS_SCHEMA, LOAD_SERIES_SCHEMA = _load_cache_schemas()
+
+
+def solve_cases(cases: pd.DataFrame, spec: StudySpec, series_ids: set[str]) -> Solved:
     """Solve the unique cases of ``cases`` (one row per ``case_id``).
 
     Parameters
     ----------
-    cases : case rows with the inputs (``case_id, model, m, x0, v0`` and the ship columns)
+    cases : case rows with the inputs (``case_id, model, m, x0, v0, loads`` and the ship
+        columns); a row with a non-empty ``loads`` is a several-loads case
     spec : the study (solver, runner, cache location)
     series_ids : case ids whose time series on ``spec.tau`` are wanted
-
-    Returns
-    -------
-    metrics : one row per case id: the solver's metrics, ``status`` and ``message``
-    series : long table ``case_id, tau, t, ...`` for ``series_ids``, or None
-    counts : ``solved``, ``cached`` and ``failed`` case counts
     """
     cache_root = spec.results_dir / ".cache"
     settings = asdict(spec.solver)
     enabled = spec.runner.cache
     m_cache = ResultCache(cache_root, "summary", spec.solver, enabled=enabled)
     s_cache = ResultCache(cache_root, "series", spec.solver, spec.tau, enabled=enabled)
+    l_cache = ResultCache(cache_root, "loads", spec.solver, enabled=enabled)
+    ls_cache = ResultCache(cache_root, "load_series", spec.solver, spec.tau, enabled=enabled)
     ids = cases["case_id"].to_numpy(object)
+    several = (
+        cases["loads"].to_numpy(object) != "" if "loads" in cases else np.zeros(len(ids), bool)
+    )
+    several_ids = ids[several]
+    series_sorted = np.array(sorted(series_ids), dtype=object)
     cached_m = m_cache.load(ids)
-    cached_s = s_cache.load(np.array(sorted(series_ids), dtype=object)) if series_ids else None
+    cached_s = s_cache.load(series_sorted) if series_ids else None
+    cached_l = l_cache.load(several_ids) if several.any() else None
+    cached_ls = ls_cache.load(series_sorted) if series_ids and several.any() else None
     have_m = set() if cached_m is None else set(cached_m["case_id"])
     have_s = set() if cached_s is None else set(cached_s["case_id"])
+    have_l = set() if cached_l is None else set(cached_l["case_id"])
+    have_ls = set() if cached_ls is None else set(cached_ls["case_id"])
     wants_s = np.array([c in series_ids for c in ids])
     todo = np.array(
-        [(c not in have_m) or (w and c not in have_s) for c, w in zip(ids, wants_s, strict=True)],
+        [
+            (c not in have_m)
+            or (w and c not in have_s)
+            or (sev and c not in have_l)
+            or (sev and w and c not in have_ls)
+            for c, w, sev in zip(ids, wants_s, several, strict=True)
+        ],
         bool,
     )
 
     M = spec.ship.reference_mass(spec.mass_reference)
     # chunks mix models and speeds (ordered by the hash), so that they cost about the same and
     # the workers stay balanced; a case's result does not depend on its chunk
-    work = cases[todo].assign(_series=wants_s[todo]).sort_values("case_id", kind="stable")
-    # time-series cases in their own chunks (they also return series)
-    groups = [(work[~work["_series"]], None), (work[work["_series"]], spec.tau)]
+    work = cases[todo].assign(_series=wants_s[todo], _several=several[todo])
+    work = work.sort_values("case_id", kind="stable")
+    # time-series cases in their own chunks (they also return series); several-loads cases
+    # in smaller ones (their solver keeps every step of a case in memory)
+    groups = [
+        (work[~work["_series"] & ~work["_several"]], None, False),
+        (work[work["_series"] & ~work["_several"]], spec.tau, False),
+        (work[~work["_series"] & work["_several"]], None, True),
+        (work[work["_series"] & work["_several"]], spec.tau, True),
+    ]
     tasks = []
-    for df, tau in groups:
-        for sl in _chunks(len(df), spec.runner.chunk_size):
+    for df, tau, is_several in groups:
+        size = max(1, spec.runner.chunk_size // 16) if is_several else spec.runner.chunk_size
+        for sl in _chunks(len(df), size):
             part = df.iloc[sl]
             inputs = {k: part[k].to_numpy(float) for k in SHIP_COLUMNS + ("m", "x0", "v0")}
             inputs.update(
@@ -209,9 +366,13 @@ def solve_cases(
                 M_ref=np.full(len(part), M),
                 case_id=part["case_id"].to_numpy(object),
             )
-            tasks.append((inputs, tau))
+            if is_several:
+                inputs["loads"] = part["loads"].to_numpy(object)
+            tasks.append((solve_loads_chunk if is_several else solve_chunk, inputs, tau))
     metrics_parts = [] if cached_m is None else [cached_m]
     series_parts = [] if cached_s is None else [cached_s]
+    load_parts = [] if cached_l is None else [cached_l]
+    lseries_parts = [] if cached_ls is None else [cached_ls]
     failed = 0
     n_todo = int(todo.sum())
     if tasks:
@@ -228,19 +389,28 @@ def solve_cases(
             ) as bar,
         ):
             results = joblib.Parallel(return_as="generator_unordered")(
-                joblib.delayed(solve_chunk)(inputs, settings, tau) for inputs, tau in tasks
+                joblib.delayed(fn)(inputs, settings, tau) for fn, inputs, tau in tasks
             )
             for res in results:
                 mdf = pd.DataFrame(res["metrics"])
                 ok = mdf["status"] == "ok"
+                ok_ids = set(mdf.loc[ok, "case_id"])
                 failed += int((~ok).sum())
-                m_cache.store(mdf[ok], METRICS_SCHEMA)
-                metrics_parts.append(mdf)
+                # the per-load rows and the series first: a cached summary row implies them
+                if res.get("loads") is not None:
+                    ldf = pd.DataFrame(res["loads"])
+                    l_cache.store(ldf[ldf["case_id"].isin(ok_ids)], LOADS_SCHEMA)
+                    load_parts.append(ldf)
+                if res.get("load_series") is not None:
+                    lsdf = pd.DataFrame(res["load_series"])
+                    ls_cache.store(lsdf[lsdf["case_id"].isin(ok_ids)], LOAD_SERIES_SCHEMA)
+                    lseries_parts.append(lsdf)
                 if res["series"] is not None:
                     sdf = _series_frame(res["metrics"]["case_id"], spec.tau, res["series"])
-                    ok_ids = set(mdf.loc[ok, "case_id"])
                     s_cache.store(sdf[sdf["case_id"].isin(ok_ids)], SERIES_SCHEMA)
                     series_parts.append(sdf)
+                m_cache.store(mdf[ok], METRICS_SCHEMA)
+                metrics_parts.append(mdf)
                 bar.update(len(mdf))
     metrics = pd.concat(metrics_parts, ignore_index=True).drop_duplicates("case_id", keep="last")
     series = None
@@ -249,5 +419,16 @@ def solve_cases(
         series = series[series["case_id"].isin(series_ids)].drop_duplicates(
             ["case_id", "tau"], keep="last"
         )
+    loads = lseries = None
+    if several.any():
+        loads = pd.concat(load_parts, ignore_index=True)
+        loads = loads[loads["case_id"].isin(set(several_ids))].drop_duplicates(
+            ["case_id", "load"], keep="last"
+        )
+        if series_ids and lseries_parts:
+            lseries = pd.concat(lseries_parts, ignore_index=True)
+            lseries = lseries[lseries["case_id"].isin(series_ids)].drop_duplicates(
+                ["case_id", "load", "tau"], keep="last"
+            )
     counts = {"solved": n_todo, "cached": len(ids) - n_todo, "failed": failed}
-    return metrics, series, counts
+    return Solved(metrics, series, loads, lseries, counts)

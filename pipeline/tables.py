@@ -22,6 +22,8 @@ __all__ = [
     "UNITS",
     "summary_schema",
     "timeseries_schema",
+    "loads_schema",
+    "load_series_schema",
     "write_table",
     "atomic_write_text",
     "git_commit",
@@ -79,17 +81,22 @@ _SHIP_DOCS = dict(
 
 # name -> (arrow type, unit key or literal unit, description)
 _SUMMARY = [
-    ("case_id", pa.string(), "-", "content hash of the case's inputs (model, ship, m, x0, v0)"),
+    ("case_id", pa.string(), "-", "content hash of the case's inputs (model, ship, m, x0, v0; or the ship and every load)"),
     ("experiment", pa.string(), "-", "experiment of the study this row belongs to"),
-    ("model", pa.string(), "-", "mass (eqs. 18-19) or force (eqs. 1-2, P = m g0)"),
-    ("m", pa.float64(), "mass", "load mass"),
+    ("model", pa.string(), "-", "mass (eqs. 18-19) or force (eqs. 1-2, P = m g0); mixed when several loads differ"),
+    ("m", pa.float64(), "mass", "load mass (several loads: their total)"),
     ("mass_ratio", pa.float64(), "-", "m/M, M = a (virtual) or displacement/g0 (mass_reference)"),
-    ("v0", pa.float64(), "velocity", "load speed along the deck"),
+    ("v0", pa.float64(), "velocity", "load speed along the deck at t = 0 (NaN for several loads)"),
     ("v0_norm", pa.float64(), "-", "v0 / sqrt(L g0)"),
-    ("x0", pa.float64(), "length", "start of the load, measured from the stern"),
-    ("z_st", pa.float64(), "length", "static heave with the load at x0 (eq. 21, corrected), positive down"),
-    ("theta_st", pa.float64(), "rad", "static pitch with the load at x0 (eq. 21, corrected)"),
-    ("t1", pa.float64(), "s", "time to reach the bow, (L - x0) / v0"),
+    ("x0", pa.float64(), "length", "start of the load, measured from the stern (NaN for several loads)"),
+    ("n_loads", pa.int64(), "-", "number of loads on the deck (1 for the paper's model)"),
+    ("acceleration", pa.float64(), "acceleration", "the loads' acceleration along the deck (0 at constant speed; NaN when the loads differ)"),
+    ("interval", pa.float64(), "s", "delay between the starts of successive loads (NaN when not set)"),
+    ("loads", pa.string(), "-", "several loads: JSON list of {model, m, x0, v0, a, t_start, h, driven} (units as their columns in loads.parquet); empty for one constant-speed load"),
+    ("z_st", pa.float64(), "length", "static heave with the load(s) at x0 (eq. 21, corrected), positive down"),
+    ("theta_st", pa.float64(), "rad", "static pitch with the load(s) at x0 (eq. 21, corrected)"),
+    ("t1", pa.float64(), "s", "time scale of tau: (L - x0) / v0; several loads: the last departure over bow or stern, or t_end if a load stays"),
+    ("t_end", pa.float64(), "s", "end of the run: free_periods periods of the bare hull's slowest mode after the last kinematic instant, and at least twice it"),
     ("z_max_norm", pa.float64(), "-", "max of z/z_st over the contact phase, refined between samples"),
     ("z_max_norm_free", pa.float64(), "-", "max of z/z_st over the free phase (free_periods periods)"),
     ("theta_max_norm", pa.float64(), "-", "max of theta/theta_st over the contact phase"),
@@ -105,7 +112,7 @@ _SUMMARY = [
     ("tau_P_min", pa.float64(), "-", "t / t1 where P_min_ratio is reached"),
     ("z_qs_max_norm", pa.float64(), "-", "quasi-static envelope: max over load positions in [x0, L] of z_static/z_st"),
     ("theta_qs_absmax_norm", pa.float64(), "-", "quasi-static envelope: max over load positions of |theta_static/theta_st|"),
-    ("n_steps", pa.int64(), "-", "contact-phase steps (samples) of the batch solver"),
+    ("n_steps", pa.int64(), "-", "contact-phase steps (samples) of the batch solver (several loads: every step of the run)"),
     ("status", pa.string(), "-", "ok, or failed (the metrics are then NaN)"),
     ("message", pa.string(), "-", "why a case failed; empty when ok"),
 ]  # fmt: skip
@@ -119,11 +126,44 @@ _TIMESERIES = [
     ("theta", pa.float64(), "rad", "pitch"),
     ("zdot", pa.float64(), "velocity", "heave velocity"),
     ("thetadot", pa.float64(), "rad/s", "pitch rate"),
-    ("P", pa.float64(), "force", "contact force (eq. 17; m g0 for the force model; 0 in the free phase)"),
+    ("P", pa.float64(), "force", "contact force (eq. 17; m g0 for the force model; 0 in the free phase); several loads: their sum"),
     ("z_norm", pa.float64(), "-", "z / z_st"),
     ("theta_norm", pa.float64(), "-", "theta / theta_st"),
     ("P_norm", pa.float64(), "-", "P / (M g0), the paper's normalisation"),
-    ("P_ratio", pa.float64(), "-", "P / (m g0)"),
+    ("P_ratio", pa.float64(), "-", "P / (m g0) (several loads: m their total mass)"),
+]  # fmt: skip
+_LOADS = [
+    ("case_id", pa.string(), "-", "the case (joins summary.case_id)"),
+    ("experiment", pa.string(), "-", "experiment of the study"),
+    ("load", pa.int64(), "-", "index of the load in its case, from 0"),
+    ("model", pa.string(), "-", "mass (contact force from eq. 17 with v0 -> u') or force (m g0)"),
+    ("m", pa.float64(), "mass", "load mass"),
+    ("x0", pa.float64(), "length", "start, measured from the stern"),
+    ("v0", pa.float64(), "velocity", "speed at t = 0, positive towards the bow"),
+    ("a", pa.float64(), "acceleration", "constant acceleration along the deck, positive towards the bow"),
+    ("t_start", pa.float64(), "s", "parked at x0 until then, then accelerating from rest"),
+    ("h", pa.float64(), "length", "height of the deck above G"),
+    ("driven", pa.bool_(), "-", "the deck drives the load tangentially: pitch moment m h u'' on the hull"),
+    ("P_min_ratio", pa.float64(), "-", "min of P_i/(m_i g0) while on the deck; 0 when contact is lost"),
+    ("P_max_ratio", pa.float64(), "-", "max of P_i/(m_i g0) while on the deck"),
+    ("separated", pa.bool_(), "-", "the load's contact force fell to zero: it left the deck there"),
+    ("tau_sep", pa.float64(), "-", "t_sep / t1 (summary.t1); NaN when not separated"),
+    ("t_sep", pa.float64(), "s", "loss of contact; NaN when not separated"),
+    ("t_leave", pa.float64(), "s", "when the load left the deck (over bow or stern, or by loss of contact); NaN if it stays"),
+    ("tau_leave", pa.float64(), "-", "t_leave / t1"),
+    ("departure", pa.string(), "-", "bow, stern, separated, or stays (parked on the deck to the end)"),
+    ("status", pa.string(), "-", "the case's status (ok or failed)"),
+]  # fmt: skip
+_LOAD_SERIES = [
+    ("case_id", pa.string(), "-", "the case (joins summary.case_id)"),
+    ("experiment", pa.string(), "-", "experiment of the study"),
+    ("load", pa.int64(), "-", "index of the load in its case, from 0"),
+    ("tau", pa.float64(), "-", "normalised time t / t1 (summary.t1)"),
+    ("t", pa.float64(), "s", "time"),
+    ("u", pa.float64(), "length", "position of the load from the stern; NaN once it has left"),
+    ("P", pa.float64(), "force", "the load's contact force; 0 off the deck"),
+    ("P_ratio", pa.float64(), "-", "P / (m g0) of this load"),
+    ("on_deck", pa.bool_(), "-", "the load is on the deck (departed or separated: false)"),
 ]  # fmt: skip
 
 
@@ -131,6 +171,8 @@ def _unit(kind: str, units: str) -> str:
     base = UNITS[units]
     if kind == "velocity":
         return f"{base['length']}/s"
+    if kind == "acceleration":
+        return f"{base['length']}/s^2"
     return base.get(kind, kind)
 
 
@@ -161,6 +203,16 @@ def summary_schema(units: str) -> pa.Schema:
 def timeseries_schema(units: str) -> pa.Schema:
     """Schema of ``timeseries.parquet`` for the unit system ``units``."""
     return _schema(_TIMESERIES, units, [])
+
+
+def loads_schema(units: str) -> pa.Schema:
+    """Schema of ``loads.parquet`` (one row per case and load of the several-loads cases)."""
+    return _schema(_LOADS, units, [])
+
+
+def load_series_schema(units: str) -> pa.Schema:
+    """Schema of ``load_timeseries.parquet`` (per load, per time of the kept series)."""
+    return _schema(_LOAD_SERIES, units, [])
 
 
 def git_commit() -> str:

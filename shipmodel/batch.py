@@ -136,6 +136,9 @@ class SolverSettings:
     max_steps : most steps a case may take; a slower case (``v0`` so small that its contact
         phase spans millions of periods) raises :class:`SolverError` instead of exhausting
         memory
+    theta_term : include eq. (16)'s ``h theta theta''`` in the contact forces of several
+        loads (:mod:`shipmodel.loads_batch`); a single load of the paper has no deck height,
+        ``h = 0``, so the term vanishes there
     """
 
     rtol: float = 1.0e-8
@@ -144,6 +147,7 @@ class SolverSettings:
     max_entries: int = 60_000
     fixed_steps: int | None = None
     max_steps: int = 2_000_000
+    theta_term: bool = False
 
     def __post_init__(self) -> None:
         if not (0 < self.rtol < 1e-2):

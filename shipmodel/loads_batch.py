@@ -24,7 +24,7 @@ integrates it here instead; a test holds the two together).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -160,6 +160,21 @@ class LoadCases:
         cols = {k: np.array([getattr(s, k) for s in ships], float) for k in _SHIP_FIELDS}
         refs = np.array([s.reference_mass(mass_reference) for s in ships], float)
         return cls(**cols, M_ref=refs, **arr, **flags)
+
+    @classmethod
+    def from_arrays(
+        cls, hull: dict[str, ArrayLike], M_ref: ArrayLike, cases: list[list[DeckLoad]]
+    ) -> LoadCases:
+        """Cases from per-case hull arrays (the fields of :data:`shipmodel.batch.CaseArrays`'s
+        ship, e.g. a table's columns), reference masses [slug] and the loads of each case."""
+        ships = [
+            ShipParameters(
+                **{k: float(np.asarray(hull[k])[i]) for k in _SHIP_FIELDS}, displacement=1.0
+            )
+            for i in range(len(cases))
+        ]
+        out = cls.from_cases(ships, cases)
+        return replace(out, M_ref=np.asarray(M_ref, float).copy())
 
 
 @dataclass
@@ -707,7 +722,7 @@ def _general_metrics(lc, rec, info, settings, theta_term):
     lm["P_min_ratio"], lm["P_max_ratio"] = p_min, p_max
     lm["separated"], lm["t_sep"] = separated, np.where(separated, t_sep, np.nan)
     lm["tau_sep"] = lm["t_sep"] / t_ref[:, None]
-    lm["t_leave"] = np.where(lc.present, gone, np.nan)
+    lm["t_leave"] = np.where(lc.present & np.isfinite(gone), gone, np.nan)
     lm["tau_leave"] = lm["t_leave"] / t_ref[:, None]
     heading = np.where(lc.v0 != 0, np.sign(lc.v0), np.sign(lc.acc))
     dep = np.where(np.isfinite(leave), np.where(heading > 0, 0, 1), 3)
@@ -809,7 +824,7 @@ def solve_loads_batch(
     settings: SolverSettings | None = None,
     tau: ArrayLike | None = None,
     *,
-    theta_term: bool = False,
+    theta_term: bool | None = None,
     general: bool = False,
 ) -> LoadsBatchResult:
     """Solve N cases of several loads: contact of every load, its loss, departures, parking,
@@ -821,7 +836,8 @@ def solve_loads_batch(
     settings : accuracy target (``rtol``), free-vibration window, step bounds
     tau : normalised times ``t / t1`` [-] of the time series, or None (``t1`` is the last
         departure, or the end of the run when a load stays on the deck)
-    theta_term : include eq. (16)'s ``h theta theta''`` in the contact forces
+    theta_term : include eq. (16)'s ``h theta theta''`` in the contact forces; None takes
+        ``settings.theta_term``
     general : integrate the single constant-speed loads here too, instead of with
         :func:`shipmodel.batch.solve_batch` (for tests; the results agree to ``rtol``)
 
@@ -833,6 +849,8 @@ def solve_loads_batch(
         that instant when every load leaves, so that ``tau`` in [0, 2] is covered.
     """
     settings = settings or SolverSettings()
+    if theta_term is None:
+        theta_term = settings.theta_term
     n_cases, n_loads = len(cases), cases.n_loads
     tau_grid = None if tau is None else np.asarray(tau, float).ravel()
     if tau_grid is not None and (tau_grid.size == 0 or tau_grid.min() < 0):

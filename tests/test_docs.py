@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 
 from pipeline.config import PROJECT_ROOT
-from pipeline.tables import summary_schema, timeseries_schema
+from pipeline.tables import load_series_schema, loads_schema, summary_schema, timeseries_schema
 
 README = (PROJECT_ROOT / "README.md").read_text()
 
@@ -17,9 +17,18 @@ def test_setup_section_has_exactly_the_two_commands():
 
 
 def test_every_column_is_documented_with_its_unit():
-    for schema in (summary_schema("US"), timeseries_schema("US")):
+    files = {
+        "summary.parquet": summary_schema,
+        "timeseries.parquet": timeseries_schema,
+        "loads.parquet": loads_schema,
+        "load_timeseries.parquet": load_series_schema,
+    }
+    for name, make in files.items():
+        schema = make("US")
+        # the table under the file's name in "Output columns"
+        table = README.split(f"\n`{name}`\n\n", 1)[1].split("\n\n", 1)[0]
         for field in schema:
             unit = field.metadata[b"unit"].decode()
-            row = re.search(rf"^\| `{re.escape(field.name)}` \| ([^|]+) \|", README, re.M)
-            assert row, f"README lacks the column {field.name}"
+            row = re.search(rf"^\| `{re.escape(field.name)}` \| ([^|]+) \|", table, re.M)
+            assert row, f"README lacks the column {field.name} of {make.__name__}"
             assert row.group(1).strip().startswith(unit), field.name

@@ -123,7 +123,10 @@ def test_every_path_against_the_reference_solver(theta_term):
         )
         leave = np.array(ref.t_leave)
         departs = ~np.array(ref.separated)
-        np.testing.assert_allclose(res.load_metrics["t_leave"][i, :n][departs], leave[departs])
+        leave_or_nan = np.where(np.isfinite(leave), leave, np.nan)  # NaN: it stays on the deck
+        np.testing.assert_allclose(
+            res.load_metrics["t_leave"][i, :n][departs], leave_or_nan[departs], equal_nan=True
+        )
         codes = [DEPARTURES[c] for c in res.load_metrics["departure"][i, :n]]
         seen.update(codes)
         # the refined maximum bounds every reference sample from above (closeness: below)

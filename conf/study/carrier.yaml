@@ -1,0 +1,33 @@
+# Aircraft on the deck of the paper's hull (not in the paper): a catapult launch, an arrested
+# landing and a launch sequence, with their time histories, and the peak response against the
+# catapult acceleration, the aircraft's mass and the launch interval. The load cases come from
+# the load group (conf/load/*.yaml); each experiment's sweep is written inline.
+defaults:
+  - /load@experiments.launch_histories.load: carrier_launch
+  - /load@experiments.landing_histories.load: arrested_landing
+  - /load@experiments.sequence_histories.load: launch_sequence
+  - /load@experiments.launch_acceleration.load: carrier_launch
+  - /load@experiments.launch_mass.load: carrier_launch
+  - /load@experiments.sequence_interval.load: launch_sequence
+  - _self_
+
+name: carrier
+description: >-
+  Catapult launches, arrested landings and launch sequences of aircraft on the Example 9-1
+  hull: several loads, accelerating and decelerating, with the deck's tangential push.
+experiments:
+  launch_histories:           # heave, pitch and contact force of one launch against t/t1
+    sweep: {label: single}
+    timeseries: true
+  landing_histories:          # the same for an arrested landing that parks
+    sweep: {label: single}
+    timeseries: true
+  sequence_histories:         # three launches, 1.5 s apart
+    sweep: {label: single}
+    timeseries: true
+  launch_acceleration:        # peaks against the catapult acceleration
+    sweep: {label: acceleration, a: {start: 5.0, stop: 40.0, num: 36}}
+  launch_mass:                # peaks against the aircraft's mass
+    sweep: {label: load_mass, m: {start: 2.0, stop: 40.0, num: 20}}
+  sequence_interval:          # peaks against the launch interval
+    sweep: {label: launch_interval, interval: {start: 0.1, stop: 3.0, num: 30}}

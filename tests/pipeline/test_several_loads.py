@@ -1,0 +1,198 @@
+"""Several loads through the pipeline: config precedence and errors, the carrier study end to
+end (CLI run and report), its tables against the per-case reference solver, the reduction of
+one constant-speed load to the paper's model, and reproducibility across runners."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pipeline.config import ConfigError
+from pipeline.report import EXT_FIGURES, build_report
+from pipeline.run import run_study
+from shipmodel import paper_ship
+from shipmodel.loads import DeckLoad, solve_reference_loads
+from tests.pipeline.conftest import run_cli, spec_for
+
+SHIP = paper_ship()
+# the carrier study with short sweeps
+SMALL_CARRIER = [
+    "study=carrier",
+    "study.experiments.launch_acceleration.sweep.a.num=4",
+    "study.experiments.launch_mass.sweep.m.num=3",
+    "study.experiments.sequence_interval.sweep.interval.num=4",
+    "solver.tau_num=81",
+]
+
+
+def test_a_key_comes_from_the_sweep_then_the_entry_then_the_load_case():
+    spec = spec_for(
+        [
+            "load=launch_sequence",
+            "load.loads.1.m=20",
+            "load.loads.2.x0=5",
+            "sweep.a=[10,30]",
+        ]
+    )
+    exp = spec.experiments[0]
+    assert exp.several and exp.n_cases == 2
+    first = exp.load_sets[0]
+    assert [ld.m for ld in first] == [10.0, 20.0, 10.0]
+    assert [ld.x0 for ld in first] == [2.0, 2.0, 5.0]
+    assert [ld.a for ld in first] == [10.0, 10.0, 10.0]
+    assert [ld.a for ld in exp.load_sets[1]] == [30.0] * 3
+    assert [ld.t_start for ld in first] == [0.5, 2.0, 3.5]  # t_start + k interval
+    assert all(ld.driven and ld.h == 1.0 for ld in first)
+
+
+def test_the_load_case_model_list_runs_every_load_as_each_model():
+    exp = spec_for(["load=carrier_launch"]).experiments[0]
+    assert [s[0].model for s in exp.load_sets] == ["mass", "force"]
+    exp = spec_for(["load=carrier_launch", "load.loads.0.model=force"]).experiments[0]
+    assert {s[0].model for s in exp.load_sets} == {"force"}
+
+
+@pytest.mark.parametrize(
+    ("overrides", "key"),
+    [
+        (["load=carrier_launch", "load.loads.0.x0=30"], "load.loads.0.x0"),
+        (["load=carrier_launch", "load.loads.0.m=-2"], "load.loads.0.m"),
+        (["load=carrier_launch", "load.v0=5"], "load.v0"),
+        (["load=launch_sequence", "sweep.interval=[1,-1]"], "sweep.interval"),
+        (["load=launch_sequence", "load.interval=-1"], "load.interval"),
+        (["load=carrier_launch", "load.t_start=-1"], "load.t_start"),
+        (["load=carrier_launch", "sweep.a=[1,nan]"], "sweep.a"),
+        (["load=carrier_launch", "load.loads.0.model=car"], "load.loads.0.model"),
+        (["load=carrier_launch", "sweep.v0=[3]"], "sweep.v0"),
+    ],
+)
+def test_bad_several_loads_values_name_their_key(overrides, key):
+    with pytest.raises(ConfigError) as err:
+        spec_for(overrides)
+    assert err.value.key == key
+
+
+def test_a_bad_load_on_the_command_line_exits_2_and_writes_nothing(results):
+    proc = run_cli(["load=carrier_launch", "load.loads.0.x0=30", f"results_dir={results}"])
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [
+        "shipstudy: invalid configuration: load.loads.0.x0=30.0: "
+        "the start must be on the deck, 0 <= x0 < L = 19.2"
+    ]
+    assert not results.exists()
+
+
+@pytest.fixture(scope="module")
+def carrier(tmp_path_factory):
+    results = tmp_path_factory.mktemp("carrier")
+    proc = run_cli([*SMALL_CARRIER, f"results_dir={results}"])
+    assert proc.returncode == 0, proc.stderr
+    folder = results / "carrier"
+    return folder, proc
+
+
+def test_the_carrier_study_writes_its_tables(carrier):
+    folder, proc = carrier
+    for name in ("summary", "timeseries", "loads", "load_timeseries"):
+        assert (folder / f"{name}.parquet").is_file(), name
+    summary = pd.read_parquet(folder / "summary.parquet")
+    assert set(summary["experiment"]) == {
+        "launch_histories",
+        "landing_histories",
+        "sequence_histories",
+        "launch_acceleration",
+        "launch_mass",
+        "sequence_interval",
+    }
+    assert (summary["status"] == "ok").all()
+    loads = pd.read_parquet(folder / "loads.parquet")
+    per_case = loads.groupby(["experiment", "case_id"]).size()
+    assert set(per_case["sequence_histories"]) == {3} and set(per_case["launch_histories"]) == {1}
+    landing = loads[loads["experiment"] == "landing_histories"]
+    assert (landing["departure"] == "stays").all() and landing["t_leave"].isna().all()
+    launch = loads[loads["experiment"] == "launch_histories"]
+    assert (launch["departure"] == "bow").all()
+    # the summary's extremes are those over the loads
+    seq = summary[summary["experiment"] == "sequence_histories"].iloc[0]
+    rows = loads[loads["case_id"] == seq["case_id"]]
+    assert seq["P_min_ratio"] == rows["P_min_ratio"].min()
+    assert seq["P_max_ratio"] == rows["P_max_ratio"].max()
+    assert seq["n_loads"] == 3 and seq["m"] == pytest.approx(30.0)
+
+
+def test_the_carrier_series_match_the_reference_solver(carrier):
+    """The pipeline's launch-sequence series against DOP853 at rtol 1e-12 (an independent
+    route through shipmodel.loads), per load."""
+    folder, _ = carrier
+    summary = pd.read_parquet(folder / "summary.parquet")
+    row = summary[summary["experiment"] == "sequence_histories"].iloc[0]
+    ts = pd.read_parquet(folder / "timeseries.parquet")
+    ts = ts[ts["case_id"] == row["case_id"]].sort_values("tau")
+    lts = pd.read_parquet(folder / "load_timeseries.parquet")
+    lts = lts[lts["case_id"] == row["case_id"]]
+    loads = [
+        DeckLoad("mass", 10.0, 2.0, a=20.0, t_start=0.5 + 1.5 * k, h=1.0, driven=True)
+        for k in range(3)
+    ]
+    ref = solve_reference_loads(SHIP, loads, rtol=1e-12, times=ts["t"].to_numpy())
+    np.testing.assert_allclose(ts["z"], ref.z, rtol=0, atol=1e-8 * ref.z_st)
+    np.testing.assert_allclose(ts["theta"], ref.theta, rtol=0, atol=1e-8 * abs(ref.theta_st))
+    for k in range(3):
+        p = lts[lts["load"] == k].sort_values("tau")["P"].to_numpy()
+        np.testing.assert_allclose(p, ref.P[k], rtol=0, atol=1e-8 * 10.0 * SHIP.g0)
+
+
+def test_the_carrier_report_shows_the_histories_and_the_interval_sweep(carrier):
+    folder, _ = carrier
+    rep = build_report(folder)
+    assert set(EXT_FIGURES) <= set(rep.figures)
+    for name in EXT_FIGURES:
+        assert (folder / "figures" / f"{name}.png").stat().st_size > 10_000, name
+    table = rep.tables["several_loads"]
+    assert set(table["experiment"]) == {
+        "launch_histories",
+        "landing_histories",
+        "sequence_histories",
+    }
+    md = (folder / "report.md").read_text()
+    assert "## Several loads (beyond the paper)" in md and "ext_peak_vs_interval" in md
+
+
+def test_a_rerun_of_the_carrier_study_solves_nothing(carrier):
+    folder, _ = carrier
+    proc = run_cli([*SMALL_CARRIER, f"results_dir={folder.parent}"])
+    assert proc.returncode == 0
+    assert "(0 solved, " in proc.stderr.splitlines()[-1]
+    loads = pd.read_parquet(folder / "loads.parquet")
+    assert (loads["status"] == "ok").all()
+
+
+def test_one_constant_speed_load_gives_the_single_load_row(results):
+    """The paper's case through the single-load keys and as a one-entry ``loads`` list: the
+    same metrics value for value (the several-loads path hands it to the same solver)."""
+    base = ["load.model=mass", f"results_dir={results}"]
+    one = run_study(spec_for([*base, "name=single"])).summary
+    many = run_study(spec_for([*base, "name=listed", "load.loads=[{}]"])).summary
+    assert one["loads"].iloc[0] == "" and many["loads"].iloc[0] != ""
+    assert one["case_id"].iloc[0] != many["case_id"].iloc[0]
+    for k in ("z_max_norm", "z_max_norm_free", "theta_absmax_norm", "P_min_ratio", "tau_z_max"):
+        assert many[k].iloc[0] == one[k].iloc[0], k
+
+
+def test_several_loads_runs_are_identical_across_runners(results):
+    common = [
+        "load=launch_sequence",
+        "sweep=launch_interval",
+        "sweep.interval.num=5",
+        "runner.cache=false",
+    ]
+    a = run_study(spec_for([*common, f"results_dir={results}/a", "runner.n_jobs=1"]))
+    b = run_study(
+        spec_for([*common, f"results_dir={results}/b", "runner.n_jobs=2", "runner.chunk_size=16"])
+    )
+    pd.testing.assert_frame_equal(a.summary, b.summary)
+    pd.testing.assert_frame_equal(
+        a.loads.sort_values(["case_id", "load"]).reset_index(drop=True),
+        b.loads.sort_values(["case_id", "load"]).reset_index(drop=True),
+    )
