@@ -204,7 +204,7 @@ def bench_loads(repeats: int, n_ref: int = 3) -> dict:
     ``solve_loads_batch``, against the per-case ``solve_ivp`` reference of ``shipmodel.loads``
     at the same target (rtol 1e-8) for speed and at rtol 1e-12 for the error of the series."""
     ship = paper_ship()
-    intervals = np.linspace(0.1, 3.0, 30)
+    intervals = np.linspace(0.1, 3.0, 240)
     cases = [
         [
             DeckLoad("mass", 10.0, 2.0, a=20.0, t_start=0.5 + k * iv, h=1.0, driven=True)
@@ -226,7 +226,7 @@ def bench_loads(repeats: int, n_ref: int = 3) -> dict:
         ref = solve_reference_loads(ship, cases[i], rtol=1e-12, times=times)
         err = max(err, float(np.max(np.abs(res.series["z"][i] - ref.z)) / abs(ref.z_st)))
     return {
-        "loads_workload": "launch sequence, 3 driven masses, 30 intervals 0.1..3 s, 81 samples",
+        "loads_workload": "launch sequence, 3 driven masses, 240 intervals 0.1..3 s, 81 samples",
         "loads_cases": len(cases),
         "loads_batch_us_per_case": t_batch / len(cases) * 1e6,
         "loads_reference_us_per_case": t_ref / picks.size * 1e6,

@@ -31,7 +31,6 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.integrate._ivp import dop853_coefficients as _dop
 
 from .batch import (
-    _RK_ERROR_CONSTANT,
     _RK_ORDER,
     _SHIP_FIELDS,
     METRICS,
@@ -75,8 +74,15 @@ LOAD_TIMESERIES: tuple[str, ...] = ("u", "P", "P_ratio", "on_deck")
 
 _N_STAGES = _dop.N_STAGES  # 12 stages of the step, 3 more for the dense output
 _GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
-_GOLDEN_ITERATIONS = 48  # brackets shrink to 1e-10 of a step: far below any rtol
+_GOLDEN_ITERATIONS = 36  # brackets shrink to 3e-8 of a step: the value to ~1e-15 of its scale
 _BISECTIONS = 60
+# Error model of the pieces, as for one load: C (rho h)^8 rho T <= rtol with rho h at most
+# _MAX_STEP. Calibrated against DOP853 at rtol 1e-13 on the seven kinds of case of
+# tests/shipmodel/test_loads_batch.py (states and contact forces on 121 samples each): the worst
+# error is 0.02, 0.08 and 0.03 of rtol at rtol 1e-6, 1e-8 and 1e-10 (the single-load constant,
+# 3e-6, measured on tau-maps, gave 0.03 rtol at 1e-8 for 1.6 times the steps).
+_LOADS_ERROR_CONSTANT = 3.0e-7
+_MAX_STEP = 0.7  # [rad]: beyond it the dense output between samples limits the accuracy
 
 
 @dataclass(frozen=True)
@@ -392,14 +398,40 @@ class _Records:
         return _dense_eval(self.t0[r], self.h[r], self.y0[:, r], self.coef[:, :, r], t)
 
 
+class _At:
+    """The records ``r`` gathered once, to be evaluated at many times (a search)."""
+
+    def __init__(self, lc: LoadCases, rec: _Records, r: NDArray[np.int64]) -> None:
+        self.r, self.case = r, rec.case[r]
+        self.t0, self.h = rec.t0[r], rec.h[r]
+        self.y0, self.coef = rec.y0[:, r], rec.coef[:, :, r]
+        self.mode = rec.mode.take(r)
+        self._lc, self._sub = lc, None
+
+    @property
+    def sub(self) -> LoadCases:
+        """The cases of the records."""
+        if self._sub is None:
+            self._sub = self._lc.take(self.case)
+        return self._sub
+
+    def state(self, t: Array, rows: slice = slice(None)) -> Array:
+        """``[z, theta, z', theta'][rows]`` at ``t``, from the dense output."""
+        return _dense_eval(self.t0, self.h, self.y0[rows], self.coef[:, rows], t)
+
+    def forces(self, t: Array, theta_term: bool) -> tuple[Array, Array]:
+        """State ``(4, Q)`` and contact forces ``(Q, n_loads)`` [lbf] at ``t``."""
+        y = self.state(t)
+        zdd, thdd, kin = _accel(self.sub, self.mode, t, y, theta_term)
+        return y, _contact_forces(self.sub, self.mode, y, zdd, thdd, kin, theta_term)
+
+
 def _evaluate(lc: LoadCases, rec: _Records, r, t, theta_term: bool):
-    """State ``(4, Q)``, accelerations and contact forces ``(Q, n_loads)`` at the records
-    ``r`` and times ``t`` (flat arrays); ``lc`` indexed by the records' cases."""
-    sub = lc.take(rec.case[r])
-    mode = rec.mode.take(r)
-    y = rec.state(r, t)
-    zdd, thdd, kin = _accel(sub, mode, t, y, theta_term)
-    return y, sub, mode, _contact_forces(sub, mode, y, zdd, thdd, kin, theta_term)
+    """State ``(4, Q)``, the cases and modes, and contact forces ``(Q, n_loads)`` at the
+    records ``r`` and times ``t`` (flat arrays)."""
+    at = _At(lc, rec, r)
+    y, P = at.forces(t, theta_term)
+    return y, at.sub, at.mode, P
 
 
 # --------------------------------------------------------------------------------------------
@@ -492,12 +524,11 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
     t_sep = np.full((n_cases, n_loads), np.nan)
     parts: list[dict[str, NDArray]] = []
     n_steps = np.zeros(n_cases, np.int64)
-    # every step of a case has rho h <= x_step [rad]: from the error model of the single-load
-    # solver, C (rho h)^8 rho T <= rtol over the whole run T (rho at the start), and at most
-    # 0.5, so that the dense output between the samples is as accurate
+    # every step of a case has rho h <= x_step [rad]: C (rho h)^8 rho T <= rtol over the whole
+    # run T (rho at the start), and at most _MAX_STEP
     span = _rate(lc, _mode_at(lc, t_cur, leave, separated), t_cur) * t_run
-    x_rk = (settings.rtol / (_RK_ERROR_CONSTANT * np.maximum(span, 1.0))) ** (1.0 / _RK_ORDER)
-    x_step = np.minimum(x_rk, 0.5)
+    x_rk = (settings.rtol / (_LOADS_ERROR_CONSTANT * np.maximum(span, 1.0))) ** (1.0 / _RK_ORDER)
+    x_step = np.minimum(x_rk, _MAX_STEP)
     while True:
         active = np.nonzero(t_cur < t_run)[0]
         if not active.size:
@@ -594,21 +625,21 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
 # metrics: extrema refined on the dense output
 
 
-def _golden_max(fn, r: NDArray[np.int64], a: Array, b: Array) -> tuple[Array, Array]:
-    """Maximum of ``fn(r, t)`` over ``[a, b]`` per entry (golden-section search; a step is
+def _golden_max(fn, at: _At, a: Array, b: Array) -> tuple[Array, Array]:
+    """Maximum of ``fn(at, t)`` over ``[a, b]`` per record (golden-section search; a step is
     short against the periods, so the quantity is unimodal on it)."""
     c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
-    fc, fd = fn(r, c), fn(r, d)
+    fc, fd = fn(at, c), fn(at, d)
     for _ in range(_GOLDEN_ITERATIONS):
         left = fc > fd
         a, b = np.where(left, a, c), np.where(left, d, b)
         c, d = np.where(left, b - _GOLDEN * (b - a), d), np.where(left, c, a + _GOLDEN * (b - a))
-        new = fn(r, np.where(left, c, d))
+        new = fn(at, np.where(left, c, d))
         fc, fd = np.where(left, new, fd), np.where(left, fc, new)
     return np.where(fc >= fd, fc, fd), np.where(fc >= fd, c, d)
 
 
-def _extremum(rec: _Records, fn, valid, lo: Array, hi: Array, n_cases: int):
+def _extremum(lc: LoadCases, rec: _Records, fn, valid, lo: Array, hi: Array, n_cases: int):
     """Largest value of ``fn`` per case over the records ``valid`` clipped to the window
     ``[lo, hi]`` of the case [s], and its time. NaN where a case has no valid record.
 
@@ -623,7 +654,8 @@ def _extremum(rec: _Records, fn, valid, lo: Array, hi: Array, n_cases: int):
     if not idx.size:
         return value, t_at
     case = rec.case[idx]
-    v = np.column_stack([fn(idx, ta[idx]), fn(idx, tb[idx])]).ravel()  # start, end, ...
+    at = _At(lc, rec, idx)
+    v = np.column_stack([fn(at, ta[idx]), fn(at, tb[idx])]).ravel()  # start, end, ...
     tv = np.column_stack([ta[idx], tb[idx]]).ravel()
     cv = np.repeat(case, 2)
     prev = np.r_[-np.inf, v[:-1]]
@@ -639,7 +671,7 @@ def _extremum(rec: _Records, fn, valid, lo: Array, hi: Array, n_cases: int):
     ok &= case[other] == case[pos]
     flagged = np.unique(np.concatenate([pos, other[ok]]))
     r = idx[flagged]
-    g, gt = _golden_max(fn, r, ta[r], tb[r])
+    g, gt = _golden_max(fn, _At(lc, rec, r), ta[r], tb[r])
     vals = np.concatenate([v, g])
     times = np.concatenate([tv, gt])
     cases = np.concatenate([cv, case[flagged]])
@@ -679,25 +711,25 @@ def _general_metrics(lc, rec, info, settings, theta_term):
     all_rec = np.ones(len(rec.t0), bool)
 
     def state_fn(row: int, scale: Array, sign: float = 1.0):
-        def fn(r, t):
-            return sign * rec.state(r, t)[row] / scale[rec.case[r]]
+        def fn(at: _At, t):
+            return sign * at.state(t, slice(row, row + 1))[0] / scale[at.case]
 
         return fn
 
     out: dict[str, NDArray] = {}
     lm: dict[str, NDArray] = {}
-    out["z_max_norm"], tz = _extremum(rec, state_fn(0, z_st), all_rec, zero, t_contact, n_cases)
+    out["z_max_norm"], tz = _extremum(lc, rec, state_fn(0, z_st), all_rec, zero, t_contact, n_cases)
     out["z_max_norm_free"], _ = _extremum(
-        rec, state_fn(0, z_st), all_rec, free_lo, free_hi, n_cases
+        lc, rec, state_fn(0, z_st), all_rec, free_lo, free_hi, n_cases
     )
-    th_hi, t_hi = _extremum(rec, state_fn(1, th_st), all_rec, zero, t_contact, n_cases)
-    th_lo, t_lo = _extremum(rec, state_fn(1, th_st, -1.0), all_rec, zero, t_contact, n_cases)
+    th_hi, t_hi = _extremum(lc, rec, state_fn(1, th_st), all_rec, zero, t_contact, n_cases)
+    th_lo, t_lo = _extremum(lc, rec, state_fn(1, th_st, -1.0), all_rec, zero, t_contact, n_cases)
     out["theta_max_norm"], out["theta_min_norm"] = th_hi, -th_lo
     out["theta_absmax_norm"] = np.maximum(th_hi, th_lo)
     out["tau_theta_absmax"] = np.where(th_hi >= th_lo, t_hi, t_lo) / t_ref
     out["tau_z_max"] = tz / t_ref
-    fh, _ = _extremum(rec, state_fn(1, th_st), all_rec, free_lo, free_hi, n_cases)
-    fl, _ = _extremum(rec, state_fn(1, th_st, -1.0), all_rec, free_lo, free_hi, n_cases)
+    fh, _ = _extremum(lc, rec, state_fn(1, th_st), all_rec, free_lo, free_hi, n_cases)
+    fl, _ = _extremum(lc, rec, state_fn(1, th_st, -1.0), all_rec, free_lo, free_hi, n_cases)
     out["theta_absmax_norm_free"] = np.maximum(fh, fl)
 
     p_min = np.full((n_cases, n_loads), np.nan)
@@ -706,15 +738,15 @@ def _general_metrics(lc, rec, info, settings, theta_term):
     for i in range(n_loads):
         weight = lc.m[:, i] * lc.g0
 
-        def p_fn(r, t, i=i, sign=1.0, weight=weight):
-            _, _, _, P = _evaluate(lc, rec, r, t, theta_term)
-            return sign * P[:, i] / weight[rec.case[r]]
+        def p_fn(at: _At, t, i=i, sign=1.0, weight=weight):
+            return sign * at.forces(t, theta_term)[1][:, i] / weight[at.case]
 
         valid = rec.mode.on[:, i]
-        p_max[:, i], _ = _extremum(rec, p_fn, valid, zero, t_run, n_cases)
+        p_max[:, i], _ = _extremum(lc, rec, p_fn, valid, zero, t_run, n_cases)
         neg, t_pmin[:, i] = _extremum(
-            rec, lambda r, t, i=i, w=weight: p_fn(r, t, i, -1.0, w), valid, zero, t_run, n_cases
-        )
+            lc, rec, lambda at, t, i=i, w=weight: p_fn(at, t, i, -1.0, w), valid, zero, t_run,
+            n_cases,
+        )  # fmt: skip
         p_min[:, i] = -neg
     # a load that loses contact has 0 as its minimum (the refined value there is ~1e-16)
     p_min = np.where(separated, 0.0, p_min)
@@ -741,19 +773,16 @@ def _general_metrics(lc, rec, info, settings, theta_term):
         """The quasi-static response along the loads' paths, whether or not they are in
         contact (as the single-load envelope, over every position up to the departure)."""
 
-        def fn(r, t):
-            c = rec.case[r]
-            sub = lc.take(c)
-            mid = rec.t0[r] + 0.5 * rec.h[r]
-            on = sub.present & (mid[:, None] < leave[c])
-            mode = _Mode(on, rec.mode.run[r], rec.mode.t_frozen[r])
-            v = _quasi_static(sub, mode, t)[row] / scale[c]
+        def fn(at: _At, t):
+            c, sub = at.case, at.sub
+            on = sub.present & ((at.t0 + 0.5 * at.h)[:, None] < leave[c])
+            v = _quasi_static(sub, _Mode(on, at.mode.run, at.mode.t_frozen), t)[row] / scale[c]
             return np.abs(v) if absolute else v
 
         return fn
 
-    zq, _ = _extremum(rec, qs_fn(0, z_st, False), all_rec, zero, t_ref, n_cases)
-    thq, _ = _extremum(rec, qs_fn(1, th_st, True), all_rec, zero, t_ref, n_cases)
+    zq, _ = _extremum(lc, rec, qs_fn(0, z_st, False), all_rec, zero, t_ref, n_cases)
+    thq, _ = _extremum(lc, rec, qs_fn(1, th_st, True), all_rec, zero, t_ref, n_cases)
     out["z_qs_max_norm"], out["theta_qs_absmax_norm"] = np.maximum(1.0, zq), np.maximum(1.0, thq)
     total = _lsum(np.where(lc.present, lc.m, 0.0))
     out.update(

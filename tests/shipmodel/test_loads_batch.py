@@ -253,14 +253,27 @@ def test_a_case_does_not_depend_on_its_batch():
     )
 
 
-def test_the_error_follows_rtol():
-    """Looser targets give larger, but bounded, errors: the solution meets each target."""
-    loads = PATHS["sequence"]
-    t = np.linspace(0.0, 5.0, 41)
-    ref = solve_reference_loads(SHIP, loads, rtol=1e-12, times=t)
-    for rtol in (1e-5, 1e-7, 1e-9):
-        res = solve_loads_batch(
-            LoadCases.from_cases(SHIP, [loads]), SolverSettings(rtol=rtol), tau=t / 4.8114877048604
-        )
-        err = np.max(np.abs(res.series["z"][0] - ref.z)) / abs(ref.z_st)
-        assert err <= rtol
+def test_every_path_meets_each_accuracy_target():
+    """At rtol 1e-6, 1e-8 and 1e-10, the states and the contact forces of every kind of case
+    stay within rtol of their scales (the reference: DOP853 at rtol 1e-13). This is the
+    calibration of the step rule in shipmodel.loads_batch, held as a test."""
+    tau = np.linspace(0.0, 2.0, 121)
+    cases = LoadCases.from_cases(SHIP, list(PATHS.values()))
+    refs = {}
+    for rtol in (1e-6, 1e-8, 1e-10):
+        res = solve_loads_batch(cases, SolverSettings(rtol=rtol), tau=tau)
+        for i, (name, loads) in enumerate(PATHS.items()):
+            t = tau * res.metrics["t1"][i]
+            t = t[t <= res.metrics["t_end"][i]]
+            if name not in refs:
+                refs[name] = solve_reference_loads(
+                    SHIP, loads, t_end=res.metrics["t_end"][i], rtol=1e-13, times=t
+                )
+            ref, q = refs[name], t.size
+            w = SHIP.g0 * max(ld.m for ld in loads)
+            err = max(
+                np.max(np.abs(res.series["z"][i, :q] - ref.z)) / abs(ref.z_st),
+                np.max(np.abs(res.series["theta"][i, :q] - ref.theta)) / abs(ref.theta_st),
+                np.max(np.abs(res.load_series["P"][i, : len(loads), :q] - ref.P)) / w,
+            )
+            assert err <= rtol, (name, rtol, err)
