@@ -754,6 +754,13 @@ _DEFINITIONS = """\
 | critical speed | the speed at which the maximum heave of a speed sweep peaks (parabola through the largest grid point) |
 | threshold speed | the lowest speed above the critical one beyond which the maximum heave stays at or below a reference up to the sweep's end: the static heave (1) or the quasi-static envelope; NaN when not reached |
 """
+_DEFINITIONS_SEVERAL = """\
+| several loads: z_st, theta_st | the static response with every load standing at its start |
+| several loads: t1 | the last departure over the bow or stern; the end of the run when a load stays on the deck |
+| several loads: contact phase | until the last load is gone (departure or loss of contact); the free phase follows it for free_periods periods |
+| P_i / (m_i g0) | a load's contact force (eq. 17 with v0 -> u_i') over its weight; min and max over its time on the deck |
+| interval | the delay between the starts of successive loads of a sequence |
+"""
 
 
 def _md_table(df: pd.DataFrame) -> str:
@@ -789,7 +796,10 @@ def build_report(folder: Path, peak_window: str = "overall", dpi: int = 150) -> 
     fig_dir.mkdir(exist_ok=True)
     tab_dir.mkdir(exist_ok=True)
     pngs: dict[str, bytes] = {}
-    builders = dict(_BUILDERS)
+    # the paper's figures and tables when the study has cases of the paper's model; the
+    # several-loads ones when it has several-loads cases
+    paper = len(data.summary) > 0
+    builders = dict(_BUILDERS) if paper else {}
     if len(data.several):
         builders.update(_EXT_BUILDERS)
     for name, (builder, caption) in builders.items():
@@ -806,10 +816,11 @@ def build_report(folder: Path, peak_window: str = "overall", dpi: int = 150) -> 
         plt.close(fig)
         rep.figures[name] = [fig_dir / f"{name}.png", fig_dir / f"{name}.pdf"]
         rep.captions[name] = f"{caption} ({note})"
-    crit = critical_speeds(data.summary)
-    peaks = _paper_case_peaks(data)
-    concl = _conclusions(data, crit, peaks)
-    rep.tables = {"critical_speeds": crit, "paper_case_peaks": peaks, "conclusions": concl}
+    if paper:
+        crit = critical_speeds(data.summary)
+        peaks = _paper_case_peaks(data)
+        concl = _conclusions(data, crit, peaks)
+        rep.tables = {"critical_speeds": crit, "paper_case_peaks": peaks, "conclusions": concl}
     several = _several_table(data)
     if len(data.several):
         rep.tables["several_loads"] = several
@@ -823,15 +834,18 @@ def build_report(folder: Path, peak_window: str = "overall", dpi: int = 150) -> 
         f"mass reference {data.mass_reference}, peaks over the "
         f"{'contact and free phase' if peak_window == 'overall' else 'contact phase'}.\n",
         "## Definitions\n",
-        _DEFINITIONS,
-        "## The paper's conclusions, tested\n",
-        _md_table(concl),
-        "## Critical and threshold speeds\n",
-        _md_table(crit),
-        "## Peaks of the paper's case, mass and force\n",
-        (peaks.attrs.get("case", "") + "\n\n") if len(peaks) else "",
-        _md_table(peaks),
+        _definitions(data),
     ]
+    if paper:
+        md += [
+            "## The paper's conclusions, tested\n",
+            _md_table(concl),
+            "## Critical and threshold speeds\n",
+            _md_table(crit),
+            "## Peaks of the paper's case, mass and force\n",
+            (peaks.attrs.get("case", "") + "\n\n") if len(peaks) else "",
+            _md_table(peaks),
+        ]
     if len(data.several):
         md += [
             "## Several loads (beyond the paper)\n",
@@ -852,15 +866,18 @@ def build_report(folder: Path, peak_window: str = "overall", dpi: int = 150) -> 
         f"<h1>{html.escape(title)}</h1>",
         f"<p>{html.escape(md[1])}</p>",
         "<h2>Definitions</h2>",
-        _html_table(_definitions_frame()),
-        "<h2>The paper's conclusions, tested</h2>",
-        _html_table(concl),
-        "<h2>Critical and threshold speeds</h2>",
-        _html_table(crit),
-        "<h2>Peaks of the paper's case, mass and force</h2>",
-        f"<p>{html.escape(peaks.attrs.get('case', ''))}</p>",
-        _html_table(peaks),
+        _html_table(_definitions_frame(data)),
     ]
+    if paper:
+        parts += [
+            "<h2>The paper's conclusions, tested</h2>",
+            _html_table(concl),
+            "<h2>Critical and threshold speeds</h2>",
+            _html_table(crit),
+            "<h2>Peaks of the paper's case, mass and force</h2>",
+            f"<p>{html.escape(peaks.attrs.get('case', ''))}</p>",
+            _html_table(peaks),
+        ]
     if len(data.several):
         parts += ["<h2>Several loads (beyond the paper)</h2>", _html_table(several)]
     parts.append("<h2>Figures</h2>")
@@ -889,8 +906,13 @@ def build_report(folder: Path, peak_window: str = "overall", dpi: int = 150) -> 
     return rep
 
 
-def _definitions_frame() -> pd.DataFrame:
-    rows = [line.strip("|").split("|") for line in _DEFINITIONS.splitlines()[2:]]
+def _definitions(data: _Data) -> str:
+    """The definitions table, with the several-loads rows when the study has such cases."""
+    return _DEFINITIONS + (_DEFINITIONS_SEVERAL if len(data.several) else "")
+
+
+def _definitions_frame(data: _Data) -> pd.DataFrame:
+    rows = [line.strip("|").split("|") for line in _definitions(data).splitlines()[2:]]
     return pd.DataFrame([[c.strip() for c in r] for r in rows], columns=["quantity", "definition"])
 
 

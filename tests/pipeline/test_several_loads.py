@@ -146,7 +146,8 @@ def test_the_carrier_series_match_the_reference_solver(carrier):
 def test_the_carrier_report_shows_the_histories_and_the_interval_sweep(carrier):
     folder, _ = carrier
     rep = build_report(folder)
-    assert set(EXT_FIGURES) <= set(rep.figures)
+    # no case of the paper's model: only the several-loads figures, none skipped
+    assert set(rep.figures) == set(EXT_FIGURES) and not rep.skipped
     for name in EXT_FIGURES:
         assert (folder / "figures" / f"{name}.png").stat().st_size > 10_000, name
     table = rep.tables["several_loads"]
@@ -157,6 +158,7 @@ def test_the_carrier_report_shows_the_histories_and_the_interval_sweep(carrier):
     }
     md = (folder / "report.md").read_text()
     assert "## Several loads (beyond the paper)" in md and "ext_peak_vs_interval" in md
+    assert "The paper's conclusions" not in md and "several loads: t1" in md
 
 
 def test_a_rerun_of_the_carrier_study_solves_nothing(carrier):
