@@ -237,8 +237,18 @@ def _experiment(
         )
     axes["x0"] = x0
     axes.update(pick("v0", "v0_norm"))
-    spec_load = LoadSpec(
-        models=models,
+    return ExperimentSpec(
+        name=name,
+        load=_load_spec(load, models),
+        axes=axes,
+        timeseries=_keeps_series(sweep, axes_raw, timeseries),
+        key=key,
+    )
+
+
+def _load_spec(load: DictConfig, models: tuple) -> LoadSpec:
+    return LoadSpec(
+        models=tuple(m for m in models if m is not None),
         m=load.m,
         mass_ratio=load.mass_ratio,
         x0=float(load.x0),
@@ -246,9 +256,12 @@ def _experiment(
         v0_norm=load.v0_norm,
         label=str(load.label),
     )
+
+
+def _keeps_series(sweep: DictConfig, axes_raw: dict, timeseries: Any) -> bool:
+    """``timeseries`` if set, else whether the sweep has no axis."""
     swept = sweep.model is not None or any(v is not None for v in axes_raw.values())
-    keep = (not swept) if timeseries is None else bool(timeseries)
-    return ExperimentSpec(name=name, load=spec_load, axes=axes, timeseries=keep, key=key)
+    return (not swept) if timeseries is None else bool(timeseries)
 
 
 def _is_several(load: DictConfig, sweep: DictConfig) -> bool:
@@ -328,22 +341,11 @@ def _several_experiment(
         values["a"].append(accs.pop() if len(accs) == 1 else np.nan)
         interval = point.get("interval", load.interval)
         values["interval"].append(np.nan if interval is None else float(interval))
-    spec_load = LoadSpec(
-        models=tuple(m for m in models if m is not None),
-        m=load.m,
-        mass_ratio=load.mass_ratio,
-        x0=float(load.x0),
-        v0=load.v0,
-        v0_norm=load.v0_norm,
-        label=str(load.label),
-    )
-    swept = sweep.model is not None or any(v is not None for v in raw.values())
-    keep = (not swept) if timeseries is None else bool(timeseries)
     return ExperimentSpec(
         name=name,
-        load=spec_load,
+        load=_load_spec(load, models),
         axes=axes,
-        timeseries=keep,
+        timeseries=_keeps_series(sweep, raw, timeseries),
         key=key,
         load_sets=tuple(load_sets),
         case_values={

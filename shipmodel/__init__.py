@@ -13,6 +13,7 @@ from .batch import (
     TIMESERIES,
     BatchResult,
     CaseArrays,
+    HullArrays,
     SolverError,
     SolverSettings,
     solve_batch,
@@ -20,6 +21,8 @@ from .batch import (
     steps_for,
     validate_loads,
 )
+from .loads import DeckLoad, solve_reference_loads
+from .loads_batch import LoadCases, LoadsBatchResult, solve_loads_batch
 from .model import (
     contact_force,
     contact_time,
@@ -45,6 +48,10 @@ __all__ = [
     "BatchResult",
     "CaseArrays",
     "DEFAULT_TAU",
+    "DeckLoad",
+    "HullArrays",
+    "LoadCases",
+    "LoadsBatchResult",
     "COEFFICIENTS",
     "METRICS",
     "MODELS",
@@ -69,7 +76,9 @@ __all__ = [
     "rescale_load",
     "rescale_ship",
     "solve_batch",
+    "solve_loads_batch",
     "solve_reference",
+    "solve_reference_loads",
     "static_equilibrium",
     "step_exponential",
     "steps_for",

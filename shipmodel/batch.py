@@ -165,13 +165,9 @@ class SolverSettings:
 
 
 @dataclass(frozen=True)
-class CaseArrays:
-    """N cases as per-case arrays: the ship's coefficients (eq. 22) and the load's parameters.
-
-    Every field is a 1-D array of length N (``is_mass`` bool, the rest float). ``M_ref`` is the
-    reference mass of the mass ratio [slug]. Build it with :meth:`from_cases` or
-    :meth:`broadcast`; sweeps over ship parameters simply give different coefficients per case.
-    """
+class HullArrays:
+    """The hull of N cases: the coefficients of eq. (22) and ``L``, ``Lg``, ``g0``, each a 1-D
+    array of length N (units as in :class:`shipmodel.parameters.ShipParameters`)."""
 
     a: Array
     b: Array
@@ -188,6 +184,17 @@ class CaseArrays:
     L: Array
     Lg: Array
     g0: Array
+
+
+@dataclass(frozen=True)
+class CaseArrays(HullArrays):
+    """N cases as per-case arrays: the ship's coefficients (eq. 22) and the load's parameters.
+
+    Every field is a 1-D array of length N (``is_mass`` bool, the rest float). ``M_ref`` is the
+    reference mass of the mass ratio [slug]. Build it with :meth:`from_cases` or
+    :meth:`broadcast`; sweeps over ship parameters simply give different coefficients per case.
+    """
+
     m: Array
     x0: Array
     v0: Array

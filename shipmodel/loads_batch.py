@@ -36,6 +36,7 @@ from .batch import (
     METRICS,
     TIMESERIES,
     CaseArrays,
+    HullArrays,
     SolverError,
     SolverSettings,
     _weighted_sum,
@@ -86,30 +87,15 @@ _MAX_STEP = 0.7  # [rad]: beyond it the dense output between samples limits the 
 
 
 @dataclass(frozen=True)
-class LoadCases:
+class LoadCases(HullArrays):
     """N cases of several loads: the hull per case, the loads as ``(N, n_loads)`` arrays.
 
-    Ship fields as in :class:`shipmodel.batch.CaseArrays`; per load ``is_mass``, ``m``
-    [slug], ``x0`` [ft], ``v0`` [ft/s], ``acc`` (the acceleration ``a`` of
-    :class:`shipmodel.loads.DeckLoad`) [ft/s^2], ``t_start`` [s], ``h`` [ft], ``driven`` and
-    ``present`` (False for the padding of cases with fewer loads).
+    The hull's fields of :class:`shipmodel.batch.HullArrays`; ``M_ref`` the reference mass
+    [slug]; per load ``is_mass``, ``m`` [slug], ``x0`` [ft], ``v0`` [ft/s], ``acc`` (the
+    acceleration ``a`` of :class:`shipmodel.loads.DeckLoad`) [ft/s^2], ``t_start`` [s], ``h``
+    [ft], ``driven`` and ``present`` (False for the padding of cases with fewer loads).
     """
 
-    a: Array
-    b: Array
-    c: Array
-    d: Array
-    e: Array
-    g: Array
-    A: Array
-    B: Array
-    C: Array
-    D: Array
-    E: Array
-    G: Array
-    L: Array
-    Lg: Array
-    g0: Array
     M_ref: Array
     is_mass: NDArray[np.bool_]
     m: Array

@@ -32,3 +32,13 @@ def test_every_column_is_documented_with_its_unit():
             row = re.search(rf"^\| `{re.escape(field.name)}` \| ([^|]+) \|", table, re.M)
             assert row, f"README lacks the column {field.name} of {make.__name__}"
             assert row.group(1).strip().startswith(unit), field.name
+
+
+def test_the_physics_core_example_runs():
+    """The README's shipmodel example, executed as written."""
+    code = README.split("## The physics core", 1)[1].split("```python", 1)[1].split("```", 1)[0]
+    namespace: dict = {}
+    exec(compile(code, "README.md", "exec"), namespace)  # noqa: S102 - our own README
+    res = namespace["res"]
+    assert res.load_metrics["departure"].tolist() == [[0, 1]]  # bow, stern
+    assert res.load_series["P"].shape == (1, 2, 3)
