@@ -277,3 +277,72 @@ def test_every_path_meets_each_accuracy_target():
                 np.max(np.abs(res.load_series["P"][i, : len(loads), :q] - ref.P)) / w,
             )
             assert err <= rtol, (name, rtol, err)
+
+
+def _random_cases(n: int, seed: int) -> list[list[DL]]:
+    """Random cases of one to three loads: either model, constant speed either way, take-off
+    runs, roll-outs that park, parked starts, driven or not, light to heavy."""
+    rng = np.random.default_rng(seed)
+    cases = []
+    for _ in range(n):
+        loads = []
+        for _ in range(int(rng.integers(1, 4))):
+            kind = rng.choice(["constant", "take_off", "roll_out", "parked_start", "parked"])
+            x0 = float(rng.uniform(0.0, 0.9 * SHIP.L))
+            kw = dict(h=float(rng.uniform(0.0, 3.0)), driven=bool(rng.integers(2)))
+            if kind == "constant":
+                kw.update(v0=float(rng.choice([-1, 1]) * rng.uniform(2.0, 40.0)))
+            elif kind == "take_off":
+                kw.update(v0=float(rng.uniform(0.0, 10.0)), a=float(rng.uniform(5.0, 40.0)))
+            elif kind == "roll_out":
+                kw.update(v0=float(rng.uniform(10.0, 30.0)), a=-float(rng.uniform(20.0, 60.0)))
+            elif kind == "parked_start":
+                kw.update(t_start=float(rng.uniform(0.1, 2.0)), a=float(rng.uniform(5.0, 40.0)))
+            model = "force" if rng.random() < 0.25 else "mass"
+            loads.append(DL(model, float(rng.uniform(2.0, 0.25 * SHIP.a)), x0, **kw))
+        cases.append(loads)
+    return cases
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_random_cases_against_the_reference_solver(seed):
+    """Random mixtures in one padded batch, each case against DOP853 at rtol 1e-12: states
+    and contact forces within 1e-7 of their scales, the same losses of contact."""
+    cases = _random_cases(10, seed)
+    tau = np.linspace(0.0, 2.0, 61)
+    res = solve_loads_batch(LoadCases.from_cases(SHIP, cases), tau=tau)
+    for i, loads in enumerate(cases):
+        t = tau * res.metrics["t1"][i]
+        t = t[t <= res.metrics["t_end"][i]]
+        ref = solve_reference_loads(SHIP, loads, t_end=res.metrics["t_end"][i], rtol=1e-12, times=t)
+        q, n = t.size, len(loads)
+        np.testing.assert_allclose(res.series["z"][i, :q], ref.z, atol=1e-7 * abs(ref.z_st))
+        np.testing.assert_allclose(
+            res.series["theta"][i, :q], ref.theta, atol=1e-7 * abs(ref.theta_st)
+        )
+        w = SHIP.g0 * max(ld.m for ld in loads)
+        np.testing.assert_allclose(res.load_series["P"][i, :n, :q], ref.P, atol=1e-7 * w)
+        np.testing.assert_array_equal(res.load_metrics["separated"][i, :n], ref.separated)
+
+
+def test_normalised_results_do_not_depend_on_the_unit_system():
+    """The launch sequence and the mixed case in SI units (m, kg, s): every normalised metric
+    equal to its US value within 1e-9 (physics.md: checks any correct implementation passes)."""
+    from shipmodel import to_si
+    from shipmodel.units import FT, SLUG
+
+    def si(ld: DL) -> DL:
+        return replace(ld, m=ld.m * SLUG, x0=ld.x0 * FT, v0=ld.v0 * FT, a=ld.a * FT, h=ld.h * FT)
+
+    cases = [PATHS["sequence"], PATHS["mixed"], PATHS["separation"]]
+    us = solve_loads_batch(LoadCases.from_cases(SHIP, cases))
+    metric = solve_loads_batch(
+        LoadCases.from_cases(to_si(SHIP), [[si(x) for x in c] for c in cases])
+    )
+    for k in ("z_max_norm", "z_max_norm_free", "theta_absmax_norm", "P_min_ratio",
+              "P_max_ratio", "tau_sep", "mass_ratio", "z_qs_max_norm"):  # fmt: skip
+        np.testing.assert_allclose(metric.metrics[k], us.metrics[k], rtol=1e-9, err_msg=k)
+    # where a flat peak lies is known only to about the square root of the rounding
+    np.testing.assert_allclose(metric.metrics["tau_z_max"], us.metrics["tau_z_max"], rtol=1e-6)
+    np.testing.assert_allclose(metric.metrics["t1"], us.metrics["t1"], rtol=1e-12)
+    np.testing.assert_allclose(metric.metrics["z_st"], us.metrics["z_st"] * FT, rtol=1e-12)
