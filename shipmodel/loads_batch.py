@@ -497,7 +497,7 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
     instants = np.where(np.concatenate([lc.present] * 3, axis=1), instants, np.inf)
     finite = np.where(np.isfinite(instants), instants, 0.0)
     t_last = finite.max(axis=1)
-    all_leave = np.isfinite(leave).all(axis=1)
+    all_leave = np.where(lc.present, np.isfinite(leave), True).all(axis=1)  # padding aside
     window = settings.free_periods * 2.0 * np.pi / natural_frequencies(lc)[0]
     t_run = np.where(all_leave, np.maximum(t_last + window, 2.0 * t_last), t_last + window)
     marks = np.sort(np.column_stack([np.where(instants > 0, instants, np.inf), t_run]), axis=1)

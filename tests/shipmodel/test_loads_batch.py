@@ -241,16 +241,25 @@ def test_the_tangential_push_on_a_locked_hull_is_m_h_a():
     np.testing.assert_allclose(diff_z, dz, rtol=1e-3)
 
 
-def test_a_case_does_not_depend_on_its_batch():
-    """Alone, or among others padded to more loads: identical metrics (elementwise work only)."""
-    alone = solve_loads_batch(LoadCases.from_cases(SHIP, [PATHS["launch"]]))
-    together = solve_loads_batch(LoadCases.from_cases(SHIP, list(PATHS.values())[::-1]))
-    i = len(PATHS) - 1 - list(PATHS).index("launch")
+@pytest.mark.parametrize("name", ["launch", "slow"])
+def test_a_case_does_not_depend_on_its_batch(name):
+    """Alone, or among others padded to more loads: identical metrics (elementwise work only).
+    ``slow`` runs longer than the free window, so its run's end (at least twice its last
+    instant) must not depend on the padding either."""
+    # slow: a gentle take-off run that leaves the bow after 7.5 s, longer than the 5.0 s window
+    case = PATHS.get(name, [DL("mass", 10.0, 1.0, v0=2.0, a=0.1)])
+    alone = solve_loads_batch(LoadCases.from_cases(SHIP, [case]), tau=TAU)
+    others = list(PATHS.values())[::-1]
+    together = solve_loads_batch(LoadCases.from_cases(SHIP, others + [case]), tau=TAU)
+    i = len(others)
+    assert together.metrics["general"][i]
+    if name == "slow":
+        assert together.metrics["t_end"][i] == 2.0 * together.metrics["t1"][i]
     for k in alone.metrics:
         np.testing.assert_array_equal(together.metrics[k][i], alone.metrics[k][0], err_msg=k)
-    np.testing.assert_array_equal(
-        together.load_metrics["P_min_ratio"][i, :1], alone.load_metrics["P_min_ratio"][0]
-    )
+    for k in alone.load_metrics:
+        np.testing.assert_array_equal(together.load_metrics[k][i, :1], alone.load_metrics[k][0])
+    np.testing.assert_array_equal(together.series["z"][i], alone.series["z"][0])
 
 
 def test_every_path_meets_each_accuracy_target():
