@@ -298,6 +298,11 @@ def _several_experiment(
         if load[k] is not None and load[k] < 0:
             raise ConfigError(f"{lk}.{k}", load[k], "expected a time >= 0")
     entries = list(load.loads) or [None]
+    for k, entry in [(None, load)] + list(enumerate(load.loads)):
+        where = lk if k is None else f"{lk}.loads.{k}"
+        for a, b in (("m", "mass_ratio"), ("v0", "v0_norm")):
+            if entry[a] is not None and entry[b] is not None:
+                raise ConfigError(f"{where}.{b}", entry[b], f"set either {where}.{a} or {b}")
     raw = {a: _axis(f"{sk}.{a}", sweep[a]) for a in LOAD_AXES if a != "model"}
     for a, b in (("v0", "v0_norm"), ("m", "mass_ratio")):
         if raw[a] is not None and raw[b] is not None:

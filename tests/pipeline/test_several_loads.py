@@ -65,6 +65,11 @@ def test_the_load_case_model_list_runs_every_load_as_each_model():
         (["load=carrier_launch", "sweep.a=[1,nan]"], "sweep.a"),
         (["load=carrier_launch", "load.loads.0.model=car"], "load.loads.0.model"),
         (["load=carrier_launch", "sweep.v0=[3]"], "sweep.v0"),
+        (["load=carrier_launch", "load.mass_ratio=0.1"], "load.mass_ratio"),
+        (
+            ["load=carrier_launch", "load.loads.0.m=3", "load.loads.0.mass_ratio=0.1"],
+            "load.loads.0.mass_ratio",
+        ),
     ],
 )
 def test_bad_several_loads_values_name_their_key(overrides, key):
