@@ -203,3 +203,78 @@ def test_several_loads_runs_are_identical_across_runners(results):
         a.loads.sort_values(["case_id", "load"]).reset_index(drop=True),
         b.loads.sort_values(["case_id", "load"]).reset_index(drop=True),
     )
+
+
+# --- property-based: random several-loads configs through config loading ----------------------
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from pipeline.expand import expand_cases, parse_loads  # noqa: E402
+
+
+def _flow(entry: dict) -> str:
+    """One entry as a YAML flow mapping for a Hydra override (booleans lower case)."""
+    items = (f"{k}: {str(v).lower() if isinstance(v, bool) else repr(v)}" for k, v in entry.items())
+    return "{" + ", ".join(items) + "}"
+
+
+@st.composite
+def load_entries(draw):
+    """A ``load.loads`` override of one to three valid entries, and what each should become."""
+    entries, expected = [], []
+    for _ in range(draw(st.integers(1, 3))):
+        m = draw(st.floats(0.5, 40.0))
+        x0 = draw(st.floats(0.0, 19.0))
+        kind = draw(st.sampled_from(["constant", "take_off", "roll_out", "parked_start"]))
+        e = {"m": m, "x0": x0, "h": draw(st.floats(0.0, 3.0)), "driven": draw(st.booleans())}
+        if kind == "constant":
+            e["v0"] = draw(st.floats(-30.0, 30.0).filter(lambda v: abs(v) > 0.1))
+        elif kind == "take_off":
+            e.update(v0=draw(st.floats(0.0, 10.0)), a=draw(st.floats(1.0, 40.0)))
+        elif kind == "roll_out":
+            e.update(v0=draw(st.floats(5.0, 30.0)), a=-draw(st.floats(5.0, 60.0)))
+        else:
+            e.update(v0=0.0, t_start=draw(st.floats(0.1, 3.0)), a=draw(st.floats(1.0, 40.0)))
+        entries.append(e)
+        expected.append(e)
+    text = "[" + ",".join(_flow(e) for e in entries) + "]"
+    return [f"load.loads={text}", "load.v0=null", "load.model=mass"], expected
+
+
+SEVERAL_SETTINGS = settings(
+    max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+)
+
+
+@SEVERAL_SETTINGS
+@given(load_entries())
+def test_random_valid_load_lists_load_and_expand(drawn):
+    overrides, expected = drawn
+    spec = spec_for(overrides)
+    (loads,) = spec.experiments[0].load_sets
+    for ld, e in zip(loads, expected, strict=True):
+        for k, v in e.items():
+            assert getattr(ld, k) == v, k
+    table = expand_cases(spec)
+    assert parse_loads(table["loads"].iloc[0]) == list(loads)  # the JSON round-trips exactly
+
+
+BAD_LOAD_VALUES = st.sampled_from([
+    ("m", "-1.0"), ("m", "nan"), ("x0", "19.2"), ("x0", "-0.1"), ("a", "inf"), ("h", "nan"),
+    ("t_start", "-1.0"), ("model", "boat"), ("mass_ratio", "0.0"),
+])  # fmt: skip
+
+
+@SEVERAL_SETTINGS
+@given(load_entries(), BAD_LOAD_VALUES, st.integers(0, 2))
+def test_a_bad_value_in_any_entry_names_that_entry(drawn, bad, which):
+    overrides, expected = drawn
+    k = which % len(expected)
+    key, value = bad
+    extra = [f"load.loads.{k}.{key}={value}"]
+    if key == "mass_ratio":  # one of m, mass_ratio per entry
+        extra.append(f"load.loads.{k}.m=null")
+    with pytest.raises(ConfigError) as err:
+        spec_for(overrides + extra)
+    assert err.value.key in (f"load.loads.{k}.{key}", f"load.loads.{k}.v0"), err.value
