@@ -500,11 +500,12 @@ def _ext_sweep(data, column: str, xlabel: str):
     for exp, rows in ok.groupby("experiment", sort=False):
         if rows[column].nunique() < 3:
             continue
-        fig, axes = plt.subplots(1, 3, figsize=(11.0, 3.4))
+        fig, axes = plt.subplots(1, 4, figsize=(14.0, 3.4))
         for model, g in rows.groupby("model", sort=False):
             g = g.sort_values(column)
             ls = MASS_STYLE.get(model, ":")
             axes[0].plot(g[column], g["z_peak"], ls, color="k", lw=1.1, label=f"moving {model}")
+            axes[3].plot(g[column], g["z_peak_dim"], ls, color="k", lw=1.1, label=f"moving {model}")
             axes[1].plot(g[column], g["theta_peak"], ls, color="k", lw=1.1, label=f"moving {model}")
             axes[2].plot(
                 g[column], g["P_min_ratio"], ls, color="k", lw=1.1, label=f"moving {model}"
@@ -515,6 +516,7 @@ def _ext_sweep(data, column: str, xlabel: str):
             data.peak_label("z / z_st") + " [-]",
             data.peak_label("|theta / theta_st|") + " [-]",
             "min P_i / (m_i g0) over the loads [-]",
+            data.peak_label("z") + f" [{data.L}]",
         )
         for ax, yl in zip(axes, labels, strict=True):
             ax.set_xlabel(xlabel)
@@ -539,7 +541,7 @@ def ext_mass(data):
 
 _EXT_BUILDERS: dict[str, tuple[Callable, str]] = {
     "ext_time_histories": (ext_histories, "Several loads: heave, pitch and each load's contact force against t/t1 (t1: the last departure, or the end of the run); solid: moving mass, dashed: moving force."),
-    "ext_peak_vs_interval": (ext_interval, "Peak response against the interval between launches; crosses mark a loss of contact."),
+    "ext_peak_vs_interval": (ext_interval, "Peak response against the interval between launches (right: heave in length units); crosses mark a loss of contact."),
     "ext_peak_vs_acceleration": (ext_acceleration, "Peak response against the loads' acceleration along the deck."),
     "ext_peak_vs_mass": (ext_mass, "Peak response against the loads' total mass ratio."),
 }  # fmt: skip
