@@ -78,6 +78,13 @@ class DeckLoad:
             raise ParameterError("t_start", self.t_start, "expected t_start >= 0")
         if self.t_start > 0 and self.v0 != 0:
             raise ParameterError("v0", self.v0, "a load parked until t_start starts from rest")
+        heads_aft = self.v0 < 0 or (self.v0 == 0 and self.a < 0)
+        if self.x0 == 0 and self.t_start == 0 and heads_aft:
+            raise ParameterError(
+                "x0",
+                self.x0,
+                "a load at the stern heading aft leaves at once: start it on the deck",
+            )
 
     @property
     def stop_time(self) -> float:

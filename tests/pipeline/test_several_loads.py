@@ -225,7 +225,7 @@ def load_entries(draw):
     entries, expected = [], []
     for _ in range(draw(st.integers(1, 3))):
         m = draw(st.floats(0.5, 40.0))
-        x0 = draw(st.floats(0.0, 19.0))
+        x0 = draw(st.floats(0.1, 19.0))  # x0 = 0 heading aft would leave at once (invalid)
         kind = draw(st.sampled_from(["constant", "take_off", "roll_out", "parked_start"]))
         e = {"m": m, "x0": x0, "h": draw(st.floats(0.0, 3.0)), "driven": draw(st.booleans())}
         if kind == "constant":

@@ -87,6 +87,7 @@ def test_the_tangential_push_adds_m_h_a_to_the_pitch_moment():
         ("m", dict(m=0.0)),
         ("a", dict(a=float("nan"))),
         ("x0", dict(x0=-1.0)),
+        ("x0", dict(x0=0.0, v0=-2.0)),  # at the stern, heading aft: gone at t = 0
         ("v0", dict(v0=5.0, t_start=1.0)),
         ("t_start", dict(t_start=-1.0)),
         ("model", dict(model="x")),
