@@ -385,7 +385,7 @@ def _deck_load(k, entry, point, case_model, load, lk, sk, ship, mass_ref, v_ref)
         for n in ("m", "mass_ratio", "v0", "v0_norm", "x0", "a", "t_start", "h"):
             if entry[n] is not None:
                 _finite(f"{ek}.{n}", entry[n], positive=n in ("m", "mass_ratio", "v0_norm"))
-    model_key, model = pick("model")
+    _, model = pick("model")
     if model is None:
         raise ConfigError(f"{ek}.model", None, f"set {ek}.model or {lk}.model")
     if model not in MODELS:

@@ -278,3 +278,27 @@ def test_a_bad_value_in_any_entry_names_that_entry(drawn, bad, which):
     with pytest.raises(ConfigError) as err:
         spec_for(overrides + extra)
     assert err.value.key in (f"load.loads.{k}.{key}", f"load.loads.{k}.v0"), err.value
+
+
+def test_a_several_loads_case_that_cannot_be_solved_fails_alone(results):
+    """A launch interval of 3000 s leaves the later aircraft parked for a piece longer than
+    solver.max_steps allows: that case fails with its message, the other completes, the run
+    exits 3 and the failed case is not cached."""
+    args = [
+        "load=launch_sequence",
+        "sweep.interval=[1.0,3000.0]",
+        "solver.max_steps=100000",
+        f"results_dir={results}",
+        "name=failing",
+    ]
+    proc = run_cli(args)
+    assert proc.returncode == 3, proc.stderr
+    assert "1 failed" in proc.stderr.splitlines()[-1]
+    summary = pd.read_parquet(results / "failing" / "summary.parquet")
+    bad = summary[summary["status"] == "failed"]
+    assert list(bad["interval"]) == [3000.0]
+    assert "max_steps=100000" in bad["message"].iloc[0] and np.isnan(bad["z_max_norm"].iloc[0])
+    loads = pd.read_parquet(results / "failing" / "loads.parquet")
+    assert set(loads.loc[loads["case_id"] == bad["case_id"].iloc[0], "status"]) == {"failed"}
+    again = run_cli(args)
+    assert "(1 solved, 1 cached, 1 failed)" in again.stderr.splitlines()[-1]
