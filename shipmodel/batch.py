@@ -335,9 +335,14 @@ def _rate_bound(cc: CaseArrays, m_eff, Lt) -> Array:
     """
     _, w_hi = natural_frequencies(cc, m_eff, Lt)
     _, V, _ = _second_order_rows(cc, m_eff, 0.0, Lt)
-    r = np.sqrt(np.asarray(cc.A) / cc.a)
-    damp = np.maximum(np.abs(V[0]) + np.abs(V[1]) / r, np.abs(V[2]) * r + np.abs(V[3]))
-    return w_hi + damp
+    return w_hi + _damping_norm(cc, V)
+
+
+def _damping_norm(hull, V: tuple) -> Array:
+    """The norm [1/s] of ``V = M^-1 Cd`` (entries 11, 12, 21, 22; either sign), with heave and
+    pitch on one scale by the radius of gyration ``r = sqrt(A / a)``."""
+    r = np.sqrt(np.asarray(hull.A) / hull.a)
+    return np.maximum(np.abs(V[0]) + np.abs(V[1]) / r, np.abs(V[2]) * r + np.abs(V[3]))
 
 
 def steps_for(cases: CaseArrays, settings: SolverSettings) -> NDArray[np.int64]:

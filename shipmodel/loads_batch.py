@@ -39,11 +39,12 @@ from .batch import (
     HullArrays,
     SolverError,
     SolverSettings,
+    _damping_norm,
     _weighted_sum,
     solve_batch,
 )
 from .loads import DeckLoad, leave_times, stop_times
-from .model import natural_frequencies, stiffness_entries
+from .model import _solve2, natural_frequencies, stiffness_entries, undamped_frequencies
 from .parameters import ParameterError, ShipParameters
 
 __all__ = [
@@ -240,30 +241,33 @@ def _kinematics(lc: LoadCases, mode: _Mode, t: Array):
     return u, ud, udd
 
 
-def _accel(lc: LoadCases, mode: _Mode, t: Array, y: Array, theta_term: bool):
-    """``z'', theta''`` [ft/s^2, rad/s^2] at ``t`` [s] and state ``y = [z, theta, z', theta']``
-    (each ``(..., N)``), and the kinematics and ``(sum, contact weight)`` terms reused for
-    ``P_i``."""
-    z, th, zd, thd = y[0], y[1], y[2], y[3]
-    u, ud, udd = _kinematics(lc, mode, t[..., None])
+def _sums(lc: LoadCases, mode: _Mode, u: Array, ud: Array, udd: Array):
+    """The matrices' entries with the loads on the deck: ``M`` (11, 12, 21, 22), the loaded
+    entries ``Cd12, Cd22`` of ``Cd``, and ``F`` (1, 2), each ``(..., N)``."""
     lt = lc.Lg[:, None] - u
     mm = np.where(mode.on & lc.is_mass, lc.m, 0.0)  # masses in contact
     mw = np.where(mode.on, lc.m, 0.0)  # weights in contact (masses and forces)
     s1 = _lsum(mm * lt)
-    m11 = lc.a + _lsum(mm)
-    m12 = -lc.d + s1
-    m21 = -lc.D + s1
-    m22 = lc.A + _lsum(mm * lt * lt)
-    if theta_term:  # eq. (16): + h theta theta'' in P_i moves -m_i h_i theta to the theta'' column
-        m12 = m12 - _lsum(mm * lc.h) * th
-        m22 = m22 - _lsum(mm * lc.h * lt) * th
+    M = (lc.a + _lsum(mm), -lc.d + s1, -lc.D + s1, lc.A + _lsum(mm * lt * lt))
     c12 = -lc.e - 2.0 * _lsum(mm * ud)
     c22 = lc.B - 2.0 * _lsum(mm * ud * lt)
     moment = _lsum(np.where(mode.on & lc.driven, lc.m * lc.h * udd, 0.0))
-    r1 = lc.g0 * _lsum(mw) - lc.b * zd - c12 * thd - lc.c * z + lc.g * th
-    r2 = lc.g0 * _lsum(mw * lt) + moment + lc.E * zd - c22 * thd + lc.G * z - lc.C * th
-    det = m11 * m22 - m12 * m21
-    return (m22 * r1 - m12 * r2) / det, (m11 * r2 - m21 * r1) / det, (u, ud, lt)
+    F = (lc.g0 * _lsum(mw), lc.g0 * _lsum(mw * lt) + moment)
+    return M, (c12, c22), F, lt, mm
+
+
+def _accel(lc: LoadCases, mode: _Mode, t: Array, y: Array, theta_term: bool):
+    """``z'', theta''`` [ft/s^2, rad/s^2] at ``t`` [s] and state ``y = [z, theta, z', theta']``
+    (each ``(..., N)``), and the kinematics ``(u, u', Lt)`` reused for ``P_i``."""
+    z, th, zd, thd = y[0], y[1], y[2], y[3]
+    u, ud, udd = _kinematics(lc, mode, t[..., None])
+    (m11, m12, m21, m22), (c12, c22), (f1, f2), lt, mm = _sums(lc, mode, u, ud, udd)
+    if theta_term:  # eq. (16): + h theta theta'' in P_i moves -m_i h_i theta to the theta'' column
+        m12 = m12 - _lsum(mm * lc.h) * th
+        m22 = m22 - _lsum(mm * lc.h * lt) * th
+    r1 = f1 - lc.b * zd - c12 * thd - lc.c * z + lc.g * th
+    r2 = f2 + lc.E * zd - c22 * thd + lc.G * z - lc.C * th
+    return (*_solve2(m11, m12, m21, m22, r1, r2), (u, ud, lt))
 
 
 def _contact_forces(lc, mode, y, zdd, thdd, kin, theta_term: bool) -> Array:
@@ -279,25 +283,14 @@ def _contact_forces(lc, mode, y, zdd, thdd, kin, theta_term: bool) -> Array:
 
 def _rate(lc: LoadCases, mode: _Mode, t: Array) -> Array:
     """The largest rate of the first-order system [1/s] at ``t``: the higher undamped
-    frequency plus the norm of ``M^-1 Cd`` on the scale ``r = sqrt(A/a)``, as for one load
+    frequency plus the scaled norm of ``M^-1 Cd``, as for one load
     (:func:`shipmodel.batch._rate_bound`)."""
-    u, ud, _ = _kinematics(lc, mode, t[:, None])
-    lt = lc.Lg[:, None] - u
-    mm = np.where(mode.on & lc.is_mass, lc.m, 0.0)
-    s1 = _lsum(mm * lt)
-    m11, m12, m21, m22 = lc.a + _lsum(mm), -lc.d + s1, -lc.D + s1, lc.A + _lsum(mm * lt * lt)
-    k11, k12, k21, k22 = stiffness_entries(lc)
-    det = m11 * m22 - m12 * m21
-    p11, p12 = (m22 * k11 - m12 * k21) / det, (m22 * k12 - m12 * k22) / det
-    p21, p22 = (m11 * k21 - m21 * k11) / det, (m11 * k22 - m21 * k12) / det
-    half = 0.5 * (p11 + p22)
-    disc = np.sqrt((half * half - (p11 * p22 - p12 * p21)).astype(complex))
-    w_hi = np.sqrt(np.maximum(np.abs(half - disc), np.abs(half + disc)))
-    c12, c22 = -lc.e - 2.0 * _lsum(mm * ud), lc.B - 2.0 * _lsum(mm * ud * lt)
-    v11, v12 = (m22 * lc.b - m12 * -lc.E) / det, (m22 * c12 - m12 * c22) / det
-    v21, v22 = (m11 * -lc.E - m21 * lc.b) / det, (m11 * c22 - m21 * c12) / det
-    r = np.sqrt(lc.A / lc.a)
-    return w_hi + np.maximum(np.abs(v11) + np.abs(v12) / r, np.abs(v21) * r + np.abs(v22))
+    u, ud, udd = _kinematics(lc, mode, t[:, None])
+    M, (c12, c22), _, _, _ = _sums(lc, mode, u, ud, udd)
+    _, w_hi = undamped_frequencies(M, stiffness_entries(lc))
+    v11, v21 = _solve2(*M, lc.b, -lc.E)  # M^-1 Cd, column by column
+    v12, v22 = _solve2(*M, c12, c22)
+    return w_hi + _damping_norm(lc, (v11, v12, v21, v22))
 
 
 # --------------------------------------------------------------------------------------------
@@ -379,9 +372,6 @@ class _Records:
             go = self.t0[np.minimum(mid, len(self.t0) - 1)] < t
             lo, hi = np.where(go, mid, lo), np.where(go, hi, mid - 1)
         return lo
-
-    def state(self, r: NDArray[np.int64], t: Array) -> Array:
-        return _dense_eval(self.t0[r], self.h[r], self.y0[:, r], self.coef[:, :, r], t)
 
 
 class _At:
@@ -484,11 +474,9 @@ def _first_separation(lc, mode, t0, Y, acc, ts, dense, theta_term):
 def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
     """Integrate every case to the end of its run; return the records and per-case data."""
     n_cases, n_loads = len(lc), lc.n_loads
-    k11, k12, k21, k22 = stiffness_entries(lc)
     pres = np.where(lc.present, lc.m, 0.0)
     f1, f2 = lc.g0 * _lsum(pres), lc.g0 * _lsum(pres * (lc.Lg[:, None] - lc.x0))
-    det = k11 * k22 - k12 * k21
-    z_st, th_st = (k22 * f1 - k12 * f2) / det, (k11 * f2 - k21 * f1) / det
+    z_st, th_st = _solve2(*stiffness_entries(lc), f1, f2)
     leave = np.where(
         lc.present, leave_times(lc.x0, lc.v0, lc.acc, lc.t_start, lc.L[:, None]), np.inf
     )
@@ -669,14 +657,9 @@ def _extremum(lc: LoadCases, rec: _Records, fn, valid, lo: Array, hi: Array, n_c
 
 def _quasi_static(sub: LoadCases, mode: _Mode, t: Array):
     """``K^-1 F(t)`` [ft, rad] with the loads on the deck at their places at ``t``."""
-    u, _, udd = _kinematics(sub, mode, t[:, None])
-    mw = np.where(mode.on, sub.m, 0.0)
-    f1 = sub.g0 * _lsum(mw)
-    f2 = sub.g0 * _lsum(mw * (sub.Lg[:, None] - u))
-    f2 = f2 + _lsum(np.where(mode.on & sub.driven, sub.m * sub.h * udd, 0.0))
-    k11, k12, k21, k22 = stiffness_entries(sub)
-    det = k11 * k22 - k12 * k21
-    return (k22 * f1 - k12 * f2) / det, (k11 * f2 - k21 * f1) / det
+    u, ud, udd = _kinematics(sub, mode, t[:, None])
+    _, _, F, _, _ = _sums(sub, mode, u, ud, udd)
+    return _solve2(*stiffness_entries(sub), *F)
 
 
 def _general_metrics(lc, rec, info, settings, theta_term):

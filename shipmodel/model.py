@@ -316,14 +316,15 @@ def natural_frequencies(
     The eigenvalues of the 2x2 matrix ``M^-1 K`` in closed form; their moduli are used should a
     coupling make them complex. ``m_eff = 0`` gives the unloaded hull.
     """
-    M = mass_entries(ship, m_eff, Lt)
-    K = stiffness_entries(ship)
-    det = M[0] * M[3] - M[1] * M[2]
-    # M^-1 K
-    p11 = (M[3] * K[0] - M[1] * K[2]) / det
-    p12 = (M[3] * K[1] - M[1] * K[3]) / det
-    p21 = (M[0] * K[2] - M[2] * K[0]) / det
-    p22 = (M[0] * K[3] - M[2] * K[1]) / det
+    return undamped_frequencies(mass_entries(ship, m_eff, Lt), stiffness_entries(ship))
+
+
+def undamped_frequencies(M: tuple, K: tuple) -> tuple[Array, Array]:
+    """``(omega_low, omega_high)`` [rad/s] of ``M q'' + K q = 0`` from the entries
+    ``(11, 12, 21, 22)`` of ``M`` and ``K``: the eigenvalues of the 2x2 matrix ``M^-1 K`` in
+    closed form, their moduli should a coupling make them complex."""
+    p11, p21 = _solve2(*M, K[0], K[2])  # M^-1 K, column by column
+    p12, p22 = _solve2(*M, K[1], K[3])
     half_tr = 0.5 * (p11 + p22)
     disc = np.sqrt((half_tr * half_tr - (p11 * p22 - p12 * p21)).astype(complex))
     lam1, lam2 = np.abs(half_tr - disc), np.abs(half_tr + disc)
