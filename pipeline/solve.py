@@ -107,25 +107,17 @@ def solve_chunk(
         res = solve_batch(cases, solver, tau)
         metrics, series = res.metrics, res.series
     except Exception:  # noqa: BLE001 - isolated below, case by case
-        metrics = {k: np.full(n, np.nan) for k in METRIC_COLUMNS}
-        metrics["separated"] = np.zeros(n, bool)
-        metrics["n_steps"] = np.zeros(n, np.int64)
-        series = None
-        if tau is not None:
-            series = {k: np.full((n, tau.size), np.nan) for k in TIMESERIES}
-            series["phase"] = np.zeros((n, tau.size), np.int8)
-        for i in range(n):
-            try:
-                one = solve_batch(cases.take([i]), solver, tau)
-            except Exception as err:  # noqa: BLE001 - recorded as the case's status
-                status[i], message[i] = "failed", f"{type(err).__name__}: {err}"
-                continue
+        metrics, series = _empty_results(n, tau)
+
+        def store(i: int, one) -> None:
             for k in METRIC_COLUMNS:
                 if k in one.metrics:
                     metrics[k][i] = one.metrics[k][0]
             if series is not None:
                 for k in series:
                     series[k][i] = one.series[k][0]
+
+        status, message = _one_by_one(n, lambda i: solve_batch(cases.take([i]), solver, tau), store)
     bad = (status == "ok") & ~_metrics_ok(metrics)
     status[bad], message[bad] = "failed", "non-finite result"
     out = {k: metrics[k] for k in METRIC_COLUMNS if k != "t_end"}
@@ -136,20 +128,31 @@ def solve_chunk(
     return {"metrics": out, "series": series}
 
 
-def _failed_loads_result(n: int, n_loads: int, q: int | None):
+def _empty_results(n: int, tau: np.ndarray | None):
+    """NaN metrics and, with ``tau``, series of ``n`` cases, to fill case by case."""
     metrics = {k: np.full(n, np.nan) for k in METRIC_COLUMNS}
     metrics["separated"] = np.zeros(n, bool)
     metrics["n_steps"] = np.zeros(n, np.int64)
-    lm = {k: np.full((n, n_loads), np.nan) for k in LOAD_METRICS}
-    lm["separated"] = np.zeros((n, n_loads), bool)
-    lm["departure"] = np.full((n, n_loads), DEPARTURES.index("stays"), np.int8)
-    series = lseries = None
-    if q is not None:
-        series = {k: np.full((n, q), np.nan) for k in TIMESERIES}
-        series["phase"] = np.zeros((n, q), np.int8)
-        lseries = {k: np.full((n, n_loads, q), np.nan) for k in LOAD_TIMESERIES}
-        lseries["on_deck"] = np.zeros((n, n_loads, q), bool)
-    return metrics, lm, series, lseries
+    series = None
+    if tau is not None:
+        series = {k: np.full((n, tau.size), np.nan) for k in TIMESERIES}
+        series["phase"] = np.zeros((n, tau.size), np.int8)
+    return metrics, series
+
+
+def _one_by_one(n: int, solve_one, store) -> tuple[np.ndarray, np.ndarray]:
+    """After a batch failed: ``store(i, solve_one(i))`` case by case, each failure recorded
+    as the case's status and message instead of raised. Returns ``(status, message)``."""
+    status = np.full(n, "ok", dtype=object)
+    message = np.full(n, "", dtype=object)
+    for i in range(n):
+        try:
+            one = solve_one(i)
+        except Exception as err:  # noqa: BLE001 - recorded as the case's status
+            status[i], message[i] = "failed", f"{type(err).__name__}: {err}"
+            continue
+        store(i, one)
+    return status, message
 
 
 def solve_loads_chunk(
@@ -170,15 +173,16 @@ def solve_loads_chunk(
         res = solve_loads_batch(cases, solver, tau)
         metrics, lm, series, lseries = res.metrics, res.load_metrics, res.series, res.load_series
     except Exception:  # noqa: BLE001 - isolated below, case by case
-        metrics, lm, series, lseries = _failed_loads_result(
-            n, n_loads, None if tau is None else tau.size
-        )
-        for i in range(n):
-            try:
-                one = solve_loads_batch(cases.take([i]), solver, tau)
-            except Exception as err:  # noqa: BLE001 - recorded as the case's status
-                status[i], message[i] = "failed", f"{type(err).__name__}: {err}"
-                continue
+        metrics, series = _empty_results(n, tau)
+        lm = {k: np.full((n, n_loads), np.nan) for k in LOAD_METRICS}
+        lm["separated"] = np.zeros((n, n_loads), bool)
+        lm["departure"] = np.full((n, n_loads), DEPARTURES.index("stays"), np.int8)
+        lseries = None
+        if tau is not None:
+            lseries = {k: np.full((n, n_loads, tau.size), np.nan) for k in LOAD_TIMESERIES}
+            lseries["on_deck"] = np.zeros((n, n_loads, tau.size), bool)
+
+        def store(i: int, one) -> None:
             k_i = len(loads[i])
             for k in METRIC_COLUMNS:
                 metrics[k][i] = one.metrics[k][0]
@@ -189,6 +193,10 @@ def solve_loads_chunk(
                     series[k][i] = one.series[k][0]
                 for k in lseries:
                     lseries[k][i, :k_i] = one.load_series[k][0, :k_i]
+
+        status, message = _one_by_one(
+            n, lambda i: solve_loads_batch(cases.take([i]), solver, tau), store
+        )
     bad = (status == "ok") & ~_metrics_ok(metrics, several=True)
     status[bad], message[bad] = "failed", "non-finite result"
     out = {k: metrics[k] for k in METRIC_COLUMNS}
