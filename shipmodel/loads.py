@@ -25,6 +25,7 @@ from .parameters import MODELS, ParameterError, ShipParameters
 __all__ = [
     "DeckLoad",
     "LoadsResult",
+    "kinematic_instants",
     "kinematics",
     "leave_time",
     "leave_times",
@@ -51,7 +52,8 @@ class DeckLoad:
     t_start : time until which the load stays parked at ``x0`` [s]
     h : height of the deck above G [ft] (tangential moment, and eq. 16's ``h theta theta''``)
     driven : the deck drives the load tangentially (catapult, arresting wire, brakes): the
-        force ``m a`` on the deck adds the pitch moment ``m h u''`` to eq. (2)
+        force ``m a`` on the deck adds the pitch moment ``m h u''`` to eq. (2). The push acts
+        at deck height whatever the vertical model, so it applies to a force load as to a mass
     """
 
     model: str
@@ -121,6 +123,23 @@ def leave_times(x0: ArrayLike, v0: ArrayLike, a: ArrayLike, t_start: ArrayLike, 
         tau = np.where(a == 0, gap / v0, 2.0 * gap / (v0 + heading * root))
     ok = (heading != 0) & (disc >= 0) & (tau >= 0) & (tau <= stop_times(v0, a))
     return np.where(ok, t_start + np.where(ok, tau, 0.0), np.inf)
+
+
+def kinematic_instants(
+    x0: ArrayLike, v0: ArrayLike, a: ArrayLike, t_start: ArrayLike, L: ArrayLike
+) -> tuple[Array, Array, Array]:
+    """The kinematic instants of a load [s]: its start, its stop and its departure, each inf
+    where there is none. Vectorised over broadcastable arrays.
+
+    Only the instants the load reaches while on the deck count: a braking load that passes
+    the bow or the stern before its speed reaches zero never stops (its stop is inf), so the
+    stop it would have made beyond the deck cuts no piece and does not lengthen the run."""
+    x0, v0, a, t_start, L = np.broadcast_arrays(
+        *(np.asarray(x, float) for x in (x0, v0, a, t_start, L))
+    )
+    leave = leave_times(x0, v0, a, t_start, L)
+    stop = np.where(np.isfinite(leave), np.inf, t_start + stop_times(v0, a))
+    return t_start.copy(), stop, leave
 
 
 def kinematics(load: DeckLoad, t: ArrayLike) -> tuple[Array, Array, Array]:
@@ -221,20 +240,21 @@ def solve_reference_loads(
     instants (a start, a stop, a departure), with a terminal event where a mass's contact
     force ``P_i = m_i [g0 - z'' + 2 u_i' theta' - theta'' Lt_i]`` (eq. 17 with ``v0 -> u_i'``)
     reaches zero. The run ends at ``t_end`` [s], by default ``free_periods`` periods of the
-    slowest mode after the last departure. The series are sampled at ``times`` [s] if given,
+    slowest mode after the last kinematic instant reached on the deck (a start, a stop or a
+    departure; :func:`kinematic_instants`). The series are sampled at ``times`` [s] if given,
     else at ``samples`` points from 0 to ``t_end``.
     """
     for ld in loads:
         if not ld.x0 < ship.L:
             raise ParameterError("x0", ld.x0, f"the start must be on the deck, x0 < L = {ship.L}")
-    leave = [leave_time(ld, ship.L) for ld in loads]
-    finite = [t for t in leave if math.isfinite(t)]
+    instants = [
+        tuple(float(x) for x in kinematic_instants(ld.x0, ld.v0, ld.a, ld.t_start, ship.L))
+        for ld in loads
+    ]
+    leave = [tl for _, _, tl in instants]
     if t_end is None:
-        last = max(
-            finite
-            + [ld.t_start + (ld.stop_time if math.isfinite(ld.stop_time) else 0.0) for ld in loads]
-            + [0.0]
-        )
+        # the last kinematic instant reached on the deck (a start, a stop or a departure)
+        last = max([t for tri in instants for t in tri if math.isfinite(t)] + [0.0])
         t_end = last + float(free_duration(ship, free_periods))
     K = np.array(stiffness_entries(ship), float).reshape(2, 2)
     f0 = sum(ld.m * ship.g0 * np.array([1.0, ship.Lg - ld.x0]) for ld in loads)
@@ -261,8 +281,8 @@ def solve_reference_loads(
         return p
 
     marks = {0.0, t_end}
-    for ld, tl in zip(loads, leave, strict=True):
-        for tm in (ld.t_start, ld.t_start + ld.stop_time, tl):
+    for tri in instants:
+        for tm in tri:
             if 0 < tm < t_end:
                 marks.add(tm)
     marks = sorted(marks)

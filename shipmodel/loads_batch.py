@@ -43,7 +43,7 @@ from .batch import (
     _weighted_sum,
     solve_batch,
 )
-from .loads import DeckLoad, leave_times, stop_times
+from .loads import DeckLoad, kinematic_instants, stop_times
 from .model import _solve2, natural_frequencies, stiffness_entries, undamped_frequencies
 from .parameters import ParameterError, ShipParameters
 
@@ -471,17 +471,25 @@ def _first_separation(lc, mode, t0, Y, acc, ts, dense, theta_term):
     return k, load, t_hit
 
 
+def _piece_steps(lc: LoadCases, tc: Array, tn: Array, leave: Array, separated, x_step: Array):
+    """The mode of the pieces ``[tc, tn]`` [s] and their step counts (a power of two): every
+    step has ``rho h <= x_step`` [rad], with ``rho`` the largest rate at both ends and the
+    midpoint."""
+    mode = _mode_at(lc, 0.5 * (tc + tn), leave, separated)
+    rho = np.maximum.reduce([_rate(lc, mode, t) for t in (tc, 0.5 * (tc + tn), tn)])
+    return mode, _pow2(np.ceil(rho * (tn - tc) / x_step).astype(np.int64))
+
+
 def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
     """Integrate every case to the end of its run; return the records and per-case data."""
     n_cases, n_loads = len(lc), lc.n_loads
     pres = np.where(lc.present, lc.m, 0.0)
     f1, f2 = lc.g0 * _lsum(pres), lc.g0 * _lsum(pres * (lc.Lg[:, None] - lc.x0))
     z_st, th_st = _solve2(*stiffness_entries(lc), f1, f2)
-    leave = np.where(
-        lc.present, leave_times(lc.x0, lc.v0, lc.acc, lc.t_start, lc.L[:, None]), np.inf
-    )
-    stop = lc.t_start + stop_times(lc.v0, lc.acc)
-    instants = np.concatenate([lc.t_start, stop, leave], axis=1)
+    start, stop, leave = kinematic_instants(lc.x0, lc.v0, lc.acc, lc.t_start, lc.L[:, None])
+    leave = np.where(lc.present, leave, np.inf)
+    # only the instants reached on the deck: a stop beyond a departure is none
+    instants = np.concatenate([start, stop, leave], axis=1)
     instants = np.where(np.concatenate([lc.present] * 3, axis=1), instants, np.inf)
     finite = np.where(np.isfinite(instants), instants, 0.0)
     t_last = finite.max(axis=1)
@@ -503,6 +511,24 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
     span = _rate(lc, _mode_at(lc, t_cur, leave, separated), t_cur) * t_run
     x_rk = (settings.rtol / (_LOADS_ERROR_CONSTANT * np.maximum(span, 1.0))) ** (1.0 / _RK_ORDER)
     x_step = np.minimum(x_rk, _MAX_STEP)
+    # the whole run's steps, before any is taken: a case beyond the budget fails at once
+    planned = np.zeros(n_cases, np.int64)
+    t_prev = np.zeros(n_cases)
+    for j in range(marks.shape[1]):
+        rows = np.nonzero(np.isfinite(marks[:, j]) & (marks[:, j] > t_prev))[0]
+        if rows.size:
+            tn = marks[rows, j]
+            _, n = _piece_steps(
+                lc.take(rows), t_prev[rows], tn, leave[rows], separated[rows], x_step[rows]
+            )
+            planned[rows] += np.maximum(n, _pow2(np.full_like(n, settings.min_steps)))
+            t_prev[rows] = tn
+    if n_cases and planned.max() > settings.max_steps:
+        i = int(np.argmax(planned))
+        raise SolverError(
+            f"case {i} needs {int(planned[i])} steps over its run "
+            f"(more than max_steps={settings.max_steps})"
+        )
     while True:
         active = np.nonzero(t_cur < t_run)[0]
         if not active.size:
@@ -510,14 +536,15 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
         sub = lc.take(active)
         tc = t_cur[active]
         tn = np.where(marks[active] > tc[:, None], marks[active], np.inf).min(axis=1)
-        mode = _mode_at(sub, 0.5 * (tc + tn), leave[active], separated[active])
-        rho = np.maximum.reduce([_rate(sub, mode, t) for t in (tc, 0.5 * (tc + tn), tn)])
-        need = np.ceil(rho * (tn - tc) / x_step[active]).astype(np.int64)
-        n = _pow2(np.maximum(settings.min_steps, need))
-        if n.max() > settings.max_steps:
-            i = int(np.argmax(n))
+        mode, n = _piece_steps(sub, tc, tn, leave[active], separated[active], x_step[active])
+        n = np.maximum(n, _pow2(np.full_like(n, settings.min_steps)))
+        # the step budget covers the whole run of a case, across its pieces: checked before
+        # a piece is integrated, so a case beyond it fails at once, never after a long run
+        total = n_steps[active] + n
+        if total.max() > settings.max_steps:
+            i = int(np.argmax(total))
             raise SolverError(
-                f"case {int(active[i])} needs {int(n[i])} steps in one piece "
+                f"case {int(active[i])} needs at least {int(total[i])} steps over its run "
                 f"(more than max_steps={settings.max_steps})"
             )
         for nk in np.unique(n):
@@ -843,7 +870,8 @@ def solve_loads_batch(
     -------
     LoadsBatchResult
         The run ends ``free_periods`` periods of the slowest mode of the bare hull after the
-        last kinematic instant (a start, a stop or a departure), and no earlier than twice
+        last kinematic instant reached on the deck (a start, a stop or a departure; a load
+        that leaves before its speed reaches zero never stops), and no earlier than twice
         that instant when every load leaves, so that ``tau`` in [0, 2] is covered.
     """
     settings = settings or SolverSettings()

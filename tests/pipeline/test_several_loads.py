@@ -4,6 +4,8 @@ one constant-speed load to the paper's model, and reproducibility across runners
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -302,3 +304,26 @@ def test_a_several_loads_case_that_cannot_be_solved_fails_alone(results):
     assert set(loads.loc[loads["case_id"] == bad["case_id"].iloc[0], "status"]) == {"failed"}
     again = run_cli(args)
     assert "(1 solved, 1 cached, 1 failed)" in again.stderr.splitlines()[-1]
+
+
+def test_a_case_beyond_the_step_budget_fails_alone_within_seconds(results):
+    """Issue #13: a gentle catapult (a = 1e-4 ft/s^2, leaving after about 590 s) needs more
+    steps over its run than solver.max_steps=10000: it fails alone with its message, exit 3,
+    and the run does not wait for it (the budget is checked before any step)."""
+    proc = run_cli(
+        [
+            "load=carrier_launch",
+            "load.model=mass",
+            "sweep.a=[20.0,0.0001]",
+            "solver.max_steps=10000",
+            f"results_dir={results}",
+            "name=budget",
+        ],
+        timeout=120,
+    )
+    assert proc.returncode == 3, proc.stderr
+    summary = pd.read_parquet(results / "budget" / "summary.parquet")
+    accel = summary["loads"].map(lambda text: json.loads(text)[0]["a"])  # the load's a
+    assert list(accel[summary["status"] == "failed"]) == [0.0001]
+    assert "max_steps=10000" in summary.loc[accel == 0.0001, "message"].iloc[0]
+    assert list(summary.loc[accel == 20.0, "status"]) == ["ok"]
