@@ -37,6 +37,18 @@ from .model import (
 from .paper import paper_load, paper_ship
 from .parameters import COEFFICIENTS, MODELS, MovingLoad, ParameterError, ShipParameters
 from .reference import ReferenceResult, solve_reference
+from .strip import (
+    Hull,
+    HullHydrodynamics,
+    StripCoefficients,
+    StripError,
+    added_mass_damping,
+    lewis_coefficients,
+    lewis_contour,
+    lewis_scale,
+    section_coefficients,
+    strip_coefficients,
+)
 from .units import load_to_si, rescale_load, rescale_ship, to_si
 
 try:
@@ -50,6 +62,16 @@ __all__ = [
     "DEFAULT_TAU",
     "DeckLoad",
     "HullArrays",
+    "Hull",
+    "HullHydrodynamics",
+    "StripCoefficients",
+    "StripError",
+    "added_mass_damping",
+    "lewis_coefficients",
+    "lewis_contour",
+    "lewis_scale",
+    "section_coefficients",
+    "strip_coefficients",
     "LoadCases",
     "LoadsBatchResult",
     "COEFFICIENTS",
