@@ -36,6 +36,7 @@ stiffness ``rho g0 nabla (KB - KG)`` is added.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
@@ -227,9 +228,25 @@ def _m_inf(
     return 0.5 * rho * np.pi * ms**2 * ((1.0 + a1) ** 2 + 3.0 * a3**2)
 
 
-def _gauss_half() -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    nodes, weights = np.polynomial.legendre.leggauss(N_POINTS)
-    return 0.25 * np.pi * (nodes + 1.0), 0.25 * np.pi * weights
+@functools.lru_cache(maxsize=8)
+def _tables(n_multipoles: int, n_points: int) -> tuple[NDArray[np.float64], ...]:
+    """Gauss points and weights on the half contour ``0 < theta < pi/2``, and the real parts
+    of ``zeta^-n`` there that build the multipoles and their normal derivatives:
+    ``phi_m = U0 + K (U1 + a1 U2 - 3 a3 U3)``,
+    ``Re(zeta F_m') = V0 - K (V1 + a1 V2 - 3 a3 V3)``."""
+    nodes, weights = np.polynomial.legendre.leggauss(n_points)
+    theta = 0.25 * np.pi * (nodes + 1.0)
+    zeta = np.exp(1j * theta)
+    m = np.arange(1, n_multipoles + 1)
+
+    def re_pow(n: NDArray[np.int_]) -> NDArray[np.float64]:
+        return np.real(zeta[:, None] ** (-n[None, :].astype(float)))
+
+    v0 = -2 * m * re_pow(2 * m)
+    v1, v2, v3 = re_pow(2 * m - 1), re_pow(2 * m + 1), re_pow(2 * m + 3)
+    u0 = re_pow(2 * m)
+    u1, u2, u3 = v1 / (2 * m - 1), v2 / (2 * m + 1), v3 / (2 * m + 3)
+    return theta, 0.25 * np.pi * weights, u0, u1, u2, u3, v0, v1, v2, v3
 
 
 def _multipole_solve(
@@ -255,9 +272,8 @@ def _multipole_solve(
     ``m' / (rho Ms^2)``, damping ``N' / (rho omega Ms^2)`` and ``pi |c|`` (far-field wave
     potential amplitude per unit heave velocity, divided by Ms).
     """
-    theta, weights = _gauss_half()
+    theta, weights, u0, u1, u2, u3, v0, v1, v2, v3 = _tables(N_MULTIPOLES, N_POINTS)
     zeta = np.exp(1j * theta)  # (P,)
-    m = np.arange(1, N_MULTIPOLES + 1)
     n_sec = nu.size
     out_m = np.empty(n_sec)
     out_n = np.empty(n_sec)
@@ -272,54 +288,54 @@ def _multipole_solve(
         dw = 1.0 + b1 / z**2 - 3.0 * b3 / z**4  # w'(zeta)
         zdw = z * dw  # outward normal direction (conformal image of the radial direction)
         jac = np.abs(dw)  # ds / dtheta on |zeta| = 1
-        normal = zdw / np.abs(zdw)
+        normal = zdw / jac
         n_y = np.real(normal)
         # Source terms in the physical plane (x = Im w > 0 on the open half contour).
-        e1 = special.exp1(-k * w)
         ekw = np.exp(-k * w)
-        f_s = ekw * (1j * np.pi - e1)
+        f_s = ekw * (1j * np.pi - special.exp1(-k * w))
         df_s = -k * f_s + 1.0 / w
         f_0 = np.pi * ekw
-        df_0 = -k * f_0
-        dn_s = np.real(df_s * normal)
-        dn_0 = np.real(df_0 * normal)
-        phi_s = np.real(f_s)
-        phi_0 = np.real(f_0)
-        # Multipoles: phi = Re F(zeta), d phi/dn = Re(zeta F'(zeta)) / |w'(zeta)|.
-        p2 = (2 * m)[None, None, :]
-        zz = z[..., None]
-        kk = k[..., None]
-        c1 = b1[..., None]
-        c3 = b3[..., None]
-        f_m = zz ** (-p2) + kk * (
-            zz ** (-(p2 - 1)) / (p2 - 1)
-            + c1 * zz ** (-(p2 + 1)) / (p2 + 1)
-            - 3.0 * c3 * zz ** (-(p2 + 3)) / (p2 + 3)
-        )
-        zdf_m = -p2 * zz ** (-p2) - kk * (
-            zz ** (-(p2 - 1)) + c1 * zz ** (-(p2 + 1)) - 3.0 * c3 * zz ** (-(p2 + 3))
-        )
-        phi_m = np.real(f_m)  # (S, P, M)
-        dn_m = np.real(zdf_m) / jac[..., None]
-        cols = np.concatenate([(dn_s - 1j * dn_0)[..., None], dn_m.astype(complex)], axis=-1)
-        vals = np.concatenate([(phi_s - 1j * phi_0)[..., None], phi_m.astype(complex)], axis=-1)
-        # Rows weighted by the square root of the quadrature weight times ds: the fit minimises
-        # the L2 norm of the normal-velocity error on the contour.
-        row = np.sqrt(weights[None, :] * jac)[..., None]
-        cols = cols * row
-        scale = np.linalg.norm(cols, axis=1, keepdims=True)
-        q, r = np.linalg.qr(cols / scale)
-        rhs = np.einsum("spk,sp->sk", q.conj(), (n_y * row[..., 0]).astype(complex))
-        coef = np.linalg.solve(r, rhs[..., None])[..., 0] / scale[:, 0, :]
-        phi = np.einsum("spk,sk->sp", vals, coef)
+        src_dn = np.real(df_s * normal) - 1j * np.real(-k * f_0 * normal)  # (S, P)
+        src_phi = np.real(f_s) - 1j * np.real(f_0)
+        # Multipoles: phi = Re F(zeta), d phi/dn = Re(zeta F'(zeta)) / |w'(zeta)|. Rows are
+        # weighted by the square root of the quadrature weight times ds: the fit minimises the
+        # L2 norm of the normal-velocity error on the contour. Built in place (the largest
+        # arrays here, sections x points x multipoles).
+        kk, c1, c3 = k[..., None], b1[..., None], b3[..., None]
+        row = np.sqrt(weights[None, :] * jac)
+        x_m = c1 * v2
+        x_m += v1
+        x_m -= (3.0 * c3) * v3
+        x_m *= -kk
+        x_m += v0
+        x_m *= (row / jac)[..., None]
+        scale = np.linalg.norm(x_m, axis=1, keepdims=True)
+        x_m /= scale
+        s_col = src_dn * row
+        rhs = n_y * row
+        # The multipole block is real: project it out by its normal equations (unit-norm
+        # columns; they agree with a QR solve to 1e-12 and avoid LAPACK's threaded QR, slow on
+        # small matrices), for three real right-hand sides at once (the source column's real
+        # and imaginary parts, the boundary data); the complex source strength c follows from
+        # the projected source column, then the multipole strengths p_m.
+        x_t = np.swapaxes(x_m, 1, 2)
+        three = np.stack([np.real(s_col), np.imag(s_col), rhs], axis=-1)  # (S, P, 3)
+        y = np.linalg.solve(x_t @ x_m, x_t @ three)  # (S, M, 3)
+        perp = three - x_m @ y
+        s_perp = perp[..., 0] + 1j * perp[..., 1]
+        c = np.sum(np.conj(s_perp) * perp[..., 2], axis=1) / np.sum(np.abs(s_perp) ** 2, axis=1)
+        p_m = (y[..., 2] - c[:, None] * (y[..., 0] + 1j * y[..., 1])) / scale[:, 0, :]
         # Force integral over the whole contour (symmetric halves):
-        # int Phi n_y ds = 2 int_0^{pi/2} Phi Re(zeta w') dtheta.
-        integral = 2.0 * np.einsum("sp,p->s", phi * np.real(zdw), weights)
+        # int Phi n_y ds = 2 int_0^{pi/2} Phi Re(zeta w') dtheta, with
+        # phi_m = U0 + K (U1 + a1 U2 - 3 a3 U3) contracted with the weights first.
+        h = weights[None, :] * np.real(zdw)  # (S, P)
+        g_m = h @ u0 + k * (h @ u1 + b1 * (h @ u2) - 3.0 * b3 * (h @ u3))  # (S, M)
+        integral = 2.0 * (c * np.sum(h * src_phi, axis=1) + np.sum(g_m * p_m, axis=1))
         # Force on the body (downward) F = -int p n_y ds with p = j omega rho Phi and
         # F = (j omega m' - N') V: m' = -rho Re(integral), N' = -omega rho Im(integral).
         out_m[sl] = -np.real(integral)
         out_n[sl] = -np.imag(integral)
-        out_c[sl] = np.pi * np.abs(coef[:, 0])
+        out_c[sl] = np.pi * np.abs(c)
     return out_m, out_n, out_c
 
 
