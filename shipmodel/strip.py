@@ -228,6 +228,28 @@ def _m_inf(
     return 0.5 * rho * np.pi * ms**2 * ((1.0 + a1) ** 2 + 3.0 * a3**2)
 
 
+def _exp_e1(u: NDArray[np.complex128]) -> NDArray[np.complex128]:
+    """``e^u E1(u)`` (principal branch), without overflow for large ``|u|``.
+
+    Directly for ``|u| <= 40``; beyond, the asymptotic series ``sum_n (-1)^n n! / u^(n+1)``
+    to 20 terms (error below ``20! / 40^21``, about 5e-16 relative; the Stokes term
+    ``+-i pi e^u`` near the negative real axis is below ``e^-40``)."""
+    u = np.asarray(u, dtype=complex)
+    big = np.abs(u) > 40.0
+    out = np.empty_like(u)
+    small = ~big
+    out[small] = np.exp(u[small]) * special.exp1(u[small])
+    if np.any(big):
+        ub = u[big]
+        term = 1.0 / ub
+        total = term.copy()
+        for n in range(1, 21):
+            term = term * (-n / ub)
+            total += term
+        out[big] = total
+    return out
+
+
 @functools.lru_cache(maxsize=8)
 def _tables(n_multipoles: int, n_points: int) -> tuple[NDArray[np.float64], ...]:
     """Gauss points and weights on the half contour ``0 < theta < pi/2``, and the real parts
@@ -292,7 +314,7 @@ def _multipole_solve(
         n_y = np.real(normal)
         # Source terms in the physical plane (x = Im w > 0 on the open half contour).
         ekw = np.exp(-k * w)
-        f_s = ekw * (1j * np.pi - special.exp1(-k * w))
+        f_s = 1j * np.pi * ekw - _exp_e1(-k * w)
         df_s = -k * f_s + 1.0 / w
         f_0 = np.pi * ekw
         src_dn = np.real(df_s * normal) - 1j * np.real(-k * f_0 * normal)  # (S, P)
