@@ -681,7 +681,8 @@ class Hull:
 
     def residuals(self) -> dict[str, float]:
         """What the stations achieve (by the same quadrature) minus what the form was asked
-        (:attr:`targets`): ``L, B, T`` [length], ``Cb, Cwp`` [-], ``LCB, LCF`` [length]."""
+        (:attr:`targets`): ``L, B, T`` [length], ``Cb, Cwp`` [-], ``LCB, LCF`` [length]
+        (``Cm``, a value the parametric form chose, is not a target and has no residual)."""
         achieved = {
             "L": self.L,
             "B": float(np.max(self.beams)),
@@ -750,22 +751,25 @@ class Hull:
     ) -> Hull:
         """A hull meeting given main dimensions, block and waterplane coefficients and LCB.
 
-        The family: with ``xi = 2 x / L - 1`` (-1 at the stern, +1 at the bow), constant draft
-        ``T``, the waterline beam ``B1 = B (1 - |xi|^p)`` and the section area
-        ``S = B T (1 - |xi|^q)``, each exponent taking one value aft (``xi < 0``) and another
-        forward, so ``sigma = (1 - |xi|^q) / (1 - |xi|^p)`` (1 at midship: the midship section
-        coefficient is 1, a full section) and the end stations are empty. With
-        ``r = p / (p + 1)`` the mean of ``1 - |xi|^p`` is ``(r_aft + r_fwd) / 2`` and its
-        centroid ``[(1-r_aft)/(2-r_aft) - (1-r_fwd)/(2-r_fwd)] / (r_aft + r_fwd)``: the area
-        exponents are solved (``brentq``) for ``Cb`` and ``LCB``, the waterline exponents for
-        ``Cwp`` and ``LCF`` (``LCF=None``: one exponent fore and aft, the LCF at midship).
-        Exponents are kept within ``[0.5, 200]`` (sharper or fuller ends are not hulls).
+        The family: with ``xi = 2 x / L - 1`` (-1 at the stern, +1 at the bow) and constant
+        draft ``T``, the waterline beam is ``B1 = B (1 - |xi|^p)``, the exponent taking one
+        value aft (``xi < 0``) and another forward, and the sections' area coefficient varies
+        linearly along the hull, ``sigma = s0 (1 + alpha xi)``. With ``r = p / (p + 1)`` the
+        mean of ``1 - |xi|^p`` is ``(r_aft + r_fwd) / 2`` and its centroid
+        ``[(1-r_aft)/(2-r_aft) - (1-r_fwd)/(2-r_fwd)] / (r_aft + r_fwd)``: the exponents are
+        solved (``brentq``) for ``Cwp`` and ``LCF`` (``LCF=None``: one exponent fore and aft,
+        the LCF at midship), kept within ``[0.5, 200]``. ``Cb`` and ``LCB`` are then linear in
+        ``s0`` and ``s0 alpha``, solved in closed form from the waterline's moments (by the
+        same quadrature over the stations as every hull integral, so they are met to
+        rounding). The end stations have no beam (empty).
 
-        The continuous family meets ``L, B, T, Cb, Cwp, LCB`` (and ``LCF``) exactly; the
-        residuals left are those of Simpson's rule over the ``n`` stations
-        (:meth:`residuals`; about 1e-4 relative at ``n = 41``, falling as ``n^-2`` or faster).
-        Not controlled: the midship coefficient (1), the section shapes (Lewis forms of the
-        resulting ``B1/T, sigma``) and, with ``LCF=None``, the LCF.
+        Residuals (:meth:`residuals`): ``L, B, T, Cb, LCB`` to rounding; ``Cwp`` and ``LCF``
+        to Simpson's rule on ``|xi|^p`` (about 1e-6 relative at ``n = 41`` for Table 1,
+        falling as stations are added; up to 1e-3 for very full waterlines, ``p > 20``).
+        Not controlled: the midship coefficient ``s0`` (reported as ``Cm`` with the targets),
+        the section shapes (Lewis forms of the resulting ``B1/T, sigma``), and, with
+        ``LCF=None``, the LCF. Every section must be a Lewis form: roughly
+        ``0.62 <~ Cb / Cwp <~ 1.15``.
 
         Parameters
         ----------
@@ -774,36 +778,45 @@ class Hull:
         Cwp : waterplane coefficient ``A_wp / (L B)`` [-]
         LCB : centre of buoyancy from the stern [length]
         LCF : centre of the waterplane from the stern [length], optional
-        n : number of equally spaced stations, odd is best for Simpson's rule, >= 3
+        n : number of equally spaced stations, >= 3 (odd is best for Simpson's rule)
 
         Raises
         ------
         ParameterError
-            naming ``Cb``, ``Cwp``, ``LCB`` or ``LCF`` when the family cannot meet it (or its
-            sections would not be Lewis forms), or any :class:`Hull` field.
+            naming ``Cb``, ``Cwp``, ``LCB`` or ``LCF`` when the family cannot meet it (its
+            sections would not be Lewis forms, or a coefficient is out of range), or any
+            :class:`Hull` field.
         """
         n = _check_n(n)
         for key, value in (("L", L), ("B", B), ("T", T)):
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ParameterError(key, value, "must be a finite number > 0")
-        q_aft, q_fwd = _exponents("Cb", Cb, "LCB", LCB, L)
-        if LCF is None:
-            p_aft, p_fwd = _exponents("Cwp", Cwp, "LCF", 0.5 * L, L)
-        else:
-            p_aft, p_fwd = _exponents("Cwp", Cwp, "LCF", LCF, L)
+        p_aft, p_fwd = _exponents("Cwp", Cwp, "LCF", 0.5 * L if LCF is None else LCF, L)
+        if not (isinstance(Cb, int | float) and math.isfinite(Cb) and 0 < Cb < 1):
+            raise ParameterError("Cb", Cb, "the block coefficient must lie in (0, 1)")
+        if not (isinstance(LCB, int | float) and math.isfinite(LCB) and 0 < LCB < L):
+            raise ParameterError("LCB", LCB, f"must lie on the hull, 0 < LCB < L = {L}")
         x = np.linspace(0.0, L, n)
         xi = 2.0 * x / L - 1.0
-        ax = np.abs(xi)
         p = np.where(xi < 0, p_aft, p_fwd)
-        q = np.where(xi < 0, q_aft, q_fwd)
-        wl = 1.0 - ax**p
-        sa = 1.0 - ax**q
-        inner = wl > 0
-        sigma = np.where(inner, sa / np.where(inner, wl, 1.0), q / p)
-        beam = np.where(inner, B * wl, 0.0)
+        wl = np.clip(1.0 - np.abs(xi) ** p, 0.0, None)
+        wl[[0, -1]] = 0.0
+        # Moments of the waterline by the hull's own quadrature: Cb L = s0 (M0 + alpha M1),
+        # LCB: (M1 + alpha M2) / (M0 + alpha M1) = xi_B.
+        m0, m1, m2 = (float(_quad(wl * xi**k, x)) for k in (0, 1, 2))
+        xi_b = 2.0 * LCB / L - 1.0
+        alpha = (xi_b * m0 - m1) / (m2 - xi_b * m1)
+        s0 = Cb * L / (m0 + alpha * m1)
+        sigma = s0 * (1.0 + alpha * xi)
+        if np.min(sigma) <= 0:
+            raise ParameterError(
+                "LCB", LCB, f"with Cb={Cb}, Cwp={Cwp} the family cannot put the LCB there"
+            )
+        beam = B * wl
         targets = [("L", L), ("B", B), ("T", T), ("Cb", Cb), ("Cwp", Cwp), ("LCB", LCB)]
         if LCF is not None:
             targets.append(("LCF", LCF))
+        targets.append(("Cm", s0))
         try:
             return cls(x=x, beam=beam, draft=np.full(n, float(T)), sigma=sigma, L=L,
                        form=kw.pop("form", "parametric"), targets=tuple(targets), **kw)  # fmt: skip
@@ -811,7 +824,10 @@ class Hull:
             if err.key != "sigma":
                 raise
             raise ParameterError(
-                "Cb", Cb, f"with Cwp={Cwp} the family's sections are not Lewis forms: {err}"
+                "Cb",
+                Cb,
+                f"with Cwp={Cwp}, LCB={LCB}, LCF={LCF} the family's sections are not Lewis "
+                f"forms: {err}",
             ) from None
 
     @classmethod
