@@ -521,6 +521,10 @@ class Hull:
             raise ParameterError("units", self.units, f"expected one of {list(DEFAULT_WATER)}")
         for key in ("x", "beam", "draft", "sigma"):
             set_(self, key, _as_tuple(key, getattr(self, key)))
+        try:
+            set_(self, "targets", tuple((str(k), float(v)) for k, v in self.targets))
+        except (TypeError, ValueError):
+            raise ParameterError("targets", self.targets, "expected (key, value) pairs") from None
         n = len(self.x)
         if n < 3:
             raise ParameterError("x", list(self.x), "at least 3 stations are needed")

@@ -97,9 +97,7 @@ def test_kb_of_semicircular_sections_is_the_closed_form():
     # With KG, C adds rho g nabla (KB - KG) (the metacentric term beyond eq. 3's waterplane).
     base = strip_coefficients(hull, math.inf).ship.C
     kg = 2.0
-    with_kg = strip_coefficients(
-        Hull(**{**hull.as_dict(), "KG": kg, "targets": ()}), math.inf
-    ).ship.C
+    with_kg = strip_coefficients(Hull(**{**hull.as_dict(), "KG": kg}), math.inf).ship.C
     assert_allclose(with_kg - base, RHO * G0 * hull.volume * (hull.kb - kg), rtol=1e-12)
 
 
@@ -225,7 +223,7 @@ def _table1_in_si(hull: Hull) -> Hull:
         d[key] = [v * FT for v in d[key]]
     for key in ("L", "Lg", "k_yy"):
         d[key] = d[key] * FT
-    d.update(rho_w=hull.rho_w * SLUG / FT**3, g0=hull.g0 * FT, units="SI", targets=())
+    d.update(rho_w=hull.rho_w * SLUG / FT**3, g0=hull.g0 * FT, units="SI")
     return Hull(**d)
 
 
@@ -273,6 +271,12 @@ def test_the_parametric_form_meets_its_targets():
                 assert abs(res[161][key]) < abs(res[41][key]) or res[41][key] == 0.0, key
     asym = Hull.parametric(19.2, 2.592, 1.114, 0.7, 0.8, 9.0, n=81)
     assert abs(asym.residuals()["LCB"]) < 1e-12 * 19.2 and asym.lcb == pytest.approx(9.0)
+
+
+def test_a_hull_round_trips_through_as_dict_and_is_hashable():
+    hull = Hull.table1()
+    again = Hull(**hull.as_dict())
+    assert again == hull and hash(again) == hash(hull)
 
 
 def test_table1_hull_matches_table1():
