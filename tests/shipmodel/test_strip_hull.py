@@ -76,6 +76,7 @@ def test_wigley_waterplane_area_and_inertia_are_the_closed_forms_and_converge():
     assert errors[-1] < 1e-6
 
 
+@pytest.mark.slow
 def test_coefficients_converge_as_stations_are_added():
     # Oracle: Richardson's estimate of the quadrature error; the parametric hull's
     # coefficients (including m', N' at the natural frequencies) change by less and less as

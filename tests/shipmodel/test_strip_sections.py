@@ -217,6 +217,7 @@ def test_semicircle_at_finite_frequency_agrees_with_a_panel_method(kr):
     assert_allclose([m, n], [m_ref, n_ref], rtol=1e-3)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("bt", "sigma"), [(2.5, 0.9), (0.8, 0.75), (3.5, 0.6)])
 @pytest.mark.parametrize("kb", [0.3, 1.0])
 def test_lewis_forms_at_finite_frequency_agree_with_a_panel_method(bt, sigma, kb):
@@ -279,6 +280,7 @@ def test_high_frequencies_tend_to_the_closed_form_limit(bt, sigma):
     assert np.all(np.diff(n / scale) < 0) and n[-1] / scale[-1] < 1e-4
 
 
+@pytest.mark.slow
 def test_the_multipole_series_is_converged(monkeypatch):
     # Oracle: the same method with twice the multipoles and points. The default (64, 160) is
     # within 2e-6 relative of (128, 320) (measured: 7e-8 to 4e-7 on these forms).
