@@ -398,6 +398,14 @@ def section_coefficients(
     N_prime : damping per unit length [force*time/length^2]
     Abar : (only with ``return_amplitude``) wave amplitude ratio [-]
 
+    Notes
+    -----
+    Accuracy (measured; :data:`N_MULTIPOLES` multipoles): against an independent panel method
+    within 3e-4 (the panel method's own error) on the semicircle and on Lewis forms; the
+    energy balance closes to about 1e-6 on ordinary sections, but only to a few 1e-3 on
+    sections close to a cusp (a very narrow section, ``B/T ~ 0.05``, whose contribution to a
+    hull is small), where the multipole series converges slowly.
+
     Raises
     ------
     ParameterError
