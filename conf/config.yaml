@@ -38,7 +38,7 @@ hydra:
         # a multirun job's subfolder is named by its overrides, less these run-wide ones
         exclude_keys: [results_dir, name, study, runner, runner.n_jobs, runner.backend,
                        runner.chunk_size, runner.cache, runner.progress, runner.address,
-                       runner.max_cases]
+                       runner.max_cases, report.peak_window, report.dpi]
   run:
     dir: ${oc.env:TMPDIR,/tmp}/shipstudy-hydra/run
   sweep:

@@ -20,7 +20,7 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 from shipmodel import MODELS, ParameterError, ShipParameters, SolverSettings
 from shipmodel.loads import DeckLoad
 
-from .paths import PROJECT_ROOT, study_name
+from .paths import PROJECT_ROOT, resolve_name, study_name
 
 __all__ = [
     "AXES",
@@ -458,14 +458,22 @@ def _ship(cfg: DictConfig) -> ShipParameters:
 
 def compose(overrides: list[str] | tuple[str, ...] = ()) -> DictConfig:
     """The config tree of ``conf/`` composed with Hydra's compose API (as the command line
-    would, without running anything)."""
+    would, without running anything), with ``name`` resolved as the command line resolves it
+    (:func:`pipeline.paths.study_name`)."""
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
+    from omegaconf import open_dict
 
     from . import schema  # noqa: F401  (registers the structured-config schema)
 
     with initialize_config_dir(config_dir=str(PROJECT_ROOT / "conf"), version_base="1.3"):
-        return hydra_compose(config_name="config", overrides=list(overrides))
+        cfg = hydra_compose(
+            config_name="config", overrides=list(overrides), return_hydra_config=True
+        )
+        choices = dict(cfg.hydra.runtime.choices)
+        with open_dict(cfg):
+            del cfg["hydra"]
+        return resolve_name(cfg, choices, multirun=False)
 
 
 def compose_study(overrides: list[str] | tuple[str, ...] = ()) -> StudySpec:

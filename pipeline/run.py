@@ -8,16 +8,16 @@ but some cases failed (the closing log line gives their number).
 from __future__ import annotations
 
 import logging
+import shutil
 import sys
 import time
+import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
 import hydra
 import numpy as np
 import pandas as pd
-from hydra.core.hydra_config import HydraConfig
-from hydra.types import RunMode
 from omegaconf import DictConfig
 
 import shipmodel
@@ -25,6 +25,7 @@ import shipmodel
 from . import schema  # noqa: F401  (registers the structured-config schema)
 from .config import ConfigError, StudySpec, load_study
 from .expand import DECK_LOAD_FIELDS, expand_cases, parse_loads
+from .paths import job_subdir, resolve_name
 from .solve import solve_cases
 from .tables import (
     atomic_write_text,
@@ -36,7 +37,15 @@ from .tables import (
     write_table,
 )
 
-__all__ = ["RunResult", "run_study", "main", "EXIT_CONFIG", "EXIT_FAILED_CASES"]
+__all__ = [
+    "RunResult",
+    "run_study",
+    "main",
+    "remove_report_outputs",
+    "REPORT_OUTPUTS",
+    "EXIT_CONFIG",
+    "EXIT_FAILED_CASES",
+]
 
 log = logging.getLogger("shipstudy")
 EXIT_CONFIG = 2
@@ -90,8 +99,23 @@ def _setup_logging(folder: Path) -> logging.Handler:
     return fh
 
 
-def _metadata(spec: StudySpec) -> dict[str, str]:
+#: What a report writes into a study folder: removed when a run replaces the folder's results.
+REPORT_OUTPUTS = ("figures", "tables", "report.md", "report.html")
+
+
+def remove_report_outputs(folder: Path) -> None:
+    """Remove a report built from earlier results (figures/, tables/, report.md, .html)."""
+    for name in REPORT_OUTPUTS:
+        path = folder / name
+        if path.is_dir():
+            shutil.rmtree(path)
+        else:
+            path.unlink(missing_ok=True)
+
+
+def _metadata(spec: StudySpec, run_id: str) -> dict[str, str]:
     return {
+        "shipstudy.run_id": run_id,
         "shipstudy.config": spec.config_yaml,
         "shipstudy.version": shipmodel.__version__,
         "shipstudy.git_commit": git_commit(),
@@ -129,7 +153,9 @@ def run_study(spec: StudySpec, job_subdir: str = "") -> RunResult:
             log.warning("case %s failed: %s", row["case_id"], row["message"])
         summary = table.drop(columns=["timeseries"]).merge(metrics, on="case_id", how="left")
         summary["mass_reference"] = spec.mass_reference
-        meta = _metadata(spec)
+        # every file of this run carries its id: the report refuses files of different runs
+        meta = _metadata(spec, uuid.uuid4().hex)
+        remove_report_outputs(folder)  # a report of the results replaced here would be stale
         ts = None
         if series_ids:
             pairs = table.loc[table["timeseries"], ["case_id", "experiment"]]
@@ -171,27 +197,15 @@ def run_study(spec: StudySpec, job_subdir: str = "") -> RunResult:
         handler.close()
 
 
-def _job_subdir() -> str:
-    """Each job of a multirun lands in its own subfolder, named by its overrides."""
-    try:
-        hc = HydraConfig.get()
-    except ValueError:
-        return ""
-    if hc.mode != RunMode.MULTIRUN:
-        return ""
-    name = hc.job.override_dirname or f"job{hc.job.num}"
-    return name.replace("/", "_")
-
-
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")
 def _hydra_main(cfg: DictConfig) -> None:
     try:
-        spec = load_study(cfg)
+        spec = load_study(resolve_name(cfg))
     except ConfigError as err:
         print(f"shipstudy: invalid configuration: {err}", file=sys.stderr)
         sys.exit(EXIT_CONFIG)
     try:
-        result = run_study(spec, _job_subdir())
+        result = run_study(spec, job_subdir())
     except OSError as err:
         print(f"shipstudy: cannot write the results: {err}", file=sys.stderr)
         sys.exit(1)
