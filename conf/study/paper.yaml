@@ -1,5 +1,5 @@
-# The paper's experiments (Figs. 5-10). Each is a load case plus a sweep, written inline with
-# the schema of the load and sweep groups. ship=..., solver.* and runner.* apply to all.
+# The paper's experiments (Figs. 5-10) and the grid of the heave map. Each is a load case plus
+# a sweep, written inline with the schema of the load and sweep groups. ship=..., solver.* and runner.* apply to all.
 name: paper
 description: >-
   Heave and pitch of the Example 9-1 hull under a moving mass and a moving force
@@ -22,3 +22,9 @@ experiments:
     load: {label: mass_ratios_20fps, model: mass, x0: 0.0, v0: 20.0}
     sweep: {label: mass_ratio, mass_ratio: [0.03, 0.06, 0.1]}
     timeseries: true
+  speed_mass_ratio_map:      # the map of the comparisons: a real grid, 40 mass ratios x 400 speeds
+    load: {label: mass_ratio_grid, model: mass, x0: 0.0}
+    sweep:
+      label: speed_mass_ratio_map
+      v0_norm: {start: 0.01, stop: 4.0, num: 400}            # step 0.01 [-]
+      mass_ratio: {start: 0.0025, stop: 0.1, num: 40}       # step 0.0025: holds 0.03, 0.06, 0.1 [-]

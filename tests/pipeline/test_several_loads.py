@@ -21,6 +21,7 @@ SHIP = paper_ship()
 # the carrier study with short sweeps
 SMALL_CARRIER = [
     "study=carrier",
+    "name=carrier",  # the overrides below change results: a name keeps the folder
     "study.experiments.launch_acceleration.sweep.a.num=4",
     "study.experiments.launch_mass.sweep.m.num=3",
     "study.experiments.sequence_interval.sweep.interval.num=4",

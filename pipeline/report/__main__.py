@@ -1,0 +1,5 @@
+"""``python -m pipeline.report [overrides]``."""
+
+from .cli import main
+
+main()

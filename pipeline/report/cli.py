@@ -1,0 +1,96 @@
+"""``python -m pipeline.report [overrides]`` (console script ``shipstudy-report``).
+
+The report takes the same overrides as the run: they locate ``<results_dir>/<name>/``
+(:mod:`pipeline.paths`, the same derivation as the run's). With ``-m`` (a Hydra multirun,
+the same overrides as the run's multirun) each job's report is built in its own subfolder,
+and ``<results_dir>/<name>/index.md`` and ``index.html`` list the jobs of this multirun with
+links to their reports. Exit codes: 0 success, 2 a missing study, files of different runs in
+one folder, or an invalid ``report.*`` value (one line on stderr).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import hydra
+import pandas as pd
+from omegaconf import DictConfig
+
+from .. import schema  # noqa: F401  (registers the structured-config schema)
+from ..paths import PROJECT_ROOT, job_subdir, resolve_name, results_dir
+from ..tables import atomic_write_text
+from .build import Report, build_report
+from .data import MixedRunsError
+from .render import Document, Link, Paragraph, Table, to_html, to_markdown
+
+__all__ = ["main", "EXIT_INVALID"]
+
+EXIT_INVALID = 2
+_JOBS: list[tuple[str, Report]] = []  # the reports of this multirun's jobs so far (in order)
+
+
+def _fail(message: str) -> None:
+    print(f"shipstudy: {message}", file=sys.stderr)
+    sys.exit(EXIT_INVALID)
+
+
+def write_index(parent: Path, jobs: list[tuple[str, Report]]) -> Path:
+    """``index.md`` and ``index.html`` in a multirun's folder: one row per job, with links."""
+    rows = []
+    for sub, rep in jobs:
+        summary = pd.read_parquet(rep.folder / "summary.parquet", columns=["status"])
+        rows.append({
+            "job (overrides)": sub,
+            "cases": len(summary),
+            "failed": int((summary["status"] != "ok").sum()),
+            "figures": len(rep.figures),
+            "summary digest": rep.summary_digest,
+            "report": Link("report.html", f"{sub}/report.html"),
+            "markdown": Link("report.md", f"{sub}/report.md"),
+        })  # fmt: skip
+    doc = Document(f"shipstudy multirun: {parent.name}")
+    doc.add(
+        Paragraph(
+            f"{len(jobs)} job(s) of this multirun, each with its own report, built from its "
+            "own summary.parquet (digest below)."
+        ),
+        Table(pd.DataFrame(rows)),
+    )
+    atomic_write_text(parent / "index.md", to_markdown(doc))
+    atomic_write_text(parent / "index.html", to_html(doc))
+    return parent / "index.html"
+
+
+# the same conf/ as the run stage's (an absolute path resolves however the CLI is started)
+@hydra.main(version_base="1.3", config_path=str(PROJECT_ROOT / "conf"), config_name="config")
+def _hydra_main(cfg: DictConfig) -> None:
+    if cfg.report.peak_window not in ("overall", "contact"):
+        _fail(
+            f"invalid configuration: report.peak_window={cfg.report.peak_window!r}: "
+            "expected one of ['overall', 'contact']"
+        )
+    resolve_name(cfg)
+    sub = job_subdir()
+    parent = results_dir(cfg) / str(cfg.name)
+    folder = parent / sub if sub else parent
+    try:
+        rep = build_report(folder, str(cfg.report.peak_window), int(cfg.report.dpi))
+    except (FileNotFoundError, MixedRunsError) as err:
+        _fail(str(err))
+    print(
+        f"[shipstudy] report: {len(rep.figures)} figures, {len(rep.skipped)} skipped -> "
+        f"{folder / 'report.html'}",
+        file=sys.stderr,
+    )
+    for name, note in rep.skipped.items():
+        print(f"[shipstudy]   skipped {name}: {note}", file=sys.stderr)
+    if sub:
+        _JOBS.append((sub, rep))
+        index = write_index(parent, _JOBS)
+        print(f"[shipstudy] index of {len(_JOBS)} job(s) -> {index}", file=sys.stderr)
+
+
+def main() -> None:
+    """Console script ``shipstudy-report``."""
+    _hydra_main()

@@ -1,0 +1,33 @@
+"""The report's figures, by family: the paper's (Figs. 5-10), the comparisons, several loads.
+
+A family (:class:`Family`) is a condition on the study's data and a tuple of
+:class:`FigureSpec`; each figure's builder looks at what the experiments contain and draws,
+or says why not (the report lists it as skipped). To add a family, for instance the hull
+figures: a module with ``FAMILY = Family(name, applies, figures)`` built from
+:mod:`pipeline.report.figures.common`, appended to :data:`FAMILIES`. ``pipeline.report_hull``,
+when it exists and defines ``FAMILY``, is appended here.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+from . import comparisons, paper, several
+from .common import Drawn, Family, FigureSpec
+
+__all__ = ["EXT_FIGURES", "FAMILIES", "FIGURES", "Drawn", "Family", "FigureSpec"]
+
+FAMILIES: list[Family] = [paper.FAMILY, comparisons.FAMILY, several.FAMILY]
+try:  # the hull family, written as its own module (pipeline/report_hull.py)
+    _hull = importlib.import_module("pipeline.report_hull")
+except ModuleNotFoundError as err:
+    if err.name != "pipeline.report_hull":
+        raise
+else:
+    if isinstance(getattr(_hull, "FAMILY", None), Family):
+        FAMILIES.append(_hull.FAMILY)
+
+#: The paper's figures and the comparisons (file names under figures/).
+FIGURES = tuple(f.name for fam in (paper.FAMILY, comparisons.FAMILY) for f in fam.figures)
+#: The several-loads figures.
+EXT_FIGURES = several.EXT_FIGURES
