@@ -54,6 +54,7 @@ def test_paper_study_experiments():
         "speed_sweep",
         "mass_ratio_sweep",
         "contact_force_histories",
+        "speed_mass_ratio_map",
     }
     assert ex["time_histories"].timeseries and ex["contact_force_histories"].timeseries
     v = ex["speed_sweep"].axes["v0_norm"]

@@ -1,5 +1,6 @@
-"""The report from a small paper-like run: every figure present and not blank, and the tables
-and conclusions hold values recomputed here from the Parquet data."""
+"""The report from a small paper-like run: every figure present and not blank, the tables and
+conclusions hold values recomputed here from the Parquet data, the report records the summary
+it was built from, and a multirun's report is found from the run's own overrides."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import pytest
 from matplotlib import image
 
 from pipeline.report import FIGURES, build_report
+from pipeline.report.data import summary_digest
 from pipeline.run import run_study
 from tests.pipeline.conftest import run_cli, spec_for
 
@@ -19,6 +21,8 @@ SMALL_PAPER = [
     "study=paper",
     "study.experiments.speed_sweep.sweep.v0_norm.num=80",
     "study.experiments.mass_ratio_sweep.sweep.v0_norm.num=80",
+    "study.experiments.speed_mass_ratio_map.sweep.v0_norm.num=12",
+    "study.experiments.speed_mass_ratio_map.sweep.mass_ratio.num=10",
     "solver.tau_num=101",
 ]
 
@@ -41,6 +45,16 @@ def test_every_figure_is_drawn_and_not_blank(paper_report):
         assert pixels.shape[0] >= 500 and pixels[..., :3].std() > 0.05, name  # 150 dpi, not blank
 
 
+def test_the_paper_figures_come_from_the_experiments_that_fit_them(paper_report):
+    _, rep = paper_report
+    where = {name: caption.rsplit("(experiment ", 1)[-1] for name, caption in rep.captions.items()}
+    assert where["fig05_heave_history"].startswith("time_histories")
+    assert where["fig08_max_heave_vs_speed"].startswith("speed_sweep")
+    assert where["fig09_max_heave_mass_ratios"].startswith("mass_ratio_sweep")
+    assert where["fig10_contact_force_mass_ratios"].startswith("contact_force_histories")
+    assert where["cmp_max_heave_map"].startswith("speed_mass_ratio_map")
+
+
 def test_report_files(paper_report):
     folder, _ = paper_report
     html = (folder / "report.html").read_text()
@@ -48,8 +62,15 @@ def test_report_files(paper_report):
     assert 'src="figures/' not in html and "threshold speed" in html and "z_st" in html
     md = (folder / "report.md").read_text()
     assert "The paper's conclusions, tested" in md and "```yaml" in md
+    assert "Peaks of the paper's case" not in md
     for t in ("critical_speeds", "paper_case_peaks", "conclusions"):
         assert (folder / "tables" / f"{t}.csv").is_file()
+    # the report names the summary it was built from, in both renderings
+    digest = summary_digest(folder / "summary.parquet")
+    assert digest in md and digest in html
+    # every numeric header carries its unit
+    assert "| v_crit_norm [-] |" in md and "| x0 [ft] |" in md and "moving_mass [-]" in md
+    assert not list(folder.glob(".report-*"))  # the staging folder is gone
 
 
 def _overall(df):
@@ -60,6 +81,7 @@ def test_critical_speeds_follow_the_data(paper_report):
     folder, rep = paper_report
     summary = pd.read_parquet(folder / "summary.parquet")
     crit = pd.read_csv(folder / "tables" / "critical_speeds.csv")
+    assert {"speed_sweep", "mass_ratio_sweep", "speed_mass_ratio_map"} <= set(crit["experiment"])
     for _, row in crit.iterrows():
         g = summary[
             (summary["experiment"] == row["experiment"])
@@ -85,6 +107,7 @@ def test_paper_case_peaks_are_the_summary_values(paper_report):
     peaks = pd.read_csv(folder / "tables" / "paper_case_peaks.csv").set_index("metric")
     th = summary[summary["experiment"] == "time_histories"].set_index("model")
     for metric in ("z_max_norm", "theta_absmax_norm", "P_min_ratio"):
+        # the CSV holds the summary's floats, written by pandas to 17 digits
         assert peaks.loc[metric, "moving_mass"] == pytest.approx(th.loc["mass", metric], rel=1e-12)
         assert peaks.loc[metric, "moving_force"] == pytest.approx(
             th.loc["force", metric], rel=1e-12
@@ -131,6 +154,18 @@ def test_a_run_without_the_paper_experiments_skips_figures_with_a_note(tmp_path)
     assert "skipped" in (spec.folder / "report.md").read_text()
 
 
+def test_a_users_speed_sweep_gets_the_sweep_figures(tmp_path):
+    """Not the paper's experiment names: a plain speed sweep of both models gets Fig. 8 and
+    the comparisons that need one speed sweep."""
+    spec = spec_for([f"results_dir={tmp_path}", "sweep=speed", "sweep.v0_norm.num=30"])
+    run_study(spec)
+    rep = build_report(spec.folder)
+    for name in ("fig08_max_heave_vs_speed", "cmp_max_pitch_vs_speed", "cmp_mass_over_force",
+                 "cmp_min_contact_force_vs_speed", "cmp_dynamic_amplification"):  # fmt: skip
+        assert name in rep.figures, (name, rep.skipped.get(name))
+    assert "cmp_max_heave_map" in rep.skipped  # one mass ratio is no map
+
+
 def test_report_cli_and_it_never_imports_the_solver(paper_report):
     folder, _ = paper_report
     proc = run_cli(
@@ -138,6 +173,7 @@ def test_report_cli_and_it_never_imports_the_solver(paper_report):
         module="pipeline.report",
     )
     assert proc.returncode == 0, proc.stderr
+    assert str(folder / "report.html") in proc.stderr  # the same folder as the run's
     code = "import sys, pipeline.report; print(any(m.startswith('shipmodel') for m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
@@ -147,3 +183,23 @@ def test_report_of_a_missing_study_fails_cleanly(tmp_path):
     proc = run_cli([f"results_dir={tmp_path}", "name=nothing"], module="pipeline.report")
     assert proc.returncode == 2 and "run the study first" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+@pytest.mark.slow  # six Hydra jobs in two processes: about 20 s, 50 s on a loaded machine
+def test_a_multiruns_report_from_the_runs_own_overrides(tmp_path):
+    """The README's multirun, with a short sweep: one report per job and an index of them."""
+    overrides = ["name=damping", "ship.b=80,106.7,130", "sweep=speed",
+                 "sweep.v0_norm.num=12", "runner.progress=false"]  # fmt: skip
+    run = run_cli(["-m", f"results_dir={tmp_path}", *overrides])
+    assert run.returncode == 0, run.stderr
+    rep = run_cli(["-m", f"results_dir={tmp_path}", *overrides], module="pipeline.report")
+    assert rep.returncode == 0, rep.stderr
+    jobs = sorted(p for p in (tmp_path / "damping").iterdir() if p.is_dir())
+    assert [j.name.split(",")[0] for j in jobs] == ["ship.b=106.7", "ship.b=130", "ship.b=80"]
+    index = (tmp_path / "damping" / "index.md").read_text()
+    for job in jobs:
+        assert (job / "report.html").is_file() and (job / "figures").is_dir()
+        assert f"({job.name}/report.html)" in index
+        assert summary_digest(job / "summary.parquet") in index
+        assert pd.read_parquet(job / "summary.parquet")["b"].nunique() == 1
+    assert (tmp_path / "damping" / "index.html").is_file()
