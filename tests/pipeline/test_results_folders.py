@@ -1,0 +1,112 @@
+"""One results folder per configuration: the default name, reruns, replaced studies, and a
+report that refuses files of two runs."""
+
+from __future__ import annotations
+
+import re
+import shlex
+
+import pyarrow.parquet as pq
+import pytest
+
+from pipeline.config import PROJECT_ROOT
+from pipeline.paths import config_digest
+from pipeline.report import MixedRunsError, build_report
+from pipeline.run import run_study
+from tests.pipeline.conftest import compose_cfg, run_cli, spec_for
+
+
+def _readme_runs() -> list[list[str]]:
+    """The ``python -m pipeline.run ...`` examples of the README (single runs, no ``-m``)."""
+    text = (PROJECT_ROOT / "README.md").read_text()
+    runs = []
+    for line in re.findall(r"^python -m pipeline\.run(.*)$", text, re.M):
+        args = shlex.split(line.split("#")[0]) if "#" in line else shlex.split(line)
+        if "[overrides]" in line or "-m" in args:
+            continue
+        runs.append(args)
+    return runs
+
+
+def _run_id(path) -> str:
+    return pq.read_schema(path).metadata[b"shipstudy.run_id"].decode()
+
+
+def test_the_readme_examples_get_one_folder_per_configuration():
+    runs = _readme_runs()
+    assert len(runs) >= 10
+    cfgs = [compose_cfg(args) for args in runs]
+    for i, (a, ca) in enumerate(zip(runs, cfgs, strict=True)):
+        for b, cb in zip(runs[i + 1 :], cfgs[i + 1 :], strict=True):
+            same_config = config_digest(ca) == config_digest(cb)
+            assert (ca.name == cb.name) == same_config, (a, ca.name, b, cb.name)
+    names = {tuple(a): c.name for a, c in zip(runs, cfgs, strict=True)}
+    assert names[()] == "paper_case-single"  # the plain defaults keep their readable names
+    assert names[("load=heavy_fast",)] == "heavy_fast-single"
+    assert names[("study=carrier",)] == "carrier"
+    assert compose_cfg(["study=paper"]).name == "paper"  # make study's folder
+
+
+def test_overrides_that_do_not_change_results_keep_the_folder(tmp_path):
+    plain = compose_cfg(["study=paper"]).name
+    assert plain == "paper"
+    same = ["study=paper", "runner.n_jobs=1", "runner.chunk_size=64", "report.dpi=300",
+            f"results_dir={tmp_path}", "report.peak_window=contact"]  # fmt: skip
+    assert compose_cfg(same).name == plain
+    default_c = compose_cfg([]).ship.C
+    assert compose_cfg(["study=paper", f"ship.C={default_c}"]).name == plain  # no change
+    stiffer = compose_cfg(["study=paper", "ship.C=60000"]).name
+    assert stiffer.startswith("paper-") and stiffer != plain
+    assert compose_cfg(["study=paper", "ship.C=60000.0"]).name == stiffer  # values, not text
+    assert compose_cfg(["study=paper", "ship=bhattacharyya_9_1_si"]).name != plain
+    assert compose_cfg(["name=mine", "ship.C=60000"]).name == "mine"  # a name is kept
+
+
+@pytest.mark.slow  # three runs through the CLI
+def test_two_readme_examples_in_a_row_land_in_two_folders_and_a_rerun_reuses_one(tmp_path):
+    first = ["load=carrier_launch", f"results_dir={tmp_path}", "runner.progress=false"]
+    second = [*first, "load.loads.0.a=35", "solver.theta_term=true"]
+    for args in (first, second):
+        proc = run_cli(args)
+        assert proc.returncode == 0, proc.stderr
+    folders = sorted(p.name for p in tmp_path.iterdir() if not p.name.startswith("."))
+    assert len(folders) == 2 and folders[0] == "carrier_launch-single", folders
+    assert folders[1].startswith("carrier_launch-single-")
+    a = pq.read_table(tmp_path / folders[0] / "summary.parquet").to_pandas()
+    b = pq.read_table(tmp_path / folders[1] / "summary.parquet").to_pandas()
+    assert a["z_max_norm"].tolist() != b["z_max_norm"].tolist()  # two studies, both kept
+    again = run_cli(first)
+    assert again.returncode == 0
+    assert f"-> {tmp_path / folders[0]}" in again.stderr and "(0 solved, 2 cached" in again.stderr
+    assert len([p for p in tmp_path.iterdir() if not p.name.startswith(".")]) == 2
+
+
+def test_a_replaced_study_leaves_no_file_of_the_old_one(tmp_path):
+    old = run_study(spec_for([f"results_dir={tmp_path}", "name=x", "load=carrier_launch"]))
+    build_report(old.folder)
+    before = {p.name for p in old.folder.iterdir()}
+    assert {"loads.parquet", "load_timeseries.parquet", "timeseries.parquet", "figures",
+            "tables", "report.md", "report.html"} <= before  # fmt: skip
+    old_id = _run_id(old.folder / "summary.parquet")
+    new = run_study(
+        spec_for([f"results_dir={tmp_path}", "name=x", "sweep=speed", "sweep.v0_norm.num=8"])
+    )
+    assert new.folder == old.folder
+    assert {p.name for p in new.folder.iterdir()} == {"summary.parquet", "config.yaml", "run.log"}
+    assert _run_id(new.folder / "summary.parquet") != old_id
+    assert "label: speed" in (new.folder / "config.yaml").read_text()
+
+
+def test_a_report_over_files_of_two_runs_fails(tmp_path):
+    common = [f"results_dir={tmp_path}", "name=x", "runner.progress=false"]
+    first = run_study(spec_for(common))  # the paper case, with series
+    stale = (first.folder / "timeseries.parquet").read_bytes()
+    run_study(spec_for([*common, "load=heavy_fast"]))  # replaces it, with series too
+    (first.folder / "timeseries.parquet").write_bytes(stale)  # e.g. a copy from elsewhere
+    with pytest.raises(MixedRunsError, match="timeseries.parquet is from another run"):
+        build_report(first.folder)
+    assert not (first.folder / "report.md").exists()
+    proc = run_cli(common, module="pipeline.report")
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("shipstudy: ") and "another run" in lines[0]
