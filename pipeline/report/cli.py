@@ -76,7 +76,10 @@ def _hydra_main(cfg: DictConfig) -> None:
     folder = parent / sub if sub else parent
     try:
         rep = build_report(folder, str(cfg.report.peak_window), int(cfg.report.dpi))
-    except (FileNotFoundError, MixedRunsError) as err:
+    except FileNotFoundError as err:
+        jobs = not sub and any(folder.glob("*/summary.parquet"))
+        _fail(f"{err}" + ("; it holds a multirun's jobs: add -m and the run's overrides" * jobs))
+    except MixedRunsError as err:
         _fail(str(err))
     print(
         f"[shipstudy] report: {len(rep.figures)} figures, {len(rep.skipped)} skipped -> "
