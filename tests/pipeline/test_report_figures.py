@@ -134,7 +134,7 @@ def test_the_paper_family_draws_the_known_data(paper_like):
     assert_allclose(force.get_xydata(), np.c_[TAU, 1 + 1.2 * np.sin(np.pi * TAU)], rtol=RTOL)
     assert sorted(_vlines(ax)) == [HIST_SEP, 1.0]  # loss of contact and the end of the deck
     labels = ax.get_legend_handles_labels()[1]
-    assert any(f"loss of contact of the moving mass, t/t1 = {HIST_SEP:.3g}" in t for t in labels)
+    assert any(f"loss of contact, moving mass, t/t1 = {HIST_SEP:.3g}" in t for t in labels)
 
     fig, _ = paper.fig07(data)  # contact phase only: the mass's curve ends at separation
     mass = _data_lines(fig.axes[0])[0]

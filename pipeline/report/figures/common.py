@@ -61,9 +61,9 @@ def new_figure(ncols: int = 1, nrows: int = 1, width: float = 6.4, height: float
     return plt.subplots(nrows, ncols, figsize=(width, height), squeeze=False)
 
 
-def mark_deck_end(ax: Axes, what: str = "the load reaches the bow") -> None:
+def mark_deck_end(ax: Axes, what: str = "load at the bow") -> None:
     """A dotted line at t/t1 = 1, named in the legend (never as text over the ticks)."""
-    ax.axvline(1.0, color="0.5", lw=0.8, ls=":", label=f"t/t1 = 1: {what}")
+    ax.axvline(1.0, color="0.5", lw=0.8, ls=":", label=f"t/t1 = 1 ({what})")
 
 
 def mark_separation(ax: Axes, tau_sep: float, who: str = "") -> bool:
@@ -71,7 +71,7 @@ def mark_separation(ax: Axes, tau_sep: float, who: str = "") -> bool:
     ``tau_sep`` is NaN (no loss of contact)."""
     if not np.isfinite(tau_sep):
         return False
-    who = f" of {who}" if who else ""
+    who = f", {who}" if who else ""
     ax.axvline(tau_sep, **SEPARATION, label=f"loss of contact{who}, t/t1 = {tau_sep:.3g}")
     return True
 

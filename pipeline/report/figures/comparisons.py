@@ -120,7 +120,8 @@ def cmp_pmin(data: StudyData) -> Drawn:
         sep = g[g["separated"]]
         if len(sep):
             ax.plot(sep["v0_norm"], sep["P_min_ratio"], "x", color=SEPARATION["color"], ms=3)
-    ax.plot([], [], "x", color=SEPARATION["color"], label="loss of contact (P = 0)")
+    if any(g["separated"].any() for _, g in groups):
+        ax.plot([], [], "x", color=SEPARATION["color"], label="loss of contact (P = 0)")
     ax.set_xlabel("v0 / sqrt(L g0) [-]")
     ax.set_ylabel("min P / (m g0) over the contact phase [-]")
     ax.set_title("Minimum contact force of the moving mass", fontsize=9)

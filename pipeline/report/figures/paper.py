@@ -59,7 +59,7 @@ def _history(data: StudyData, column: str, ylabel: str, title: str, contact_only
             c = c[c["phase"].astype(str) == "contact"]
         ax.plot(c["tau"], c[column], MASS_STYLE[model], color="k", lw=1.2, label=f"moving {model}")
     for model in models:
-        mark_separation(ax, case_tau_sep(first_case(s, model)), f"the moving {model}")
+        mark_separation(ax, case_tau_sep(first_case(s, model)), f"moving {model}")
     mark_deck_end(ax)
     r = first_case(s, models[0]).iloc[0]
     ax.set_xlabel("t / t1 [-]")

@@ -57,10 +57,10 @@ def ext_histories(data: StudyData) -> Drawn:
         ):
             for tau, who in seps.items():
                 mark_separation(ax, tau, ", ".join(who))
-            mark_deck_end(ax, "the last load leaves (or the run ends)")
+            mark_deck_end(ax, "last departure")
             ax.set_xlabel("t / t1 [-]")
             ax.set_ylabel(yl)
-            ax.legend(fontsize=6)
+            ax.legend(fontsize=6, framealpha=0.6)
         r = data.several[data.several["experiment"] == exp].iloc[0]
         row[0].set_title(
             f"{exp}: {int(r['n_loads'])} load(s), m/M = {r['mass_ratio']:.3g} in all, "
@@ -99,7 +99,8 @@ def _peaks(data: StudyData, exp: str, rows, x: np.ndarray, xlabel: str):
         if sep.any():
             axes[2].plot(xs[sep], g["P_min_ratio"].to_numpy()[sep], "x",
                          color=SEPARATION["color"], ms=5)  # fmt: skip
-    axes[2].plot([], [], "x", color=SEPARATION["color"], label="loss of contact")
+    if rows["separated"].any():
+        axes[2].plot([], [], "x", color=SEPARATION["color"], label="loss of contact")
     labels = (
         data.peak_label("z / z_st") + " [-]",
         data.peak_label("|theta / theta_st|") + " [-]",
