@@ -10,7 +10,6 @@ from __future__ import annotations
 import hashlib
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 from omegaconf import OmegaConf
@@ -153,7 +152,3 @@ def first_case(s: pd.DataFrame, model: str) -> pd.DataFrame:
     """The rows of the first case of ``model`` in the series ``s``."""
     rows = s[s["model"] == model]
     return rows[rows["case_id"] == rows["case_id"].iloc[0]] if len(rows) else rows
-
-
-def finite(x) -> bool:
-    return bool(np.isfinite(x))
