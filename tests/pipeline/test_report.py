@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -203,3 +204,16 @@ def test_a_multiruns_report_from_the_runs_own_overrides(tmp_path):
         assert summary_digest(job / "summary.parquet") in index
         assert pd.read_parquet(job / "summary.parquet")["b"].nunique() == 1
     assert (tmp_path / "damping" / "index.html").is_file()
+
+
+def test_the_console_script_finds_the_config_from_any_folder(tmp_path):
+    script = Path(sys.executable).with_name("shipstudy-report")
+    if not script.exists():
+        pytest.skip("the package is not installed with its console scripts")
+    proc = subprocess.run(
+        [str(script), f"results_dir={tmp_path}", "name=nothing"],
+        capture_output=True, text=True, cwd=tmp_path, timeout=300,
+    )  # fmt: skip
+    assert proc.returncode == 2 and proc.stderr.strip().splitlines() == [
+        f"shipstudy: {tmp_path / 'nothing' / 'summary.parquet'} does not exist: run the study first"
+    ]
