@@ -235,6 +235,40 @@ def bench_loads(repeats: int, n_ref: int = 3) -> dict:
     }
 
 
+def bench_loads_runner(n_interval: int, n_side: int, repeats: int) -> dict:
+    """Several loads through the whole run stage (``run_study``, 2 workers, no cache): the
+    launch-sequence interval sweep (3 driven masses) and a carrier launch sweep over the
+    catapult acceleration ``a`` and the aircraft mass ``m`` (``n_side^2`` cases, masses)."""
+    from pipeline.config import compose_study
+    from pipeline.run import run_study
+
+    common = ["runner.n_jobs=2", "runner.cache=false", "runner.progress=false"]
+    workloads = {
+        "sequence": [
+            "load=launch_sequence",
+            f"sweep.interval={{start:0.1,stop:3.0,num:{n_interval}}}",
+        ],
+        "carrier": [
+            "load=carrier_launch",
+            "load.model=mass",
+            f"sweep.a={{start:5.0,stop:40.0,num:{n_side}}}",
+            f"sweep.m={{start:2.0,stop:40.0,num:{n_side}}}",
+        ],
+    }
+    out: dict = {}
+    rates = []
+    for name, args in workloads.items():
+        with tempfile.TemporaryDirectory() as tmp:
+            spec = compose_study([f"results_dir={tmp}", f"name=bench_{name}", *args, *common])
+            t = _median_time(lambda spec=spec: run_study(spec), repeats=repeats)
+        out[f"loads_runner_cases_{name}"] = spec.n_cases
+        out[f"loads_runner_wall_s_{name}"] = t
+        out[f"loads_runner_cases_per_s_{name}"] = spec.n_cases / t
+        rates.append(spec.n_cases / t)
+    out["loads_runner_cases_per_s"] = min(rates)  # the slower of the two workloads
+    return out
+
+
 def bench_study() -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         common = [f"results_dir={tmp}", "study=paper", "runner.progress=false"]
@@ -253,7 +287,11 @@ TARGETS = {
     "cases_large": (">=", 100_000),
     "study_wall_s": ("<=", 60),
     "loads_max_rel_err_series": ("<=", 1e-6),
+    "loads_batch_us_per_case": ("<=", 500),
+    "loads_runner_cases_per_s": (">=", 3000),
 }
+#: The parts of the benchmark, in order (``--only`` picks some).
+PARTS = ("solver", "runner", "large", "study", "loads", "loads_runner")
 
 
 def main() -> None:
@@ -264,6 +302,16 @@ def main() -> None:
     ap.add_argument(
         "--large", type=int, default=10_000, help="speeds of the large grid (x10 cases)"
     )
+    ap.add_argument(
+        "--loads-side", type=int, default=100, help="a and m values of the carrier sweep"
+    )
+    ap.add_argument(
+        "--only",
+        nargs="+",
+        choices=PARTS,
+        default=list(PARTS),
+        help="run only these parts (a partial bench.json)",
+    )
     ap.add_argument("--out", type=Path, default=PROJECT_ROOT / "results" / "bench" / "bench.json")
     args = ap.parse_args()
     out: dict = {
@@ -271,11 +319,17 @@ def main() -> None:
         f"{platform.python_version()}",
         "shipstudy": shipmodel.__version__,
     }
-    out.update(bench_solver(args.speeds, args.subsample, args.repeats))
-    out.update(bench_runner(max(3, args.repeats // 2)))
-    out.update(bench_large(args.large))
-    out.update(bench_study())
-    out.update(bench_loads(args.repeats))
+    parts = {
+        "solver": lambda: bench_solver(args.speeds, args.subsample, args.repeats),
+        "runner": lambda: bench_runner(max(3, args.repeats // 2)),
+        "large": lambda: bench_large(args.large),
+        "study": bench_study,
+        "loads": lambda: bench_loads(args.repeats),
+        "loads_runner": lambda: bench_loads_runner(240, args.loads_side, max(1, args.repeats // 2)),
+    }
+    for name in PARTS:
+        if name in args.only:
+            out.update(parts[name]())
     print(f"\n{'field':28s} {'measured':>14s}  target")
     for k, v in out.items():
         if isinstance(v, float):

@@ -26,6 +26,7 @@ __all__ = [
     "refined_max",
     "refined_maxima",
     "first_crossing_below",
+    "interval_maxima",
 ]
 
 Array = NDArray[np.float64]
@@ -176,6 +177,56 @@ def refined_max(t: Array, derivs: Sequence[Array], valid: Array) -> tuple[Array,
         best[rr[better]] = vv[better]
         t_best[rr[better]] = tt[better]
     return best, t_best
+
+
+def interval_maxima(
+    case: NDArray[np.int64],
+    ta: Array,
+    tb: Array,
+    start: Sequence[Array],
+    end: Sequence[Array],
+    n_cases: int,
+) -> tuple[Array, Array]:
+    """Maximum per case over intervals of any lengths, refined between their ends.
+
+    The intervals need not form a grid: interval ``r`` belongs to case ``case[r]``, spans
+    ``[ta[r], tb[r]]`` [s] and carries ``[f, f', f'', ...]`` at both ends (``start``, ``end``,
+    each array ``(R,)``; the ends may be one-sided, where the derivatives jump between
+    intervals). The rule is :func:`refined_max`'s: the largest end value, and the peak of the
+    Hermite interpolant in every interval whose derivative goes from ``>= 0`` to ``< 0`` and
+    whose reach is not below that value.
+
+    Returns
+    -------
+    value : ``(n_cases,)`` the maximum, NaN for a case without interval
+    t_at : ``(n_cases,)`` its time [s], NaN likewise
+    """
+    value, t_at = np.full(n_cases, np.nan), np.full(n_cases, np.nan)
+    if not case.size:
+        return value, t_at
+    v = np.concatenate([start[0], end[0]])
+    tv = np.concatenate([ta, tb])
+    cv = np.concatenate([case, case])
+    order = np.lexsort((-v, cv))
+    head = order[np.r_[True, cv[order][1:] != cv[order][:-1]]]
+    value[cv[head]], t_at[cv[head]] = v[head], tv[head]
+    h = tb - ta
+    dd = np.maximum(np.abs(start[2]), np.abs(end[2]))
+    reach = np.maximum(start[0], end[0]) + 0.25 * h**2 * dd
+    r = np.nonzero((start[1] >= 0) & (end[1] < 0) & (h > 0) & (reach >= value[case]))[0]
+    if r.size:
+        hr = h[r]
+        c = hermite_coefficients(hr, [x[r] for x in start], [x[r] for x in end])
+        zeros = np.zeros_like(hr)
+        s = _root(c, 1, zeros, zeros + 1.0, 1.0)
+        val = poly_eval(c, s)
+        cr = case[r]
+        order = np.lexsort((val, cr))  # the best candidate of each case comes last
+        last = np.r_[cr[order][1:] != cr[order][:-1], True]
+        rr, vv, tt = cr[order][last], val[order][last], (ta[r] + s * hr)[order][last]
+        better = vv > value[rr]
+        value[rr[better]], t_at[rr[better]] = vv[better], tt[better]
+    return value, t_at
 
 
 def refined_maxima(

@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate._ivp import dop853_coefficients as _dop
 
+from . import hermite
 from .batch import (
     _RK_ORDER,
     _SHIP_FIELDS,
@@ -279,6 +280,78 @@ def _contact_forces(lc, mode, y, zdd, thdd, kin, theta_term: bool) -> Array:
         p = p + lc.m * lc.h * (y[1] * thdd)[..., None]
     p = np.where(lc.is_mass, p, lc.m * lc.g0[:, None])
     return np.where(mode.on, p, 0.0)
+
+
+def _derivatives(lc: LoadCases, mode: _Mode, t: Array, y: Array):
+    """``q, q', ..., q^(5)`` (pairs ``(z, theta)``) at ``t`` [s] and state ``y (4, R)`` from
+    the equations (``theta_term`` off, so that they are linear in the state), and the
+    kinematics ``(u', u'', Lt)`` of every load ``(R, n_loads)``.
+
+    Inside a piece every ``u_i`` is a quadratic in ``t``, so ``M``, ``Cd`` and ``F`` are
+    polynomials in ``t``; ``k`` derivatives of ``M q'' + Cd q' + K q = F`` give (Leibniz)
+    ``M q^(2+k) = F^(k) - K q^(k) - sum_j C(k,j) [Cd^(j) q^(1+k-j) + M^(j) q^(2+k-j)]``, the
+    last sum over ``j >= 1`` for ``M``.
+    """
+    u, u1, u2 = _kinematics(lc, mode, t[:, None])
+    lt = lc.Lg[:, None] - u
+    mm = np.where(mode.on & lc.is_mass, lc.m, 0.0)
+    mw = np.where(mode.on, lc.m, 0.0)
+    zero = np.zeros(t.shape)
+    s_u1, s_u2 = _lsum(mm * u1), _lsum(mm * u2)
+    M0, (c12, c22), F0, _, _ = _sums(lc, mode, u, u1, u2)
+    # derivatives of M (entries 11, 12, 21, 22), with d/dt Lt = -u' and u''' = 0:
+    # (Lt^2)' = -2 Lt u', (Lt^2)'' = 2 u'^2 - 2 Lt u'', (Lt^2)''' = 6 u' u''
+    dM = [
+        None,
+        (zero, -s_u1, -s_u1, _lsum(-2.0 * mm * lt * u1)),
+        (zero, -s_u2, -s_u2, _lsum(mm * (2.0 * u1 * u1 - 2.0 * lt * u2))),
+        (zero, zero, zero, _lsum(6.0 * mm * u1 * u2)),
+    ]
+    # of Cd: (u' Lt)' = u'' Lt - u'^2, (u' Lt)'' = -3 u' u'', (u' Lt)''' = -3 u''^2
+    Cd = [
+        (lc.b, c12, -lc.E, c22),
+        (zero, -2.0 * s_u2, zero, _lsum(-2.0 * mm * (u2 * lt - u1 * u1))),
+        (zero, zero, zero, _lsum(6.0 * mm * u1 * u2)),
+        (zero, zero, zero, _lsum(6.0 * mm * u2 * u2)),
+    ]
+    F = [F0, (zero, -lc.g0 * _lsum(mw * u1)), (zero, -lc.g0 * _lsum(mw * u2)), (zero, zero)]
+    K = stiffness_entries(lc)
+
+    def mv(m, v):
+        return m[0] * v[0] + m[1] * v[1], m[2] * v[0] + m[3] * v[1]
+
+    binom = [[1], [1, 1], [1, 2, 1], [1, 3, 3, 1]]
+    q = [(y[0], y[1]), (y[2], y[3])]
+    for k in range(4):
+        kq = mv(K, q[k])
+        r1, r2 = F[k][0] - kq[0], F[k][1] - kq[1]
+        for j in range(k + 1):
+            cq = mv(Cd[j], q[1 + k - j])
+            r1, r2 = r1 - binom[k][j] * cq[0], r2 - binom[k][j] * cq[1]
+            if j >= 1:
+                mq = mv(dM[j], q[2 + k - j])
+                r1, r2 = r1 - binom[k][j] * mq[0], r2 - binom[k][j] * mq[1]
+        q.append(_solve2(*M0, r1, r2))
+    return q, (u1, u2, lt)
+
+
+def _force_derivatives(lc: LoadCases, mode: _Mode, q, kin) -> list[Array]:
+    """``P_i`` [lbf] and its first three time derivatives for every load, each
+    ``(R, n_loads)``, from ``q^(k)`` of :func:`_derivatives`: eq. (17) with ``v0 -> u_i'``
+    differentiated with ``u_i''' = 0``; ``m g0`` (and zeros) for a force; zeros off the deck."""
+    u1, u2, lt = kin
+    z = [c[0][:, None] for c in q]
+    th = [c[1][:, None] for c in q]
+    p = [
+        lc.g0[:, None] - z[2] + 2.0 * u1 * th[1] - th[2] * lt,
+        -z[3] + 2.0 * u2 * th[1] + 3.0 * u1 * th[2] - th[3] * lt,
+        -z[4] + 5.0 * u2 * th[2] + 4.0 * u1 * th[3] - th[4] * lt,
+        -z[5] + 9.0 * u2 * th[3] + 5.0 * u1 * th[4] - th[5] * lt,
+    ]
+    mass = mode.on & lc.is_mass
+    out = [np.where(mass, lc.m * pk, 0.0) for pk in p]
+    out[0] = np.where(mode.on & ~lc.is_mass, lc.m * lc.g0[:, None], out[0])
+    return out
 
 
 def _rate(lc: LoadCases, mode: _Mode, t: Array) -> Array:
@@ -689,6 +762,47 @@ def _quasi_static(sub: LoadCases, mode: _Mode, t: Array):
     return _solve2(*stiffness_entries(sub), *F)
 
 
+class _Ends:
+    """The records of every case clipped to a window ``[lo, hi]`` [s], and at both ends of
+    each the state's derivatives from the equations (:func:`_derivatives`), the contact
+    forces' (:func:`_force_derivatives`) and the quasi-static response's: the data of one
+    Hermite refinement of every quantity over that window (``theta_term`` off)."""
+
+    def __init__(self, lc: LoadCases, rec: _Records, lo: Array, hi: Array, leave: Array):
+        ta = np.maximum(rec.t0, lo[rec.case])
+        tb = np.minimum(rec.t_end, hi[rec.case])
+        self.idx = np.nonzero(tb >= ta)[0]
+        self.case = rec.case[self.idx]
+        self.ta, self.tb = ta[self.idx], tb[self.idx]
+        at = _At(lc, rec, self.idx)
+        sub = at.sub
+        # the quasi-static response along the loads' paths, whether or not they are in
+        # contact (as the single-load envelope, over every position up to the departure)
+        on_qs = sub.present & ((at.t0 + 0.5 * at.h)[:, None] < leave[self.case])
+        mode_qs = _Mode(on_qs, at.mode.run, at.mode.t_frozen)
+        K = stiffness_entries(sub)
+        self.sides = []
+        for t in (self.ta, self.tb):
+            q, kin = _derivatives(sub, at.mode, t, at.state(t))
+            P = _force_derivatives(sub, at.mode, q, kin)
+            u, u1, u2 = _kinematics(sub, mode_qs, t[:, None])
+            _, _, F, lt, _ = _sums(sub, mode_qs, u, u1, u2)
+            w = np.where(on_qs, sub.m, 0.0)
+            dF = [F, (0.0 * F[0], -sub.g0 * _lsum(w * u1)), (0.0 * F[0], -sub.g0 * _lsum(w * u2))]
+            qs = [_solve2(*K, *f) for f in dF] + [(0.0 * F[0], 0.0 * F[0])]
+            self.sides.append((q, P, qs))
+
+    def maximum(self, quantity, n_cases: int, valid=None) -> tuple[Array, Array]:
+        """Largest value per case of ``quantity(side, case)`` over the window's records (or
+        those of ``valid``, a mask over all records), and its time [s]; NaN where a case has
+        none. ``quantity`` returns the value and its first three derivatives at one end."""
+        keep = slice(None) if valid is None else valid[self.idx]
+        ends = [[x[keep] for x in quantity(side, self.case)] for side in self.sides]
+        return hermite.interval_maxima(
+            self.case[keep], self.ta[keep], self.tb[keep], ends[0], ends[1], n_cases
+        )
+
+
 def _general_metrics(lc, rec, info, settings, theta_term):
     n_cases, n_loads = len(lc), lc.n_loads
     z_st, th_st = info["z_st"], info["theta_st"]
@@ -706,43 +820,85 @@ def _general_metrics(lc, rec, info, settings, theta_term):
     free_lo, free_hi = t_contact, np.where(all_gone, t_contact + window, -np.inf)
     all_rec = np.ones(len(rec.t0), bool)
 
-    def state_fn(row: int, scale: Array, sign: float = 1.0):
-        def fn(at: _At, t):
-            return sign * at.state(t, slice(row, row + 1))[0] / scale[at.case]
+    windows = {
+        "contact": (zero, t_contact),
+        "free": (free_lo, free_hi),
+        "run": (zero, t_run),
+        "ref": (zero, t_ref),
+    }
+    ends: dict[str, _Ends] = {}
 
-        return fn
+    def hermite_max(win: str, quantity, valid=None):
+        """Linear equations: Hermite refinement with derivatives from the equations."""
+        if win not in ends:
+            ends[win] = _Ends(lc, rec, *windows[win], leave)
+        return ends[win].maximum(quantity, n_cases, valid)
+
+    def state_max(row: int, scale: Array, sign: float, win: str):
+        if theta_term:  # eq. (16)'s term: golden-section search on the dense output
+
+            def fn(at: _At, t):
+                return sign * at.state(t, slice(row, row + 1))[0] / scale[at.case]
+
+            return _extremum(lc, rec, fn, all_rec, *windows[win], n_cases)
+        return hermite_max(win, lambda e, c: [sign * e[0][k][row] / scale[c] for k in range(4)])
+
+    def force_max(i: int, sign: float):
+        weight = np.where(lc.present[:, i], lc.m[:, i] * lc.g0, 1.0)  # padding: never valid
+        valid = rec.mode.on[:, i]
+        if theta_term:
+
+            def fn(at: _At, t):
+                return sign * at.forces(t, theta_term)[1][:, i] / weight[at.case]
+
+            return _extremum(lc, rec, fn, valid, *windows["run"], n_cases)
+        return hermite_max(
+            "run", lambda e, c: [sign * e[1][k][:, i] / weight[c] for k in range(4)], valid
+        )
+
+    def qs_max(row: int, scale: Array, absolute: bool):
+        """The quasi-static response along the loads' paths, whether or not they are in
+        contact (as the single-load envelope, over every position up to the departure)."""
+        if theta_term:
+
+            def fn(at: _At, t):
+                c, sub = at.case, at.sub
+                on = sub.present & ((at.t0 + 0.5 * at.h)[:, None] < leave[c])
+                mode = _Mode(on, at.mode.run, at.mode.t_frozen)
+                v = _quasi_static(sub, mode, t)[row] / scale[c]
+                return np.abs(v) if absolute else v
+
+            return _extremum(lc, rec, fn, all_rec, *windows["ref"], n_cases)[0]
+        signs = (1.0, -1.0) if absolute else (1.0,)
+        return np.maximum.reduce(
+            [
+                hermite_max(
+                    "ref", lambda e, c, sg=sg: [sg * e[2][k][row] / scale[c] for k in range(4)]
+                )[0]
+                for sg in signs
+            ]
+        )
 
     out: dict[str, NDArray] = {}
     lm: dict[str, NDArray] = {}
-    out["z_max_norm"], tz = _extremum(lc, rec, state_fn(0, z_st), all_rec, zero, t_contact, n_cases)
-    out["z_max_norm_free"], _ = _extremum(
-        lc, rec, state_fn(0, z_st), all_rec, free_lo, free_hi, n_cases
-    )
-    th_hi, t_hi = _extremum(lc, rec, state_fn(1, th_st), all_rec, zero, t_contact, n_cases)
-    th_lo, t_lo = _extremum(lc, rec, state_fn(1, th_st, -1.0), all_rec, zero, t_contact, n_cases)
+    out["z_max_norm"], tz = state_max(0, z_st, 1.0, "contact")
+    out["z_max_norm_free"], _ = state_max(0, z_st, 1.0, "free")
+    th_hi, t_hi = state_max(1, th_st, 1.0, "contact")
+    th_lo, t_lo = state_max(1, th_st, -1.0, "contact")
     out["theta_max_norm"], out["theta_min_norm"] = th_hi, -th_lo
     out["theta_absmax_norm"] = np.maximum(th_hi, th_lo)
     out["tau_theta_absmax"] = np.where(th_hi >= th_lo, t_hi, t_lo) / t_ref
     out["tau_z_max"] = tz / t_ref
-    fh, _ = _extremum(lc, rec, state_fn(1, th_st), all_rec, free_lo, free_hi, n_cases)
-    fl, _ = _extremum(lc, rec, state_fn(1, th_st, -1.0), all_rec, free_lo, free_hi, n_cases)
+    fh, _ = state_max(1, th_st, 1.0, "free")
+    fl, _ = state_max(1, th_st, -1.0, "free")
     out["theta_absmax_norm_free"] = np.maximum(fh, fl)
 
     p_min = np.full((n_cases, n_loads), np.nan)
     p_max = np.full((n_cases, n_loads), np.nan)
     t_pmin = np.full((n_cases, n_loads), np.nan)
     for i in range(n_loads):
-        weight = lc.m[:, i] * lc.g0
-
-        def p_fn(at: _At, t, i=i, sign=1.0, weight=weight):
-            return sign * at.forces(t, theta_term)[1][:, i] / weight[at.case]
-
-        valid = rec.mode.on[:, i]
-        p_max[:, i], _ = _extremum(lc, rec, p_fn, valid, zero, t_run, n_cases)
-        neg, t_pmin[:, i] = _extremum(
-            lc, rec, lambda at, t, i=i, w=weight: p_fn(at, t, i, -1.0, w), valid, zero, t_run,
-            n_cases,
-        )  # fmt: skip
+        p_max[:, i], _ = force_max(i, 1.0)
+        neg, t_pmin[:, i] = force_max(i, -1.0)
         p_min[:, i] = -neg
     # a load that loses contact has 0 as its minimum (the refined value there is ~1e-16)
     p_min = np.where(separated, 0.0, p_min)
@@ -765,20 +921,8 @@ def _general_metrics(lc, rec, info, settings, theta_term):
     first_sep = np.where(separated, t_sep, np.inf).min(axis=1)
     out["tau_sep"] = np.where(out["separated"], first_sep, np.nan) / t_ref
 
-    def qs_fn(row: int, scale: Array, absolute: bool):
-        """The quasi-static response along the loads' paths, whether or not they are in
-        contact (as the single-load envelope, over every position up to the departure)."""
-
-        def fn(at: _At, t):
-            c, sub = at.case, at.sub
-            on = sub.present & ((at.t0 + 0.5 * at.h)[:, None] < leave[c])
-            v = _quasi_static(sub, _Mode(on, at.mode.run, at.mode.t_frozen), t)[row] / scale[c]
-            return np.abs(v) if absolute else v
-
-        return fn
-
-    zq, _ = _extremum(lc, rec, qs_fn(0, z_st, False), all_rec, zero, t_ref, n_cases)
-    thq, _ = _extremum(lc, rec, qs_fn(1, th_st, True), all_rec, zero, t_ref, n_cases)
+    zq = qs_max(0, z_st, False)
+    thq = qs_max(1, th_st, True)
     out["z_qs_max_norm"], out["theta_qs_absmax_norm"] = np.maximum(1.0, zq), np.maximum(1.0, thq)
     total = _lsum(np.where(lc.present, lc.m, 0.0))
     out.update(

@@ -1,0 +1,81 @@
+"""The time derivatives of the several-loads equations that feed the Hermite refinement of
+extrema (shipmodel.loads_batch): against the single-load model's own derivatives (eqs. 18-19
+differentiated with ``Lt' = -v0``, an independent implementation) for one load at constant
+speed, and against central differences along a solution for accelerating, driven loads."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from shipmodel import SolverSettings, paper_ship
+from shipmodel.loads import DeckLoad as DL
+from shipmodel.loads_batch import (
+    LoadCases,
+    _At,
+    _derivatives,
+    _force_derivatives,
+    _Mode,
+    _solve_general,
+)
+from shipmodel.model import contact_force_derivatives, state_derivatives
+
+SHIP = paper_ship()
+
+
+def test_one_constant_speed_load_has_the_single_load_derivatives():
+    lc = LoadCases.from_cases(SHIP, [[DL("mass", 10.0, 2.0, v0=15.0)]] * 3)
+    t = np.array([0.1, 0.4, 0.9])
+    rng = np.random.default_rng(3)
+    y = rng.normal(size=(4, 3)) * np.array([[0.05], [0.005], [0.1], [0.01]])
+    mode = _Mode(np.ones((3, 1), bool), np.ones((3, 1), bool), np.zeros((3, 1)))
+    q, kin = _derivatives(lc, mode, t, y)
+    Lt = SHIP.Lg - 2.0 - 15.0 * t
+    ref = state_derivatives(SHIP, 10.0, 10.0, 15.0, Lt, (y[0], y[1]), (y[2], y[3]))
+    for k in range(4):  # q'' .. q^(5): the same algebra in another order, to rounding
+        for c in range(2):
+            np.testing.assert_allclose(q[2 + k][c], ref[k][c], rtol=1e-12, atol=1e-12)
+    P = _force_derivatives(lc, mode, q, kin)
+    dP = contact_force_derivatives(10.0, 15.0, Lt, *ref[0][1:], *ref[1], *ref[2], *ref[3])
+    for k in range(3):
+        np.testing.assert_allclose(P[1 + k][:, 0], dP[k], rtol=1e-11, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    "loads",
+    [
+        [DL("mass", 10.0, 2.0, a=20.0, t_start=0.5, h=1.0, driven=True)],
+        [
+            DL("mass", 15.0, 1.0, v0=20.0, a=-30.0, h=2.0, driven=True),
+            DL("force", 8.0, 12.0, a=-5.0),
+        ],
+    ],
+)
+def test_the_derivatives_match_central_differences_along_a_solution(loads):
+    """``q^(k+1)`` and ``P^(k+1)`` against the central difference of ``q^(k)``, ``P^(k)``
+    along the solution (rtol 1e-12) at mid-step of moving records: step ``1e-4`` of a step,
+    so the difference is good to about 1e-7 relative."""
+    lc = LoadCases.from_cases(SHIP, [loads])
+    rec, _ = _solve_general(lc, SolverSettings(rtol=1e-12), False)
+    moving = np.nonzero(rec.mode.on.any(axis=1) & rec.mode.run.any(axis=1))[0]
+    r = moving[:: max(1, moving.size // 5)]
+    at = _At(lc, rec, r)
+    tm = rec.t0[r] + 0.5 * rec.h[r]
+    dt = 1e-4 * rec.h[r]
+
+    def at_t(t):
+        q, kin = _derivatives(at.sub, at.mode, t, at.state(t))
+        return q, _force_derivatives(at.sub, at.mode, q, kin)
+
+    q, P = at_t(tm)
+    qp, Pp = at_t(tm + dt)
+    qm, Pm = at_t(tm - dt)
+    for k in range(1, 5):
+        for c in range(2):
+            fd = (qp[k][c] - qm[k][c]) / (2 * dt)
+            scale = np.max(np.abs(q[k + 1][c]))
+            np.testing.assert_allclose(q[k + 1][c], fd, rtol=0, atol=1e-6 * scale)
+    for k in range(3):
+        fd = (Pp[k] - Pm[k]) / (2 * dt[:, None])
+        scale = max(np.max(np.abs(P[k + 1])), 1e-12)
+        np.testing.assert_allclose(P[k + 1], fd, rtol=0, atol=1e-6 * scale)
