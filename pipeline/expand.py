@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import asdict
 
 import numpy as np
 import pandas as pd
@@ -59,7 +58,7 @@ def case_ids(table: pd.DataFrame) -> np.ndarray:
 def loads_json(loads: tuple[DeckLoad, ...]) -> str:
     """The ``loads`` column: a JSON list of objects with :data:`DECK_LOAD_FIELDS` (floats
     written exactly, as ``repr``)."""
-    return json.dumps([{k: asdict(ld)[k] for k in DECK_LOAD_FIELDS} for ld in loads])
+    return json.dumps([{k: getattr(ld, k) for k in DECK_LOAD_FIELDS} for ld in loads])
 
 
 def parse_loads(text: str) -> list[DeckLoad]:

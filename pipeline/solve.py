@@ -356,7 +356,8 @@ def solve_cases(cases: pd.DataFrame, spec: StudySpec, series_ids: set[str]) -> S
     work = cases[todo].assign(_series=wants_s[todo], _several=several[todo])
     work = work.sort_values("case_id", kind="stable")
     # time-series cases in their own chunks (they also return series); several-loads cases
-    # in smaller ones (their solver keeps every step of a case in memory)
+    # in smaller ones (their solver keeps every step of a case in memory, about 0.1 MB), yet
+    # large enough to amortise the solver's per-step overhead, and one at least per worker
     groups = [
         (work[~work["_series"] & ~work["_several"]], None, False),
         (work[work["_series"] & ~work["_several"]], spec.tau, False),
@@ -365,7 +366,10 @@ def solve_cases(cases: pd.DataFrame, spec: StudySpec, series_ids: set[str]) -> S
     ]
     tasks = []
     for df, tau, is_several in groups:
-        size = max(1, spec.runner.chunk_size // 16) if is_several else spec.runner.chunk_size
+        size = spec.runner.chunk_size
+        if is_several:
+            workers = max(1, spec.runner.n_jobs)
+            size = max(1, min(size // 4, -(-len(df) // workers)))
         for sl in _chunks(len(df), size):
             part = df.iloc[sl]
             inputs = {k: part[k].to_numpy(float) for k in SHIP_COLUMNS + ("m", "x0", "v0")}

@@ -189,7 +189,8 @@ def interval_maxima(
 ) -> tuple[Array, Array]:
     """Maximum per case over intervals of any lengths, refined between their ends.
 
-    The intervals need not form a grid: interval ``r`` belongs to case ``case[r]``, spans
+    The intervals need not form a grid (nor be sorted, though those of a case in a row are
+    fastest): interval ``r`` belongs to case ``case[r]``, spans
     ``[ta[r], tb[r]]`` [s] and carries ``[f, f', f'', ...]`` at both ends (``start``, ``end``,
     each array ``(R,)``; the ends may be one-sided, where the derivatives jump between
     intervals). The rule is :func:`refined_max`'s: the largest end value, and the peak of the
@@ -204,12 +205,19 @@ def interval_maxima(
     value, t_at = np.full(n_cases, np.nan), np.full(n_cases, np.nan)
     if not case.size:
         return value, t_at
-    v = np.concatenate([start[0], end[0]])
-    tv = np.concatenate([ta, tb])
-    cv = np.concatenate([case, case])
-    order = np.lexsort((-v, cv))
-    head = order[np.r_[True, cv[order][1:] != cv[order][:-1]]]
-    value[cv[head]], t_at[cv[head]] = v[head], tv[head]
+    # the largest end value of each case (the intervals of a case in a row: no sort needed)
+    at_end = end[0] > start[0]
+    v = np.where(at_end, end[0], start[0])
+    tv = np.where(at_end, tb, ta)
+    if case.size > 1 and np.any(case[1:] < case[:-1]):
+        order = np.argsort(case, kind="stable")
+        case, ta, tb, v, tv = case[order], ta[order], tb[order], v[order], tv[order]
+        start, end = [x[order] for x in start], [x[order] for x in end]
+    first = np.r_[0, np.nonzero(case[1:] != case[:-1])[0] + 1]
+    best = np.maximum.reduceat(v, first)
+    top = np.nonzero(v == np.repeat(best, np.diff(np.r_[first, case.size])))[0]
+    top = top[np.r_[True, case[top][1:] != case[top][:-1]]]  # the earliest of ties
+    value[case[top]], t_at[case[top]] = v[top], tv[top]
     h = tb - ta
     dd = np.maximum(np.abs(start[2]), np.abs(end[2]))
     reach = np.maximum(start[0], end[0]) + 0.25 * h**2 * dd

@@ -85,6 +85,7 @@ _BISECTIONS = 60
 # error is 0.02, 0.08 and 0.03 of rtol at rtol 1e-6, 1e-8 and 1e-10 (the single-load constant,
 # 3e-6, measured on tau-maps, gave 0.03 rtol at 1e-8 for 1.6 times the steps).
 _LOADS_ERROR_CONSTANT = 3.0e-7
+_COEF_BLOCK = 400_000  # (stage time, case, load) entries of the coefficients computed at once
 _MAX_STEP = 0.7  # [rad]: beyond it the dense output between samples limits the accuracy
 
 
@@ -257,18 +258,41 @@ def _sums(lc: LoadCases, mode: _Mode, u: Array, ud: Array, udd: Array):
     return M, (c12, c22), F, lt, mm
 
 
+def _coefficients(lc: LoadCases, mode: _Mode, t: Array, theta_term: bool) -> list[Array]:
+    """The coefficients of the equations at the times ``t`` [s] (any shape ending in the case
+    axis): ``M`` (11, 12, 21, 22), ``Cd12``, ``Cd22``, ``F`` (1, 2) and, with ``theta_term``,
+    the sums ``m_i h_i`` and ``m_i h_i Lt_i`` of eq. (16)'s term; each broadcast to ``t``.
+    They depend on the time only, so a piece's are computed for all its stages at once."""
+    u, ud, udd = _kinematics(lc, mode, t[..., None])
+    M, (c12, c22), F, lt, mm = _sums(lc, mode, u, ud, udd)
+    out = [*M, c12, c22, *F]
+    if theta_term:
+        out += [_lsum(mm * lc.h), _lsum(mm * lc.h * lt)]
+    return [np.broadcast_to(x, t.shape) for x in out]
+
+
+def _accel_from(lc: LoadCases, cf: list[Array], y: Array, theta_term: bool):
+    """``z'', theta''`` [ft/s^2, rad/s^2] from the coefficients ``cf`` of
+    :func:`_coefficients` and the state ``y = [z, theta, z', theta']``."""
+    z, th, zd, thd = y[0], y[1], y[2], y[3]
+    m11, m12, m21, m22, c12, c22, f1, f2 = cf[:8]
+    if theta_term:  # eq. (16): + h theta theta'' in P_i moves -m_i h_i theta to the theta'' column
+        m12 = m12 - cf[8] * th
+        m22 = m22 - cf[9] * th
+    r1 = f1 - lc.b * zd - c12 * thd - lc.c * z + lc.g * th
+    r2 = f2 + lc.E * zd - c22 * thd + lc.G * z - lc.C * th
+    return _solve2(m11, m12, m21, m22, r1, r2)
+
+
 def _accel(lc: LoadCases, mode: _Mode, t: Array, y: Array, theta_term: bool):
     """``z'', theta''`` [ft/s^2, rad/s^2] at ``t`` [s] and state ``y = [z, theta, z', theta']``
     (each ``(..., N)``), and the kinematics ``(u, u', Lt)`` reused for ``P_i``."""
-    z, th, zd, thd = y[0], y[1], y[2], y[3]
     u, ud, udd = _kinematics(lc, mode, t[..., None])
-    (m11, m12, m21, m22), (c12, c22), (f1, f2), lt, mm = _sums(lc, mode, u, ud, udd)
-    if theta_term:  # eq. (16): + h theta theta'' in P_i moves -m_i h_i theta to the theta'' column
-        m12 = m12 - _lsum(mm * lc.h) * th
-        m22 = m22 - _lsum(mm * lc.h * lt) * th
-    r1 = f1 - lc.b * zd - c12 * thd - lc.c * z + lc.g * th
-    r2 = f2 + lc.E * zd - c22 * thd + lc.G * z - lc.C * th
-    return (*_solve2(m11, m12, m21, m22, r1, r2), (u, ud, lt))
+    M, (c12, c22), F, lt, mm = _sums(lc, mode, u, ud, udd)
+    cf = [*M, c12, c22, *F]
+    if theta_term:
+        cf += [_lsum(mm * lc.h), _lsum(mm * lc.h * lt)]
+    return (*_accel_from(lc, cf, y, theta_term), (u, ud, lt))
 
 
 def _contact_forces(lc, mode, y, zdd, thdd, kin, theta_term: bool) -> Array:
@@ -386,20 +410,33 @@ def _integrate(lc, mode, t0, t1, y0, n: int, theta_term: bool):
     dense = np.empty((n, 7, 4, nb))
     Y[0] = y0
     K = np.empty((_dop.N_STAGES_EXTENDED, 4, nb))
+    n_ext = _dop.N_STAGES_EXTENDED
+    # the coefficients at every stage time of a block of steps, computed at once (they
+    # depend on the time only); the stage times as the step loop would form them
+    block = max(1, _COEF_BLOCK // (n_ext * nb * max(1, lc.n_loads)))
+    cf: list[Array] = []
+    k_lo = 0
 
-    def f(t, y, out):
-        zdd, thdd, _ = _accel(lc, mode, t, y, theta_term)
+    def f(cf_at, y, out):
+        zdd, thdd = _accel_from(lc, cf_at, y, theta_term)
         out[0], out[1], out[2], out[3] = y[2], y[3], zdd, thdd
 
-    f(ts[0], Y[0], K[0])
+    f(_coefficients(lc, mode, ts[0], theta_term), Y[0], K[0])
     for k in range(n):
-        y, t = Y[k], ts[k]
+        if k == k_lo + block or k == 0:
+            k_lo = k
+            kk = np.arange(k, min(n, k + block))
+            st = ts[kk][:, None, :] + C[None, :, None] * h[None, None, :]
+            st[:, _N_STAGES] = ts[kk + 1]
+            cf = _coefficients(lc, mode, st, theta_term)
+        j = k - k_lo
+        y = Y[k]
         for s in range(1, _N_STAGES):
-            f(t + C[s] * h, y + h * _weighted_sum(A[s, :s], K[:s]), K[s])
+            f([x[j, s] for x in cf], y + h * _weighted_sum(A[s, :s], K[:s]), K[s])
         Y[k + 1] = y + h * _weighted_sum(B, K[:_N_STAGES])
-        f(ts[k + 1], Y[k + 1], K[_N_STAGES])
-        for s in range(_N_STAGES + 1, _dop.N_STAGES_EXTENDED):
-            f(t + C[s] * h, y + h * _weighted_sum(A[s, :s], K[:s]), K[s])
+        f([x[j, _N_STAGES] for x in cf], Y[k + 1], K[_N_STAGES])
+        for s in range(_N_STAGES + 1, n_ext):
+            f([x[j, s] for x in cf], y + h * _weighted_sum(A[s, :s], K[:s]), K[s])
         dy = Y[k + 1] - y
         dense[k, 0] = dy
         dense[k, 1] = h * K[0] - dy
@@ -762,35 +799,79 @@ def _quasi_static(sub: LoadCases, mode: _Mode, t: Array):
     return _solve2(*stiffness_entries(sub), *F)
 
 
-class _Ends:
-    """The records of every case clipped to a window ``[lo, hi]`` [s], and at both ends of
-    each the state's derivatives from the equations (:func:`_derivatives`), the contact
-    forces' (:func:`_force_derivatives`) and the quasi-static response's: the data of one
-    Hermite refinement of every quantity over that window (``theta_term`` off)."""
+def _tree(fn, *data):
+    """``fn`` applied leaf by leaf to nested lists and tuples of arrays."""
+    if isinstance(data[0], list | tuple):
+        return type(data[0])(_tree(fn, *parts) for parts in zip(*data, strict=True))
+    return fn(*data)
 
-    def __init__(self, lc: LoadCases, rec: _Records, lo: Array, hi: Array, leave: Array):
+
+def _end_data(lc: LoadCases, rec: _Records, r: NDArray[np.int64], t: Array, leave: Array):
+    """At the times ``t`` [s] in the records ``r``: ``q .. q^(5)`` (:func:`_derivatives`),
+    the contact forces and their derivatives (:func:`_force_derivatives`), and the
+    quasi-static response ``K^-1 F`` with its derivatives, along the loads' paths whether or
+    not they are in contact (as the single-load envelope, every position up to the
+    departure)."""
+    at = _At(lc, rec, r)
+    sub = at.sub
+    q, kin = _derivatives(sub, at.mode, t, at.state(t))
+    P = _force_derivatives(sub, at.mode, q, kin)
+    on_qs = sub.present & ((at.t0 + 0.5 * at.h)[:, None] < leave[at.case])
+    mode_qs = _Mode(on_qs, at.mode.run, at.mode.t_frozen)
+    u, u1, u2 = _kinematics(sub, mode_qs, t[:, None])
+    _, _, F, _, _ = _sums(sub, mode_qs, u, u1, u2)
+    w = np.where(on_qs, sub.m, 0.0)
+    zero = 0.0 * F[0]
+    dF = [F, (zero, -sub.g0 * _lsum(w * u1)), (zero, -sub.g0 * _lsum(w * u2))]
+    K = stiffness_entries(sub)
+    qs = [_solve2(*K, *f) for f in dF] + [(zero, zero)]
+    return [q, P, qs]
+
+
+class _Ends:
+    """The data of the Hermite refinement (``theta_term`` off) at both ends of every record,
+    computed once; a window ``[lo, hi]`` [s] per case reuses it, recomputing only the ends of
+    the records that the window clips."""
+
+    def __init__(self, lc: LoadCases, rec: _Records, leave: Array):
+        self._lc, self._rec, self._leave = lc, rec, leave
+        every = np.arange(len(rec.t0))
+        self._base = [
+            _end_data(lc, rec, every, rec.t0, leave),
+            _end_data(lc, rec, every, rec.t_end, leave),
+        ]
+
+    def window(self, lo: Array, hi: Array) -> _Window:
+        rec = self._rec
         ta = np.maximum(rec.t0, lo[rec.case])
         tb = np.minimum(rec.t_end, hi[rec.case])
-        self.idx = np.nonzero(tb >= ta)[0]
-        self.case = rec.case[self.idx]
-        self.ta, self.tb = ta[self.idx], tb[self.idx]
-        at = _At(lc, rec, self.idx)
-        sub = at.sub
-        # the quasi-static response along the loads' paths, whether or not they are in
-        # contact (as the single-load envelope, over every position up to the departure)
-        on_qs = sub.present & ((at.t0 + 0.5 * at.h)[:, None] < leave[self.case])
-        mode_qs = _Mode(on_qs, at.mode.run, at.mode.t_frozen)
-        K = stiffness_entries(sub)
-        self.sides = []
-        for t in (self.ta, self.tb):
-            q, kin = _derivatives(sub, at.mode, t, at.state(t))
-            P = _force_derivatives(sub, at.mode, q, kin)
-            u, u1, u2 = _kinematics(sub, mode_qs, t[:, None])
-            _, _, F, lt, _ = _sums(sub, mode_qs, u, u1, u2)
-            w = np.where(on_qs, sub.m, 0.0)
-            dF = [F, (0.0 * F[0], -sub.g0 * _lsum(w * u1)), (0.0 * F[0], -sub.g0 * _lsum(w * u2))]
-            qs = [_solve2(*K, *f) for f in dF] + [(0.0 * F[0], 0.0 * F[0])]
-            self.sides.append((q, P, qs))
+        idx = np.nonzero(tb >= ta)[0]
+        sides = []
+        for base, t, t_rec in ((self._base[0], ta, rec.t0), (self._base[1], tb, rec.t_end)):
+            side = _tree(lambda x: x[idx], base)
+            moved = np.nonzero(t[idx] != t_rec[idx])[0]
+            if moved.size:
+                new = _end_data(self._lc, rec, idx[moved], t[idx[moved]], self._leave)
+
+                def put(x, y, moved=moved):
+                    x[moved] = y
+                    return x
+
+                side = _tree(put, side, new)
+            sides.append(side)
+        return _Window(idx, rec.case[idx], ta[idx], tb[idx], sides)
+
+
+@dataclass
+class _Window:
+    """The records ``idx`` of every case inside a window, clipped to ``[ta, tb]`` [s], with
+    the refinement data at both ends (``sides``, as :func:`_end_data`)."""
+
+    idx: NDArray[np.int64]
+    case: NDArray[np.int64]
+    ta: Array
+    tb: Array
+    sides: list
 
     def maximum(self, quantity, n_cases: int, valid=None) -> tuple[Array, Array]:
         """Largest value per case of ``quantity(side, case)`` over the window's records (or
@@ -826,13 +907,14 @@ def _general_metrics(lc, rec, info, settings, theta_term):
         "run": (zero, t_run),
         "ref": (zero, t_ref),
     }
-    ends: dict[str, _Ends] = {}
+    ends = None if theta_term else _Ends(lc, rec, leave)
+    cut: dict[str, _Window] = {}
 
     def hermite_max(win: str, quantity, valid=None):
         """Linear equations: Hermite refinement with derivatives from the equations."""
-        if win not in ends:
-            ends[win] = _Ends(lc, rec, *windows[win], leave)
-        return ends[win].maximum(quantity, n_cases, valid)
+        if win not in cut:
+            cut[win] = ends.window(*windows[win])
+        return cut[win].maximum(quantity, n_cases, valid)
 
     def state_max(row: int, scale: Array, sign: float, win: str):
         if theta_term:  # eq. (16)'s term: golden-section search on the dense output
