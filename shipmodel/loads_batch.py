@@ -4,10 +4,17 @@ Every case carries any number of loads (cases with fewer are padded with absent 
 moving mass or force with its own kinematics (:mod:`shipmodel.loads`): constant speed, a
 take-off run, a roll-out that parks, or parked until ``t_start``. The run of each case is cut
 into pieces at its kinematic instants (a start, a stop, a departure over the bow or stern), so
-that the coefficients are smooth inside a piece, and at every loss of contact. A piece is
-integrated with fixed-step DOP853 and its dense output (the scipy tableau, applied to all
-cases of a group at once, elementwise); the pieces of all cases advance in rounds, the cases
-of a round grouped by their step count. Equations, with ``Lt_i = Lg - u_i``::
+that the coefficients are smooth inside a piece, and at every loss of contact. Each piece
+gets the cheaper of two kernels: a piece with constant coefficients (no mass moving on the
+deck: every load parked or gone, the free phase, moving forces) is solved exactly (matrix
+exponential and the polynomial particular solution) at samples spaced for the septic Hermite
+interpolation between them; any other piece is integrated with fixed-step DOP853 and its dense
+output (the scipy tableau, applied to all cases of a group at once, elementwise, with the
+coefficients of every stage time computed at once). The pieces of all cases advance in rounds,
+the cases of a round grouped by kernel and step count. Extrema are refined by Hermite
+interpolation with the derivatives of the state and of the contact forces from the equations
+(golden-section search on the dense output with ``theta_term``). Equations, with
+``Lt_i = Lg - u_i``::
 
     M = M0 + sum_i m_i [[1, Lt_i], [Lt_i, Lt_i^2]]              (masses on the deck)
     Cd = Cd0 + sum_i [[0, -2 m_i u_i'], [0, -2 m_i u_i' Lt_i]]
@@ -25,6 +32,7 @@ integrates it here instead; a test holds the two together).
 from __future__ import annotations
 
 from dataclasses import dataclass, fields, replace
+from functools import partial
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -43,6 +51,7 @@ from .batch import (
     _damping_norm,
     _weighted_sum,
     solve_batch,
+    step_exponential,
 )
 from .loads import DeckLoad, kinematic_instants, stop_times
 from .model import _solve2, natural_frequencies, stiffness_entries, undamped_frequencies
@@ -449,6 +458,103 @@ def _integrate(lc, mode, t0, t1, y0, n: int, theta_term: bool):
     return ts, Y, acc, dense
 
 
+def _dense_basis_inverse() -> Array:
+    """The map from the monomial coefficients ``p_1 .. p_7`` of a septic ``p(x) - p(0)`` on a
+    step (``x`` in [0, 1]) to the seven coefficients of :func:`_dense_eval`'s nested form."""
+    x, one = np.polynomial.Polynomial([0.0, 1.0]), np.polynomial.Polynomial([1.0])
+    cols = []
+    for i in range(7):
+        y = 0.0 * one
+        for j, c in enumerate(np.eye(7)[i][::-1]):
+            y = (y + c) * (x if j % 2 == 0 else one - x)
+        cols.append(np.pad(y.coef, (0, 8 - y.coef.size))[1:8])
+    return np.linalg.inv(np.array(cols).T)
+
+
+_DENSE_FROM_MONOMIAL = _dense_basis_inverse()
+
+
+def _constant(lc: LoadCases, mode: _Mode, theta_term: bool) -> NDArray[np.bool_]:
+    """Pieces with constant coefficients: no mass on the deck moves (each is parked, or gone;
+    forces may move: they only change the right-hand side, a polynomial in ``t``), and with
+    ``theta_term`` no mass on the deck with a deck height (its term depends on the state)."""
+    mass_on = mode.on & lc.is_mass
+    const = ~(mass_on & mode.run).any(axis=1)
+    if theta_term:
+        const &= ~(mass_on & (lc.h != 0)).any(axis=1)
+    return const
+
+
+def _exact_piece(lc: LoadCases, mode: _Mode, t0: Array, t1: Array, y0: Array, n: int):
+    """A piece with constant coefficients, exactly: the state at ``n + 1`` equal steps from
+    ``t0`` to ``t1`` [s] (per case) from ``y0 (4, Nb)``, and on each step the septic Hermite
+    interpolant of ``q`` and ``q'`` with derivatives from the equations, in the dense-output
+    form of :func:`_integrate` (same returns).
+
+    ``M q'' + Cd q' + K q = F0 + F1 s + F2 s^2`` (``s = t - t0``; moving forces make ``F``
+    polynomial) has the particular solution ``q_p = alpha + beta s + gamma s^2`` with
+    ``K gamma = F2``, ``K beta = F1 - 2 Cd gamma``, ``K alpha = F0 - Cd beta - 2 M gamma``;
+    the rest is ``exp(A (t - t0))`` of the first-order system applied to ``y0 - y_p(t0)``,
+    stepped by the exact step map ``exp(A h)``."""
+    nb = y0.shape[1]
+    h = (t1 - t0) / n
+    ts = t0[None, :] + h[None, :] * np.arange(n + 1)[:, None]
+    ts[n] = t1
+    u, u1, u2 = _kinematics(lc, mode, t0[:, None])
+    M, (c12, c22), F, _, _ = _sums(lc, mode, u, u1, u2)
+    mw = np.where(mode.on, lc.m, 0.0)
+    Cd = (lc.b, c12, -lc.E, c22)
+    K = stiffness_entries(lc)
+
+    def mv(m, v):
+        return m[0] * v[0] + m[1] * v[1], m[2] * v[0] + m[3] * v[1]
+
+    zero = np.zeros(nb)
+    f1 = (zero, -lc.g0 * _lsum(mw * u1))
+    f2 = (zero, -0.5 * lc.g0 * _lsum(mw * u2))
+    gamma = _solve2(*K, *f2)
+    cg = mv(Cd, gamma)
+    beta = _solve2(*K, f1[0] - 2.0 * cg[0], f1[1] - 2.0 * cg[1])
+    cb, mg = mv(Cd, beta), mv(M, gamma)
+    alpha = _solve2(*K, F[0] - cb[0] - 2.0 * mg[0], F[1] - cb[1] - 2.0 * mg[1])
+    # the first-order system's matrix (N, 4, 4) and its exact step map
+    w = [_solve2(*M, -K[0], -K[2]), _solve2(*M, -K[1], -K[3])]  # columns of -M^-1 K
+    v = [_solve2(*M, -Cd[0], -Cd[2]), _solve2(*M, -Cd[1], -Cd[3])]  # of -M^-1 Cd
+    a = np.zeros((4, 4, nb))
+    a[0, 2] = a[1, 3] = 1.0
+    for j in range(2):
+        a[2, j], a[3, j] = w[j]
+        a[2, 2 + j], a[3, 2 + j] = v[j]
+    step = step_exponential(a * h)
+    yh = np.empty((n + 1, 4, nb))
+    yh[0] = y0 - np.stack([alpha[0], alpha[1], beta[0], beta[1]])
+    for k in range(n):
+        yh[k + 1] = step[:, 0] * yh[k, 0]
+        for j in (1, 2, 3):
+            yh[k + 1] += step[:, j] * yh[k, j]
+    s = ts - t0[None, :]
+    Y = yh.copy()
+    for c in range(2):
+        Y[:, c] += alpha[c] + beta[c] * s + gamma[c] * s * s
+        Y[:, 2 + c] += beta[c] + 2.0 * gamma[c] * s
+    # derivatives from the equations at every sample, for the dense output
+    flat = np.tile(np.arange(nb), n + 1)
+    q, _ = _derivatives(
+        lc.take(flat), mode.take(flat), ts.ravel(), Y.transpose(1, 0, 2).reshape(4, -1)
+    )
+    q = [tuple(x.reshape(n + 1, nb) for x in pair) for pair in q]
+    acc = np.stack([q[2][0], q[2][1]], axis=1)
+    dense = np.empty((n, 7, 4, nb))
+    for row in range(4):
+        order, comp = divmod(row, 2)
+        d = [q[order + j][comp] for j in range(4)]
+        c = hermite.hermite_coefficients(h, [x[:-1] for x in d], [x[1:] for x in d])
+        mono = np.stack(c[1:])  # (7, n, Nb)
+        for i in range(7):  # term by term: a case's result does not depend on its batch
+            dense[:, i, row] = _weighted_sum(_DENSE_FROM_MONOMIAL[i], mono)
+    return ts, Y, acc, dense
+
+
 def _dense_eval(t0: Array, h: Array, y0: Array, coef: Array, t: Array) -> Array:
     """The DOP853 dense output ``(4, Q)`` at ``t`` in steps starting at ``t0`` of length
     ``h`` (``y0 (4, Q)``, ``coef (7, 4, Q)``), as scipy's ``Dop853DenseOutput``."""
@@ -581,13 +687,26 @@ def _first_separation(lc, mode, t0, Y, acc, ts, dense, theta_term):
     return k, load, t_hit
 
 
-def _piece_steps(lc: LoadCases, tc: Array, tn: Array, leave: Array, separated, x_step: Array):
-    """The mode of the pieces ``[tc, tn]`` [s] and their step counts (a power of two): every
-    step has ``rho h <= x_step`` [rad], with ``rho`` the largest rate at both ends and the
-    midpoint."""
+def _piece_steps(
+    lc: LoadCases,
+    tc: Array,
+    tn: Array,
+    leave: Array,
+    separated,
+    x_step: Array,
+    x_exact: float,
+    theta_term: bool,
+):
+    """The mode of the pieces ``[tc, tn]`` [s], whether their coefficients are constant
+    (:func:`_constant`), and their step counts (a power of two): every step has
+    ``rho h <= x`` [rad], with ``rho`` the largest rate at both ends and the midpoint and
+    ``x`` the integrator's ``x_step``, or for an exact piece ``x_exact`` (the Hermite
+    interpolation between its exact samples)."""
     mode = _mode_at(lc, 0.5 * (tc + tn), leave, separated)
+    const = _constant(lc, mode, theta_term)
     rho = np.maximum.reduce([_rate(lc, mode, t) for t in (tc, 0.5 * (tc + tn), tn)])
-    return mode, _pow2(np.ceil(rho * (tn - tc) / x_step).astype(np.int64))
+    x = np.where(const, x_exact, x_step)
+    return mode, const, _pow2(np.ceil(rho * (tn - tc) / x).astype(np.int64))
 
 
 def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
@@ -621,6 +740,9 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
     span = _rate(lc, _mode_at(lc, t_cur, leave, separated), t_cur) * t_run
     x_rk = (settings.rtol / (_LOADS_ERROR_CONSTANT * np.maximum(span, 1.0))) ** (1.0 / _RK_ORDER)
     x_step = np.minimum(x_rk, _MAX_STEP)
+    # exact pieces: the septic Hermite interpolation between samples within a tenth of rtol
+    # (at the bound itself the launch cases reached 0.7 rtol at rtol 1e-10)
+    x_exact = min((0.1 * settings.rtol / hermite.error_constant(4)) ** 0.125, _MAX_STEP)
     # the whole run's steps, before any is taken: a case beyond the budget fails at once
     planned = np.zeros(n_cases, np.int64)
     t_prev = np.zeros(n_cases)
@@ -628,8 +750,15 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
         rows = np.nonzero(np.isfinite(marks[:, j]) & (marks[:, j] > t_prev))[0]
         if rows.size:
             tn = marks[rows, j]
-            _, n = _piece_steps(
-                lc.take(rows), t_prev[rows], tn, leave[rows], separated[rows], x_step[rows]
+            _, _, n = _piece_steps(
+                lc.take(rows),
+                t_prev[rows],
+                tn,
+                leave[rows],
+                separated[rows],
+                x_step[rows],
+                x_exact,
+                theta_term,
             )
             planned[rows] += np.maximum(n, _pow2(np.full_like(n, settings.min_steps)))
             t_prev[rows] = tn
@@ -646,7 +775,9 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
         sub = lc.take(active)
         tc = t_cur[active]
         tn = np.where(marks[active] > tc[:, None], marks[active], np.inf).min(axis=1)
-        mode, n = _piece_steps(sub, tc, tn, leave[active], separated[active], x_step[active])
+        mode, const, n = _piece_steps(
+            sub, tc, tn, leave[active], separated[active], x_step[active], x_exact, theta_term
+        )
         n = np.maximum(n, _pow2(np.full_like(n, settings.min_steps)))
         # the step budget covers the whole run of a case, across its pieces: checked before
         # a piece is integrated, so a case beyond it fails at once, never after a long run
@@ -657,13 +788,14 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
                 f"case {int(active[i])} needs at least {int(total[i])} steps over its run "
                 f"(more than max_steps={settings.max_steps})"
             )
-        for nk in np.unique(n):
-            g = np.nonzero(n == nk)[0]
+        key = 2 * n + const
+        for kk in np.unique(key):
+            nk, exact = divmod(int(kk), 2)
+            g = np.nonzero(key == kk)[0]
             cases = active[g]
             gl, gm = sub.take(g), mode.take(g)
-            ts, Y, acc, dense = _integrate(
-                gl, gm, tc[g], tn[g], y_cur[:, cases], int(nk), theta_term
-            )
+            kernel = _exact_piece if exact else partial(_integrate, theta_term=theta_term)
+            ts, Y, acc, dense = kernel(gl, gm, tc[g], tn[g], y_cur[:, cases], nk)
             k, load, t_hit = _first_separation(gl, gm, tc[g], Y, acc, ts, dense, theta_term)
             # steps kept per case: all, or those up to the one holding the loss of contact
             keep = np.where(k < 0, nk, np.maximum(k, 0))

@@ -79,3 +79,40 @@ def test_the_derivatives_match_central_differences_along_a_solution(loads):
         fd = (Pp[k] - Pm[k]) / (2 * dt[:, None])
         scale = max(np.max(np.abs(P[k + 1])), 1e-12)
         np.testing.assert_allclose(P[k + 1], fd, rtol=0, atol=1e-6 * scale)
+
+
+def test_the_exact_kernel_equals_the_integrator_on_a_constant_piece():
+    """A driven force accelerating along the deck beside a parked mass (constant
+    coefficients, a forcing quadratic in t): the exact kernel (matrix exponential and the
+    polynomial particular solution) and fixed-step DOP853 agree at the samples to 1e-12 of
+    the state's scale, and their dense outputs between samples to 1e-9 (the Hermite
+    interpolant at rho h = 0.1: error ~ 1e-7 (0.1)^8 ~ 1e-15, plus DOP853's)."""
+    from shipmodel.loads_batch import _dense_eval, _exact_piece, _integrate, _mode_at
+
+    loads = [
+        DL("force", 12.0, 3.0, v0=4.0, a=6.0, h=1.5, driven=True),
+        DL("mass", 20.0, 9.0),
+    ]
+    lc = LoadCases.from_cases(SHIP, [loads])
+    leave = np.full((1, 2), np.inf)
+    t0, t1 = np.array([0.0]), np.array([1.2])
+    mode = _mode_at(lc, 0.5 * (t0 + t1), leave, np.zeros((1, 2), bool))
+    rng = np.random.default_rng(5)
+    y0 = rng.normal(size=(4, 1)) * np.array([[0.05], [0.005], [0.1], [0.01]])
+    n = 128
+    ts_e, Y_e, acc_e, dense_e = _exact_piece(lc, mode, t0, t1, y0, n)
+    ts_r, Y_r, acc_r, dense_r = _integrate(lc, mode, t0, t1, y0, n, False)
+    np.testing.assert_array_equal(ts_e, ts_r)
+    scale = np.abs(Y_r).max(axis=0)
+    np.testing.assert_allclose(Y_e, Y_r, rtol=0, atol=1e-12 * scale.max())
+    np.testing.assert_allclose(acc_e, acc_r, rtol=0, atol=1e-11 * np.abs(acc_r).max())
+    h = ts_r[1:, 0] - ts_r[:-1, 0]
+    mid = ts_r[:-1, 0] + 0.37 * h
+    for dense, Y in ((dense_e, Y_e), (dense_r, Y_r)):
+        got = _dense_eval(
+            ts_r[:-1, 0], h, Y[:-1, :, 0].T, dense[:, :, :, 0].transpose(1, 2, 0), mid
+        )
+        if dense is dense_e:
+            exact_mid = got
+        else:
+            np.testing.assert_allclose(exact_mid, got, rtol=0, atol=1e-9 * scale.max())

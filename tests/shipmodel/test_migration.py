@@ -20,49 +20,61 @@ from tests.oracle import generate
 ORACLE = Path(generate.__file__).with_name("solver_oracle.npz")
 
 # Results whose computation the rewrite changed: key pattern (``{solver}/{rtol}/{kind}/{name}``,
-# ``*`` for any part) -> (atol as a multiple of the solver's rtol, why). Every other result is
-# compared bit for bit.
-_EXTREMA = "the refinement of extrema: Hermite with derivatives from the equations instead of "
-_EXTREMA += "golden-section search on the DOP853 dense output; both within rtol of the truth"
-_TIMES = "the time of an extremum is ill-conditioned (error ~ sqrt of the value's): 1e-5 of t1"
-CHANGED: dict[str, tuple[float, str]] = {
+# ``*`` for any part) -> (tolerance, why). A float tolerance is a multiple of the solver's rtol
+# times the result's scale (its largest magnitude); "time" is 1e-5 of t1; "ulps" 1e-14
+# relative; None: not compared.
+# Every other result is compared bit for bit.
+_EXTREMA = "extrema refined by Hermite interpolation with derivatives from the equations "
+_EXTREMA += "instead of golden-section search on the DOP853 dense output"
+_EXACT = "pieces with constant coefficients (no mass moving on the deck) solved exactly and "
+_EXACT += "interpolated by septic Hermite, instead of DOP853 steps; both within rtol of the truth"
+_TIMES = "the time of an extremum is ill-conditioned (error ~ sqrt of the value's); compared "
+_TIMES += "where the extremum is not the initial static value (a flat stretch puts it anywhere)"
+_VALUES = [
+    "z_max_norm",
+    "z_max_norm_free",
+    "theta_max_norm",
+    "theta_min_norm",
+    "theta_absmax_norm",
+    "theta_absmax_norm_free",
+    "P_min_ratio",
+    "P_max_ratio",
+    "z_qs_max_norm",
+    "theta_qs_absmax_norm",
+]
+CHANGED: dict[str, tuple[float | str | None, str]] = {
+    **{f"loads*/*/metrics/{k}": (0.1, _EXTREMA + "; " + _EXACT) for k in _VALUES},
+    **{f"loads*/*/load_metrics/{k}": (0.1, _EXTREMA) for k in ("P_min_ratio", "P_max_ratio")},
+    **{f"loads*/*/{kind}/*": (0.1, _EXACT) for kind in ("series", "load_series")},
+    **{f"loads*/*/metrics/{k}": ("time", _TIMES) for k in ("tau_z_max", "tau_theta_absmax")},
+    "loads*/*/metrics/tau_P_min": ("time", _TIMES),
+    "loads*/*/metrics/n_steps": (None, "an exact piece counts its samples, not DOP853 steps"),
+    # rounding of the departure times' arithmetic (1e-16) reaches the load series' times
+    **{f"loads*/*/load_metrics/{k}": ("ulps", "rounding") for k in ("t_leave", "tau_leave")},
     **{
-        f"loads0/*/{kind}/{name}": (0.1, _EXTREMA)
-        for kind, names in (
-            (
-                "metrics",
-                (
-                    "z_max_norm",
-                    "z_max_norm_free",
-                    "theta_max_norm",
-                    "theta_min_norm",
-                    "theta_absmax_norm",
-                    "theta_absmax_norm_free",
-                    "P_min_ratio",
-                    "P_max_ratio",
-                    "z_qs_max_norm",
-                    "theta_qs_absmax_norm",
-                ),
-            ),
-            ("load_metrics", ("P_min_ratio", "P_max_ratio")),
-        )
-        for name in names
+        f"loads*/*/{kind}/{k}": ("ulps", "rounding")
+        for kind in ("metrics", "load_metrics")
+        for k in ("t_sep", "tau_sep")
     },
-    **{f"loads0/*/metrics/{name}": (None, _TIMES) for name in ("tau_z_max", "tau_theta_absmax")},
-    # P flat (every load parked, the hull at rest) puts its minimum anywhere: compared where
-    # the minimum is not the static weight
-    "loads0/*/metrics/tau_P_min": (None, _TIMES),
+}
+# the value whose flat stretch makes the time of its extremum arbitrary
+_TIME_OF = {
+    "tau_z_max": "z_max_norm",
+    "tau_theta_absmax": "theta_absmax_norm",
+    "tau_P_min": "P_min_ratio",
 }
 
 
-def _tolerance(key: str) -> float | None:
-    """The absolute tolerance of a changed result, or None (bit for bit)."""
+def _rule(key: str):
     parts = key.split("/")
-    for pattern, (factor, _) in CHANGED.items():
+    for pattern, (tol, _) in CHANGED.items():
         pat = pattern.split("/")
-        if len(pat) == len(parts) and all(p in ("*", k) for p, k in zip(pat, parts, strict=True)):
-            return 1e-5 if factor is None else factor * float(parts[1])
-    return None
+        if len(pat) == len(parts) and all(
+            p == k or p == "*" or (p.endswith("*") and k.startswith(p[:-1]))
+            for p, k in zip(pat, parts, strict=True)
+        ):
+            return True, tol
+    return False, None
 
 
 @pytest.fixture(scope="module")
@@ -84,11 +96,21 @@ def test_the_solvers_reproduce_their_results_before_the_rewrite(results, solver)
     for key in sorted(k for k in oracle if k.startswith(solver + "/")):
         old, got = oracle[key], np.asarray(new[key])
         assert got.shape == old.shape and got.dtype == old.dtype, key
-        tol = _tolerance(key)
-        if tol is None or old.dtype.kind in "biu":
+        changed, tol = _rule(key)
+        if not changed or (old.dtype.kind in "biu" and tol is not None):
             np.testing.assert_array_equal(got, old, err_msg=key)
             continue
-        if key.endswith("/tau_P_min"):
-            flat = np.abs(oracle[key.replace("tau_P_min", "P_min_ratio")] - 1.0) < 1e-12
-            old, got = old[~flat], got[~flat]
-        np.testing.assert_allclose(got, old, rtol=0, atol=tol, equal_nan=True, err_msg=key)
+        if tol is None:
+            continue
+        rtol = float(key.split("/")[1])
+        if tol == "ulps":  # 1e-14 relative: a few units in the last place
+            np.testing.assert_allclose(got, old, rtol=1e-14, equal_nan=True, err_msg=key)
+            continue
+        if tol == "time":
+            value = oracle[key.replace(key.split("/")[-1], _TIME_OF[key.split("/")[-1]])]
+            keep = np.abs(value - 1.0) > 1e-9
+            np.testing.assert_allclose(got[keep], old[keep], rtol=0, atol=1e-5, err_msg=key)
+            continue
+        scale = float(np.nanmax(np.abs(old), initial=0.0)) or 1.0
+        atol = tol * rtol * scale
+        np.testing.assert_allclose(got, old, rtol=0, atol=atol, equal_nan=True, err_msg=key)
