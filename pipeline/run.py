@@ -1,69 +1,92 @@
 """``python -m pipeline.run [overrides]``: compose, check, expand, solve, write.
 
 Thin Hydra entry point over :func:`run_study`, which tests call without Hydra. Exit codes:
-0 success, 2 invalid configuration (one line on stderr, nothing written), 3 the run completed
-but some cases failed (the closing log line gives their number).
+0 success; 1 a Hydra composition error, or the results could not be written (a full disk:
+the previous results stay intact); 2 invalid configuration (one line on stderr, nothing
+written); 3 the run completed but some cases failed (the closing log line gives their
+number); 4 another run of the same ``name`` holds its folder (refused); 130 Ctrl-C (143
+SIGTERM): what was solved is kept in the cache, the workers are stopped.
 """
 
 from __future__ import annotations
 
+import contextlib
+import errno
+import fcntl
+import functools
 import logging
+import os
 import shutil
+import signal
+import socket
 import sys
 import time
 import uuid
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 import hydra
-import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
 import shipmodel
 
 from . import schema  # noqa: F401  (registers the structured-config schema)
+from .cache import solver_fingerprint
 from .config import ConfigError, StudySpec, load_study
 from .expand import DECK_LOAD_FIELDS, expand_cases, parse_loads
 from .paths import job_subdir, resolve_name
-from .solve import solve_cases
+from .solve import Interrupted, Solved, solve_cases
 from .tables import (
-    atomic_write_text,
+    commit,
     git_commit,
     load_series_schema,
     loads_schema,
+    stage_table,
+    stage_text,
     summary_schema,
     timeseries_schema,
-    write_table,
 )
 
 __all__ = [
+    "Busy",
     "RunResult",
     "run_study",
+    "execute",
     "main",
     "remove_report_outputs",
     "REPORT_OUTPUTS",
     "EXIT_CONFIG",
     "EXIT_FAILED_CASES",
+    "EXIT_BUSY",
+    "EXIT_WRITE",
 ]
 
 log = logging.getLogger("shipstudy")
+EXIT_WRITE = 1
 EXIT_CONFIG = 2
 EXIT_FAILED_CASES = 3
+EXIT_BUSY = 4
 
 
 @dataclass
 class RunResult:
-    """What a run produced: the folder, the tables, the counts (``solved``, ``cached``,
-    ``failed``) and the wall time [s]."""
+    """What a run produced: the folder, the counts (``solved``, ``cached``, ``failed``), the
+    wall time [s] and the smaller tables; :attr:`summary` is read from ``summary.parquet``
+    when asked for (a large study's summary is never held in memory by the run)."""
 
     folder: Path
-    summary: pd.DataFrame
-    timeseries: pd.DataFrame | None
     counts: dict[str, int]
     wall_s: float
+    timeseries: pd.DataFrame | None = None
     loads: pd.DataFrame | None = None
     load_timeseries: pd.DataFrame | None = None
+
+    @functools.cached_property
+    def summary(self) -> pd.DataFrame:
+        """``summary.parquet`` of the run, as a DataFrame."""
+        return pd.read_parquet(self.folder / "summary.parquet")
 
 
 def _load_rows(table: pd.DataFrame) -> pd.DataFrame:
@@ -119,82 +142,228 @@ def _metadata(spec: StudySpec, run_id: str) -> dict[str, str]:
         "shipstudy.config": spec.config_yaml,
         "shipstudy.version": shipmodel.__version__,
         "shipstudy.git_commit": git_commit(),
+        "shipstudy.solver_fingerprint": solver_fingerprint(),
         "shipstudy.units": spec.ship.units,
         "shipstudy.mass_reference": spec.mass_reference,
         "shipstudy.study": spec.name,
     }
 
 
+class Busy(RuntimeError):
+    """Another run holds the lock of the results folder."""
+
+    def __init__(self, folder: Path, holder: str) -> None:
+        self.folder, self.holder = folder, holder
+        super().__init__(f"{folder} is locked by {holder}")
+
+
+@contextlib.contextmanager
+def _folder_lock(folder: Path) -> Iterator[None]:
+    """Hold ``<folder>/.lock`` (``fcntl.flock``, exclusive) for the run: a second run of the
+    same ``name`` is refused instead of interleaving its writes with the first's. The kernel
+    releases the lock on any exit of the process, even SIGKILL; the file stays, empty of
+    meaning until the next run takes it."""
+    folder.mkdir(parents=True, exist_ok=True)
+    fh = open(folder / ".lock", "a+")  # noqa: SIM115 - held for the whole run
+    try:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            fh.seek(0)
+            holder = fh.read().strip() or "another run"
+            raise Busy(folder, holder) from None
+        fh.seek(0)
+        fh.truncate()
+        fh.write(f"run pid {os.getpid()} on {socket.gethostname()}\n")
+        fh.flush()
+        yield
+    finally:
+        fh.close()  # releases the lock
+
+
+def _summary_parts(
+    table: pd.DataFrame, solved: Solved, spec: StudySpec, rows: int
+) -> Iterator[pd.DataFrame]:
+    """The summary in slices of ``rows`` case rows, in the case table's order: each slice's
+    metrics looked up by ``case_id``, so that the whole summary is never in memory."""
+    for lo in range(0, len(table), rows):
+        part = table.iloc[lo : lo + rows].drop(columns=["timeseries"])
+        metrics = solved.metrics_for(part["case_id"].to_numpy(object))
+        out = part.merge(metrics, on="case_id", how="left")
+        if out["status"].isna().any():
+            lost = out.loc[out["status"].isna(), "case_id"].iloc[0]
+            raise RuntimeError(f"the result of case {lost} went missing during the run")
+        out["mass_reference"] = spec.mass_reference
+        yield out
+
+
+#: Case rows per row group of ``summary.parquet`` (the memory of the write stage).
+SUMMARY_ROWS = 65536
+
+
 def run_study(spec: StudySpec, job_subdir: str = "") -> RunResult:
     """Expand the study into cases, solve them, and write ``summary.parquet``,
     ``timeseries.parquet`` (when an experiment keeps series), ``loads.parquet`` and
     ``load_timeseries.parquet`` (several-loads cases), ``config.yaml`` and ``run.log`` into
-    ``<results_dir>/<name>[/<job_subdir>]``."""
+    ``<results_dir>/<name>[/<job_subdir>]``.
+
+    Every file is first written under a temporary name; they are renamed into place only
+    when all are written, so that a failure (a full disk, Ctrl-C) leaves the previous results
+    of the folder as they were.
+
+    Raises
+    ------
+    Busy
+        Another run holds the folder's lock.
+    Interrupted
+        Ctrl-C while solving (what is solved is in the cache).
+    OSError
+        A file could not be written (``errno.ENOSPC``: the disk is full).
+    """
     start = time.perf_counter()
     folder = spec.folder / job_subdir if job_subdir else spec.folder
-    table = expand_cases(spec)
-    handler = _setup_logging(folder)
+    with _folder_lock(folder):
+        table = expand_cases(spec)
+        handler = _setup_logging(folder)
+        scratch = folder / f".run-{uuid.uuid4().hex[:12]}"
+        staged: list[tuple[Path, Path]] = []
+        try:
+            return _run_locked(spec, folder, table, scratch, staged, start)
+        finally:
+            for tmp, _ in staged:
+                tmp.unlink(missing_ok=True)
+            shutil.rmtree(scratch, ignore_errors=True)
+            log.removeHandler(handler)
+            handler.close()
+
+
+def _run_locked(
+    spec: StudySpec,
+    folder: Path,
+    table: pd.DataFrame,
+    scratch: Path,
+    staged: list[tuple[Path, Path]],
+    start: float,
+) -> RunResult:
+    log.info(
+        "study %s: %d experiment(s), %d cases -> %s",
+        spec.name,
+        len(spec.experiments),
+        len(table),
+        folder,
+    )
+    # left by a run killed mid-write (the lock says no other run is writing here)
+    for stale in folder.glob(".*.parquet.*.tmp"):
+        stale.unlink(missing_ok=True)
+    for stale in folder.glob(".run-*"):
+        shutil.rmtree(stale, ignore_errors=True)
+    unique = table if table["case_id"].is_unique else table.drop_duplicates("case_id")
+    series_ids = set(table.loc[table["timeseries"], "case_id"])
+    solved = solve_cases(unique, spec, series_ids, scratch)
+    counts = solved.counts
+    for _, row in solved.failed.head(10).iterrows():
+        log.warning("case %s failed: %s", row["case_id"], row["message"])
+    # every file of this run carries its id: the report refuses files of different runs
+    meta = _metadata(spec, uuid.uuid4().hex)
+    units = spec.ship.units
+    remove: list[Path] = []
+
+    def stage(name: str, parts, arrow_schema) -> None:
+        path = folder / name
+        staged.append((stage_table(parts, arrow_schema, path, meta), path))
+
+    ts = loads = load_ts = None
+    if series_ids:
+        pairs = table.loc[table["timeseries"], ["case_id", "experiment"]]
+        ts = pairs.merge(solved.series, on="case_id", how="left")
+        stage("timeseries.parquet", ts, timeseries_schema(units))
+    else:
+        remove.append(folder / "timeseries.parquet")
+    if solved.loads is not None:
+        loads = _load_rows(table).merge(solved.loads, on=["case_id", "load"], how="left")
+        stage("loads.parquet", loads, loads_schema(units))
+    else:
+        remove.append(folder / "loads.parquet")
+    if solved.load_series is not None:
+        pairs = table.loc[table["timeseries"] & (table["loads"] != ""), ["case_id", "experiment"]]
+        load_ts = pairs.merge(solved.load_series, on="case_id", how="inner")
+        stage("load_timeseries.parquet", load_ts, load_series_schema(units))
+    else:
+        remove.append(folder / "load_timeseries.parquet")
+    stage(
+        "summary.parquet",
+        _summary_parts(table, solved, spec, SUMMARY_ROWS),
+        summary_schema(units),
+    )
+    staged.append((stage_text(folder / "config.yaml", spec.config_yaml), folder / "config.yaml"))
+    # every file is written: now put them in place (renames, which a full disk cannot stop);
+    # a report of the results replaced here would be stale
+    remove_report_outputs(folder)
+    for tmp, path in staged:
+        commit(tmp, path)
+    staged.clear()
+    for path in remove:
+        path.unlink(missing_ok=True)
+    wall = time.perf_counter() - start
+    n = len(table)
+    log.info(
+        "done: %d cases (%d solved, %d cached, %d failed) in %.2f s, %.0f cases/s",
+        n,
+        counts["solved"],
+        counts["cached"],
+        counts["failed"],
+        wall,
+        n / max(wall, 1e-9),
+    )
+    return RunResult(folder, counts, wall, ts, loads, load_ts)
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    global _SIGNAL
+    _SIGNAL = signum
+    raise KeyboardInterrupt
+
+
+_SIGNAL = signal.SIGINT
+
+
+def execute(spec: StudySpec, job_subdir: str = "") -> int:
+    """Run the study as the command line does: failures become one line on stderr and an
+    exit code (see the module's docstring), never a traceback."""
+    folder = spec.folder / job_subdir if job_subdir else spec.folder
+    intact = f"the previous results in {folder} are intact"
     try:
-        log.info(
-            "study %s: %d experiment(s), %d cases -> %s",
-            spec.name,
-            len(spec.experiments),
-            len(table),
-            folder,
+        result = run_study(spec, job_subdir)
+    except Busy as err:
+        _say(
+            f"another run is writing {err.folder} ({err.holder}): this one is refused; "
+            "wait for it to finish or choose another name="
         )
-        unique = table.drop_duplicates("case_id")
-        series_ids = set(table.loc[table["timeseries"], "case_id"])
-        for stale in folder.glob(".*.parquet.*.tmp"):  # left by a run killed mid-write
-            stale.unlink(missing_ok=True)
-        solved = solve_cases(unique, spec, series_ids)
-        metrics, series, counts = solved.metrics, solved.series, solved.counts
-        failed = metrics[metrics["status"] != "ok"]
-        for _, row in failed.head(10).iterrows():
-            log.warning("case %s failed: %s", row["case_id"], row["message"])
-        summary = table.drop(columns=["timeseries"]).merge(metrics, on="case_id", how="left")
-        summary["mass_reference"] = spec.mass_reference
-        # every file of this run carries its id: the report refuses files of different runs
-        meta = _metadata(spec, uuid.uuid4().hex)
-        remove_report_outputs(folder)  # a report of the results replaced here would be stale
-        ts = None
-        if series_ids:
-            pairs = table.loc[table["timeseries"], ["case_id", "experiment"]]
-            ts = pairs.merge(series, on="case_id", how="left")
-            write_table(ts, timeseries_schema(spec.ship.units), folder / "timeseries.parquet", meta)
-        else:
-            (folder / "timeseries.parquet").unlink(missing_ok=True)
-        loads = load_ts = None
-        if solved.loads is not None:
-            loads = _load_rows(table).merge(solved.loads, on=["case_id", "load"], how="left")
-            write_table(loads, loads_schema(spec.ship.units), folder / "loads.parquet", meta)
-        else:
-            (folder / "loads.parquet").unlink(missing_ok=True)
-        if solved.load_series is not None:
-            pairs = table.loc[
-                table["timeseries"] & (table["loads"] != ""), ["case_id", "experiment"]
-            ]
-            load_ts = pairs.merge(solved.load_series, on="case_id", how="inner")
-            path = folder / "load_timeseries.parquet"
-            write_table(load_ts, load_series_schema(spec.ship.units), path, meta)
-        else:
-            (folder / "load_timeseries.parquet").unlink(missing_ok=True)
-        write_table(summary, summary_schema(spec.ship.units), folder / "summary.parquet", meta)
-        atomic_write_text(folder / "config.yaml", spec.config_yaml)
-        wall = time.perf_counter() - start
-        n = len(table)
-        log.info(
-            "done: %d cases (%d solved, %d cached, %d failed) in %.2f s, %.0f cases/s",
-            n,
-            counts["solved"],
-            counts["cached"],
-            counts["failed"],
-            wall,
-            n / max(wall, 1e-9),
+        return EXIT_BUSY
+    except Interrupted as err:
+        kept = (
+            f"{err.kept} of {err.total} cases are kept in the cache; run the same command "
+            "again to resume"
+            if err.cache
+            else "nothing is kept (runner.cache=false); run again with the cache on to resume"
         )
-        return RunResult(folder, summary, ts, counts, wall, loads, load_ts)
-    finally:
-        log.removeHandler(handler)
-        handler.close()
+        _say(f"interrupted: {kept}; {intact}")
+        return 128 + _SIGNAL
+    except KeyboardInterrupt:
+        _say(f"interrupted: {intact}; the cases solved are in the cache, run again to resume")
+        return 128 + _SIGNAL
+    except OSError as err:
+        if err.errno == errno.ENOSPC:
+            where = f" ({err.filename})" if err.filename else ""
+            _say(f"disk full while writing the results{where}: {intact}; free space, run again")
+        else:
+            _say(f"cannot write the results: {err}; {intact}")
+        return EXIT_WRITE
+    return EXIT_FAILED_CASES if result.counts["failed"] else 0
+
+
+def _say(line: str) -> None:
+    print(f"shipstudy: {line}", file=sys.stderr)
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")
@@ -204,19 +373,19 @@ def _hydra_main(cfg: DictConfig) -> None:
     except ConfigError as err:
         print(f"shipstudy: invalid configuration: {err}", file=sys.stderr)
         sys.exit(EXIT_CONFIG)
-    try:
-        result = run_study(spec, job_subdir())
-    except OSError as err:
-        print(f"shipstudy: cannot write the results: {err}", file=sys.stderr)
-        sys.exit(1)
-    if result.counts["failed"]:
-        sys.exit(EXIT_FAILED_CASES)
+    code = execute(spec, job_subdir())
+    if code:
+        sys.exit(code)
 
 
 def main() -> None:
     """Console script ``shipstudy-run``."""
-    np.seterr(all="ignore")
-    _hydra_main()
+    signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        _hydra_main()
+    except KeyboardInterrupt:  # before the run started (composing the config)
+        _say("interrupted before the run started: nothing written")
+        sys.exit(128 + _SIGNAL)
 
 
 if __name__ == "__main__":

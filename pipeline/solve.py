@@ -12,6 +12,7 @@ import logging
 import sys
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import Any
 
 import joblib
@@ -47,6 +48,8 @@ __all__ = [
     "LOAD_SERIES_COLUMNS",
     "METRIC_COLUMNS",
     "SERIES_COLUMNS",
+    "Interrupted",
+    "Solved",
     "solve_cases",
     "solve_chunk",
     "solve_loads_chunk",
@@ -283,17 +286,37 @@ def _series_frame(
     return pd.DataFrame(df)
 
 
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C during the solve: ``kept`` of the ``total`` cases are in the cache (solved
+    before or stored by this run before the interrupt); the workers have been stopped."""
+
+    def __init__(self, kept: int, total: int, cache: bool) -> None:
+        super().__init__(kept, total)
+        self.kept, self.total, self.cache = kept, total, cache
+
+
 @dataclass
 class Solved:
-    """What :func:`solve_cases` returns: one row per case id of ``metrics``; the long time
-    series (or None); per-load rows of the several-loads cases and their series (or None);
-    and the ``solved``, ``cached`` and ``failed`` counts."""
+    """What :func:`solve_cases` returns: the stores holding every case's metrics row
+    (looked up with :meth:`metrics_for`, never all held at once); the metrics of the failed
+    cases; the long time series (or None); per-load rows of the several-loads cases and
+    their series (or None); and the ``solved``, ``cached`` and ``failed`` counts."""
 
-    metrics: pd.DataFrame
+    stores: list[ResultCache]
+    failed: pd.DataFrame
     series: pd.DataFrame | None
     loads: pd.DataFrame | None
     load_series: pd.DataFrame | None
     counts: dict[str, int]
+
+    def metrics_for(self, case_ids: np.ndarray) -> pd.DataFrame:
+        """One metrics row per id of ``case_ids`` (a dataset scan with a ``case_id`` filter
+        over the chunks that hold this run's cases)."""
+        parts = [t for store in self.stores for t in store.lookup(case_ids)]
+        if not parts:
+            return METRICS_SCHEMA.empty_table().to_pandas()
+        df = pa.concat_tables(parts).to_pandas()
+        return df.drop_duplicates("case_id", keep="last", ignore_index=True)
 
 
 def _load_cache_schemas() -> tuple[pa.Schema, pa.Schema]:
@@ -307,71 +330,16 @@ def _load_cache_schemas() -> tuple[pa.Schema, pa.Schema]:
 LOADS_SCHEMA, LOAD_SERIES_SCHEMA = _load_cache_schemas()
 
 
-def solve_cases(cases: pd.DataFrame, spec: StudySpec, series_ids: set[str]) -> Solved:
-    """Solve the unique cases of ``cases`` (one row per ``case_id``).
-
-    Parameters
-    ----------
-    cases : case rows with the inputs (``case_id, model, m, x0, v0, loads`` and the ship
-        columns); a row with a non-empty ``loads`` is a several-loads case
-    spec : the study (solver, runner, cache location)
-    series_ids : case ids whose time series on ``spec.tau`` are wanted
-    """
-    cache_root = spec.results_dir / ".cache"
-    settings = asdict(spec.solver)
-    enabled = spec.runner.cache
-    m_cache = ResultCache(cache_root, "summary", spec.solver, enabled=enabled)
-    s_cache = ResultCache(cache_root, "series", spec.solver, spec.tau, enabled=enabled)
-    l_cache = ResultCache(cache_root, "loads", spec.solver, enabled=enabled)
-    ls_cache = ResultCache(cache_root, "load_series", spec.solver, spec.tau, enabled=enabled)
-    ids = cases["case_id"].to_numpy(object)
-    several = (
-        cases["loads"].to_numpy(object) != "" if "loads" in cases else np.zeros(len(ids), bool)
-    )
-    several_ids = ids[several]
-    series_sorted = np.array(sorted(series_ids), dtype=object)
-    cached_m = m_cache.load(ids)
-    cached_s = s_cache.load(series_sorted) if series_ids else None
-    cached_l = l_cache.load(several_ids) if several.any() else None
-    cached_ls = ls_cache.load(series_sorted) if series_ids and several.any() else None
-    have_m = set() if cached_m is None else set(cached_m["case_id"])
-    have_s = set() if cached_s is None else set(cached_s["case_id"])
-    have_l = set() if cached_l is None else set(cached_l["case_id"])
-    have_ls = set() if cached_ls is None else set(cached_ls["case_id"])
-    wants_s = np.array([c in series_ids for c in ids])
-    todo = np.array(
-        [
-            (c not in have_m)
-            or (w and c not in have_s)
-            or (sev and c not in have_l)
-            or (sev and w and c not in have_ls)
-            for c, w, sev in zip(ids, wants_s, several, strict=True)
-        ],
-        bool,
-    )
-
-    M = spec.ship.reference_mass(spec.mass_reference)
-    # chunks mix models and speeds (ordered by the hash), so that they cost about the same and
-    # the workers stay balanced; a case's result does not depend on its chunk
-    work = cases[todo].assign(_series=wants_s[todo], _several=several[todo])
-    work = work.sort_values("case_id", kind="stable")
-    # time-series cases in their own chunks (they also return series); several-loads cases
-    # in smaller ones (their solver keeps every step of a case in memory, about 0.1 MB), yet
-    # large enough to amortise the solver's per-step overhead, and one at least per worker
-    groups = [
-        (work[~work["_series"] & ~work["_several"]], None, False),
-        (work[work["_series"] & ~work["_several"]], spec.tau, False),
-        (work[~work["_series"] & work["_several"]], None, True),
-        (work[work["_series"] & work["_several"]], spec.tau, True),
-    ]
-    tasks = []
-    for df, tau, is_several in groups:
+def _tasks(cases: pd.DataFrame, spec: StudySpec, groups, M: float) -> Iterator[tuple]:
+    """The chunks to solve, built one at a time (joblib draws them as workers free up), so
+    that the inputs of every chunk are never all in memory."""
+    for rows, tau, is_several in groups:
         size = spec.runner.chunk_size
         if is_several:
             workers = max(1, spec.runner.n_jobs)
-            size = max(1, min(size // 4, -(-len(df) // workers)))
-        for sl in _chunks(len(df), size):
-            part = df.iloc[sl]
+            size = max(1, min(size // 4, -(-len(rows) // workers)))
+        for sl in _chunks(len(rows), size):
+            part = cases.iloc[rows[sl]]
             inputs = {k: part[k].to_numpy(float) for k in SHIP_COLUMNS + ("m", "x0", "v0")}
             inputs.update(
                 is_mass=(part["model"].to_numpy() == "mass"),
@@ -380,51 +348,136 @@ def solve_cases(cases: pd.DataFrame, spec: StudySpec, series_ids: set[str]) -> S
             )
             if is_several:
                 inputs["loads"] = part["loads"].to_numpy(object)
-            tasks.append((solve_loads_chunk if is_several else solve_chunk, inputs, tau))
-    metrics_parts = [] if cached_m is None else [cached_m]
+            yield (solve_loads_chunk if is_several else solve_chunk, inputs, tau)
+
+
+def _stop_workers() -> None:
+    """Terminate loky's worker processes (after Ctrl-C a worker would otherwise finish, or
+    never finish, its chunk after the parent has gone)."""
+    from joblib.externals.loky import reusable_executor
+
+    executor = getattr(reusable_executor, "_executor", None)  # the one joblib reuses
+    if executor is not None:
+        executor.shutdown(wait=True, kill_workers=True)
+
+
+def solve_cases(
+    cases: pd.DataFrame, spec: StudySpec, series_ids: set[str], scratch: Path
+) -> Solved:
+    """Solve the unique cases of ``cases`` (one row per ``case_id``).
+
+    Parameters
+    ----------
+    cases : case rows with the inputs (``case_id, model, m, x0, v0, loads`` and the ship
+        columns); a row with a non-empty ``loads`` is a several-loads case
+    spec : the study (solver, runner, cache location)
+    series_ids : case ids whose time series on ``spec.tau`` are wanted
+    scratch : a folder of this run for the metrics that the cache does not keep (failed
+        cases; every case when ``runner.cache=false``); the caller removes it
+
+    Raises
+    ------
+    Interrupted
+        Ctrl-C while solving, after the workers are stopped.
+    """
+    cache_root = spec.results_dir / ".cache"
+    settings = asdict(spec.solver)
+    enabled = spec.runner.cache
+    m_cache = ResultCache(cache_root, "summary", spec.solver, enabled=enabled)
+    s_cache = ResultCache(cache_root, "series", spec.solver, spec.tau, enabled=enabled)
+    l_cache = ResultCache(cache_root, "loads", spec.solver, enabled=enabled)
+    ls_cache = ResultCache(cache_root, "load_series", spec.solver, spec.tau, enabled=enabled)
+    run_store = ResultCache(cache_root, "summary", spec.solver, folder=scratch)
+    ids = cases["case_id"].to_numpy(object)
+    index = pd.Index(ids)
+    several = (
+        cases["loads"].to_numpy(object) != "" if "loads" in cases else np.zeros(len(ids), bool)
+    )
+    several_ids = ids[several]
+    series_sorted = np.array(sorted(series_ids), dtype=object)
+    wants_s = index.isin(series_sorted) if series_ids else np.zeros(len(ids), bool)
+    cached_s = s_cache.load(series_sorted) if series_ids else None
+    cached_l = l_cache.load(several_ids) if several.any() else None
+    cached_ls = ls_cache.load(series_sorted) if series_ids and several.any() else None
+    todo = ~index.isin(m_cache.ids(ids))
+    if series_ids:
+        have = [] if cached_s is None else cached_s["case_id"].unique()
+        todo |= wants_s & ~index.isin(have)
+    if several.any():
+        have = [] if cached_l is None else cached_l["case_id"].unique()
+        todo |= several & ~index.isin(have)
+        if series_ids:
+            have = [] if cached_ls is None else cached_ls["case_id"].unique()
+            todo |= several & wants_s & ~index.isin(have)
+
+    M = spec.ship.reference_mass(spec.mass_reference)
+    # chunks mix models and speeds (ordered by the hash), so that they cost about the same and
+    # the workers stay balanced; a case's result does not depend on its chunk
+    order = np.flatnonzero(todo)
+    order = order[np.argsort(ids[order], kind="stable")]
+    w, sev = wants_s[order], several[order]
+    # time-series cases in their own chunks (they also return series); several-loads cases
+    # in smaller ones (their solver keeps every step of a case in memory, about 0.1 MB), yet
+    # large enough to amortise the solver's per-step overhead, and one at least per worker
+    groups = [
+        (order[~w & ~sev], None, False),
+        (order[w & ~sev], spec.tau, False),
+        (order[~w & sev], None, True),
+        (order[w & sev], spec.tau, True),
+    ]
     series_parts = [] if cached_s is None else [cached_s]
     load_parts = [] if cached_l is None else [cached_l]
     lseries_parts = [] if cached_ls is None else [cached_ls]
+    failed_parts: list[pd.DataFrame] = []
     failed = 0
     n_todo = int(todo.sum())
-    if tasks:
+    ok_store = m_cache if enabled else run_store
+    if n_todo:
         show = spec.runner.progress and sys.stderr.isatty()
-        with (
-            _backend(spec),
-            tqdm(
-                total=n_todo,
-                unit="case",
-                disable=not show,
-                file=sys.stderr,
-                delay=1.0,
-                mininterval=0.5,
-            ) as bar,
-        ):
-            results = joblib.Parallel(return_as="generator_unordered")(
-                joblib.delayed(fn)(inputs, settings, tau) for fn, inputs, tau in tasks
-            )
-            for res in results:
-                mdf = pd.DataFrame(res["metrics"])
-                ok = mdf["status"] == "ok"
-                ok_ids = set(mdf.loc[ok, "case_id"])
-                failed += int((~ok).sum())
-                # the per-load rows and the series first: a cached summary row implies them
-                if res.get("loads") is not None:
-                    ldf = pd.DataFrame(res["loads"])
-                    l_cache.store(ldf[ldf["case_id"].isin(ok_ids)], LOADS_SCHEMA)
-                    load_parts.append(ldf)
-                if res.get("load_series") is not None:
-                    lsdf = pd.DataFrame(res["load_series"])
-                    ls_cache.store(lsdf[lsdf["case_id"].isin(ok_ids)], LOAD_SERIES_SCHEMA)
-                    lseries_parts.append(lsdf)
-                if res["series"] is not None:
-                    sdf = _series_frame(res["metrics"]["case_id"], spec.tau, res["series"])
-                    s_cache.store(sdf[sdf["case_id"].isin(ok_ids)], SERIES_SCHEMA)
-                    series_parts.append(sdf)
-                m_cache.store(mdf[ok], METRICS_SCHEMA)
-                metrics_parts.append(mdf)
-                bar.update(len(mdf))
-    metrics = pd.concat(metrics_parts, ignore_index=True).drop_duplicates("case_id", keep="last")
+        try:
+            with (
+                _backend(spec),
+                tqdm(
+                    total=n_todo,
+                    unit="case",
+                    disable=not show,
+                    file=sys.stderr,
+                    delay=1.0,
+                    mininterval=0.5,
+                ) as bar,
+            ):
+                results = joblib.Parallel(return_as="generator_unordered")(
+                    joblib.delayed(fn)(inputs, settings, tau)
+                    for fn, inputs, tau in _tasks(cases, spec, groups, M)
+                )
+                for res in results:
+                    mdf = pd.DataFrame(res["metrics"])
+                    ok = mdf["status"] == "ok"
+                    ok_ids = set(mdf.loc[ok, "case_id"])
+                    failed += int((~ok).sum())
+                    # the per-load rows and the series first: a cached summary row implies them
+                    if res.get("loads") is not None:
+                        ldf = pd.DataFrame(res["loads"])
+                        l_cache.store(ldf[ldf["case_id"].isin(ok_ids)], LOADS_SCHEMA)
+                        load_parts.append(ldf)
+                    if res.get("load_series") is not None:
+                        lsdf = pd.DataFrame(res["load_series"])
+                        ls_cache.store(lsdf[lsdf["case_id"].isin(ok_ids)], LOAD_SERIES_SCHEMA)
+                        lseries_parts.append(lsdf)
+                    if res["series"] is not None:
+                        sdf = _series_frame(res["metrics"]["case_id"], spec.tau, res["series"])
+                        s_cache.store(sdf[sdf["case_id"].isin(ok_ids)], SERIES_SCHEMA)
+                        series_parts.append(sdf)
+                    ok_store.store(mdf[ok], METRICS_SCHEMA)
+                    if not ok.all():
+                        run_store.store(mdf[~ok], METRICS_SCHEMA)
+                        failed_parts.append(mdf[~ok])
+                    bar.update(len(mdf))
+        except KeyboardInterrupt:
+            if spec.runner.backend == "loky":
+                _stop_workers()
+            kept = len(ids) - n_todo + (m_cache.stored if enabled else 0)
+            raise Interrupted(kept, len(ids), enabled) from None
     series = None
     if series_ids:
         series = pd.concat(series_parts, ignore_index=True)
@@ -443,4 +496,10 @@ def solve_cases(cases: pd.DataFrame, spec: StudySpec, series_ids: set[str]) -> S
                 ["case_id", "load", "tau"], keep="last"
             )
     counts = {"solved": n_todo, "cached": len(ids) - n_todo, "failed": failed}
-    return Solved(metrics, series, loads, lseries, counts)
+    failed_df = (
+        pd.concat(failed_parts, ignore_index=True)
+        if failed_parts
+        else METRICS_SCHEMA.empty_table().to_pandas()
+    )
+    stores = [m_cache, run_store] if enabled else [run_store]
+    return Solved(stores, failed_df, series, loads, lseries, counts)

@@ -3,6 +3,8 @@
 One schema per table, defined here and nowhere else; every field carries ``unit`` and
 ``description`` metadata, and every file the resolved config, the package version, the git
 commit and the unit system. Unexpected columns are rejected rather than written silently.
+A file is written to a temporary name (staged) and renamed into place (committed), so that a
+reader, or a run that fails while writing, never leaves half a file.
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from __future__ import annotations
 import os
 import subprocess
 import tempfile
+from collections.abc import Iterable
 from pathlib import Path
 
 import pandas as pd
@@ -25,6 +28,11 @@ __all__ = [
     "loads_schema",
     "load_series_schema",
     "write_table",
+    "stage_table",
+    "stage_text",
+    "commit",
+    "read_results",
+    "ResultsFileError",
     "atomic_write_text",
     "git_commit",
 ]
@@ -248,6 +256,65 @@ def _fsync_replace(tmp: Path, path: Path) -> None:
         pass
 
 
+def _check_columns(df: pd.DataFrame, schema: pa.Schema) -> None:
+    extra = set(df.columns) - set(schema.names)
+    missing = set(schema.names) - set(df.columns)
+    if extra or missing:
+        raise ValueError(
+            f"columns do not match the schema: unexpected {sorted(extra)}, missing {sorted(missing)}"
+        )
+
+
+def _to_arrow(df: pd.DataFrame, schema: pa.Schema, metadata: dict[str, str]) -> pa.Table:
+    _check_columns(df, schema)
+    table = pa.Table.from_pandas(df[schema.names], schema=schema, preserve_index=False)
+    return table.replace_schema_metadata({**(schema.metadata or {}), **metadata})
+
+
+def _temp_path(path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    return Path(tmp)
+
+
+def stage_table(
+    parts: pd.DataFrame | Iterable[pd.DataFrame],
+    schema: pa.Schema,
+    path: Path,
+    metadata: dict[str, str],
+) -> Path:
+    """Write ``parts`` (a frame, or frames written one row group after another, so that the
+    whole table is never in memory) as Parquet to a temporary file beside ``path``, synced
+    to disk, and return its name; :func:`commit` renames it to ``path``. The temporary file
+    is removed if anything fails (a full disk: ``OSError`` with ``errno.ENOSPC``).
+
+    Raises
+    ------
+    ValueError
+        A frame has a column the schema does not know, or lacks one it requires.
+    """
+    if isinstance(parts, pd.DataFrame):
+        parts = [parts]
+    tmp = _temp_path(path)
+    try:
+        full = schema.with_metadata({**(schema.metadata or {}), **metadata})
+        with pq.ParquetWriter(tmp, full, compression="zstd") as writer:
+            for df in parts:
+                writer.write_table(_to_arrow(df, schema, metadata))
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return tmp
+
+
+def commit(tmp: Path, path: Path) -> None:
+    """Rename a staged file into place (atomic on one filesystem) and sync the folder."""
+    _fsync_replace(tmp, path)
+
+
 def write_table(df: pd.DataFrame, schema: pa.Schema, path: Path, metadata: dict[str, str]) -> None:
     """Write ``df`` as Parquet at ``path`` atomically (temporary file in the same folder, then
     rename), with ``schema`` and file-level ``metadata``.
@@ -257,30 +324,46 @@ def write_table(df: pd.DataFrame, schema: pa.Schema, path: Path, metadata: dict[
     ValueError
         ``df`` has a column the schema does not know, or lacks one it requires.
     """
-    extra = set(df.columns) - set(schema.names)
-    missing = set(schema.names) - set(df.columns)
-    if extra or missing:
-        raise ValueError(
-            f"columns do not match the schema: unexpected {sorted(extra)}, missing {sorted(missing)}"
-        )
-    table = pa.Table.from_pandas(df[schema.names], schema=schema, preserve_index=False)
-    table = table.replace_schema_metadata({**(schema.metadata or {}), **metadata})
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    tmp_path = Path(tmp)
+    commit(stage_table(df, schema, path, metadata), path)
+
+
+class ResultsFileError(OSError):
+    """A results file that is missing or cannot be read; the message is one line naming it."""
+
+    def __init__(self, path: Path, reason: str) -> None:
+        self.path, self.reason = path, reason
+        super().__init__(f"{path}: {reason}")
+
+
+def read_results(path: Path, required: bool = True) -> pa.Table | None:
+    """Read a results Parquet file whole (``summary.parquet``, ``timeseries.parquet``, ...).
+
+    Returns None for a missing file that is not ``required``.
+
+    Raises
+    ------
+    ResultsFileError
+        The file is missing (and ``required``), or is not a readable Parquet file (truncated,
+        overwritten, unreadable); the message gives the first line of pyarrow's reason.
+    """
+    if not path.is_file():
+        if not required:
+            return None
+        raise ResultsFileError(path, "missing")
     try:
-        pq.write_table(table, tmp_path, compression="zstd")
-        with open(tmp_path, "rb+") as fh:
-            os.fsync(fh.fileno())
-        _fsync_replace(tmp_path, path)
-    except BaseException:
-        tmp_path.unlink(missing_ok=True)
-        raise
+        return pq.read_table(path)
+    except (OSError, pa.ArrowException) as err:
+        reason = (str(err).splitlines() or [type(err).__name__])[0]
+        raise ResultsFileError(path, f"unreadable ({reason})") from None
 
 
 def atomic_write_text(path: Path, text: str) -> None:
     """Write a text file atomically."""
+    commit(stage_text(path, text), path)
+
+
+def stage_text(path: Path, text: str) -> Path:
+    """Write a text file to a temporary name beside ``path``, synced; see :func:`commit`."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
@@ -288,7 +371,7 @@ def atomic_write_text(path: Path, text: str) -> None:
             fh.write(text)
             fh.flush()
             os.fsync(fh.fileno())
-        _fsync_replace(Path(tmp), path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+    return Path(tmp)
