@@ -175,6 +175,33 @@ def _axis(key: str, value: Any) -> np.ndarray | None:
     return np.array([_finite(key, value)])
 
 
+def _axis_len(value: Any) -> int:
+    """Points of a sweep axis, counted without building it (1 for null, or for a malformed
+    axis, which :func:`_axis` then reports)."""
+    if isinstance(value, DictConfig | dict):
+        num = value.get("num")
+        return num if isinstance(num, int) and not isinstance(num, bool) and num > 1 else 1
+    if isinstance(value, ListConfig | list | tuple):
+        return max(len(value), 1)
+    return 1
+
+
+def _count_cases(cfg: DictConfig) -> int:
+    """The study's number of cases from the lengths of its sweep axes, before any axis is
+    built, so that a grid too large for ``runner.max_cases`` is refused in constant memory."""
+    if cfg.study is not None and cfg.study.experiments:
+        pairs = [(e.load, e.sweep) for e in cfg.study.experiments.values()]
+    else:
+        pairs = [(cfg.load, cfg.sweep)]
+    total = 0
+    for load, sweep in pairs:
+        n = _axis_len(sweep.model if sweep.model is not None else load.model)
+        for a in LOAD_AXES[1:]:
+            n *= _axis_len(sweep.get(a))
+        total += n
+    return total
+
+
 def _models(key: str, value: Any) -> tuple[str, ...]:
     items = list(value) if isinstance(value, ListConfig | list | tuple) else [value]
     if not items:
@@ -530,6 +557,13 @@ def load_study(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> StudySpec:
         max_cases=int(r.max_cases),
         address=None if r.address is None else str(r.address),
     )
+    counted = _count_cases(cfg)
+    if counted > runner.max_cases:
+        raise ConfigError(
+            "runner.max_cases",
+            runner.max_cases,
+            f"the study has {counted} cases; raise runner.max_cases to run it",
+        )
     if cfg.report.peak_window not in _PEAK_WINDOWS:
         raise ConfigError(
             "report.peak_window", cfg.report.peak_window, f"expected one of {list(_PEAK_WINDOWS)}"

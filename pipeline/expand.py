@@ -19,13 +19,16 @@ __all__ = ["SHIP_COLUMNS", "DECK_LOAD_FIELDS", "expand_cases", "case_ids", "pars
 SHIP_COLUMNS: tuple[str, ...] = COEFFICIENTS + ("L", "Lg", "g0")
 #: The fields of one load in the ``loads`` column (JSON), in order.
 DECK_LOAD_FIELDS: tuple[str, ...] = ("model", "m", "x0", "v0", "a", "t_start", "h", "driven")
-_HASH_VERSION = b"shipstudy-case-v1"
+# BLAKE2b personalisations: at most 16 bytes each, used whole (a longer one would be refused,
+# not cut). "shipstudy-case-v" is the 16 bytes that earlier versions used, so the ids stay
+# the same; a change of the id's definition takes a new string, e.g. "shipstudy-case-2".
+_HASH_VERSION = b"shipstudy-case-v"
 _HASH_LOADS = b"shipstudy-load-1"  # several loads: another domain, so no id can collide
 
 
 def _digest(row: np.ndarray, person: bytes) -> str:
     data = np.ascontiguousarray(row.astype("<f8") + 0.0)  # -0.0 folded into 0.0
-    return hashlib.blake2b(data.tobytes(), digest_size=8, person=person[:16]).hexdigest()
+    return hashlib.blake2b(data.tobytes(), digest_size=8, person=person).hexdigest()
 
 
 def case_ids(table: pd.DataFrame) -> np.ndarray:

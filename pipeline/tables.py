@@ -10,6 +10,7 @@ reader, or a run that fails while writing, never leaves half a file.
 from __future__ import annotations
 
 import os
+import shlex
 import subprocess
 import tempfile
 from collections.abc import Iterable
@@ -33,6 +34,7 @@ __all__ = [
     "commit",
     "read_results",
     "ResultsFileError",
+    "rerun_hint",
     "atomic_write_text",
     "git_commit",
 ]
@@ -355,6 +357,20 @@ def read_results(path: Path, required: bool = True) -> pa.Table | None:
     except (OSError, pa.ArrowException) as err:
         reason = (str(err).splitlines() or [type(err).__name__])[0]
         raise ResultsFileError(path, f"unreadable ({reason})") from None
+
+
+def rerun_hint(cfg: object = None) -> str:
+    """How to regenerate a study's files: the run command with the overrides of this
+    command line (Hydra's task overrides, when Hydra is running)."""
+    overrides: list[str] = []
+    try:
+        from hydra.core.hydra_config import HydraConfig
+
+        overrides = list(HydraConfig.get().overrides.task)
+    except (ImportError, ValueError):
+        pass
+    args = " ".join(shlex.quote(o) for o in overrides)
+    return f"regenerate it with: python -m pipeline.run {args}".rstrip()
 
 
 def atomic_write_text(path: Path, text: str) -> None:

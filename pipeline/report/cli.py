@@ -4,8 +4,9 @@ The report takes the same overrides as the run: they locate ``<results_dir>/<nam
 (:mod:`pipeline.paths`, the same derivation as the run's). With ``-m`` (a Hydra multirun,
 the same overrides as the run's multirun) each job's report is built in its own subfolder,
 and ``<results_dir>/<name>/index.md`` and ``index.html`` list the jobs of this multirun with
-links to their reports. Exit codes: 0 success, 2 a missing study, files of different runs in
-one folder, or an invalid ``report.*`` value (one line on stderr).
+links to their reports. Exit codes: 0 success, 2 a missing study, a missing or unreadable
+results file (the line names it and the run command that regenerates it), files of different
+runs in one folder, or an invalid ``report.*`` value (one line on stderr).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from omegaconf import DictConfig
 
 from .. import schema  # noqa: F401  (registers the structured-config schema)
 from ..paths import PROJECT_ROOT, job_subdir, resolve_name, results_dir
-from ..tables import atomic_write_text
+from ..tables import ResultsFileError, atomic_write_text, rerun_hint
 from .build import Report, build_report
 from .data import MixedRunsError
 from .render import Document, Link, Paragraph, Table, to_html, to_markdown
@@ -78,7 +79,11 @@ def _hydra_main(cfg: DictConfig) -> None:
         rep = build_report(folder, str(cfg.report.peak_window), int(cfg.report.dpi))
     except FileNotFoundError as err:
         jobs = not sub and any(folder.glob("*/summary.parquet"))
-        _fail(f"{err}" + ("; it holds a multirun's jobs: add -m and the run's overrides" * jobs))
+        multirun = "it holds a multirun's jobs: add -m and the run's overrides"
+        hint = multirun if jobs else rerun_hint()
+        _fail(f"{err}; {hint}")
+    except ResultsFileError as err:  # a results file that cannot be read
+        _fail(f"cannot read {err}; {rerun_hint()}")
     except MixedRunsError as err:
         _fail(str(err))
     print(

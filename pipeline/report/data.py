@@ -11,11 +11,12 @@ import hashlib
 from pathlib import Path
 
 import pandas as pd
+import pyarrow as pa
 import pyarrow.parquet as pq
 from omegaconf import OmegaConf
 
 from ..analysis import speed_sweeps, with_peaks
-from ..tables import UNITS
+from ..tables import UNITS, ResultsFileError, arrow_reason, read_results
 
 __all__ = ["MixedRunsError", "StudyData", "PARQUET_FILES", "summary_digest"]
 
@@ -39,7 +40,10 @@ def summary_digest(path: Path) -> str:
 
 
 def _run_id(path: Path) -> str:
-    meta = pq.read_schema(path).metadata or {}
+    try:
+        meta = pq.read_schema(path).metadata or {}
+    except (OSError, pa.ArrowException) as err:
+        raise ResultsFileError(path, f"unreadable ({arrow_reason(err)})") from None
     return meta.get(b"shipstudy.run_id", b"").decode()
 
 
@@ -55,6 +59,8 @@ class StudyData:
         No ``summary.parquet`` in ``folder``.
     MixedRunsError
         A Parquet file of the folder comes from another run than the summary.
+    ResultsFileError
+        A Parquet file of the folder cannot be read (:func:`pipeline.tables.read_results`).
     """
 
     def __init__(self, folder: Path, peak_window: str = "overall") -> None:
@@ -72,7 +78,7 @@ class StudyData:
                 )
         self.run_id = run
         self.digest = summary_digest(path)
-        table = pq.read_table(path)
+        table = read_results(path)
         meta = table.schema.metadata or {}
         self.config_yaml = meta.get(b"shipstudy.config", b"").decode()
         self.config = OmegaConf.to_container(OmegaConf.create(self.config_yaml or "{}"))
@@ -90,9 +96,9 @@ class StudyData:
         self.summary = full[~several].reset_index(drop=True)
         self.several = full[several].reset_index(drop=True)
         self.series = self.several_series = None
-        ts_path = folder / "timeseries.parquet"
-        if ts_path.exists():
-            series = pd.read_parquet(ts_path)
+        ts_table = read_results(folder / "timeseries.parquet", required=False)
+        if ts_table is not None:
+            series = ts_table.to_pandas()
             info = full.drop_duplicates("case_id").set_index("case_id")
             series = series.join(info[_SERIES_INFO], on="case_id")
             is_several = series["case_id"].isin(set(self.several["case_id"]))
@@ -103,8 +109,8 @@ class StudyData:
         self.sweeps = speed_sweeps(self.summary)
 
     def _read(self, name: str) -> pd.DataFrame | None:
-        path = self.folder / f"{name}.parquet"
-        return pd.read_parquet(path) if path.exists() else None
+        table = read_results(self.folder / f"{name}.parquet", required=False)
+        return None if table is None else table.to_pandas()
 
     @property
     def window(self) -> str:

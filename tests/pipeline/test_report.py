@@ -215,5 +215,6 @@ def test_the_console_script_finds_the_config_from_any_folder(tmp_path):
         capture_output=True, text=True, cwd=tmp_path, timeout=300,
     )  # fmt: skip
     assert proc.returncode == 2 and proc.stderr.strip().splitlines() == [
-        f"shipstudy: {tmp_path / 'nothing' / 'summary.parquet'} does not exist: run the study first"
+        f"shipstudy: {tmp_path / 'nothing' / 'summary.parquet'} does not exist: run the study "
+        f"first; regenerate it with: python -m pipeline.run results_dir={tmp_path} name=nothing"
     ]
