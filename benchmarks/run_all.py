@@ -177,7 +177,9 @@ def _run_measured(args: list[str]) -> tuple[float, float, subprocess.CompletedPr
     return wall, peak[0], done
 
 
-def bench_large(num: int) -> dict:
+def _large_run(num: int) -> tuple[float, float]:
+    """``python -m pipeline.run`` on ``num`` speeds x 5 mass ratios x 2 models, no cache:
+    wall time [s] and peak resident memory of the run and its workers [MB]."""
     with tempfile.TemporaryDirectory() as tmp:
         args = [
             sys.executable,
@@ -195,8 +197,19 @@ def bench_large(num: int) -> dict:
             "runner.n_jobs=2",
         ]
         wall, peak, _ = _run_measured(args)
-    cases = 2 * 5 * num
-    return {"cases_large": cases, "peak_rss_mb_large": peak, "large_wall_s": wall}
+    return wall, peak
+
+
+def bench_large(num: int) -> dict:
+    wall, peak = _large_run(num)
+    return {"cases_large": 2 * 5 * num, "peak_rss_mb_large": peak, "large_wall_s": wall}
+
+
+def bench_1e6() -> dict:
+    """The same grid at 10^6 cases (100,000 speeds): the summary is written in row groups
+    and the results looked up by ``case_id``, so memory stays bounded."""
+    wall, peak = _large_run(100_000)
+    return {"cases_1e6": 1_000_000, "peak_rss_mb_1e6": peak, "wall_s_1e6": wall}
 
 
 def bench_loads(repeats: int, n_ref: int = 3) -> dict:
@@ -284,6 +297,7 @@ TARGETS = {
     "max_rel_err_batch": ("<=", 1e-6),
     "runner_cases_per_s": (">=", 10_000),
     "peak_rss_mb_large": ("<=", 1024),
+    "peak_rss_mb_1e6": ("<=", 1024),
     "cases_large": (">=", 100_000),
     "study_wall_s": ("<=", 60),
     "loads_max_rel_err_series": ("<=", 1e-6),
@@ -291,7 +305,7 @@ TARGETS = {
     "loads_runner_cases_per_s": (">=", 3000),
 }
 #: The parts of the benchmark, in order (``--only`` picks some).
-PARTS = ("solver", "runner", "large", "study", "loads", "loads_runner")
+PARTS = ("solver", "runner", "large", "1e6", "study", "loads", "loads_runner")
 
 
 def main() -> None:
@@ -323,6 +337,7 @@ def main() -> None:
         "solver": lambda: bench_solver(args.speeds, args.subsample, args.repeats),
         "runner": lambda: bench_runner(max(3, args.repeats // 2)),
         "large": lambda: bench_large(args.large),
+        "1e6": bench_1e6,
         "study": bench_study,
         "loads": lambda: bench_loads(args.repeats),
         "loads_runner": lambda: bench_loads_runner(240, args.loads_side, max(1, args.repeats // 2)),

@@ -31,7 +31,7 @@ import pyarrow.dataset as ds
 import shipmodel
 from shipmodel import METRICS, SolverSettings
 
-from .tables import write_table
+from .tables import arrow_reason, write_table
 
 __all__ = ["ResultCache", "solver_fingerprint", "SOLVER_SOURCES"]
 
@@ -71,10 +71,10 @@ def solver_fingerprint(sources: tuple[tuple[str, str | None], ...] = SOLVER_SOUR
     install or a wheel. Any change to the solver's source (physics, step rule, metrics)
     changes it, and with it every cache key: changed physics never reuses old results.
     """
+    files = sorted(f for package, only in sources for f in _source_files(package, only))
     h = hashlib.sha256()
-    for package, only in sources:
-        for rel, data in _source_files(package, only):
-            h.update(rel.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
+    for rel, data in files:
+        h.update(rel.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
     return h.hexdigest()[:16]
 
 
@@ -102,7 +102,7 @@ def _quarantine(path: Path, err: BaseException) -> None:
         where = f"moved to {target}"
     except OSError:
         where = "could not be moved aside"
-    reason = str(err).splitlines()[0] if str(err) else type(err).__name__
+    reason = arrow_reason(err)
     log.warning(
         "unreadable cache chunk %s (%s): %s; its cases are solved again", path, reason, where
     )

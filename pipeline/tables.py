@@ -355,8 +355,14 @@ def read_results(path: Path, required: bool = True) -> pa.Table | None:
     try:
         return pq.read_table(path)
     except (OSError, pa.ArrowException) as err:
-        reason = (str(err).splitlines() or [type(err).__name__])[0]
-        raise ResultsFileError(path, f"unreadable ({reason})") from None
+        raise ResultsFileError(path, f"unreadable ({arrow_reason(err)})") from None
+
+
+def arrow_reason(err: BaseException) -> str:
+    """The gist of a pyarrow read error, without the file name it repeats: e.g. ``Parquet
+    magic bytes not found in footer...``."""
+    text = (str(err).splitlines() or [type(err).__name__])[0]
+    return text.rsplit("': ", 1)[-1] or type(err).__name__
 
 
 def rerun_hint(cfg: object = None) -> str:

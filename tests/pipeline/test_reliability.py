@@ -1,19 +1,30 @@
 """Reliability: bad input gets one clear line and exit code 2 with nothing written; a killed
-run loses nothing; a failing case is recorded while the others complete; ids are stable."""
+run loses nothing; a failing case is recorded while the others complete; ids are stable and
+pinned; the cache follows the solver's source; unreadable cache chunks and results files, a
+full disk, a second run of the same name and Ctrl-C each get one line and a documented exit
+code; a huge grid is refused before it is built; the summary streams in row groups."""
 
 from __future__ import annotations
 
+import errno
 import hashlib
+import logging
 import math
 import os
+import shlex
+import shutil
 import signal
+import struct
 import subprocess
 import sys
 import time
+import tracemalloc
+import warnings
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pandas as pd
+import pyarrow.parquet as pq
 import pytest
 from hydra.errors import HydraException
 from hypothesis import HealthCheck, given, settings
@@ -21,6 +32,7 @@ from hypothesis import strategies as st
 from omegaconf.errors import OmegaConfBaseException
 
 from pipeline.config import PROJECT_ROOT, ConfigError
+from pipeline.expand import expand_cases
 from pipeline.run import run_study
 from tests.pipeline.conftest import run_cli, spec_for
 
@@ -245,3 +257,336 @@ def test_random_invalid_configs_raise_the_validation_error(overrides, bad):
         overrides = [o for o in overrides if not o.startswith("sweep.mass_ratio")]
     with pytest.raises((ConfigError, HydraException, OmegaConfBaseException)):
         spec_for(overrides)
+
+
+# --- provenance: case ids, the solver's fingerprint in the cache key and the metadata -------
+
+# The paper's hull (conf/ship/bhattacharyya_9_1.yaml) and load case (10 slug at 20 ft/s from
+# the stern), written out by hand in the documented order of the id's bytes.
+PAPER_SHIP = [164.4, 106.7, 2588.5, -14.27, -112.73, -1242.5, 3148.7, 2105.9, 48306.24,
+              -14.27, -112.73, -1242.5, 19.2, 9.6, 32.2]  # fmt: skip
+# BLAKE2b-64 of struct.pack("<19d", model, *PAPER_SHIP, 10.0, 0.0, 20.0), person
+# b"shipstudy-case-v", computed once with hashlib alone (model 1 mass, 2 force); and of
+# struct.pack("<23d", *PAPER_SHIP, 1.0, 10.0, 2.0, 0.0, 20.0, 0.5, 1.0, 1.0) under
+# b"shipstudy-load-1" (one driven mass from x0 = 2 ft, a = 20 ft/s^2, t_start = 0.5 s, h = 1 ft).
+PINNED_IDS = {"mass": "82782df8a415e996", "force": "9be4ffa24566bc54"}
+PINNED_LOAD_ID = "53d66dd69ccc989b"
+
+
+def test_case_ids_are_pinned_to_literal_values(tmp_path):
+    for model, pinned in PINNED_IDS.items():
+        data = struct.pack("<19d", 1.0 if model == "mass" else 2.0, *PAPER_SHIP, 10.0, 0.0, 20.0)
+        assert hashlib.blake2b(data, digest_size=8, person=b"shipstudy-case-v").hexdigest() == (
+            pinned
+        )
+    table = expand_cases(spec_for([f"results_dir={tmp_path}"]))
+    assert dict(zip(table["model"], table["case_id"], strict=True)) == PINNED_IDS
+    one = spec_for(
+        [
+            f"results_dir={tmp_path}",
+            "load=moving_mass",
+            "+load.loads=[{m:10.0,x0:2.0,v0:0.0,a:20.0,t_start:0.5,h:1.0,driven:true}]",
+        ]
+    )
+    assert list(expand_cases(one)["case_id"]) == [PINNED_LOAD_ID]
+
+
+def test_a_personalisation_longer_than_blake2b_allows_is_refused_not_cut(tmp_path, monkeypatch):
+    import pipeline.expand as expand
+
+    spec = spec_for([f"results_dir={tmp_path}"])
+    monkeypatch.setattr(expand, "_HASH_VERSION", b"shipstudy-case-v2")  # 17 bytes
+    with pytest.raises(ValueError, match="person"):
+        expand_cases(spec)
+
+
+def _documented_fingerprint() -> str:
+    """The README's definition, from the files on disk."""
+    files = sorted(
+        (str(p.relative_to(PROJECT_ROOT)), p)
+        for p in [*(PROJECT_ROOT / "shipmodel").rglob("*.py"), PROJECT_ROOT / "pipeline/solve.py"]
+        if "__pycache__" not in p.parts
+    )
+    h = hashlib.sha256()
+    for rel, p in files:
+        data = p.read_bytes()
+        h.update(rel.encode() + b"\0" + struct.pack("<Q", len(data)) + data)
+    return h.hexdigest()[:16]
+
+
+def test_summary_metadata_records_the_solver_fingerprint(tmp_path):
+    spec = spec_for([f"results_dir={tmp_path}", "runner.n_jobs=1"])
+    folder = run_study(spec).folder
+    meta = pq.read_schema(folder / "summary.parquet").metadata
+    assert meta[b"shipstudy.solver_fingerprint"].decode() == _documented_fingerprint()
+
+
+def test_a_changed_solver_source_changes_the_fingerprint(tmp_path, monkeypatch):
+    from pipeline.cache import solver_fingerprint
+
+    pkg = tmp_path / "fakesolver"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "core.py").write_text("K = 1.0\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    compute = solver_fingerprint.__wrapped__  # the uncached function
+    before = compute((("fakesolver", None),))
+    assert compute((("fakesolver", None),)) == before
+    (pkg / "core.py").write_text("K = 1.5\n")
+    assert compute((("fakesolver", None),)) != before
+
+
+def test_a_changed_solver_fingerprint_never_reuses_the_cache(tmp_path, monkeypatch):
+    import pipeline.cache as cache
+
+    args = [f"results_dir={tmp_path}", "sweep=speed", "sweep.v0_norm.num=5", "runner.n_jobs=1"]
+    assert run_study(spec_for(args)).counts["solved"] == 10
+    assert run_study(spec_for(args)).counts["cached"] == 10
+    monkeypatch.setattr(cache, "solver_fingerprint", lambda: "0123456789abcdef")
+    assert run_study(spec_for(args)).counts["solved"] == 10
+
+
+# --- faults ------------------------------------------------------------------------------------
+
+
+def test_an_unreadable_cache_chunk_is_moved_aside_and_solved_again(tmp_path):
+    args = [
+        f"results_dir={tmp_path}",
+        "name=corrupt",
+        "sweep=speed",
+        "sweep.v0_norm.num=30",
+        "runner.chunk_size=8",
+        "runner.n_jobs=1",
+    ]
+    first = run_study(spec_for(args)).summary
+    chunks = sorted((tmp_path / ".cache").glob("summary-*/*.parquet"))
+    assert len(chunks) == 8
+    lost = len(pq.read_table(chunks[0])) + len(pq.read_table(chunks[1]))
+    chunks[0].write_bytes(chunks[0].read_bytes()[:7])  # truncated
+    chunks[1].write_bytes(os.urandom(chunks[1].stat().st_size))  # garbage
+    records: list[logging.LogRecord] = []
+    handler = logging.Handler(logging.WARNING)
+    handler.emit = records.append
+    logger = logging.getLogger("shipstudy")
+    logger.addHandler(handler)
+    try:
+        again = run_study(spec_for(args))
+    finally:
+        logger.removeHandler(handler)
+    warned = [r.getMessage() for r in records]
+    assert len(warned) == 2, warned
+    for w, bad in zip(sorted(warned), chunks[:2], strict=True):
+        assert w.startswith(f"unreadable cache chunk {bad} (") and "\n" not in w
+        assert w.endswith("; its cases are solved again")
+    assert again.counts == {"solved": lost, "cached": 60 - lost, "failed": 0}
+    corrupt = chunks[0].parent / ".corrupt"
+    assert sorted(p.name for p in corrupt.iterdir()) == sorted(c.name for c in chunks[:2])
+    pd.testing.assert_frame_equal(again.summary, first, check_exact=True)
+    assert run_study(spec_for(args)).counts["solved"] == 0  # the new chunks are good
+
+
+def _corrupt(path):
+    path.write_bytes(path.read_bytes()[:50])
+
+
+@pytest.fixture(scope="module")
+def several_results(tmp_path_factory):
+    results = tmp_path_factory.mktemp("rep")
+    args = [f"results_dir={results}", "name=two", "load=moving_mass", "+load.loads=[{},{x0:5.0}]"]
+    proc = run_cli(args)
+    assert proc.returncode == 0, proc.stderr
+    return results
+
+
+@pytest.mark.parametrize(
+    "name", ["summary.parquet", "timeseries.parquet", "loads.parquet", "load_timeseries.parquet"]
+)
+def test_report_of_an_unreadable_file_names_it_and_the_run_command(several_results, tmp_path, name):
+    folder = tmp_path / "two"
+    shutil.copytree(several_results / "two", folder)
+    _corrupt(folder / name)
+    args = [f"results_dir={tmp_path}", "name=two", "load=moving_mass", "+load.loads=[{},{x0:5.0}]"]
+    proc = run_cli(args, module="pipeline.report")
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+    assert str(folder / name) in lines[0] and "unreadable" in lines[0]
+    assert lines[0].endswith("regenerate it with: python -m pipeline.run " + shlex.join(args))
+    assert "Traceback" not in proc.stderr
+
+
+def _disk_full(monkeypatch, target: str):
+    """Every Parquet write into a file whose name contains ``target`` fails: disk full."""
+    real = pq.ParquetWriter.write_table
+
+    def full(self, table, *a, **k):
+        if target in str(self.where):
+            raise OSError(errno.ENOSPC, "No space left on device", str(self.where))
+        return real(self, table, *a, **k)
+
+    monkeypatch.setattr(pq.ParquetWriter, "write_table", full)
+
+
+def _snapshot(folder):
+    return {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()}
+
+
+@pytest.mark.parametrize("target", ["summary", "timeseries"])
+def test_disk_full_leaves_the_previous_results_intact(tmp_path, monkeypatch, capsys, target):
+    from pipeline.run import EXIT_WRITE, execute
+
+    spec = spec_for([f"results_dir={tmp_path}", "name=full", "runner.n_jobs=1"])
+    assert execute(spec) == 0
+    folder = tmp_path / "full"
+    before = _snapshot(folder)
+    before.pop("run.log")
+    assert {"summary.parquet", "timeseries.parquet", "config.yaml"} <= set(before)
+    other = spec_for([f"results_dir={tmp_path}", "name=full", "load.m=12", "runner.n_jobs=1"])
+    _disk_full(monkeypatch, target)
+    capsys.readouterr()
+    assert execute(other) == EXIT_WRITE == 1
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("shipstudy: disk full"), lines
+    assert f"the previous results in {folder} are intact" in lines[0]
+    after = _snapshot(folder)
+    after.pop("run.log")
+    assert after == before
+    assert not [p for p in folder.iterdir() if p.name.startswith((".run-", ".summary", ".time"))]
+
+
+def test_the_run_leaves_numpy_error_handling_as_it_found_it(tmp_path):
+    # the command line's own module run in a fresh interpreter, then numpy's error state
+    code = (
+        "import runpy, sys, numpy as np\n"
+        f"sys.argv = ['pipeline.run', 'results_dir={tmp_path}', 'runner.n_jobs=1']\n"
+        "before = np.geterr()\n"
+        "runpy.run_module('pipeline.run', run_name='__main__', alter_sys=True)\n"
+        "print(np.geterr() == before)\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=PROJECT_ROOT
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "True"  # no process-wide np.seterr
+
+
+def test_a_run_raises_no_floating_point_warning(tmp_path):
+    # every expected 0/0 or overflow is silenced where it happens (np.errstate); the threading
+    # backend runs the solver in this process, so any other warning would be recorded here
+    common = [f"results_dir={tmp_path}", "runner.backend=threading", "runner.cache=false"]
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        for extra in (
+            ["name=a", "load=heavy_fast"],
+            ["name=b", "load=moving_mass", "sweep.v0=[1.0e-9,5,20]"],
+            ["name=c", "load=moving_mass", "+load.loads=[{},{x0:5.0,v0:0.0,t_start:0.3,a:4.0}]"],
+        ):
+            run_study(spec_for([*common, *extra]))
+    assert not [w for w in seen if issubclass(w.category, RuntimeWarning)], seen
+
+
+def test_a_billion_case_grid_is_refused_quickly_in_small_memory(tmp_path):
+    tracemalloc.start()
+    start = time.perf_counter()
+    try:
+        with pytest.raises(ConfigError, match=r"runner\.max_cases=1000000: the study has"):
+            spec_for([f"results_dir={tmp_path}", "sweep.v0_norm={start:0.1,stop:2,num:500000000}"])
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert time.perf_counter() - start < 10.0  # composing alone takes about 0.5 s
+    assert peak < 50 * 2**20  # the axis alone would be 4 GB
+    assert not list(tmp_path.iterdir())
+
+
+SMALL_GRID = ["sweep.v0_norm={start:0.05,stop:3.0,num:40}", "sweep.mass_ratio=[0.05,0.2]",
+              "load.m=null", "runner.cache=false", "name=groups"]  # fmt: skip
+
+
+def test_summary_in_many_row_groups_equals_one(tmp_path, monkeypatch):
+    import pipeline.run
+
+    one = run_study(spec_for([f"results_dir={tmp_path / 'one'}", *SMALL_GRID])).folder
+    monkeypatch.setattr(pipeline.run, "SUMMARY_ROWS", 7)
+    many = run_study(spec_for([f"results_dir={tmp_path / 'many'}", *SMALL_GRID])).folder
+    files = [pq.ParquetFile(f / "summary.parquet") for f in (one, many)]
+    assert [f.num_row_groups for f in files] == [1, -(-160 // 7)]
+    a, b = (f.read() for f in files)
+    assert a.equals(b) and a.schema.equals(b.schema, check_metadata=True) is False
+    meta_a, meta_b = dict(a.schema.metadata), dict(b.schema.metadata)
+    assert meta_a.pop(b"shipstudy.config") != meta_b.pop(b"shipstudy.config")  # results_dir
+    assert meta_a == meta_b
+
+
+# --- concurrent runs, Ctrl-C: real processes ----------------------------------------------------
+
+BIG = ["sweep=speed", "sweep.v0_norm.num=6000", "sweep.mass_ratio=[0.03,0.06,0.1]",
+       "load.m=null", "runner.chunk_size=256", "runner.progress=false"]  # fmt: skip
+
+
+def _start(args, **kw):
+    env = {**os.environ, "PYTHONHASHSEED": "0"}
+    return subprocess.Popen(
+        [sys.executable, "-m", "pipeline.run", *args],
+        cwd=PROJECT_ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        **kw,
+    )
+
+
+def _wait_for(predicate, proc, timeout=120.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and proc.poll() is None:
+        if predicate():
+            return True
+        time.sleep(0.05)
+    return False
+
+
+@pytest.mark.slow
+def test_a_second_run_of_the_same_name_is_refused_while_the_first_writes(tmp_path):
+    common = [f"results_dir={tmp_path}", "name=busy"]
+    first = _start([*common, *BIG, "runner.n_jobs=1", "runner.cache=false"])
+    lock = tmp_path / "busy" / ".lock"
+    assert _wait_for(lambda: lock.exists() and lock.read_text().startswith("run pid"), first)
+    second = run_cli([*common, "runner.n_jobs=1"])
+    assert first.poll() is None, "the first run ended before the second started"
+    lines = second.stderr.strip().splitlines()
+    assert second.returncode == 4 and len(lines) == 1, second.stderr
+    assert "another run is writing" in lines[0] and f"pid {first.pid}" in lines[0]
+    assert first.wait(timeout=300) == 0, first.stderr.read()
+    first.stderr.close()
+    assert len(pd.read_parquet(tmp_path / "busy" / "summary.parquet")) == 36000
+    assert "36000 cases" in (tmp_path / "busy" / "run.log").read_text()  # not the second's log
+    # the lock goes with the process: the next run proceeds
+    assert run_cli([*common, "runner.n_jobs=1"]).returncode == 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_ctrl_c_keeps_the_cache_stops_the_workers_and_says_how_to_resume(tmp_path, sig):
+    psutil = pytest.importorskip("psutil")
+    common = [f"results_dir={tmp_path}", "name=stop"]
+    assert run_cli([*common, "sweep=speed", "sweep.v0_norm.num=20"]).returncode == 0
+    before = _snapshot(tmp_path / "stop")
+    cache = tmp_path / ".cache"
+    seen = set(cache.rglob("*.parquet"))
+    proc = _start([*common, *BIG])
+    assert _wait_for(lambda: len(set(cache.rglob("*.parquet")) - seen) >= 2, proc)
+    workers = psutil.Process(proc.pid).children(recursive=True)
+    assert workers, "no worker processes"
+    os.kill(proc.pid, sig)  # the parent only: the workers must be stopped by it
+    err = proc.communicate(timeout=60)[1]
+    assert proc.returncode == 128 + sig, err
+    lines = err.strip().splitlines()
+    assert "Traceback" not in err and lines[-1].startswith("shipstudy: interrupted: "), err
+    kept = int(lines[-1].split("interrupted: ")[1].split(" of 36000")[0])
+    assert kept >= 256 and "run the same command again to resume" in lines[-1]
+    gone = psutil.wait_procs(workers, timeout=10)[1]
+    assert not gone, f"workers left running: {gone}"
+    after = _snapshot(tmp_path / "stop")
+    assert after["summary.parquet"] == before["summary.parquet"]
+    rerun = run_cli([*common, *BIG])
+    assert rerun.returncode == 0 and f"{kept} cached" in rerun.stderr.splitlines()[-1]
