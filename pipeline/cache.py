@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.dataset as ds
 
 import shipmodel
@@ -93,6 +94,13 @@ def _key(settings: SolverSettings, tau: np.ndarray | None) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+def _id_array(case_ids: Iterable[str] | pa.Array) -> pa.Array:
+    """The distinct ids as an Arrow string array."""
+    if not isinstance(case_ids, pa.Array | pa.ChunkedArray):
+        case_ids = pa.array(np.asarray(list(case_ids), dtype=object), pa.string())
+    return pc.unique(case_ids)
+
+
 def _quarantine(path: Path, err: BaseException) -> None:
     """Move an unreadable chunk aside into ``.corrupt/`` (one warning line)."""
     target = path.parent / ".corrupt" / path.name
@@ -145,7 +153,7 @@ class ResultCache:
         files = self.files() if files is None else files
         if not files:
             return []
-        wanted = pa.array(pd.unique(np.asarray(list(case_ids), dtype=object)), pa.string())
+        wanted = _id_array(case_ids)
         if not len(wanted):
             return []
         expr = ds.field("case_id").isin(wanted)
@@ -169,22 +177,21 @@ class ResultCache:
         files = [f for f in self._hits if f.exists()]
         if not files:
             return []
-        wanted = pa.array(pd.unique(np.asarray(case_ids, dtype=object)), pa.string())
+        wanted = _id_array(case_ids)
         try:
             data = ds.dataset(files, format="parquet")
             return [data.to_table(filter=ds.field("case_id").isin(wanted))]
         except (OSError, pa.ArrowException):
-            return self._scan(wanted.to_pylist(), files=files)
+            return self._scan(wanted, files=files)
 
-    def ids(self, case_ids: Iterable[str]) -> np.ndarray:
+    def ids(self, case_ids: Iterable[str] | pa.Array) -> pa.Array:
         """The ids among ``case_ids`` that the cache holds (each once). Every file holding
         one of them is read whole once, so that a damaged one is found here, before the
         cases are counted as cached."""
         parts = self._scan(case_ids, keep=["case_id"])
         if not parts:
-            return np.array([], dtype=object)
-        got = pa.concat_tables(parts)["case_id"].to_numpy(zero_copy_only=False)
-        return pd.unique(got.astype(object))
+            return pa.array([], pa.string())
+        return pc.unique(pa.concat_tables(parts)["case_id"].combine_chunks())
 
     def load(self, case_ids: Iterable[str]) -> pd.DataFrame | None:
         """The cached rows of ``case_ids`` (one per id, or per id and load / tau), or None."""

@@ -24,6 +24,7 @@ DECK_LOAD_FIELDS: tuple[str, ...] = ("model", "m", "x0", "v0", "a", "t_start", "
 # the same; a change of the id's definition takes a new string, e.g. "shipstudy-case-2".
 _HASH_VERSION = b"shipstudy-case-v"
 _HASH_LOADS = b"shipstudy-load-1"  # several loads: another domain, so no id can collide
+_ID_BLOCK = 65536  # rows hashed per block
 
 
 def _digest(row: np.ndarray, person: bytes) -> str:
@@ -38,24 +39,26 @@ def case_ids(table: pd.DataFrame) -> np.ndarray:
 
     A several-loads row (non-empty ``loads``) hashes the ship and, per load in order, its
     model, ``m, x0, v0, a, t_start, h`` and ``driven``, in a separate domain."""
-    cols = [np.where(table["model"].to_numpy() == "mass", 1.0, 2.0)]
-    cols += [table[k].to_numpy(float) for k in SHIP_COLUMNS + ("m", "x0", "v0")]
-    rows = np.column_stack(cols)
     several = table["loads"].to_numpy(object) if "loads" in table else np.full(len(table), "")
-    ship = table[list(SHIP_COLUMNS)].to_numpy(float)
-    out = []
-    for i, row in enumerate(rows):
-        if not several[i]:
-            out.append(_digest(row, _HASH_VERSION))
-            continue
-        values = [ship[i]]
-        for ld in parse_loads(several[i]):
-            values.append(
-                [1.0 if ld.model == "mass" else 2.0, ld.m, ld.x0, ld.v0, ld.a, ld.t_start, ld.h]
-                + [float(ld.driven)]
-            )
-        out.append(_digest(np.concatenate([np.ravel(v) for v in values]), _HASH_LOADS))
-    return np.array(out, dtype=object)
+    out = np.empty(len(table), dtype=object)
+    for lo in range(0, len(table), _ID_BLOCK):  # in blocks: no copy of the whole table
+        block = table.iloc[lo : lo + _ID_BLOCK]
+        cols = [np.where(block["model"].to_numpy() == "mass", 1.0, 2.0)]
+        cols += [block[k].to_numpy(float) for k in SHIP_COLUMNS + ("m", "x0", "v0")]
+        rows = np.column_stack(cols)
+        for j, row in enumerate(rows):
+            i = lo + j
+            if not several[i]:
+                out[i] = _digest(row, _HASH_VERSION)
+                continue
+            values = [row[1 : 1 + len(SHIP_COLUMNS)]]
+            for ld in parse_loads(several[i]):
+                values.append(
+                    [1.0 if ld.model == "mass" else 2.0, ld.m, ld.x0, ld.v0, ld.a, ld.t_start]
+                    + [ld.h, float(ld.driven)]
+                )
+            out[i] = _digest(np.concatenate([np.ravel(v) for v in values]), _HASH_LOADS)
+    return out
 
 
 def loads_json(loads: tuple[DeckLoad, ...]) -> str:
@@ -135,8 +138,12 @@ def expand_cases(spec: StudySpec) -> pd.DataFrame:
     (``a`` is the hull's heave inertia; the loads' acceleration is ``acceleration``).
     """
     parts = [_experiment_table(e, spec) for e in spec.experiments]
-    table = pd.DataFrame({k: np.concatenate([p[k] for p in parts]) for k in parts[0]})
+    columns = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    del parts
+    n = len(columns["model"])
     for k in SHIP_COLUMNS:
-        table[k] = float(getattr(spec.ship, k))
+        columns[k] = np.full(n, float(getattr(spec.ship, k)))
+    table = pd.DataFrame(columns)
+    del columns
     table.insert(0, "case_id", case_ids(table))
     return table

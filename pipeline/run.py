@@ -11,9 +11,11 @@ SIGTERM): what was solved is kept in the cache, the workers are stopped.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import errno
 import fcntl
 import functools
+import gc
 import logging
 import os
 import shutil
@@ -37,7 +39,7 @@ from .cache import solver_fingerprint
 from .config import ConfigError, StudySpec, load_study
 from .expand import DECK_LOAD_FIELDS, expand_cases, parse_loads
 from .paths import job_subdir, resolve_name
-from .solve import Interrupted, Solved, solve_cases
+from .solve import Interrupted, Solved, solve_cases, stop_workers
 from .tables import (
     commit,
     git_commit,
@@ -201,6 +203,16 @@ def _summary_parts(
 SUMMARY_ROWS = 65536
 
 
+def _release_memory() -> None:
+    """Hand the memory freed by the expansion (many small temporaries) back to the system,
+    so that the workers' memory adds to a smaller parent (glibc's ``malloc_trim``)."""
+    gc.collect()
+    try:
+        ctypes.CDLL(None).malloc_trim(0)
+    except (AttributeError, OSError):  # not glibc
+        pass
+
+
 def run_study(spec: StudySpec, job_subdir: str = "") -> RunResult:
     """Expand the study into cases, solve them, and write ``summary.parquet``,
     ``timeseries.parquet`` (when an experiment keeps series), ``loads.parquet`` and
@@ -259,7 +271,10 @@ def _run_locked(
         shutil.rmtree(stale, ignore_errors=True)
     unique = table if table["case_id"].is_unique else table.drop_duplicates("case_id")
     series_ids = set(table.loc[table["timeseries"], "case_id"])
+    _release_memory()
     solved = solve_cases(unique, spec, series_ids, scratch)
+    if len(table) > SUMMARY_ROWS and spec.runner.backend == "loky":
+        stop_workers()  # idle while a large summary is written: give their memory back
     counts = solved.counts
     for _, row in solved.failed.head(10).iterrows():
         log.warning("case %s failed: %s", row["case_id"], row["message"])

@@ -19,6 +19,7 @@ import joblib
 import numpy as np
 import pandas as pd
 import pyarrow as pa
+import pyarrow.compute as pc
 from tqdm import tqdm
 
 from shipmodel import (
@@ -51,6 +52,7 @@ __all__ = [
     "Interrupted",
     "Solved",
     "solve_cases",
+    "stop_workers",
     "solve_chunk",
     "solve_loads_chunk",
 ]
@@ -351,7 +353,7 @@ def _tasks(cases: pd.DataFrame, spec: StudySpec, groups, M: float) -> Iterator[t
             yield (solve_loads_chunk if is_several else solve_chunk, inputs, tau)
 
 
-def _stop_workers() -> None:
+def stop_workers() -> None:
     """Terminate loky's worker processes (after Ctrl-C a worker would otherwise finish, or
     never finish, its chunk after the parent has gone)."""
     from joblib.externals.loky import reusable_executor
@@ -388,33 +390,36 @@ def solve_cases(
     l_cache = ResultCache(cache_root, "loads", spec.solver, enabled=enabled)
     ls_cache = ResultCache(cache_root, "load_series", spec.solver, spec.tau, enabled=enabled)
     run_store = ResultCache(cache_root, "summary", spec.solver, folder=scratch)
-    ids = cases["case_id"].to_numpy(object)
-    index = pd.Index(ids)
+    # the ids as one Arrow array (no Python object per case: 10^6 cases stay small)
+    ids = pa.array(cases["case_id"], pa.string())
     several = (
-        cases["loads"].to_numpy(object) != "" if "loads" in cases else np.zeros(len(ids), bool)
+        (cases["loads"] != "").to_numpy(bool) if "loads" in cases else np.zeros(len(ids), bool)
     )
-    several_ids = ids[several]
+    several_ids = ids.filter(pa.array(several)).to_pylist() if several.any() else []
+
+    def among(values) -> np.ndarray:
+        have = pa.array(np.asarray(values, dtype=object), pa.string())
+        return pc.is_in(ids, value_set=have).to_numpy(zero_copy_only=False)
+
     series_sorted = np.array(sorted(series_ids), dtype=object)
-    wants_s = index.isin(series_sorted) if series_ids else np.zeros(len(ids), bool)
+    wants_s = among(series_sorted) if series_ids else np.zeros(len(ids), bool)
     cached_s = s_cache.load(series_sorted) if series_ids else None
     cached_l = l_cache.load(several_ids) if several.any() else None
     cached_ls = ls_cache.load(series_sorted) if series_ids and several.any() else None
-    todo = ~index.isin(m_cache.ids(ids))
+    todo = ~pc.is_in(ids, value_set=m_cache.ids(ids)).to_numpy(zero_copy_only=False)
     if series_ids:
-        have = [] if cached_s is None else cached_s["case_id"].unique()
-        todo |= wants_s & ~index.isin(have)
+        todo |= wants_s & ~among([] if cached_s is None else cached_s["case_id"].unique())
     if several.any():
-        have = [] if cached_l is None else cached_l["case_id"].unique()
-        todo |= several & ~index.isin(have)
+        todo |= several & ~among([] if cached_l is None else cached_l["case_id"].unique())
         if series_ids:
             have = [] if cached_ls is None else cached_ls["case_id"].unique()
-            todo |= several & wants_s & ~index.isin(have)
+            todo |= several & wants_s & ~among(have)
 
     M = spec.ship.reference_mass(spec.mass_reference)
     # chunks mix models and speeds (ordered by the hash), so that they cost about the same and
     # the workers stay balanced; a case's result does not depend on its chunk
     order = np.flatnonzero(todo)
-    order = order[np.argsort(ids[order], kind="stable")]
+    order = order[pc.sort_indices(ids.take(pa.array(order))).to_numpy()]
     w, sev = wants_s[order], several[order]
     # time-series cases in their own chunks (they also return series); several-loads cases
     # in smaller ones (their solver keeps every step of a case in memory, about 0.1 MB), yet
@@ -475,7 +480,7 @@ def solve_cases(
                     bar.update(len(mdf))
         except KeyboardInterrupt:
             if spec.runner.backend == "loky":
-                _stop_workers()
+                stop_workers()
             kept = len(ids) - n_todo + (m_cache.stored if enabled else 0)
             raise Interrupted(kept, len(ids), enabled) from None
     series = None
