@@ -160,13 +160,16 @@ class Busy(RuntimeError):
 
 
 @contextlib.contextmanager
-def _folder_lock(folder: Path) -> Iterator[None]:
-    """Hold ``<folder>/.lock`` (``fcntl.flock``, exclusive) for the run: a second run of the
-    same ``name`` is refused instead of interleaving its writes with the first's. The kernel
-    releases the lock on any exit of the process, even SIGKILL; the file stays, empty of
-    meaning until the next run takes it."""
+def _folder_lock(folder: Path, results: Path) -> Iterator[None]:
+    """Hold ``<results_dir>/.locks/<name>.lock`` (``fcntl.flock``, exclusive; a multirun job's
+    ``<name>__<job>.lock``) for the run: a second run of the same folder is refused instead of
+    interleaving its writes with the first's. The kernel releases the lock on any exit of the
+    process, even SIGKILL; the file stays, empty of meaning until the next run takes it."""
+    rel = folder.relative_to(results) if folder.is_relative_to(results) else Path(folder.name)
+    path = results / ".locks" / ("__".join(rel.parts) + ".lock")
+    path.parent.mkdir(parents=True, exist_ok=True)
     folder.mkdir(parents=True, exist_ok=True)
-    fh = open(folder / ".lock", "a+")  # noqa: SIM115 - held for the whole run
+    fh = open(path, "a+")  # noqa: SIM115 - held for the whole run
     try:
         try:
             fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -234,7 +237,7 @@ def run_study(spec: StudySpec, job_subdir: str = "") -> RunResult:
     """
     start = time.perf_counter()
     folder = spec.folder / job_subdir if job_subdir else spec.folder
-    with _folder_lock(folder):
+    with _folder_lock(folder, spec.results_dir):
         table = expand_cases(spec)
         handler = _setup_logging(folder)
         scratch = folder / f".run-{uuid.uuid4().hex[:12]}"

@@ -514,6 +514,7 @@ def test_summary_in_many_row_groups_equals_one(tmp_path, monkeypatch):
     assert a.equals(b) and a.schema.equals(b.schema, check_metadata=True) is False
     meta_a, meta_b = dict(a.schema.metadata), dict(b.schema.metadata)
     assert meta_a.pop(b"shipstudy.config") != meta_b.pop(b"shipstudy.config")  # results_dir
+    assert meta_a.pop(b"shipstudy.run_id") != meta_b.pop(b"shipstudy.run_id")
     assert meta_a == meta_b
 
 
@@ -549,7 +550,7 @@ def _wait_for(predicate, proc, timeout=120.0):
 def test_a_second_run_of_the_same_name_is_refused_while_the_first_writes(tmp_path):
     common = [f"results_dir={tmp_path}", "name=busy"]
     first = _start([*common, *BIG, "runner.n_jobs=1", "runner.cache=false"])
-    lock = tmp_path / "busy" / ".lock"
+    lock = tmp_path / ".locks" / "busy.lock"
     assert _wait_for(lambda: lock.exists() and lock.read_text().startswith("run pid"), first)
     second = run_cli([*common, "runner.n_jobs=1"])
     assert first.poll() is None, "the first run ended before the second started"
@@ -589,4 +590,7 @@ def test_ctrl_c_keeps_the_cache_stops_the_workers_and_says_how_to_resume(tmp_pat
     after = _snapshot(tmp_path / "stop")
     assert after["summary.parquet"] == before["summary.parquet"]
     rerun = run_cli([*common, *BIG])
-    assert rerun.returncode == 0 and f"{kept} cached" in rerun.stderr.splitlines()[-1]
+    assert rerun.returncode == 0, rerun.stderr
+    # at least what the line said (a chunk stored as the signal arrived may not be counted)
+    cached = int(rerun.stderr.splitlines()[-1].split(" solved, ")[1].split(" cached")[0])
+    assert cached >= kept
