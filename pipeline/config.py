@@ -8,19 +8,22 @@ allowed.
 
 from __future__ import annotations
 
+import copy
 import itertools
+import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
-from shipmodel import MODELS, ParameterError, ShipParameters, SolverSettings
+from shipmodel import COEFFICIENTS, MODELS, ParameterError, ShipParameters, SolverSettings
 from shipmodel.loads import DeckLoad
 
 from .paths import PROJECT_ROOT, resolve_name, study_name
+from .schema import SweepHullConf
 
 __all__ = [
     "AXES",
@@ -29,6 +32,8 @@ __all__ = [
     "ExperimentSpec",
     "LoadSpec",
     "RunnerSpec",
+    "SHIP_AXES",
+    "ShipPoint",
     "StudySpec",
     "PROJECT_ROOT",
     "compose",
@@ -40,6 +45,11 @@ __all__ = [
 AXES: tuple[str, ...] = ("model", "m", "mass_ratio", "x0", "v0", "v0_norm")
 #: Sweep axes of a several-loads experiment; each sets its value for every load.
 LOAD_AXES: tuple[str, ...] = AXES + ("a", "interval")
+#: Ship sweep axes (``sweep.ship.<key>``) of a ship given by its coefficients; they are the
+#: outermost axes of the cartesian product, in this order.
+SHIP_AXES: tuple[str, ...] = COEFFICIENTS + ("L", "Lg", "g0", "displacement")
+#: Hull sweep axes (``sweep.ship.hull.<key>``) of a ship given by its hull, after SHIP_AXES.
+HULL_AXES: tuple[str, ...] = tuple(f.name for f in fields(SweepHullConf))
 _BACKENDS = ("loky", "threading", "multiprocessing", "dask")
 _MASS_REFERENCES = ("virtual", "displacement")
 _PEAK_WINDOWS = ("overall", "contact")
@@ -73,6 +83,20 @@ class LoadSpec:
 
 
 @dataclass(frozen=True)
+class ShipPoint:
+    """One ship of an experiment: its parameters, and the swept values that made it.
+
+    ``values`` maps each swept key, as written under ``ship`` (``"b"``, ``"hull.beam"``), to
+    its value at this point; empty when the ship is not swept. A ship given by its hull also
+    holds the hull (``hull``) and what strip theory returned for it (``strip``)."""
+
+    ship: ShipParameters
+    values: dict[str, float] = field(default_factory=dict)
+    hull: Any = None
+    strip: Any = None
+
+
+@dataclass(frozen=True)
 class ExperimentSpec:
     """One experiment: its name, load case, sweep axes (key -> 1-D values) and series flag.
 
@@ -88,6 +112,8 @@ class ExperimentSpec:
     key: str  # config path of the experiment, for error messages ("" at the top level)
     load_sets: tuple[tuple[DeckLoad, ...], ...] = ()
     case_values: dict[str, np.ndarray] = field(default_factory=dict)
+    ships: tuple[ShipPoint, ...] = ()
+    ship_axes: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def several(self) -> bool:
@@ -97,7 +123,7 @@ class ExperimentSpec:
     def n_cases(self) -> int:
         if self.several:
             return len(self.load_sets)
-        return int(np.prod([len(v) for v in self.axes.values()]))
+        return max(1, len(self.ships)) * int(np.prod([len(v) for v in self.axes.values()]))
 
 
 @dataclass(frozen=True)
@@ -426,34 +452,136 @@ def _deck_load(k, entry, point, case_model, load, lk, sk, ship, mass_ref, v_ref)
         raise ConfigError(src.get(err.key, f"{ek}.{err.key}"), err.value, err.allowed) from None
 
 
-def _ship(cfg: DictConfig) -> ShipParameters:
-    values = {
-        k: cfg.ship[k]
-        for k in (
-            "a",
-            "b",
-            "c",
-            "d",
-            "e",
-            "g",
-            "A",
-            "B",
-            "C",
-            "D",
-            "E",
-            "G",
-            "L",
-            "Lg",
-            "g0",
-            "displacement",
+def _ship_error(err: ParameterError, values: dict[str, float], sk: str) -> ConfigError:
+    """A ship's ParameterError as a ConfigError naming the config key: the sweep key when the
+    ship is a point of a ship sweep (the swept key itself if it is the offending one)."""
+    if not values:
+        return ConfigError(f"ship.{err.key}", err.value, err.allowed)
+    if err.key in values:
+        return ConfigError(f"{sk}.ship.{err.key}", values[err.key], err.allowed)
+    (key, value), *rest = values.items()
+    others = "".join(f", {sk}.ship.{k}={v!r}" for k, v in rest)
+    return ConfigError(
+        f"{sk}.ship.{key}", value, f"gives ship.{err.key}={err.value!r}{others}: {err.allowed}"
+    )
+
+
+def _coefficient_ship(raw: dict[str, Any]) -> ShipParameters:
+    """The ship of a ``ship`` node given by its coefficients (raises ParameterError)."""
+    for k in SHIP_AXES:
+        if raw.get(k) is None:
+            raise ParameterError(
+                k, None, "set the twelve coefficients, L, Lg, g0 and displacement, or ship.hull"
+            )
+    return ShipParameters(**{k: raw[k] for k in SHIP_AXES}, units=str(raw["units"]))
+
+
+def _check_ship_node(raw: dict[str, Any]) -> None:
+    if raw.get("units") not in ("US", "SI"):
+        raise ConfigError("ship.units", raw.get("units"), "expected 'US' or 'SI'")
+    if raw.get("hull") is not None:
+        for k in SHIP_AXES:
+            if raw.get(k) is not None:
+                raise ConfigError(
+                    f"ship.{k}",
+                    raw[k],
+                    "a ship given by its hull (ship.hull) takes its coefficients from strip "
+                    "theory: set this key to null, or give no hull",
+                )
+
+
+class _Ships:
+    """Builds the ships of a study, once per distinct ``ship`` node (a hull's strip integrals
+    are computed once, however many experiments and cases use it)."""
+
+    def __init__(self, raw: dict[str, Any]) -> None:
+        _check_ship_node(raw)
+        self.raw = raw
+        self.memo: dict[str, ShipPoint] = {}
+
+    @property
+    def from_hull(self) -> bool:
+        return self.raw.get("hull") is not None
+
+    def point(self, values: dict[str, float], sk: str) -> ShipPoint:
+        """The ship with ``values`` (key under ``ship`` -> value) replacing the node's own."""
+        raw = copy.deepcopy(self.raw)
+        for key, value in values.items():
+            node = raw
+            *parents, last = key.split(".")
+            for p in parents:
+                node = node[p]
+            node[last] = float(value)
+        memo_key = json.dumps(raw, sort_keys=True, default=repr)
+        if memo_key in self.memo:
+            return ShipPoint(
+                self.memo[memo_key].ship,
+                dict(values),
+                self.memo[memo_key].hull,
+                self.memo[memo_key].strip,
+            )
+        if raw.get("hull") is not None:
+            point = _hull_point(raw, values, sk)
+        else:
+            try:
+                point = ShipPoint(_coefficient_ship(raw), dict(values))
+            except ParameterError as err:
+                raise _ship_error(err, values, sk) from None
+        self.memo[memo_key] = point
+        return point
+
+    def axes(self, sweep_ship: Any, sk: str) -> dict[str, np.ndarray]:
+        """The ship sweep axes of ``sweep.ship`` (key under ``ship`` -> values), checked."""
+        axes: dict[str, np.ndarray] = {}
+        if sweep_ship is None:
+            return axes
+        for k in SHIP_AXES:
+            vals = _axis(f"{sk}.ship.{k}", sweep_ship[k])
+            if vals is None:
+                continue
+            if self.from_hull:
+                raise ConfigError(
+                    f"{sk}.ship.{k}",
+                    sweep_ship[k],
+                    "the ship comes from its hull, which fixes its coefficients: sweep a hull "
+                    f"key instead ({sk}.ship.hull.<key>)",
+                )
+            axes[k] = vals
+        for k in HULL_AXES:
+            vals = _axis(f"{sk}.ship.hull.{k}", sweep_ship.hull[k])
+            if vals is None:
+                continue
+            if not self.from_hull:
+                raise ConfigError(
+                    f"{sk}.ship.hull.{k}",
+                    sweep_ship.hull[k],
+                    "the ship is given by its coefficients, not by a hull (choose a ship "
+                    "option with a hull, e.g. ship=table1_hull)",
+                )
+            axes[f"hull.{k}"] = vals
+        return axes
+
+    def points(self, axes: dict[str, np.ndarray], sk: str, max_cases: int) -> tuple:
+        """Every ship of the cartesian product of ``axes`` (first axis outermost)."""
+        n = int(np.prod([len(v) for v in axes.values()])) if axes else 1
+        if n > max_cases:
+            raise ConfigError(
+                "runner.max_cases", max_cases, f"the ship sweep alone has {n} ships; raise it"
+            )
+        names = list(axes)
+        return tuple(
+            self.point(dict(zip(names, (float(v) for v in combo), strict=True)), sk)
+            for combo in itertools.product(*(axes[k] for k in names))
         )
-    }
-    if cfg.ship.units not in ("US", "SI"):
-        raise ConfigError("ship.units", cfg.ship.units, "expected 'US' or 'SI'")
-    try:
-        return ShipParameters(**values, units=str(cfg.ship.units))
-    except ParameterError as err:
-        raise ConfigError(f"ship.{err.key}", err.value, err.allowed) from None
+
+
+def _hull_point(raw: dict[str, Any], values: dict[str, float], sk: str) -> ShipPoint:
+    raise ConfigError("ship.hull", raw["hull"], "ships from their hull are not available yet")
+
+
+def _ship(cfg: DictConfig) -> ShipParameters:
+    """The study's ship (unswept), checked."""
+    return _Ships(OmegaConf.to_container(cfg.ship, resolve=True)).point({}, "sweep").ship
 
 
 def compose(overrides: list[str] | tuple[str, ...] = ()) -> DictConfig:
@@ -489,7 +617,9 @@ def load_study(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> StudySpec:
     ConfigError
         The first invalid value, naming its key (e.g. ``sweep.v0``).
     """
-    ship = _ship(cfg)
+    ships = _Ships(OmegaConf.to_container(cfg.ship, resolve=True))
+    base = ships.point({}, "sweep")
+    ship = base.ship
     if cfg.mass_reference not in _MASS_REFERENCES:
         raise ConfigError(
             "mass_reference", cfg.mass_reference, f"expected one of {list(_MASS_REFERENCES)}"
@@ -537,14 +667,29 @@ def load_study(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> StudySpec:
     if cfg.report.dpi < 150:
         raise ConfigError("report.dpi", cfg.report.dpi, "expected at least 150")
 
-    mass_ref = ship.reference_mass(str(cfg.mass_reference))
-
     def experiment(name: str, key: str, load, sweep, timeseries) -> ExperimentSpec:
-        if _is_several(load, sweep):
-            return _several_experiment(
-                name, key, load, sweep, timeseries, ship, mass_ref, runner.max_cases
-            )
-        return _experiment(name, key, load, sweep, timeseries, ship)
+        sk = f"{key}sweep" if key else "sweep"
+        ship_axes = ships.axes(sweep.ship, sk)
+        points = ships.points(ship_axes, sk, runner.max_cases) if ship_axes else (base,)
+        parts = []
+        for p in points:
+            if _is_several(load, sweep):
+                mass_ref = p.ship.reference_mass(str(cfg.mass_reference))
+                parts.append(
+                    _several_experiment(
+                        name, key, load, sweep, timeseries, p.ship, mass_ref, runner.max_cases
+                    )
+                )
+            else:
+                parts.append(_experiment(name, key, load, sweep, timeseries, p.ship))
+        first = parts[0]
+        if first.several:  # the ships outermost: every ship's cases in the load axes' order
+            values = {
+                k: np.concatenate([e.case_values[k] for e in parts]) for k in first.case_values
+            }
+            load_sets = tuple(s for e in parts for s in e.load_sets)
+            first = replace(first, load_sets=load_sets, case_values=values)
+        return replace(first, ships=points, ship_axes=ship_axes)
 
     if cfg.study is not None:
         if not cfg.study.experiments:

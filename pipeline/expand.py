@@ -8,15 +8,24 @@ import json
 import numpy as np
 import pandas as pd
 
-from shipmodel import COEFFICIENTS
+from shipmodel import COEFFICIENTS, ShipParameters
 from shipmodel.loads import DeckLoad
 
-from .config import ExperimentSpec, StudySpec
+from .config import ExperimentSpec, ShipPoint, StudySpec
 
-__all__ = ["SHIP_COLUMNS", "DECK_LOAD_FIELDS", "expand_cases", "case_ids", "parse_loads"]
+__all__ = [
+    "SHIP_COLUMNS",
+    "EXTRA_SHIP_COLUMNS",
+    "DECK_LOAD_FIELDS",
+    "expand_cases",
+    "case_ids",
+    "parse_loads",
+]
 
 #: Ship parameters carried by every case row.
 SHIP_COLUMNS: tuple[str, ...] = COEFFICIENTS + ("L", "Lg", "g0")
+#: Ship parameters carried by every case row that are not inputs of the solver (nor hashed).
+EXTRA_SHIP_COLUMNS: tuple[str, ...] = ("displacement",)
 #: The fields of one load in the ``loads`` column (JSON), in order.
 DECK_LOAD_FIELDS: tuple[str, ...] = ("model", "m", "x0", "v0", "a", "t_start", "h", "driven")
 _HASH_VERSION = b"shipstudy-case-v1"
@@ -66,13 +75,15 @@ def parse_loads(text: str) -> list[DeckLoad]:
     return [DeckLoad(**d) for d in json.loads(text)]
 
 
-def _several_table(exp: ExperimentSpec, spec: StudySpec) -> dict[str, np.ndarray]:
-    """Rows of a several-loads experiment: ``m`` is the total mass; ``x0, v0`` are the load's
-    when there is one, else NaN; ``loads`` describes every load."""
-    ship = spec.ship
+def _several_table(
+    exp: ExperimentSpec, spec: StudySpec, ship: ShipParameters, part: slice
+) -> dict[str, np.ndarray]:
+    """Rows of a several-loads experiment on one ship (the cases ``part``): ``m`` is the total
+    mass; ``x0, v0`` are the load's when there is one, else NaN; ``loads`` describes every
+    load."""
     M = ship.reference_mass(spec.mass_reference)
     v_ref = float(np.sqrt(ship.L * ship.g0))
-    sets = exp.load_sets
+    sets = exp.load_sets[part]
     n = len(sets)
     total = np.array([sum(ld.m for ld in s) for s in sets])
     one = np.array([len(s) == 1 for s in sets])
@@ -80,7 +91,7 @@ def _several_table(exp: ExperimentSpec, spec: StudySpec) -> dict[str, np.ndarray
     v0 = np.array([s[0].v0 if len(s) == 1 else np.nan for s in sets])
     return {
         "experiment": np.full(n, exp.name, dtype=object),
-        "model": exp.case_values["model"].astype(object),
+        "model": exp.case_values["model"][part].astype(object),
         "m": total,
         "mass_ratio": total / M,
         "v0": np.where(one, v0, np.nan),
@@ -88,16 +99,15 @@ def _several_table(exp: ExperimentSpec, spec: StudySpec) -> dict[str, np.ndarray
         "x0": x0,
         "timeseries": np.full(n, exp.timeseries),
         "n_loads": np.array([len(s) for s in sets], np.int64),
-        "acceleration": exp.case_values["a"],
-        "interval": exp.case_values["interval"],
+        "acceleration": exp.case_values["a"][part],
+        "interval": exp.case_values["interval"][part],
         "loads": np.array([loads_json(s) for s in sets], dtype=object),
     }
 
 
-def _experiment_table(exp: ExperimentSpec, spec: StudySpec) -> dict[str, np.ndarray]:
-    if exp.several:
-        return _several_table(exp, spec)
-    ship = spec.ship
+def _one_load_table(
+    exp: ExperimentSpec, spec: StudySpec, ship: ShipParameters
+) -> dict[str, np.ndarray]:
     names = list(exp.axes)
     grids = np.meshgrid(*[np.arange(len(exp.axes[n])) for n in names], indexing="ij")
     cols = {n: np.asarray(exp.axes[n])[g.ravel()] for n, g in zip(names, grids, strict=True)}
@@ -123,17 +133,36 @@ def _experiment_table(exp: ExperimentSpec, spec: StudySpec) -> dict[str, np.ndar
     return out
 
 
+def _experiment_table(exp: ExperimentSpec, spec: StudySpec) -> dict[str, np.ndarray]:
+    """The experiment's rows: per ship of its ship sweep (outermost, in the order of
+    ``exp.ships``), the load axes' cartesian product, with that ship's columns."""
+    points = exp.ships or (ShipPoint(spec.ship),)
+    per_ship = len(exp.load_sets) // len(points)
+    parts = []
+    for i, point in enumerate(points):
+        if exp.several:
+            part = _several_table(exp, spec, point.ship, slice(i * per_ship, (i + 1) * per_ship))
+        else:
+            part = _one_load_table(exp, spec, point.ship)
+        n = len(part["experiment"])
+        for k in SHIP_COLUMNS + EXTRA_SHIP_COLUMNS:
+            part[k] = np.full(n, float(getattr(point.ship, k)))
+        parts.append(part)
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+
 def expand_cases(spec: StudySpec) -> pd.DataFrame:
     """One row per (experiment, case), in the order of the experiments and, within one, of the
-    cartesian product (model outermost, speed innermost).
+    cartesian product: the ship axes outermost (``sweep.ship.<key>``, in the order of
+    :data:`pipeline.config.SHIP_AXES` then the hull's keys), then model, mass, start, speed
+    (innermost).
 
     Columns: ``case_id, experiment, model, m, mass_ratio, v0, v0_norm, x0, timeseries,
-    n_loads, acceleration, interval, loads`` and the ship's parameters ``a ... G, L, Lg, g0``
-    (``a`` is the hull's heave inertia; the loads' acceleration is ``acceleration``).
+    n_loads, acceleration, interval, loads``, the ship's parameters ``a ... G, L, Lg, g0`` and
+    ``displacement`` (each row its own ship's; ``a`` is the hull's heave inertia, the loads'
+    acceleration is ``acceleration``).
     """
     parts = [_experiment_table(e, spec) for e in spec.experiments]
     table = pd.DataFrame({k: np.concatenate([p[k] for p in parts]) for k in parts[0]})
-    for k in SHIP_COLUMNS:
-        table[k] = float(getattr(spec.ship, k))
     table.insert(0, "case_id", case_ids(table))
     return table

@@ -15,27 +15,94 @@ from omegaconf import MISSING
 
 
 @dataclass
-class ShipConf:
-    """The hull: the coefficients of eq. (22) under the paper's symbols, and eq. (23)."""
+class HullConf:
+    """A hull for strip theory (``shipmodel.strip.Hull``); provisional, see the README."""
 
-    a: float = MISSING
-    b: float = MISSING
-    c: float = MISSING
-    d: float = MISSING
-    e: float = MISSING
-    g: float = MISSING
-    A: float = MISSING
-    B: float = MISSING
-    C: float = MISSING
-    D: float = MISSING
-    E: float = MISSING
-    G: float = MISSING
-    L: float = MISSING
-    Lg: float = MISSING
-    g0: float = MISSING
-    displacement: float = MISSING
+    form: str = "table"
+    L: float | None = None
+    beam: float | None = None
+    draft: float | None = None
+    Cb: float | None = None
+    Cwp: float | None = None
+    lcb: float | None = None
+    n_stations: int = 21
+    x: list[float] | None = None
+    stations_beam: list[float] | None = None
+    stations_draft: list[float] | None = None
+    sigma: list[float] | None = None
+    Lg: float | None = None
+    k_yy: float | None = None
+    rho_w: float | None = None
+    g0: float | None = None
+    frequency: Any = "natural"
+
+
+@dataclass
+class SweepHullConf:
+    """Sweep axes over the hull's numeric keys (``sweep.ship.hull.<key>``)."""
+
+    L: Any = None
+    beam: Any = None
+    draft: Any = None
+    Cb: Any = None
+    Cwp: Any = None
+    lcb: Any = None
+    Lg: Any = None
+    k_yy: Any = None
+    rho_w: Any = None
+    g0: Any = None
+    frequency: Any = None
+
+
+@dataclass
+class ShipConf:
+    """The hull: the coefficients of eq. (22) under the paper's symbols, and eq. (23); or a
+    ``hull`` from which strip theory computes them (eq. 3), when the coefficients are null."""
+
+    a: float | None = None
+    b: float | None = None
+    c: float | None = None
+    d: float | None = None
+    e: float | None = None
+    g: float | None = None
+    A: float | None = None
+    B: float | None = None
+    C: float | None = None
+    D: float | None = None
+    E: float | None = None
+    G: float | None = None
+    L: float | None = None
+    Lg: float | None = None
+    g0: float | None = None
+    displacement: float | None = None
     units: str = "US"
     label: str = "custom"
+    hull: HullConf | None = None
+
+
+@dataclass
+class SweepShipConf:
+    """Sweep axes over the ship (``sweep.ship.<key>``): each ``null``, a list or
+    ``{start, stop, num}``, as the load axes. The coefficient keys sweep a ship given by its
+    coefficients; ``hull.<key>`` sweeps a ship given by its hull."""
+
+    a: Any = None
+    b: Any = None
+    c: Any = None
+    d: Any = None
+    e: Any = None
+    g: Any = None
+    A: Any = None
+    B: Any = None
+    C: Any = None
+    D: Any = None
+    E: Any = None
+    G: Any = None
+    L: Any = None
+    Lg: Any = None
+    g0: Any = None
+    displacement: Any = None
+    hull: SweepHullConf = field(default_factory=lambda: SweepHullConf())
 
 
 @dataclass
@@ -97,6 +164,7 @@ class SweepConf:
     a: Any = None
     interval: Any = None
     label: str = "custom"
+    ship: SweepShipConf = field(default_factory=SweepShipConf)
 
 
 @dataclass

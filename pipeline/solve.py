@@ -350,7 +350,13 @@ def solve_cases(cases: pd.DataFrame, spec: StudySpec, series_ids: set[str]) -> S
         bool,
     )
 
-    M = spec.ship.reference_mass(spec.mass_reference)
+    def reference_mass(part: pd.DataFrame) -> np.ndarray:
+        """M of each case from its own ship's columns (a ship sweep changes it): ``a``, or
+        ``displacement / g0``, as ShipParameters.reference_mass."""
+        if spec.mass_reference == "virtual":
+            return part["a"].to_numpy(float)
+        return part["displacement"].to_numpy(float) / part["g0"].to_numpy(float)
+
     # chunks mix models and speeds (ordered by the hash), so that they cost about the same and
     # the workers stay balanced; a case's result does not depend on its chunk
     work = cases[todo].assign(_series=wants_s[todo], _several=several[todo])
@@ -375,7 +381,7 @@ def solve_cases(cases: pd.DataFrame, spec: StudySpec, series_ids: set[str]) -> S
             inputs = {k: part[k].to_numpy(float) for k in SHIP_COLUMNS + ("m", "x0", "v0")}
             inputs.update(
                 is_mass=(part["model"].to_numpy() == "mass"),
-                M_ref=np.full(len(part), M),
+                M_ref=reference_mass(part),
                 case_id=part["case_id"].to_numpy(object),
             )
             if is_several:

@@ -51,6 +51,7 @@ _SHIP_UNITS = {
         L="ft",
         Lg="ft",
         g0="ft/s^2",
+        displacement="lbf",
     ),
     "SI": dict(
         a="kg",
@@ -68,6 +69,7 @@ _SHIP_UNITS = {
         L="m",
         Lg="m",
         g0="m/s^2",
+        displacement="N",
     ),
 }
 _SHIP_DOCS = dict(
@@ -77,6 +79,7 @@ _SHIP_DOCS = dict(
     B="pitch damping", C="pitch stiffness", D="pitch-heave inertia coupling",
     E="pitch-heave damping coupling", G="pitch-heave stiffness coupling", L="hull length",
     Lg="distance of G from the stern", g0="gravitational acceleration",
+    displacement="displacement as a weight (M = displacement/g0 for mass_reference=displacement)",
 )  # fmt: skip
 
 # name -> (arrow type, unit key or literal unit, description)

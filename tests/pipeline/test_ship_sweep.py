@@ -1,0 +1,130 @@
+"""Sweeps over the ship (``sweep.ship.<key>``): the same cases as running each ship alone,
+the ship axes outermost, unchanged case ids for an unswept ship, and bad ships named by their
+sweep key."""
+
+from __future__ import annotations
+
+import hashlib
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pipeline.config import ConfigError
+from pipeline.run import run_study
+from shipmodel import paper_ship
+from tests.pipeline.conftest import run_cli, spec_for
+
+SPEEDS = ["sweep.v0_norm={start:0.1,stop:3.0,num:12}", "runner.n_jobs=1", "runner.cache=false"]
+METRICS = ["z_st", "theta_st", "z_max_norm", "theta_absmax_norm", "P_min_ratio", "t_end"]
+
+
+def _run(results, overrides):
+    return run_study(spec_for([f"results_dir={results}", *SPEEDS, *overrides])).summary
+
+
+def test_a_ship_key_sweep_equals_the_ships_run_one_by_one(tmp_path):
+    """Oracle: each ship as its own run (``ship.b=<value>``, no ship sweep)."""
+    values = [80.0, 106.7, 130.0]
+    swept = _run(tmp_path, ["name=swept", "sweep.ship.b=[80,106.7,130]"])
+    assert len(swept) == 3 * 2 * 12
+    # the ship axis is outermost: every b's block holds the whole load product
+    assert list(swept["b"]) == [v for v in values for _ in range(24)]
+    alone = pd.concat(
+        [_run(tmp_path, [f"name=b{i}", f"ship.b={v}"]) for i, v in enumerate(values)],
+        ignore_index=True,
+    )
+    pd.testing.assert_frame_equal(swept, alone, check_exact=True)
+
+
+def test_two_ship_axes_and_a_load_axis_form_one_product(tmp_path):
+    spec = spec_for(
+        [
+            f"results_dir={tmp_path}",
+            "sweep.ship.b=[80,130]",
+            "sweep.ship.C={start:40000,stop:60000,num:3}",
+            "sweep.m=[5,10]",
+        ]
+    )
+    (exp,) = spec.experiments
+    assert exp.n_cases == 2 * 3 * 2 * 2  # b, C, model, m
+    assert [p.values for p in exp.ships] == [
+        {"b": b, "C": c} for b in (80.0, 130.0) for c in (40000.0, 50000.0, 60000.0)
+    ]
+    assert spec.ship == paper_ship()  # the study's own ship is unswept
+
+
+def test_an_unswept_ship_keeps_todays_case_ids(tmp_path):
+    """Oracle: the README's definition of case_id, computed here with hashlib directly."""
+    summary = _run(tmp_path, ["name=ids"])
+    ship = paper_ship()
+    ship_values = [getattr(ship, k) for k in "a b c d e g A B C D E G L Lg g0".split()]
+    for row in summary.itertuples():
+        vec = [1.0 if row.model == "mass" else 2.0, *ship_values, row.m, row.x0, row.v0]
+        data = np.asarray(vec, "<f8").tobytes()
+        want = hashlib.blake2b(data, digest_size=8, person=b"shipstudy-case-v").hexdigest()
+        assert row.case_id == want
+
+
+def test_mass_reference_follows_each_ships_displacement(tmp_path):
+    """m/M with M = displacement/g0 of the row's own ship."""
+    summary = _run(
+        tmp_path,
+        ["name=disp", "mass_reference=displacement", "sweep.ship.displacement=[2000,3000]"],
+    )
+    np.testing.assert_allclose(
+        summary["mass_ratio"], summary["m"] / (summary["displacement"] / summary["g0"]), rtol=1e-15
+    )
+    assert sorted(summary["displacement"].unique()) == [2000.0, 3000.0]
+
+
+def test_several_loads_with_a_ship_sweep_equal_one_by_one(tmp_path):
+    over = ["load=carrier_launch", "runner.n_jobs=1", "runner.cache=false"]
+    swept = run_study(
+        spec_for([f"results_dir={tmp_path}", "name=s", "sweep.ship.B=[1500,2500]", *over])
+    ).summary
+    alone = pd.concat(
+        [
+            run_study(
+                spec_for([f"results_dir={tmp_path}", f"name=s{v}", f"ship.B={v}", *over])
+            ).summary
+            for v in (1500, 2500)
+        ],
+        ignore_index=True,
+    )
+    pd.testing.assert_frame_equal(swept, alone, check_exact=True)
+
+
+@pytest.mark.parametrize(
+    ("overrides", "key"),
+    [
+        (["sweep.ship.a=[164.4,-1.0]"], "sweep.ship.a=-1.0"),
+        (["sweep.ship.a=[0.05]"], "sweep.ship.a=0.05: gives ship.A"),  # a A - d D <= 0
+        (["sweep.ship.L=[19.2,5.0]"], "sweep.ship.L=5.0"),  # Lg = 9.6 outside (0, L)
+        (["sweep.ship.b=[]"], "sweep.ship.b=[]"),
+        (["sweep.ship.b={start:1,stop:0,num:3}"], "sweep.ship.b="),
+        (["sweep.ship.hull.beam=[2,3]"], "sweep.ship.hull.beam="),  # a coefficient ship
+        (["study=paper", "study.experiments.speed_sweep.sweep.ship.Lg=[9.6,20.0]"], None),
+    ],
+)
+def test_bad_ship_sweeps_are_named_by_their_key(overrides, key):
+    with pytest.raises(ConfigError) as info:
+        spec_for(overrides)
+    msg = str(info.value)
+    assert "\n" not in msg
+    if key is None:
+        assert msg.startswith("study.experiments.speed_sweep.sweep.ship.Lg=20.0")
+    else:
+        assert msg.startswith(key), msg
+
+
+def test_an_unknown_ship_sweep_key_fails_through_the_cli(tmp_path):
+    proc = run_cli([f"results_dir={tmp_path}", "sweep.ship.foo=[1,2]"])
+    assert proc.returncode != 0 and "sweep.ship.foo" in proc.stderr
+    bad = run_cli([f"results_dir={tmp_path}", "sweep.ship.a=[164.4,-1.0]"])
+    assert bad.returncode == 2
+    assert bad.stderr.strip().splitlines() == [
+        "shipstudy: invalid configuration: sweep.ship.a=-1.0: the mass matrix must be "
+        "positive definite (a > 0)"
+    ]
+    assert not tmp_path.exists() or not any(tmp_path.iterdir())
