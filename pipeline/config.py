@@ -94,6 +94,7 @@ class ShipPoint:
     values: dict[str, float] = field(default_factory=dict)
     hull: Any = None
     strip: Any = None
+    hull_config: dict[str, Any] = field(default_factory=dict)  # the ship.hull node used
 
 
 @dataclass(frozen=True)
@@ -452,18 +453,22 @@ def _deck_load(k, entry, point, case_model, load, lk, sk, ship, mass_ref, v_ref)
         raise ConfigError(src.get(err.key, f"{ek}.{err.key}"), err.value, err.allowed) from None
 
 
-def _ship_error(err: ParameterError, values: dict[str, float], sk: str) -> ConfigError:
-    """A ship's ParameterError as a ConfigError naming the config key: the sweep key when the
-    ship is a point of a ship sweep (the swept key itself if it is the offending one)."""
+def _named(key: str, value: object, allowed: str, values: dict[str, float], sk: str) -> ConfigError:
+    """An error of the ship's ``key`` (as written under ``ship``, e.g. ``"A"``,
+    ``"hull.draft"``) as a ConfigError naming the config key: the sweep key when the ship is a
+    point of a ship sweep (the swept key itself if it is the offending one)."""
     if not values:
-        return ConfigError(f"ship.{err.key}", err.value, err.allowed)
-    if err.key in values:
-        return ConfigError(f"{sk}.ship.{err.key}", values[err.key], err.allowed)
-    (key, value), *rest = values.items()
-    others = "".join(f", {sk}.ship.{k}={v!r}" for k, v in rest)
-    return ConfigError(
-        f"{sk}.ship.{key}", value, f"gives ship.{err.key}={err.value!r}{others}: {err.allowed}"
-    )
+        return ConfigError(f"ship.{key}", value, allowed)
+    if key in values:
+        return ConfigError(f"{sk}.ship.{key}", values[key], allowed)
+    (first, v), *rest = values.items()
+    others = "".join(f", {sk}.ship.{k}={x!r}" for k, x in rest)
+    return ConfigError(f"{sk}.ship.{first}", v, f"gives ship.{key}={value!r}{others}: {allowed}")
+
+
+def _ship_error(err: ParameterError, values: dict[str, float], sk: str) -> ConfigError:
+    """A ship's ParameterError as a ConfigError (see :func:`_named`)."""
+    return _named(err.key, err.value, err.allowed, values, sk)
 
 
 def _coefficient_ship(raw: dict[str, Any]) -> ShipParameters:
@@ -514,12 +519,7 @@ class _Ships:
             node[last] = float(value)
         memo_key = json.dumps(raw, sort_keys=True, default=repr)
         if memo_key in self.memo:
-            return ShipPoint(
-                self.memo[memo_key].ship,
-                dict(values),
-                self.memo[memo_key].hull,
-                self.memo[memo_key].strip,
-            )
+            return replace(self.memo[memo_key], values=dict(values))
         if raw.get("hull") is not None:
             point = _hull_point(raw, values, sk)
         else:
@@ -575,8 +575,116 @@ class _Ships:
         )
 
 
+#: Hull forms of ``ship.hull.form`` and the config keys each takes besides the common ones.
+HULL_FORMS: dict[str, tuple[str, ...]] = {
+    "table": ("L", "table"),
+    "box": ("L", "beam", "draft", "n"),
+    "wigley": ("L", "beam", "draft", "n"),
+    "parametric": ("L", "beam", "draft", "Cb", "Cwp", "LCB", "LCF", "n"),
+}
+_HULL_COMMON = ("Lg", "k_yy", "rho_w", "g0", "KG")
+_HULL_FORM_KEYS = ("L", "beam", "draft", "Cb", "Cwp", "LCB", "LCF", "n", "table")
+_HULL_REQUIRED = {"table": ("L", "table"), "parametric": ("L", "beam", "draft", "Cb", "Cwp", "LCB")}
+
+
+def _frequency_rule(value: Any) -> str | float:
+    """``ship.hull.frequency``: ``natural``, ``inf`` or a frequency > 0 [rad/s]."""
+    if isinstance(value, str) and value in ("natural", "inf"):
+        return value
+    if isinstance(value, int | float) and not isinstance(value, bool) and value > 0:
+        return float(value)
+    raise ConfigError(
+        "ship.hull.frequency", value, "expected natural, inf or a frequency > 0 [rad/s]"
+    )
+
+
+def build_hull(hull: dict[str, Any], units: str) -> Any:
+    """The :class:`shipmodel.strip.Hull` of a ``ship.hull`` node (plain dict).
+
+    Raises
+    ------
+    ConfigError
+        An unknown form, a key the form needs left null, or one it does not take set.
+    ParameterError
+        A value the hull rejects (raised by ``shipmodel.strip.Hull``).
+    """
+    from shipmodel.strip import Hull
+
+    form = hull.get("form")
+    if form not in HULL_FORMS:
+        raise ConfigError("ship.hull.form", form, f"expected one of {list(HULL_FORMS)}")
+    for k in _HULL_FORM_KEYS:
+        if hull.get(k) is not None and k not in HULL_FORMS[form]:
+            raise ConfigError(f"ship.hull.{k}", hull[k], f"the {form} form does not take it")
+    for k in _HULL_REQUIRED.get(form, ("L", "beam", "draft")):
+        if hull.get(k) is None:
+            raise ConfigError(f"ship.hull.{k}", None, f"the {form} form needs it")
+    fields_ = {k: hull[k] for k in _HULL_COMMON if hull.get(k) is not None}
+    fields_["units"] = units
+    n = {} if hull.get("n") is None else {"n": int(hull["n"])}
+    if form == "table":
+        t = hull["table"]
+        for k in ("beam", "draft", "sigma"):
+            if len(t[k]) != len(t["x"]):
+                raise ConfigError(
+                    f"ship.hull.table.{k}",
+                    t[k],
+                    f"expected one value per station of ship.hull.table.x ({len(t['x'])})",
+                )
+        return Hull(
+            x=tuple(t["x"]),
+            beam=tuple(t["beam"]),
+            draft=tuple(t["draft"]),
+            sigma=tuple(t["sigma"]),
+            L=hull["L"],
+            form="table",
+            **fields_,
+        )
+    if form == "box":
+        return Hull.box(hull["L"], hull["beam"], hull["draft"], **n, **fields_)
+    if form == "wigley":
+        return Hull.wigley(hull["L"], hull["beam"], hull["draft"], **n, **fields_)
+    if hull.get("LCF") is not None:
+        fields_["LCF"] = hull["LCF"]
+    return Hull.parametric(
+        hull["L"], hull["beam"], hull["draft"], hull["Cb"], hull["Cwp"], hull["LCB"], **n, **fields_
+    )
+
+
+def _hull_key(err_key: str, form: str) -> str:
+    """The config key (under ``ship``) of a hull's ParameterError key."""
+    if form == "table" and err_key in ("x", "beam", "draft", "sigma"):
+        return f"hull.table.{err_key}"
+    if err_key in ("omega", "frequency"):
+        return "hull.frequency"
+    if err_key == "units":
+        return "units"
+    if err_key == "LCB" or err_key in _HULL_COMMON or err_key in HULL_FORMS.get(form, ()):
+        return f"hull.{err_key}"
+    return "hull.form"  # a station the form generated (e.g. a section no Lewis form fits)
+
+
 def _hull_point(raw: dict[str, Any], values: dict[str, float], sk: str) -> ShipPoint:
-    raise ConfigError("ship.hull", raw["hull"], "ships from their hull are not available yet")
+    """The ship of a hull: eq. (3) by strip theory at the hull's frequency rule."""
+    from shipmodel.strip import StripError, strip_coefficients
+
+    hull_raw = raw["hull"]
+    form = str(hull_raw.get("form"))
+    try:
+        rule = _frequency_rule(hull_raw.get("frequency"))
+    except ConfigError as err:
+        raise _named("hull.frequency", err.value, err.allowed, values, sk) from None
+    try:
+        hull = build_hull(hull_raw, str(raw["units"]))
+        strip = strip_coefficients(hull, frequency=rule)
+    except ParameterError as err:
+        key = _hull_key(err.key, form)
+        if key == "hull.form":
+            raise _named(key, form, str(err), values, sk) from None
+        raise _named(key, err.value, err.allowed, values, sk) from None
+    except StripError as err:
+        raise _named("hull.frequency", rule, str(err), values, sk) from None
+    return ShipPoint(strip.ship, dict(values), hull, strip, copy.deepcopy(hull_raw))
 
 
 def _ship(cfg: DictConfig) -> ShipParameters:

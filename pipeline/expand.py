@@ -12,6 +12,7 @@ from shipmodel import COEFFICIENTS, ShipParameters
 from shipmodel.loads import DeckLoad
 
 from .config import ExperimentSpec, ShipPoint, StudySpec
+from .hull import hull_columns
 
 __all__ = [
     "SHIP_COLUMNS",
@@ -147,6 +148,9 @@ def _experiment_table(exp: ExperimentSpec, spec: StudySpec) -> dict[str, np.ndar
         n = len(part["experiment"])
         for k in SHIP_COLUMNS + EXTRA_SHIP_COLUMNS:
             part[k] = np.full(n, float(getattr(point.ship, k)))
+        if point.hull is not None:
+            for k, v in hull_columns(point).items():
+                part[k] = np.full(n, v, dtype=object if isinstance(v, str) else None)
         parts.append(part)
     return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
@@ -160,7 +164,8 @@ def expand_cases(spec: StudySpec) -> pd.DataFrame:
     Columns: ``case_id, experiment, model, m, mass_ratio, v0, v0_norm, x0, timeseries,
     n_loads, acceleration, interval, loads``, the ship's parameters ``a ... G, L, Lg, g0`` and
     ``displacement`` (each row its own ship's; ``a`` is the hull's heave inertia, the loads'
-    acceleration is ``acceleration``).
+    acceleration is ``acceleration``); for a ship given by its hull, also
+    :data:`pipeline.tables.HULL_SUMMARY_COLUMNS`.
     """
     parts = [_experiment_table(e, spec) for e in spec.experiments]
     table = pd.DataFrame({k: np.concatenate([p[k] for p in parts]) for k in parts[0]})

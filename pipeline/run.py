@@ -25,6 +25,7 @@ import shipmodel
 from . import schema  # noqa: F401  (registers the structured-config schema)
 from .config import ConfigError, StudySpec, load_study
 from .expand import DECK_LOAD_FIELDS, expand_cases, parse_loads
+from .hull import write_hull_tables
 from .paths import job_subdir, resolve_name
 from .solve import solve_cases
 from .tables import (
@@ -178,7 +179,9 @@ def run_study(spec: StudySpec, job_subdir: str = "") -> RunResult:
             write_table(load_ts, load_series_schema(spec.ship.units), path, meta)
         else:
             (folder / "load_timeseries.parquet").unlink(missing_ok=True)
-        write_table(summary, summary_schema(spec.ship.units), folder / "summary.parquet", meta)
+        write_hull_tables(spec, folder, meta)  # ships from their hull: sections, a(w) ... E(w)
+        schema = summary_schema(spec.ship.units, hull="hull_id" in summary)
+        write_table(summary, schema, folder / "summary.parquet", meta)
         atomic_write_text(folder / "config.yaml", spec.config_yaml)
         wall = time.perf_counter() - start
         n = len(table)

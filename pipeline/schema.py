@@ -15,42 +15,65 @@ from omegaconf import MISSING
 
 
 @dataclass
-class HullConf:
-    """A hull for strip theory (``shipmodel.strip.Hull``); provisional, see the README."""
+class HullTableConf:
+    """An explicit table of sections (``ship.hull.form: table``): per station its position
+    from the stern ``x`` [length], waterline beam ``beam`` [length], draft ``draft`` [length]
+    and area coefficient ``sigma`` [-], stations in increasing ``x``."""
 
-    form: str = "table"
+    x: list[float] = field(default_factory=list)
+    beam: list[float] = field(default_factory=list)
+    draft: list[float] = field(default_factory=list)
+    sigma: list[float] = field(default_factory=list)
+
+
+@dataclass
+class HullConf:
+    """A hull from which strip theory computes the coefficients (eq. 3).
+
+    ``form``: ``box``, ``wigley`` or ``parametric`` (stations generated from the main
+    dimensions ``L, beam, draft`` [length] and, parametric, ``Cb, Cwp`` [-], ``LCB`` and
+    ``LCF`` [length from the stern]), or ``table`` (``table``'s stations and ``L``).
+    ``n``: stations of a form. ``Lg`` [length] (null: above the centre of buoyancy), ``k_yy``
+    [length] (null: 0.25 L), ``rho_w`` [mass/length^3], ``g0`` [length/s^2] (null: sea water
+    and standard gravity in the ship's units), ``KG`` [length] (null: eq. 3's waterplane
+    pitch stiffness only). ``frequency``: ``natural`` (each row at its natural frequency),
+    ``inf`` or a frequency [rad/s]."""
+
+    form: str = "parametric"
     L: float | None = None
     beam: float | None = None
     draft: float | None = None
     Cb: float | None = None
     Cwp: float | None = None
-    lcb: float | None = None
-    n_stations: int = 21
-    x: list[float] | None = None
-    stations_beam: list[float] | None = None
-    stations_draft: list[float] | None = None
-    sigma: list[float] | None = None
+    LCB: float | None = None
+    LCF: float | None = None
+    n: int | None = None
+    table: HullTableConf | None = None
     Lg: float | None = None
     k_yy: float | None = None
     rho_w: float | None = None
     g0: float | None = None
+    KG: float | None = None
     frequency: Any = "natural"
 
 
 @dataclass
 class SweepHullConf:
-    """Sweep axes over the hull's numeric keys (``sweep.ship.hull.<key>``)."""
+    """Sweep axes over the hull's numeric keys (``sweep.ship.hull.<key>``); ``frequency``
+    takes frequencies [rad/s] (finite numbers)."""
 
     L: Any = None
     beam: Any = None
     draft: Any = None
     Cb: Any = None
     Cwp: Any = None
-    lcb: Any = None
+    LCB: Any = None
+    LCF: Any = None
     Lg: Any = None
     k_yy: Any = None
     rho_w: Any = None
     g0: Any = None
+    KG: Any = None
     frequency: Any = None
 
 

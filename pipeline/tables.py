@@ -24,6 +24,9 @@ __all__ = [
     "timeseries_schema",
     "loads_schema",
     "load_series_schema",
+    "hull_sections_schema",
+    "hull_frequencies_schema",
+    "HULL_SUMMARY_COLUMNS",
     "write_table",
     "atomic_write_text",
     "git_commit",
@@ -170,13 +173,69 @@ _LOAD_SERIES = [
 ]  # fmt: skip
 
 
+_HULL_SUMMARY = [
+    ("hull_id", pa.string(), "-", "content hash of the hull's config node (joins hull_sections.parquet and hull_frequencies.parquet)"),
+    ("hull_form", pa.string(), "-", "how the stations were made: table, box, wigley or parametric"),
+    ("hull_L", pa.float64(), "length", "ship.hull.L: hull length"),
+    ("hull_beam", pa.float64(), "length", "ship.hull.beam: the form's beam (NaN for a table)"),
+    ("hull_draft", pa.float64(), "length", "ship.hull.draft: the form's draft (NaN for a table)"),
+    ("hull_Cb", pa.float64(), "-", "ship.hull.Cb: block coefficient asked of the parametric form (NaN otherwise)"),
+    ("hull_Cwp", pa.float64(), "-", "ship.hull.Cwp: waterplane coefficient asked of the parametric form (NaN otherwise)"),
+    ("hull_LCB", pa.float64(), "length", "ship.hull.LCB: centre of buoyancy asked of the parametric form, from the stern (NaN otherwise)"),
+    ("hull_LCF", pa.float64(), "length", "ship.hull.LCF: centre of the waterplane asked of the parametric form, from the stern (NaN: the form's own)"),
+    ("hull_k_yy", pa.float64(), "length", "pitch radius of gyration of the hull about G used (ship.hull.k_yy, default 0.25 L)"),
+    ("hull_rho_w", pa.float64(), "density", "water density used (ship.hull.rho_w)"),
+    ("hull_KG", pa.float64(), "length", "ship.hull.KG: G above the keel (NaN: eq. 3's waterplane pitch stiffness only)"),
+    ("hull_n_stations", pa.int64(), "-", "number of stations of the strip integrals"),
+    ("hull_volume", pa.float64(), "volume", "displaced volume nabla by the station quadrature"),
+    ("hull_lcb", pa.float64(), "length", "centre of buoyancy from the stern by the station quadrature"),
+    ("hull_Lg_from_lcb", pa.bool_(), "-", "Lg was taken as the centre of buoyancy (ship.hull.Lg null)"),
+    ("frequency", pa.string(), "-", "frequency rule of the coefficients: natural, given or inf"),
+    ("omega_heave", pa.float64(), "rad/s", "frequency of the heave row's coefficients a, b, d, e (inf: the high-frequency limit)"),
+    ("omega_pitch", pa.float64(), "rad/s", "frequency of the pitch row's coefficients A, B, D, E"),
+    ("strip_iterations", pa.int64(), "-", "fixed-point iterations of the natural frequencies (0 unless frequency=natural)"),
+]  # fmt: skip
+#: The summary's columns of a ship given by its hull (``summary_schema(units, hull=True)``).
+HULL_SUMMARY_COLUMNS: tuple[str, ...] = tuple(r[0] for r in _HULL_SUMMARY)
+_OMEGAS = ("omega_heave", "omega_pitch")
+_HULL_SECTIONS = [
+    ("hull_id", pa.string(), "-", "the hull (joins summary.hull_id)"),
+    ("station", pa.int64(), "-", "index of the station from the stern, from 0"),
+    ("x", pa.float64(), "length", "station position from the stern"),
+    ("x_prime", pa.float64(), "length", "x' = x - Lg, from G, positive towards the bow (eq. 3)"),
+    ("B1", pa.float64(), "length", "waterline beam of the section"),
+    ("T", pa.float64(), "length", "draft of the section"),
+    ("sigma", pa.float64(), "-", "area coefficient S / (B1 T) of the section"),
+    ("S", pa.float64(), "area", "immersed area of the section"),
+    ("m_prime_heave", pa.float64(), "mass/length", "sectional heave added mass m' at omega_heave (2-D, deep water, Lewis form)"),
+    ("N_prime_heave", pa.float64(), "damping/length", "sectional heave radiation damping N' at omega_heave"),
+    ("m_prime_pitch", pa.float64(), "mass/length", "m' at omega_pitch (the pitch row's)"),
+    ("N_prime_pitch", pa.float64(), "damping/length", "N' at omega_pitch"),
+    ("omega_heave", pa.float64(), "rad/s", "frequency of the heave row's coefficients"),
+    ("omega_pitch", pa.float64(), "rad/s", "frequency of the pitch row's coefficients"),
+]  # fmt: skip
+_HULL_FREQ_DOCS = dict(
+    a="hull mass plus heave added mass, int m' dx' + rho_w nabla (eq. 3)",
+    b="heave damping, int N' dx'", d="heave-pitch inertia coupling, int m' x' dx'",
+    e="heave-pitch damping coupling, int N' x' dx'",
+    A="pitch inertia, int m' x'^2 dx' + k_yy^2 rho_w nabla", B="pitch damping, int N' x'^2 dx'",
+    D="pitch-heave inertia coupling (= d)", E="pitch-heave damping coupling (= e)",
+)  # fmt: skip
+
+
 def _unit(kind: str, units: str) -> str:
     base = UNITS[units]
-    if kind == "velocity":
-        return f"{base['length']}/s"
-    if kind == "acceleration":
-        return f"{base['length']}/s^2"
-    return base.get(kind, kind)
+    length, mass, force = base["length"], base["mass"], base["force"]
+    composite = {
+        "velocity": f"{length}/s",
+        "acceleration": f"{length}/s^2",
+        "area": f"{length}^2",
+        "volume": f"{length}^3",
+        "density": f"{mass}/{length}^3",
+        "mass/length": f"{mass}/{length}",
+        "damping/length": f"{force} s/{length}^2",
+    }
+    return composite.get(kind, base.get(kind, kind))
 
 
 def _schema(rows, units: str, extra) -> pa.Schema:
@@ -187,8 +246,9 @@ def _schema(rows, units: str, extra) -> pa.Schema:
     return pa.schema(fields)
 
 
-def summary_schema(units: str) -> pa.Schema:
-    """Schema of ``summary.parquet`` for the unit system ``units`` (``US`` or ``SI``)."""
+def summary_schema(units: str, hull: bool = False) -> pa.Schema:
+    """Schema of ``summary.parquet`` for the unit system ``units`` (``US`` or ``SI``); with
+    ``hull``, the hull's columns (:data:`HULL_SUMMARY_COLUMNS`) follow the ship's."""
     ship = [
         pa.field(k, pa.float64(), metadata={"unit": u, "description": _SHIP_DOCS[k]})
         for k, u in _SHIP_UNITS[units].items()
@@ -200,6 +260,8 @@ def summary_schema(units: str) -> pa.Schema:
             metadata={"unit": "-", "description": "reference mass M: virtual (a) or displacement"},
         )
     )
+    if hull:
+        ship += list(_schema(_HULL_SUMMARY, units, []))
     return _schema(_SUMMARY, units, ship)
 
 
@@ -216,6 +278,26 @@ def loads_schema(units: str) -> pa.Schema:
 def load_series_schema(units: str) -> pa.Schema:
     """Schema of ``load_timeseries.parquet`` (per load, per time of the kept series)."""
     return _schema(_LOAD_SERIES, units, [])
+
+
+def hull_sections_schema(units: str) -> pa.Schema:
+    """Schema of ``hull_sections.parquet``: one row per hull and station (ships from a hull)."""
+    return _schema(_HULL_SECTIONS, units, [])
+
+
+def hull_frequencies_schema(units: str) -> pa.Schema:
+    """Schema of ``hull_frequencies.parquet``: one row per hull and frequency of the grid, the
+    frequency-dependent coefficients of eq. (3)."""
+    coeffs = [
+        pa.field(k, pa.float64(), metadata={"unit": _SHIP_UNITS[units][k], "description": doc})
+        for k, doc in _HULL_FREQ_DOCS.items()
+    ]
+    rows = [
+        ("hull_id", pa.string(), "-", "the hull (joins summary.hull_id)"),
+        ("omega", pa.float64(), "rad/s", "frequency of the grid"),
+    ]
+    tail = [r for r in _HULL_SECTIONS if r[0] in _OMEGAS]
+    return pa.schema(list(_schema(rows, units, [])) + coeffs + list(_schema(tail, units, [])))
 
 
 def git_commit() -> str:

@@ -1,0 +1,147 @@
+"""Ships from their hull: the summary's hull columns and the hull tables of a run.
+
+For a study whose ship is given by its hull (``ship.hull``), every case row carries the hull's
+inputs and what strip theory made of them (:data:`pipeline.tables.HULL_SUMMARY_COLUMNS`), and
+the run writes, beside ``summary.parquet``:
+
+- ``hull_sections.parquet``: per distinct hull and station, ``x, x', B1, T, sigma, S`` and the
+  sectional ``m'``, ``N'`` at the frequencies the coefficients were taken at;
+- ``hull_frequencies.parquet``: per distinct hull, the eq. (3) coefficients ``a, b, d, e, A, B,
+  D, E`` over a grid of frequencies around those used (marked by ``omega_heave``,
+  ``omega_pitch``),
+
+so that the report needs neither the solver nor ``shipmodel.strip``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .config import ShipPoint, StudySpec
+from .tables import hull_frequencies_schema, hull_sections_schema, write_table
+
+__all__ = [
+    "FREQUENCY_GRID",
+    "hull_columns",
+    "hull_id",
+    "hull_points",
+    "hull_tables",
+    "write_hull_tables",
+]
+
+#: The grid of hull_frequencies.parquet: ``num`` frequencies, geometric, from ``low`` times the
+#: lowest frequency used to ``high`` times the highest (the natural frequencies sqrt(c/a),
+#: sqrt(C/A) of the ship when the rule is ``inf``).
+FREQUENCY_GRID = {"low": 0.2, "high": 5.0, "num": 60}
+_INPUTS = ("L", "beam", "draft", "Cb", "Cwp", "LCB", "LCF", "KG")
+
+
+def hull_id(point: ShipPoint) -> str:
+    """Content hash of the hull's config node and units: 16 hex digits (BLAKE2b)."""
+    text = json.dumps(
+        {"hull": point.hull_config, "units": point.ship.units}, sort_keys=True, default=repr
+    )
+    return hashlib.blake2b(text.encode(), digest_size=8, person=b"shipstudy-hull-1").hexdigest()
+
+
+def _num(value: Any) -> float:
+    return math.nan if value is None else float(value)
+
+
+def hull_columns(point: ShipPoint) -> dict[str, Any]:
+    """The summary's hull columns of one ship (scalars)."""
+    hull, strip, cfg = point.hull, point.strip, point.hull_config
+    out: dict[str, Any] = {"hull_id": hull_id(point), "hull_form": str(cfg["form"])}
+    for k in _INPUTS:
+        out[f"hull_{k}"] = _num(cfg.get(k))
+    out["hull_k_yy"] = float(strip.k_yy)
+    out["hull_rho_w"] = float(hull.rho_w)
+    out["hull_n_stations"] = len(hull.x)
+    out["hull_volume"] = float(strip.volume)
+    out["hull_lcb"] = float(hull.lcb)
+    out["hull_Lg_from_lcb"] = bool(strip.Lg_from_lcb)
+    out["frequency"] = str(strip.frequency)
+    out["omega_heave"] = float(strip.omega_heave)
+    out["omega_pitch"] = float(strip.omega_pitch)
+    out["strip_iterations"] = int(strip.iterations)
+    return out
+
+
+def hull_points(spec: StudySpec) -> list[ShipPoint]:
+    """The study's distinct hulls (its own first, then its ship sweeps'), once each."""
+    seen: dict[str, ShipPoint] = {}
+    for exp in spec.experiments:
+        for p in exp.ships:
+            if p.hull is not None:
+                seen.setdefault(hull_id(p), p)
+    return list(seen.values())
+
+
+def _grid(point: ShipPoint) -> np.ndarray:
+    s, strip = point.ship, point.strip
+    used = [w for w in (strip.omega_heave, strip.omega_pitch) if math.isfinite(w)]
+    if not used:
+        used = [math.sqrt(s.c / s.a), math.sqrt(s.C / s.A)]
+    g = FREQUENCY_GRID
+    return np.geomspace(g["low"] * min(used), g["high"] * max(used), g["num"])
+
+
+def hull_tables(points: list[ShipPoint]) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """``(sections, frequencies)``: the two hull tables of ``points``."""
+    from shipmodel.strip import added_mass_damping
+
+    sections, freqs = [], []
+    for p in points:
+        hid, hull, strip = hull_id(p), p.hull, p.strip
+        n = len(hull.x)
+        sections.append(
+            pd.DataFrame(
+                {
+                    "hull_id": hid,
+                    "station": np.arange(n, dtype=np.int64),
+                    "x": np.asarray(hull.stations, float),
+                    "x_prime": np.asarray(strip.x_prime, float),
+                    "B1": np.asarray(strip.B1, float),
+                    "T": np.asarray(hull.drafts, float),
+                    "sigma": np.asarray(hull.sigmas, float),
+                    "S": np.asarray(hull.area, float),
+                    "m_prime_heave": np.asarray(strip.m_prime_heave, float),
+                    "N_prime_heave": np.asarray(strip.N_prime_heave, float),
+                    "m_prime_pitch": np.asarray(strip.m_prime_pitch, float),
+                    "N_prime_pitch": np.asarray(strip.N_prime_pitch, float),
+                    "omega_heave": float(strip.omega_heave),
+                    "omega_pitch": float(strip.omega_pitch),
+                }
+            )
+        )
+        omegas = _grid(p)
+        hd = added_mass_damping(hull, omegas)
+        frame = {"hull_id": hid, "omega": np.asarray(hd.omega, float)}
+        for k in ("a", "b", "d", "e", "A", "B", "D", "E"):
+            frame[k] = np.asarray(getattr(hd, k), float)
+        frame.update(omega_heave=float(strip.omega_heave), omega_pitch=float(strip.omega_pitch))
+        freqs.append(pd.DataFrame(frame))
+    return pd.concat(sections, ignore_index=True), pd.concat(freqs, ignore_index=True)
+
+
+def write_hull_tables(spec: StudySpec, folder: Path, metadata: dict[str, str]) -> int:
+    """Write ``hull_sections.parquet`` and ``hull_frequencies.parquet`` (atomically) for a study
+    whose ship comes from its hull, or remove stale ones; returns the number of hulls."""
+    names = ("hull_sections.parquet", "hull_frequencies.parquet")
+    points = hull_points(spec)
+    if not points:
+        for name in names:
+            (folder / name).unlink(missing_ok=True)
+        return 0
+    sections, freqs = hull_tables(points)
+    units = spec.ship.units
+    write_table(sections, hull_sections_schema(units), folder / names[0], metadata)
+    write_table(freqs, hull_frequencies_schema(units), folder / names[1], metadata)
+    return len(points)
