@@ -154,6 +154,7 @@ class StudySpec:
     dpi: int = 150
     config_yaml: str = ""
     extras: dict[str, Any] = field(default_factory=dict)
+    hull: ShipPoint | None = None  # the study's own ship when it is given by its hull
 
     @property
     def folder(self) -> Path:
@@ -499,17 +500,18 @@ class _Ships:
     """Builds the ships of a study, once per distinct ``ship`` node (a hull's strip integrals
     are computed once, however many experiments and cases use it)."""
 
-    def __init__(self, raw: dict[str, Any]) -> None:
+    def __init__(self, raw: dict[str, Any], n_jobs: int = 2) -> None:
         _check_ship_node(raw)
         self.raw = raw
+        self.n_jobs = n_jobs
         self.memo: dict[str, ShipPoint] = {}
 
     @property
     def from_hull(self) -> bool:
         return self.raw.get("hull") is not None
 
-    def point(self, values: dict[str, float], sk: str) -> ShipPoint:
-        """The ship with ``values`` (key under ``ship`` -> value) replacing the node's own."""
+    def _raw(self, values: dict[str, float]) -> tuple[dict[str, Any], str]:
+        """The ``ship`` node with ``values`` set, and its memo key."""
         raw = copy.deepcopy(self.raw)
         for key, value in values.items():
             node = raw
@@ -517,16 +519,54 @@ class _Ships:
             for p in parents:
                 node = node[p]
             node[last] = float(value)
-        memo_key = json.dumps(raw, sort_keys=True, default=repr)
+        return raw, json.dumps(raw, sort_keys=True, default=repr)
+
+    def prefetch(self, combos: list[dict[str, float]], sk: str) -> None:
+        """Compute the hulls of ``combos`` not computed yet, in worker processes (joblib, loky,
+        one BLAS thread each: strip theory's small dense solves run many times faster so than
+        with threaded BLAS in a busy process); the first invalid one, in ``combos`` order,
+        raises its ConfigError."""
+        if not self.from_hull:
+            return
+        todo: dict[str, tuple[dict[str, Any], dict[str, float]]] = {}
+        for values in combos:
+            raw, key = self._raw(values)
+            if key not in self.memo and key not in todo:
+                todo[key] = (raw, values)
+        if not todo:
+            return
+        import joblib
+
+        # batches, one per worker (at most runner.n_jobs busy), each its hulls in turn; always
+        # in worker processes, even for one hull (n_jobs=1 would run it here)
+        jobs = list(todo.values())
+        workers = max(1, min(self.n_jobs, len(jobs)))
+        batches = [jobs[i::workers] for i in range(workers)]
+        with joblib.parallel_config(backend="loky", inner_max_num_threads=1):
+            done = joblib.Parallel(n_jobs=max(2, workers))(
+                joblib.delayed(_hull_points_or_errors)(batch, sk) for batch in batches
+            )
+        by_job = {id(job): r for batch, rs in zip(batches, done, strict=True)
+                  for job, r in zip(batch, rs, strict=True)}  # fmt: skip
+        results = [by_job[id(job)] for job in jobs]
+        for key, result in zip(todo, results, strict=True):
+            if isinstance(result, ShipPoint):
+                self.memo[key] = result
+        for result in results:
+            if not isinstance(result, ShipPoint):
+                raise ConfigError(*result)
+
+    def point(self, values: dict[str, float], sk: str) -> ShipPoint:
+        """The ship with ``values`` (key under ``ship`` -> value) replacing the node's own."""
+        raw, memo_key = self._raw(values)
+        if memo_key not in self.memo and raw.get("hull") is not None:
+            self.prefetch([values], sk)
         if memo_key in self.memo:
             return replace(self.memo[memo_key], values=dict(values))
-        if raw.get("hull") is not None:
-            point = _hull_point(raw, values, sk)
-        else:
-            try:
-                point = ShipPoint(_coefficient_ship(raw), dict(values))
-            except ParameterError as err:
-                raise _ship_error(err, values, sk) from None
+        try:
+            point = ShipPoint(_coefficient_ship(raw), dict(values))
+        except ParameterError as err:
+            raise _ship_error(err, values, sk) from None
         self.memo[memo_key] = point
         return point
 
@@ -569,10 +609,12 @@ class _Ships:
                 "runner.max_cases", max_cases, f"the ship sweep alone has {n} ships; raise it"
             )
         names = list(axes)
-        return tuple(
-            self.point(dict(zip(names, (float(v) for v in combo), strict=True)), sk)
+        combos = [
+            dict(zip(names, (float(v) for v in combo), strict=True))
             for combo in itertools.product(*(axes[k] for k in names))
-        )
+        ]
+        self.prefetch(combos, sk)
+        return tuple(self.point(values, sk) for values in combos)
 
 
 #: Hull forms of ``ship.hull.form`` and the config keys each takes besides the common ones.
@@ -657,6 +699,8 @@ def _hull_key(err_key: str, form: str) -> str:
         return f"hull.table.{err_key}"
     if err_key in ("omega", "frequency"):
         return "hull.frequency"
+    if form != "table" and err_key in ("B", "T"):
+        return {"B": "hull.beam", "T": "hull.draft"}[err_key]
     if err_key == "units":
         return "units"
     if err_key == "LCB" or err_key in _HULL_COMMON or err_key in HULL_FORMS.get(form, ()):
@@ -685,6 +729,26 @@ def _hull_point(raw: dict[str, Any], values: dict[str, float], sk: str) -> ShipP
     except StripError as err:
         raise _named("hull.frequency", rule, str(err), values, sk) from None
     return ShipPoint(strip.ship, dict(values), hull, strip, copy.deepcopy(hull_raw))
+
+
+def _hull_points_or_errors(
+    jobs: list[tuple[dict[str, Any], dict[str, float]]], sk: str
+) -> list[ShipPoint | tuple[str, Any, str]]:
+    """:func:`_hull_point` of each ``(raw, values)`` in a worker: the point, or the
+    ConfigError's ``(key, value, allowed)`` (returned, not raised, so that it crosses the
+    process boundary intact)."""
+    out: list[ShipPoint | tuple[str, Any, str]] = []
+    for raw, values in jobs:
+        try:
+            out.append(_hull_point(raw, values, sk))
+        except ConfigError as err:
+            out.append((err.key, err.value, err.allowed))
+    return out
+
+
+def _n_jobs(cfg: DictConfig) -> int:
+    n = cfg.runner.n_jobs
+    return n if isinstance(n, int) and n >= 1 else 1
 
 
 def _ship(cfg: DictConfig) -> ShipParameters:
@@ -725,7 +789,7 @@ def load_study(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> StudySpec:
     ConfigError
         The first invalid value, naming its key (e.g. ``sweep.v0``).
     """
-    ships = _Ships(OmegaConf.to_container(cfg.ship, resolve=True))
+    ships = _Ships(OmegaConf.to_container(cfg.ship, resolve=True), _n_jobs(cfg))
     base = ships.point({}, "sweep")
     ship = base.ship
     if cfg.mass_reference not in _MASS_REFERENCES:
@@ -833,4 +897,5 @@ def load_study(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> StudySpec:
         peak_window=str(cfg.report.peak_window),
         dpi=int(cfg.report.dpi),
         config_yaml=OmegaConf.to_yaml(cfg, resolve=True),
+        hull=base if base.hull is not None else None,
     )

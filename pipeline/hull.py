@@ -6,9 +6,9 @@ the run writes, beside ``summary.parquet``:
 
 - ``hull_sections.parquet``: per distinct hull and station, ``x, x', B1, T, sigma, S`` and the
   sectional ``m'``, ``N'`` at the frequencies the coefficients were taken at;
-- ``hull_frequencies.parquet``: per distinct hull, the eq. (3) coefficients ``a, b, d, e, A, B,
-  D, E`` over a grid of frequencies around those used (marked by ``omega_heave``,
-  ``omega_pitch``),
+- ``hull_frequencies.parquet``: for the study's own hull (the unswept one), the eq. (3)
+  coefficients ``a, b, d, e, A, B, D, E`` over a grid of frequencies around those used (marked
+  by ``omega_heave``, ``omega_pitch``),
 
 so that the report needs neither the solver nor ``shipmodel.strip``.
 """
@@ -39,7 +39,7 @@ __all__ = [
 #: The grid of hull_frequencies.parquet: ``num`` frequencies, geometric, from ``low`` times the
 #: lowest frequency used to ``high`` times the highest (the natural frequencies sqrt(c/a),
 #: sqrt(C/A) of the ship when the rule is ``inf``).
-FREQUENCY_GRID = {"low": 0.2, "high": 5.0, "num": 60}
+FREQUENCY_GRID = {"low": 0.2, "high": 5.0, "num": 32}
 _INPUTS = ("L", "beam", "draft", "Cb", "Cwp", "LCB", "LCF", "KG")
 
 
@@ -77,6 +77,8 @@ def hull_columns(point: ShipPoint) -> dict[str, Any]:
 def hull_points(spec: StudySpec) -> list[ShipPoint]:
     """The study's distinct hulls (its own first, then its ship sweeps'), once each."""
     seen: dict[str, ShipPoint] = {}
+    if spec.hull is not None:
+        seen[hull_id(spec.hull)] = spec.hull
     for exp in spec.experiments:
         for p in exp.ships:
             if p.hull is not None:
@@ -93,18 +95,32 @@ def _grid(point: ShipPoint) -> np.ndarray:
     return np.geomspace(g["low"] * min(used), g["high"] * max(used), g["num"])
 
 
-def hull_tables(points: list[ShipPoint]) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """``(sections, frequencies)``: the two hull tables of ``points``."""
+def _frequency_table(point: ShipPoint) -> pd.DataFrame:
     from shipmodel.strip import added_mass_damping
 
-    sections, freqs = [], []
+    hd = added_mass_damping(point.hull, _grid(point))
+    frame: dict[str, Any] = {"hull_id": hull_id(point), "omega": np.asarray(hd.omega, float)}
+    for k in ("a", "b", "d", "e", "A", "B", "D", "E"):
+        frame[k] = np.asarray(getattr(hd, k), float)
+    frame["omega_heave"] = float(point.strip.omega_heave)
+    frame["omega_pitch"] = float(point.strip.omega_pitch)
+    return pd.DataFrame(frame)
+
+
+def hull_tables(points: list[ShipPoint], grid: ShipPoint) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """``(sections, frequencies)``: the sections of every hull of ``points``, and the
+    frequency grid of ``grid`` (computed in a worker process with one BLAS thread, as the
+    ships' coefficients are: pipeline.config)."""
+    import joblib
+
+    sections = []
     for p in points:
-        hid, hull, strip = hull_id(p), p.hull, p.strip
+        hull, strip = p.hull, p.strip
         n = len(hull.x)
         sections.append(
             pd.DataFrame(
                 {
-                    "hull_id": hid,
+                    "hull_id": hull_id(p),
                     "station": np.arange(n, dtype=np.int64),
                     "x": np.asarray(hull.stations, float),
                     "x_prime": np.asarray(strip.x_prime, float),
@@ -121,14 +137,9 @@ def hull_tables(points: list[ShipPoint]) -> tuple[pd.DataFrame, pd.DataFrame]:
                 }
             )
         )
-        omegas = _grid(p)
-        hd = added_mass_damping(hull, omegas)
-        frame = {"hull_id": hid, "omega": np.asarray(hd.omega, float)}
-        for k in ("a", "b", "d", "e", "A", "B", "D", "E"):
-            frame[k] = np.asarray(getattr(hd, k), float)
-        frame.update(omega_heave=float(strip.omega_heave), omega_pitch=float(strip.omega_pitch))
-        freqs.append(pd.DataFrame(frame))
-    return pd.concat(sections, ignore_index=True), pd.concat(freqs, ignore_index=True)
+    with joblib.parallel_config(backend="loky", inner_max_num_threads=1):
+        (freqs,) = joblib.Parallel(n_jobs=2)([joblib.delayed(_frequency_table)(grid)])
+    return pd.concat(sections, ignore_index=True), freqs
 
 
 def write_hull_tables(spec: StudySpec, folder: Path, metadata: dict[str, str]) -> int:
@@ -140,7 +151,7 @@ def write_hull_tables(spec: StudySpec, folder: Path, metadata: dict[str, str]) -
         for name in names:
             (folder / name).unlink(missing_ok=True)
         return 0
-    sections, freqs = hull_tables(points)
+    sections, freqs = hull_tables(points, spec.hull or points[0])
     units = spec.ship.units
     write_table(sections, hull_sections_schema(units), folder / names[0], metadata)
     write_table(freqs, hull_frequencies_schema(units), folder / names[1], metadata)
