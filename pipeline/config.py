@@ -655,17 +655,21 @@ def build_hull(hull: dict[str, Any], units: str) -> Any:
     form = hull.get("form")
     if form not in HULL_FORMS:
         raise ConfigError("ship.hull.form", form, f"expected one of {list(HULL_FORMS)}")
-    for k in _HULL_FORM_KEYS:
-        if hull.get(k) is not None and k not in HULL_FORMS[form]:
-            raise ConfigError(f"ship.hull.{k}", hull[k], f"the {form} form does not take it")
+    table = hull.get("table") or {}
+    given = {k: hull.get(k) for k in _HULL_FORM_KEYS}
+    given["table"] = table if any(table.get(k) for k in ("x", "beam", "draft", "sigma")) else None
+    for k, v in given.items():
+        if v is not None and k not in HULL_FORMS[form]:
+            raise ConfigError(f"ship.hull.{k}", v, f"the {form} form does not take it")
     for k in _HULL_REQUIRED.get(form, ("L", "beam", "draft")):
-        if hull.get(k) is None:
-            raise ConfigError(f"ship.hull.{k}", None, f"the {form} form needs it")
+        if given[k] is None:
+            need = "ship.hull.table.x, beam, draft and sigma" if k == "table" else "it"
+            raise ConfigError(f"ship.hull.{k}", None, f"the {form} form needs {need}")
     fields_ = {k: hull[k] for k in _HULL_COMMON if hull.get(k) is not None}
     fields_["units"] = units
     n = {} if hull.get("n") is None else {"n": int(hull["n"])}
     if form == "table":
-        t = hull["table"]
+        t = table
         for k in ("beam", "draft", "sigma"):
             if len(t[k]) != len(t["x"]):
                 raise ConfigError(

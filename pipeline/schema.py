@@ -48,7 +48,7 @@ class HullConf:
     LCB: float | None = None
     LCF: float | None = None
     n: int | None = None
-    table: HullTableConf | None = None
+    table: HullTableConf = field(default_factory=HullTableConf)
     Lg: float | None = None
     k_yy: float | None = None
     rho_w: float | None = None

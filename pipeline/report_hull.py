@@ -1,0 +1,325 @@
+"""Report figures and tables of ships given by their hull, and of ship sweeps.
+
+Plain functions of DataFrames (the run's ``summary.parquet``, ``hull_sections.parquet``,
+``hull_frequencies.parquet``); nothing here imports the solver or ``shipmodel``:
+
+- :func:`fig_sections`: m'(x'), N'(x') and B1(x') along the hull, at the frequencies used;
+- :func:`fig_frequencies`: the hull's a(w), b(w), A(w), B(w), the frequencies used marked;
+- :func:`eq22_table`: the paper's eq. (22) against the strip-theory coefficients;
+- :func:`ship_sweep_peaks` and :func:`fig_ship_sweep`: peaks against a swept ship or hull key;
+- :func:`build`: all of them for a study folder, with markdown and HTML sections.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from .analysis import with_peaks  # noqa: E402
+
+__all__ = [
+    "EQ22",
+    "TABLE1",
+    "HullReport",
+    "build",
+    "eq22_table",
+    "fig_frequencies",
+    "fig_sections",
+    "fig_ship_sweep",
+    "ship_sweep_peaks",
+    "swept_keys",
+]
+
+#: The paper's eq. (22) (Bhattacharyya's Example 9-1), US units, signs as printed.
+EQ22 = {
+    "a": 164.4, "b": 106.7, "c": 2588.5, "d": -14.27, "e": -112.73, "g": -1242.5,
+    "A": 3148.7, "B": 2105.9, "C": 48306.24, "D": -14.27, "E": -112.73, "G": -1242.5,
+}  # fmt: skip
+#: The paper's Table 1 dimensions (US): length, beam, draft [ft], block coefficient [-].
+TABLE1 = {"hull_L": 19.2, "hull_beam": 2.592, "hull_draft": 1.114, "hull_Cb": 0.8}
+_UNITS = {
+    "US": dict(a="slug", b="lbf s/ft", c="lbf/ft", d="slug ft", e="lbf s", g="lbf/rad",
+               A="slug ft^2", B="lbf s ft", C="lbf ft/rad", D="slug ft", E="lbf s", G="lbf",
+               length="ft", mass="slug", force="lbf"),
+    "SI": dict(a="kg", b="N s/m", c="N/m", d="kg m", e="N s", g="N/rad", A="kg m^2",
+               B="N s m", C="N m/rad", D="kg m", E="N s", G="N", length="m", mass="kg",
+               force="N"),
+}  # fmt: skip
+_HULL_KEYS = ("hull_L", "hull_beam", "hull_draft", "hull_Cb", "hull_Cwp", "hull_LCB",
+              "hull_LCF", "hull_k_yy", "hull_rho_w", "hull_KG")  # fmt: skip
+_SHIP_KEYS = ("a", "b", "c", "d", "e", "g", "A", "B", "C", "D", "E", "G", "L", "Lg", "g0",
+              "displacement")  # fmt: skip
+_STYLE = {"mass": "-", "force": "--"}
+
+
+def _omega_text(w: float) -> str:
+    return "inf" if not math.isfinite(w) else f"{w:.3g} rad/s"
+
+
+def fig_sections(sections: pd.DataFrame, units: str = "US") -> plt.Figure:
+    """m'(x'), N'(x') (at the heave and the pitch row's frequencies) and B1(x') of one hull
+    (the rows of ``sections`` with one ``hull_id``)."""
+    u = _UNITS[units]
+    s = sections.sort_values("x_prime")
+    wz, wt = float(s["omega_heave"].iloc[0]), float(s["omega_pitch"].iloc[0])
+    fig, axes = plt.subplots(3, 1, figsize=(6.4, 7.0), sharex=True)
+    axes[0].plot(s["x_prime"], s["m_prime_heave"], "k-", lw=1.0, label=f"w = {_omega_text(wz)}")
+    axes[0].plot(s["x_prime"], s["m_prime_pitch"], "k--", lw=1.0, label=f"w = {_omega_text(wt)}")
+    axes[0].set_ylabel(f"m' [{u['mass']}/{u['length']}]")
+    axes[1].plot(s["x_prime"], s["N_prime_heave"], "k-", lw=1.0, label=f"w = {_omega_text(wz)}")
+    axes[1].plot(s["x_prime"], s["N_prime_pitch"], "k--", lw=1.0, label=f"w = {_omega_text(wt)}")
+    axes[1].set_ylabel(f"N' [{u['force']} s/{u['length']}^2]")
+    axes[2].plot(s["x_prime"], s["B1"], "k-", lw=1.0)
+    axes[2].set_ylabel(f"B1 [{u['length']}]")
+    axes[2].set_xlabel(f"x' from G, towards the bow [{u['length']}]")
+    for ax in axes[:2]:
+        ax.legend(fontsize=8)
+    axes[0].set_title("Sectional added mass, damping and waterline beam (eq. 3)", fontsize=9)
+    return fig
+
+
+def fig_frequencies(freqs: pd.DataFrame, units: str = "US") -> plt.Figure:
+    """The hull's a(w), b(w), A(w), B(w) of eq. (3), with the frequencies used marked (heave
+    row: a, b at omega_heave; pitch row: A, B at omega_pitch)."""
+    u = _UNITS[units]
+    f = freqs.sort_values("omega")
+    wz, wt = float(f["omega_heave"].iloc[0]), float(f["omega_pitch"].iloc[0])
+    fig, axes = plt.subplots(2, 2, figsize=(7.5, 5.5), sharex=True)
+    for ax, k, w in zip(axes.ravel(), ("a", "b", "A", "B"), (wz, wz, wt, wt), strict=True):
+        ax.plot(f["omega"], f[k], "k-", lw=1.0)
+        if math.isfinite(w) and f["omega"].min() <= w <= f["omega"].max():
+            ax.axvline(w, color="0.4", ls=":", lw=1.0)
+            ax.plot([w], [np.interp(w, f["omega"], f[k])], "ko", ms=4)
+        ax.set_ylabel(f"{k} [{u[k]}]")
+        ax.set_xscale("log")
+    for ax in axes[1]:
+        ax.set_xlabel("w [rad/s]")
+    fig.suptitle(
+        f"Eq. (3) against frequency; used: heave {_omega_text(wz)}, pitch {_omega_text(wt)}",
+        fontsize=9,
+    )
+    return fig
+
+
+def is_table1(row: pd.Series, units: str) -> bool:
+    """Whether a summary row's hull has Table 1's dimensions (US units)."""
+    return units == "US" and all(
+        k in row and np.isclose(float(row[k]), v, rtol=1e-9) for k, v in TABLE1.items()
+    )
+
+
+def eq22_table(row: pd.Series, units: str = "US") -> pd.DataFrame:
+    """Every coefficient of eq. (22) beside the strip-theory value of the hull of ``row`` (a
+    summary row), with their ratio strip / eq. (22) [-]. US units (eq. 22's)."""
+    if units != "US":
+        raise ValueError("eq. (22) is in US units")
+    rows = [
+        {
+            "coefficient": k,
+            "unit": _UNITS["US"][k],
+            "eq22": v,
+            "strip": float(row[k]),
+            "ratio": float(row[k]) / v,
+        }
+        for k, v in EQ22.items()
+    ]
+    return pd.DataFrame(rows)
+
+
+def swept_keys(rows: pd.DataFrame) -> list[str]:
+    """The ship or hull input columns that vary within ``rows`` (one experiment)."""
+    keys = _HULL_KEYS if "hull_id" in rows else _SHIP_KEYS
+    return [k for k in keys if k in rows and rows[k].nunique(dropna=True) > 1]
+
+
+def ship_sweep_peaks(
+    summary: pd.DataFrame, peak_window: str = "overall"
+) -> list[tuple[str, str, pd.DataFrame]]:
+    """Per experiment with a ship sweep: ``(experiment, key, peaks)`` where ``peaks`` holds,
+    per model and value of the swept ``key`` (the first, if several are swept; the others
+    group the rows), the largest ``z_peak`` [-], ``z_peak_dim`` [length], ``theta_peak`` [-]
+    and the smallest ``P_min_ratio`` [-] over the experiment's load cases, and the speed
+    ``v0_norm`` of the largest ``z_peak``."""
+    df = with_peaks(summary[summary["status"] == "ok"], peak_window)
+    out = []
+    for exp, rows in df.groupby("experiment", sort=False):
+        keys = swept_keys(rows)
+        if not keys:
+            continue
+        by = ["model", *keys]
+        idx = rows.groupby(by, sort=True)["z_peak"].idxmax()
+        peaks = rows.groupby(by, sort=True).agg(
+            z_peak=("z_peak", "max"),
+            z_peak_dim=("z_peak_dim", "max"),
+            theta_peak=("theta_peak", "max"),
+            P_min_ratio=("P_min_ratio", "min"),
+        )
+        peaks["v0_norm_at_z_peak"] = rows.loc[idx.to_numpy(), "v0_norm"].to_numpy()
+        out.append((str(exp), keys[0], peaks.reset_index()))
+    return out
+
+
+def fig_ship_sweep(peaks: pd.DataFrame, key: str, units: str = "US") -> plt.Figure:
+    """Peak heave (normalised and in length units) and peak pitch against the swept ``key``,
+    one line per model (and per value of any other swept key)."""
+    u = _UNITS[units]
+    others = [c for c in peaks.columns[: list(peaks.columns).index("z_peak")] if c not in
+              ("model", key)]  # fmt: skip
+    fig, axes = plt.subplots(3, 1, figsize=(6.4, 7.0), sharex=True)
+    for keys, g in peaks.groupby(["model", *others], sort=True):
+        keys = keys if isinstance(keys, tuple) else (keys,)
+        label = f"moving {keys[0]}" + "".join(
+            f", {o} = {v:.4g}" for o, v in zip(others, keys[1:], strict=True)
+        )
+        g = g.sort_values(key)
+        ls = _STYLE.get(keys[0], "-")
+        axes[0].plot(g[key], g["z_peak"], ls, marker=".", lw=1.0, label=label)
+        axes[1].plot(g[key], g["z_peak_dim"], ls, marker=".", lw=1.0, label=label)
+        axes[2].plot(g[key], g["theta_peak"], ls, marker=".", lw=1.0, label=label)
+    axes[0].set_ylabel("peak z / z_st [-]")
+    axes[1].set_ylabel(f"peak z [{u['length']}]")
+    axes[2].set_ylabel("peak |theta| / theta_st [-]")
+    axes[2].set_xlabel(key)
+    axes[0].legend(fontsize=7)
+    axes[0].set_title(f"Peaks over the load cases against {key}", fontsize=9)
+    return fig
+
+
+@dataclass
+class HullReport:
+    """What :func:`build` made: figure files, PNG bytes, captions, tables, and the report's
+    markdown and HTML sections (lists of strings)."""
+
+    figures: dict[str, list[Path]] = field(default_factory=dict)
+    pngs: dict[str, bytes] = field(default_factory=dict)
+    captions: dict[str, str] = field(default_factory=dict)
+    tables: dict[str, pd.DataFrame] = field(default_factory=dict)
+    markdown: list[str] = field(default_factory=list)
+    html: list[str] = field(default_factory=list)
+
+
+def _save(rep: HullReport, fig: plt.Figure, name: str, caption: str, fig_dir: Path, dpi: int):
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    rep.pngs[name] = buf.getvalue()
+    (fig_dir / f"{name}.png").write_bytes(rep.pngs[name])
+    fig.savefig(fig_dir / f"{name}.pdf")
+    plt.close(fig)
+    rep.figures[name] = [fig_dir / f"{name}.png", fig_dir / f"{name}.pdf"]
+    rep.captions[name] = caption
+
+
+def _md(df: pd.DataFrame) -> str:
+    cols = list(df.columns)
+    lines = ["| " + " | ".join(cols) + " |", "| " + " | ".join("---" for _ in cols) + " |"]
+    for row in df.itertuples(index=False):
+        lines.append(
+            "| " + " | ".join(f"{v:.6g}" if isinstance(v, float) else str(v) for v in row) + " |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _html(df: pd.DataFrame) -> str:
+    return df.to_html(index=False, classes="t", float_format=lambda v: f"{v:.6g}", border=0)
+
+
+def build(
+    summary: pd.DataFrame,
+    sections: pd.DataFrame | None,
+    freqs: pd.DataFrame | None,
+    fig_dir: Path,
+    dpi: int = 150,
+    units: str = "US",
+    peak_window: str = "overall",
+) -> HullReport:
+    """The hull figures (``hull_sections``, ``hull_frequencies``), the eq. (22) table and, per
+    experiment with a ship sweep, ``ship_sweep_<experiment>`` figures and tables; writes the
+    figures (PNG and PDF) into ``fig_dir``. Returns what it drew."""
+    rep = HullReport()
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    if freqs is not None and len(freqs):
+        own = str(freqs["hull_id"].iloc[0])  # the study's own hull has the frequency grid
+        _save(rep, fig_frequencies(freqs, units), "hull_frequencies",
+              "a, b, A, B of eq. (3) against frequency, the study's own hull; dots: the "
+              "frequencies the coefficients were taken at", fig_dir, dpi)  # fmt: skip
+        if sections is not None and len(sections):
+            _save(rep, fig_sections(sections[sections["hull_id"] == own], units),
+                  "hull_sections", "m'(x'), N'(x') and B1(x') along the study's own hull",
+                  fig_dir, dpi)  # fmt: skip
+        rows = summary[summary["hull_id"] == own] if "hull_id" in summary else summary[:0]
+        if len(rows) and units == "US":
+            row = rows.iloc[0]
+            table = eq22_table(row, units)
+            rep.tables["eq22_vs_strip"] = table
+            dims = (
+                "Table 1's dimensions"
+                if is_table1(row, units)
+                else "this hull's dimensions (not Table 1's)"
+            )
+            title = f"Eq. (22) against strip theory from {dims}"
+            note = (
+                f"Frequencies: heave row {_omega_text(float(row['omega_heave']))}, pitch row "
+                f"{_omega_text(float(row['omega_pitch']))} (rule {row['frequency']}); ratio = "
+                "strip / eq. (22) [-]."
+            )
+            rep.markdown += [f"## {title}\n", note + "\n", _md(table)]
+            rep.html += [f"<h2>{html.escape(title)}</h2>", f"<p>{html.escape(note)}</p>",
+                         _html(table)]  # fmt: skip
+    for exp, key, peaks in ship_sweep_peaks(summary, peak_window):
+        name = f"ship_sweep_{exp}"
+        _save(rep, fig_ship_sweep(peaks, key, units), name,
+              f"experiment {exp}: peaks against the swept {key}", fig_dir, dpi)  # fmt: skip
+        rep.tables[name] = peaks
+    if any(n.startswith("ship_sweep_") for n in rep.tables):
+        rep.markdown.append("## Ship sweeps: peaks against the swept key\n")
+        rep.html.append("<h2>Ship sweeps: peaks against the swept key</h2>")
+        for name, table in rep.tables.items():
+            if name.startswith("ship_sweep_"):
+                rep.markdown += [f"`{name}`\n", _md(table)]
+                rep.html += [f"<p>{html.escape(name)}</p>", _html(table)]
+    if rep.figures:
+        rep.markdown.append("## Hull and ship-sweep figures\n")
+        rep.html.append("<h2>Hull and ship-sweep figures</h2>")
+        for name in rep.figures:
+            rep.markdown.append(f"![{name}](figures/{name}.png)\n\n{rep.captions[name]}\n")
+            b64 = base64.b64encode(rep.pngs[name]).decode()
+            rep.html.append(
+                f'<figure><img alt="{name}" src="data:image/png;base64,{b64}"/>'
+                f"<figcaption>{html.escape(name)}: {html.escape(rep.captions[name])}"
+                "</figcaption></figure>"
+            )
+    return rep
+
+
+def build_folder(
+    folder: Path, dpi: int = 150, units: str = "US", peak_window: str = "overall"
+) -> HullReport:
+    """:func:`build` from the study folder's Parquet files (figures into ``folder/figures``,
+    tables as CSV into ``folder/tables``)."""
+    summary = pd.read_parquet(folder / "summary.parquet")
+    sec, frq = folder / "hull_sections.parquet", folder / "hull_frequencies.parquet"
+    rep = build(
+        summary,
+        pd.read_parquet(sec) if sec.exists() else None,
+        pd.read_parquet(frq) if frq.exists() else None,
+        folder / "figures",
+        dpi,
+        units,
+        peak_window,
+    )
+    (folder / "tables").mkdir(exist_ok=True)
+    for name, df in rep.tables.items():
+        df.to_csv(folder / "tables" / f"{name}.csv", index=False)
+    return rep

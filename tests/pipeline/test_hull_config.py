@@ -1,0 +1,181 @@
+"""Ships given by their hull (``ship.hull``): composition, overrides, the frequency rule, bad
+hulls named by their key, hull sweeps against one-by-one runs and against the same ship given
+by its coefficients, and the hull tables with their units."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+
+from pipeline.config import PROJECT_ROOT, SHIP_AXES, ConfigError
+from pipeline.run import run_study
+from pipeline.tables import hull_frequencies_schema, hull_sections_schema, summary_schema
+from shipmodel.strip import Hull
+from tests.pipeline.conftest import compose_cfg, run_cli, spec_for
+
+INF = ["ship.hull.frequency=inf"]  # the high-frequency limit: closed form, fast
+SMALL = ["sweep.v0_norm={start:0.1,stop:3.0,num:10}", "runner.cache=false"]
+TABLE = [
+    "ship=table1_hull",
+    *INF,
+    "ship.hull.form=table",
+    *(f"ship.hull.{k}=null" for k in ("beam", "draft", "Cb", "Cwp", "LCB", "LCF", "n")),
+]
+
+
+def _table(x, beam, draft, sigma) -> list[str]:
+    table = {"x": x, "beam": beam, "draft": draft, "sigma": sigma}
+    return [*TABLE, *(f"ship.hull.table.{k}={v}" for k, v in table.items())]
+
+
+def test_the_hull_options_compose_with_overrides():
+    cfg = compose_cfg(["ship=table1_hull", "ship.hull.beam=3.0", "ship.hull.frequency=inf"])
+    assert cfg.ship.hull.beam == 3.0 and cfg.ship.hull.form == "parametric"
+    assert cfg.ship.a is None and cfg.ship.hull.frequency == float("inf")
+    cfg = compose_cfg(["ship=wigley", "sweep.ship.hull.beam={start:1.5,stop:2.5,num:3}"])
+    assert cfg.ship.hull.form == "wigley" and cfg.sweep.ship.hull.beam.num == 3
+    assert compose_cfg(["ship=box_barge"]).ship.hull.form == "box"
+
+
+def test_table1_hull_is_the_table1_hull_of_shipmodel():
+    """Oracle: ``Hull.table1()``, written in shipmodel from Table 1 and eq. (22) on its own."""
+    spec = spec_for(["ship=table1_hull", *INF])
+    got, want = spec.hull.hull, Hull.table1()
+    for k in ("x", "beam", "draft", "sigma"):
+        np.testing.assert_array_equal(getattr(got, k), getattr(want, k), err_msg=k)
+    for k in ("L", "Lg", "k_yy", "rho_w", "g0", "units"):
+        assert getattr(got, k) == getattr(want, k), k
+    assert spec.ship.L == 19.2 and spec.ship.Lg == 9.6 and spec.ship.units == "US"
+
+
+def test_an_overridden_beam_scales_the_waterplane():
+    """Oracle: with Cwp fixed every waterline beam is proportional to B, so c = rho_w g0 int
+    B1 dx scales by 3.0/2.592 (up to rounding, 1e-12), and the hull keeps its L."""
+    base = spec_for(["ship=table1_hull", *INF]).ship
+    wide = spec_for(["ship=table1_hull", *INF, "ship.hull.beam=3.0"]).ship
+    np.testing.assert_allclose(wide.c / base.c, 3.0 / 2.592, rtol=1e-12)
+    assert wide.L == base.L
+
+
+@pytest.mark.parametrize(("rule", "omega"), [("inf", np.inf), ("3.5", 3.5)], ids=["inf", "given"])
+def test_the_frequency_rule(rule, omega):
+    spec = spec_for(["ship=table1_hull", f"ship.hull.frequency={rule}"])
+    strip = spec.hull.strip
+    assert strip.omega_heave == omega and strip.omega_pitch == omega
+    if omega == np.inf:  # no radiation at infinite frequency (eq. 3 with N' = 0)
+        assert spec.ship.b == spec.ship.e == spec.ship.B == spec.ship.E == 0.0
+
+
+@pytest.mark.parametrize(
+    ("overrides", "start"),
+    [
+        (["ship=table1_hull", *INF, "ship.hull.draft=-1.0"], "ship.hull.draft=-1.0: "),
+        (["ship=table1_hull", *INF, "ship.hull.Cb=0.99"], "ship.hull.Cb=0.99: "),
+        (["ship=table1_hull", *INF, "ship.hull.n=2"], "ship.hull.n=2: "),
+        (["ship=table1_hull", "ship.hull.frequency=-1"], "ship.hull.frequency=-1: "),
+        (["ship=table1_hull", "ship.hull.frequency=fast"], "ship.hull.frequency='fast': "),
+        (["ship=table1_hull", *INF, "ship.hull.form=hexagon"], "ship.hull.form='hexagon': "),
+        (["ship=wigley", *INF, "ship.hull.Cb=0.8"], "ship.hull.Cb=0.8: the wigley form"),
+        (["ship=table1_hull", *INF, "ship.a=100"], "ship.a=100.0: a ship given by its hull"),
+        (
+            ["ship=table1_hull", *INF, "sweep.ship.hull.draft=[1.114,-1.0]"],
+            "sweep.ship.hull.draft=-1.0: ",
+        ),
+        (["ship=table1_hull", *INF, "sweep.ship.b=[1,2]"], "sweep.ship.b=[1, 2]: the ship"),
+        # a table: sigma outside the Lewis range, stations out of order, too few stations
+        (_table([0, 9.6, 19.2], [1, 2, 1], [1, 1, 1], [0.9, 0.2, 0.9]), "ship.hull.table.sigma="),
+        (_table([0, 12, 9.6, 19.2], [1, 2, 2, 1], [1] * 4, [0.9] * 4), "ship.hull.table.x="),
+        (_table([0, 19.2], [1, 1], [1, 1], [0.9, 0.9]), "ship.hull.table.x="),
+        (_table([0, 9.6, 19.2], [1, 2], [1, 1, 1], [0.9] * 3), "ship.hull.table.beam="),
+    ],
+)
+def test_bad_hulls_are_named_by_their_key(overrides, start):
+    with pytest.raises(ConfigError) as info:
+        spec_for(overrides)
+    msg = str(info.value)
+    assert msg.startswith(start) and "\n" not in msg, msg
+
+
+def test_a_table_hull_runs():
+    spec = spec_for(_table([0, 4.8, 9.6, 14.4, 19.2], [1, 2, 2, 2, 1], [1] * 5, [0.9] * 5))
+    assert spec.hull.hull.form == "table" and spec.ship.Lg == pytest.approx(9.6, rel=1e-12)
+
+
+def test_bad_hulls_through_the_cli_exit_2_and_write_nothing(tmp_path):
+    for bad, start in (
+        ("ship.hull.draft=-1.0", "ship.hull.draft=-1.0: "),
+        ("ship.hull.Cb=0.99", "ship.hull.Cb=0.99: "),
+    ):
+        proc = run_cli([f"results_dir={tmp_path}", "ship=table1_hull", *INF, bad])
+        assert proc.returncode == 2, proc.stderr
+        (line,) = proc.stderr.strip().splitlines()
+        assert line.startswith(f"shipstudy: invalid configuration: {start}"), line
+    assert not tmp_path.exists() or not any(tmp_path.iterdir())
+
+
+def test_a_hull_sweep_equals_the_hulls_run_one_by_one(tmp_path):
+    over = ["ship=table1_hull", *INF, *SMALL]
+    swept = run_study(
+        spec_for([f"results_dir={tmp_path}", "name=sw", *over, "sweep.ship.hull.beam=[2.4,2.8]"])
+    ).summary
+    alone = pd.concat(
+        [
+            run_study(
+                spec_for([f"results_dir={tmp_path}", f"name=b{b}", *over, f"ship.hull.beam={b}"])
+            ).summary
+            for b in (2.4, 2.8)
+        ],
+        ignore_index=True,
+    )
+    pd.testing.assert_frame_equal(swept, alone, check_exact=True)
+    assert list(swept["hull_beam"]) == [2.4] * 20 + [2.8] * 20
+
+
+def test_a_fixed_hull_sweep_is_the_ship_given_by_its_coefficients(tmp_path):
+    """Oracle: the twelve coefficients strip theory computed, given as a plain ship (exactly,
+    as their repr), give the same cases, ids and metrics."""
+    over = [f"results_dir={tmp_path}", "ship=table1_hull", *SMALL]
+    spec = spec_for([*over, "name=hull", "sweep.ship.hull.beam=[2.592]"])
+    hull = run_study(spec).summary
+    ship = spec.ship
+    plain = [f"ship.{k}={getattr(ship, k)!r}" for k in SHIP_AXES]
+    coeff = run_study(spec_for([f"results_dir={tmp_path}", "name=plain", *SMALL, *plain])).summary
+    assert hull["strip_iterations"].iloc[0] > 0  # the natural frequencies were iterated
+    pd.testing.assert_frame_equal(hull[coeff.columns], coeff, check_exact=True)
+
+
+def test_the_hull_tables_carry_units(tmp_path):
+    res = run_study(
+        spec_for([f"results_dir={tmp_path}", "ship=table1_hull", *INF, *SMALL, "name=t"])
+    )
+    sections = pq.read_table(res.folder / "hull_sections.parquet")
+    assert sections.schema.field("m_prime_heave").metadata[b"unit"] == b"slug/ft"
+    assert sections.schema.field("N_prime_heave").metadata[b"unit"] == b"lbf s/ft^2"
+    assert sections.num_rows == 41
+    freqs = pq.read_table(res.folder / "hull_frequencies.parquet").to_pandas()
+    assert freqs["omega"].is_monotonic_increasing and (freqs["b"] > 0).all()
+    summary = pq.read_schema(res.folder / "summary.parquet")
+    assert summary.field("omega_heave").metadata[b"unit"] == b"rad/s"
+    # a ship given by its coefficients in the same folder removes the stale hull tables
+    run_study(spec_for([f"results_dir={tmp_path}", *SMALL, "name=t"]))
+    assert not (res.folder / "hull_sections.parquet").exists()
+
+
+def test_the_readme_documents_every_hull_column_with_its_unit():
+    readme = (PROJECT_ROOT / "README.md").read_text()
+    files = {
+        "summary.parquet": summary_schema("US", hull=True),
+        "hull_sections.parquet": hull_sections_schema("US"),
+        "hull_frequencies.parquet": hull_frequencies_schema("US"),
+    }
+    for name, schema in files.items():
+        table = readme.split(f"\n`{name}`\n\n", 1)[1].split("\n\n", 1)[0]
+        for field in schema:
+            unit = field.metadata[b"unit"].decode()
+            row = re.search(rf"^\| `{re.escape(field.name)}` \| ([^|]+) \|", table, re.M)
+            assert row, f"README lacks the column {field.name} of {name}"
+            assert row.group(1).strip().startswith(unit), field.name
