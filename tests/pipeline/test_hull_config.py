@@ -5,6 +5,8 @@ by its coefficients, and the hull tables with their units."""
 from __future__ import annotations
 
 import re
+import shlex
+import subprocess
 
 import numpy as np
 import pandas as pd
@@ -179,3 +181,63 @@ def test_the_readme_documents_every_hull_column_with_its_unit():
             row = re.search(rf"^\| `{re.escape(field.name)}` \| ([^|]+) \|", table, re.M)
             assert row, f"README lacks the column {field.name} of {name}"
             assert row.group(1).strip().startswith(unit), field.name
+
+
+def _readme_make_lines() -> list[str]:
+    readme = (PROJECT_ROOT / "README.md").read_text()
+    return [
+        ln.strip() for ln in readme.splitlines() if ln.startswith("make run ARGS=") and "hull" in ln
+    ]
+
+
+@pytest.mark.slow
+def test_the_readme_hull_examples_run_through_make(tmp_path):
+    """The README's two ``make run`` hull examples, as written, with small grids appended (and
+    the report of the first through ``make report``)."""
+    lines = _readme_make_lines()
+    assert lines == [
+        "make run ARGS='ship=table1_hull study=paper'",
+        'make run ARGS="ship=table1_hull sweep=speed '
+        "'sweep.ship.hull.beam={start:2.2,stop:3.2,num:21}'\"",
+    ]
+    small = {
+        0: f" results_dir={tmp_path} study.experiments.speed_sweep.sweep.v0_norm.num=20"
+        " study.experiments.mass_ratio_sweep.sweep.v0_norm.num=20",
+        1: f" results_dir={tmp_path} sweep.v0_norm.num=20",
+    }
+    for i, line in enumerate(lines):
+        make, target, args = shlex.split(line)
+        args += small[i]
+        if i == 1:
+            args = args.replace("num:21", "num:3")
+        proc = subprocess.run(
+            [make, target, args], cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900
+        )
+        assert proc.returncode == 0, proc.stderr
+    summary = pd.read_parquet(tmp_path / "paper" / "summary.parquet")
+    assert (summary["hull_form"] == "parametric").all() and summary["hull_beam"].eq(2.592).all()
+    beams = pd.read_parquet(tmp_path / "paper_case-speed" / "summary.parquet")
+    assert sorted(beams["hull_beam"].unique()) == [2.2, 2.7, 3.2]
+    proc = subprocess.run(
+        ["make", "report", f"ARGS=ship=table1_hull study=paper results_dir={tmp_path}"],
+        cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    report = (tmp_path / "paper" / "report.md").read_text()
+    assert "## Eq. (22) against strip theory from Table 1's dimensions" in report
+    for name in ("hull_sections", "hull_frequencies"):
+        assert (tmp_path / "paper" / "figures" / f"{name}.png").stat().st_size > 10_000
+    eq22 = pd.read_csv(tmp_path / "paper" / "tables" / "eq22_vs_strip.csv")
+    assert list(eq22["coefficient"]) == list("abcdegABCDEG")
+    # c, g, G match eq. (22) by construction of table1_hull's waterplane (Cwp, LCF from c, g):
+    # to the station quadrature's residual (1e-4 at 41 stations, Hull.parametric)
+    cgG = eq22.set_index("coefficient").loc[["c", "g", "G"], "ratio"]
+    np.testing.assert_allclose(cgG, 1.0, rtol=1e-3)
+    proc = subprocess.run(
+        ["make", "report", f"ARGS=ship=table1_hull sweep=speed results_dir={tmp_path}"],
+        cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    peaks = pd.read_csv(tmp_path / "paper_case-speed" / "tables" / "ship_sweep_main.csv")
+    assert sorted(peaks["hull_beam"].unique()) == [2.2, 2.7, 3.2]
+    assert set(peaks["model"]) == {"mass", "force"}
