@@ -522,9 +522,9 @@ class _Ships:
         return raw, json.dumps(raw, sort_keys=True, default=repr)
 
     def prefetch(self, combos: list[dict[str, float]], sk: str) -> None:
-        """Compute the hulls of ``combos`` not computed yet, in worker processes (joblib, loky,
-        one BLAS thread each: strip theory's small dense solves run many times faster so than
-        with threaded BLAS in a busy process); the first invalid one, in ``combos`` order,
+        """Compute the hulls of ``combos`` not computed yet, over ``runner.n_jobs`` worker
+        processes when there are several (joblib, loky, one BLAS thread each; a hull's result
+        does not depend on where it is computed); the first invalid one, in ``combos`` order,
         raises its ConfigError."""
         if not self.from_hull:
             return
@@ -535,20 +535,21 @@ class _Ships:
                 todo[key] = (raw, values)
         if not todo:
             return
-        import joblib
-
-        # batches, one per worker (at most runner.n_jobs busy), each its hulls in turn; always
-        # in worker processes, even for one hull (n_jobs=1 would run it here)
         jobs = list(todo.values())
         workers = max(1, min(self.n_jobs, len(jobs)))
-        batches = [jobs[i::workers] for i in range(workers)]
-        with joblib.parallel_config(backend="loky", inner_max_num_threads=1):
-            done = joblib.Parallel(n_jobs=max(2, workers))(
-                joblib.delayed(_hull_points_or_errors)(batch, sk) for batch in batches
-            )
-        by_job = {id(job): r for batch, rs in zip(batches, done, strict=True)
-                  for job, r in zip(batch, rs, strict=True)}  # fmt: skip
-        results = [by_job[id(job)] for job in jobs]
+        if workers == 1:  # one hull, or runner.n_jobs=1: here
+            results = _hull_points_or_errors(jobs, sk)
+        else:  # one batch per worker process (joblib, loky), each its hulls in turn
+            import joblib
+
+            batches = [jobs[i::workers] for i in range(workers)]
+            with joblib.parallel_config(backend="loky", inner_max_num_threads=1):
+                done = joblib.Parallel(n_jobs=workers)(
+                    joblib.delayed(_hull_points_or_errors)(batch, sk) for batch in batches
+                )
+            by_job = {id(job): r for batch, rs in zip(batches, done, strict=True)
+                      for job, r in zip(batch, rs, strict=True)}  # fmt: skip
+            results = [by_job[id(job)] for job in jobs]
         for key, result in zip(todo, results, strict=True):
             if isinstance(result, ShipPoint):
                 self.memo[key] = result

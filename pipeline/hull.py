@@ -109,10 +109,7 @@ def _frequency_table(point: ShipPoint) -> pd.DataFrame:
 
 def hull_tables(points: list[ShipPoint], grid: ShipPoint) -> tuple[pd.DataFrame, pd.DataFrame]:
     """``(sections, frequencies)``: the sections of every hull of ``points``, and the
-    frequency grid of ``grid`` (computed in a worker process with one BLAS thread, as the
-    ships' coefficients are: pipeline.config)."""
-    import joblib
-
+    frequency grid of ``grid``."""
     sections = []
     for p in points:
         hull, strip = p.hull, p.strip
@@ -137,9 +134,7 @@ def hull_tables(points: list[ShipPoint], grid: ShipPoint) -> tuple[pd.DataFrame,
                 }
             )
         )
-    with joblib.parallel_config(backend="loky", inner_max_num_threads=1):
-        (freqs,) = joblib.Parallel(n_jobs=2)([joblib.delayed(_frequency_table)(grid)])
-    return pd.concat(sections, ignore_index=True), freqs
+    return pd.concat(sections, ignore_index=True), _frequency_table(grid)
 
 
 def write_hull_tables(spec: StudySpec, folder: Path, metadata: dict[str, str]) -> int:
