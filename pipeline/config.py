@@ -50,6 +50,8 @@ LOAD_AXES: tuple[str, ...] = AXES + ("a", "interval")
 SHIP_AXES: tuple[str, ...] = COEFFICIENTS + ("L", "Lg", "g0", "displacement")
 #: Hull sweep axes (``sweep.ship.hull.<key>``) of a ship given by its hull, after SHIP_AXES.
 HULL_AXES: tuple[str, ...] = tuple(f.name for f in fields(SweepHullConf))
+#: At most this many hulls per experiment's ship sweep (strip theory costs about a second each).
+MAX_HULLS = 1000
 _BACKENDS = ("loky", "threading", "multiprocessing", "dask")
 _MASS_REFERENCES = ("virtual", "displacement")
 _PEAK_WINDOWS = ("overall", "contact")
@@ -845,20 +847,41 @@ def load_study(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> StudySpec:
         raise ConfigError("report.dpi", cfg.report.dpi, "expected at least 150")
 
     def experiment(name: str, key: str, load, sweep, timeseries) -> ExperimentSpec:
-        sk = f"{key}sweep" if key else "sweep"
-        ship_axes = ships.axes(sweep.ship, sk)
-        points = ships.points(ship_axes, sk, runner.max_cases) if ship_axes else (base,)
-        parts = []
-        for p in points:
+        def build(p: ShipPoint) -> ExperimentSpec:
+            """The experiment's load cases on the ship of ``p``, checked against it."""
             if _is_several(load, sweep):
                 mass_ref = p.ship.reference_mass(str(cfg.mass_reference))
-                parts.append(
-                    _several_experiment(
-                        name, key, load, sweep, timeseries, p.ship, mass_ref, runner.max_cases
-                    )
+                return _several_experiment(
+                    name, key, load, sweep, timeseries, p.ship, mass_ref, runner.max_cases
                 )
-            else:
-                parts.append(_experiment(name, key, load, sweep, timeseries, p.ship))
+            return _experiment(name, key, load, sweep, timeseries, p.ship)
+
+        sk = f"{key}sweep" if key else "sweep"
+        ship_axes = ships.axes(sweep.ship, sk)
+        points: tuple[ShipPoint, ...] = (base,)
+        if ship_axes:
+            # count the cases before any hull is computed: the load cases on the study's own
+            # ship times the ships
+            n_ships = int(np.prod([len(v) for v in ship_axes.values()]))
+            first = build(base)
+            if n_ships * first.n_cases > runner.max_cases:
+                raise ConfigError(
+                    "runner.max_cases",
+                    runner.max_cases,
+                    f"the experiment {name} has {n_ships} ships x {first.n_cases} load cases; "
+                    "raise it to run them",
+                )
+            if ships.from_hull and n_ships > MAX_HULLS:
+                raise ConfigError(
+                    f"{sk}.ship.hull",
+                    {k: len(v) for k, v in ship_axes.items()},
+                    f"{n_ships} hulls: at most {MAX_HULLS} per experiment (each costs about a "
+                    "second of strip theory)",
+                )
+            points = ships.points(ship_axes, sk, runner.max_cases)
+        parts = []
+        for p in points:
+            parts.append(build(p))
         first = parts[0]
         if first.several:  # the ships outermost: every ship's cases in the load axes' order
             values = {

@@ -38,7 +38,7 @@ __all__ = [
 
 #: The grid of hull_frequencies.parquet: ``num`` frequencies, geometric, from ``low`` times the
 #: lowest frequency used to ``high`` times the highest (the natural frequencies sqrt(c/a),
-#: sqrt(C/A) of the ship when the rule is ``inf``).
+#: sqrt(C/A) of the ship when the rule is ``inf``), plus the frequencies used themselves.
 FREQUENCY_GRID = {"low": 0.2, "high": 5.0, "num": 32}
 _INPUTS = ("L", "beam", "draft", "Cb", "Cwp", "LCB", "LCF", "KG")
 
@@ -92,7 +92,10 @@ def _grid(point: ShipPoint) -> np.ndarray:
     if not used:
         used = [math.sqrt(s.c / s.a), math.sqrt(s.C / s.A)]
     g = FREQUENCY_GRID
-    return np.geomspace(g["low"] * min(used), g["high"] * max(used), g["num"])
+    grid = np.geomspace(g["low"] * min(used), g["high"] * max(used), g["num"])
+    # the frequencies used are points of the grid, so that the figure marks exact values
+    used = [w for w in (strip.omega_heave, strip.omega_pitch) if math.isfinite(w)]
+    return np.unique(np.concatenate([grid, used]))
 
 
 def _frequency_table(point: ShipPoint) -> pd.DataFrame:

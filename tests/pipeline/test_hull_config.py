@@ -88,6 +88,15 @@ def test_the_frequency_rule(rule, omega):
             "sweep.ship.hull.draft=-1.0: ",
         ),
         (["ship=table1_hull", *INF, "sweep.ship.b=[1,2]"], "sweep.ship.b=[1, 2]: the ship"),
+        # bounded before any hull is computed: too many hulls, too many cases
+        (
+            ["ship=table1_hull", "sweep.ship.hull.beam={start:2,stop:3,num:1001}"],
+            "sweep.ship.hull={'hull.beam': 1001}: 1001 hulls: at most 1000",
+        ),
+        (
+            ["ship=table1_hull", "sweep.ship.hull.beam=[2,3]", "runner.max_cases=3"],
+            "runner.max_cases=3: the experiment main has 2 ships x 2 load cases",
+        ),
         # a table: sigma outside the Lewis range, stations out of order, too few stations
         (_table([0, 9.6, 19.2], [1, 2, 1], [1, 1, 1], [0.9, 0.2, 0.9]), "ship.hull.table.sigma="),
         (_table([0, 12, 9.6, 19.2], [1, 2, 2, 1], [1] * 4, [0.9] * 4), "ship.hull.table.x="),

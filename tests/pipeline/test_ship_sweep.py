@@ -104,6 +104,7 @@ def test_several_loads_with_a_ship_sweep_equal_one_by_one(tmp_path):
         (["sweep.ship.b=[]"], "sweep.ship.b=[]"),
         (["sweep.ship.b={start:1,stop:0,num:3}"], "sweep.ship.b="),
         (["sweep.ship.hull.beam=[2,3]"], "sweep.ship.hull.beam="),  # a coefficient ship
+        (["sweep.ship.b={start:1,stop:2,num:600000}"], "runner.max_cases=1000000: "),
         (["study=paper", "study.experiments.speed_sweep.sweep.ship.Lg=[9.6,20.0]"], None),
     ],
 )
