@@ -190,10 +190,26 @@ def fig_ship_sweep(peaks: pd.DataFrame, key: str, units: str = "US") -> plt.Figu
     axes[0].set_ylabel("peak z / z_st [-]")
     axes[1].set_ylabel(f"peak z [{u['length']}]")
     axes[2].set_ylabel("peak |theta| / theta_st [-]")
-    axes[2].set_xlabel(key)
+    axes[2].set_xlabel(f"{key} [{_key_unit(key, units)}]")
     axes[0].legend(fontsize=7)
     axes[0].set_title(f"Peaks over the load cases against {key}", fontsize=9)
     return fig
+
+
+def _key_unit(key: str, units: str) -> str:
+    """The unit of a swept ship or hull column."""
+    u = _UNITS[units]
+    if key in ("hull_Cb", "hull_Cwp"):
+        return "-"
+    if key == "hull_rho_w":
+        return f"{u['mass']}/{u['length']}^3"
+    if key.startswith("hull_") or key in ("L", "Lg"):
+        return u["length"]
+    if key == "g0":
+        return f"{u['length']}/s^2"
+    if key == "displacement":
+        return u["force"]
+    return u.get(key, "-")
 
 
 @dataclass

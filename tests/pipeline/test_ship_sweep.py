@@ -129,3 +129,20 @@ def test_an_unknown_ship_sweep_key_fails_through_the_cli(tmp_path):
         "positive definite (a > 0)"
     ]
     assert not tmp_path.exists() or not any(tmp_path.iterdir())
+
+
+def test_the_report_draws_the_peaks_against_the_swept_key(tmp_path):
+    """Oracle: the peaks computed here from the summary with pandas (max over speeds of the
+    larger of the contact and free maxima, per model and b)."""
+    from pipeline.report import build_report
+
+    res = run_study(
+        spec_for([f"results_dir={tmp_path}", *SPEEDS, "name=rep", "sweep.ship.b=[80,130]"])
+    )
+    rep = build_report(res.folder)
+    assert rep.figures["ship_sweep_main"][0].stat().st_size > 10_000
+    peaks = rep.tables["ship_sweep_main"].set_index(["model", "b"])
+    s = res.summary
+    want = np.fmax(s["z_max_norm"], s["z_max_norm_free"]).groupby([s["model"], s["b"]]).max()
+    np.testing.assert_array_equal(peaks["z_peak"].sort_index(), want.sort_index())
+    assert "## Ship sweeps: peaks against the swept key" in (res.folder / "report.md").read_text()
