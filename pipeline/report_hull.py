@@ -223,6 +223,8 @@ class HullReport:
     tables: dict[str, pd.DataFrame] = field(default_factory=dict)
     markdown: list[str] = field(default_factory=list)
     html: list[str] = field(default_factory=list)
+    #: ``(title, note, table)`` of each section, for a document model
+    sections: list[tuple[str, str, pd.DataFrame]] = field(default_factory=list)
 
 
 def _save(rep: HullReport, fig: plt.Figure, name: str, caption: str, fig_dir: Path, dpi: int):
@@ -290,6 +292,7 @@ def build(
                 f"{_omega_text(float(row['omega_pitch']))} (rule {row['frequency']}); ratio = "
                 "strip / eq. (22) [-]."
             )
+            rep.sections.append((title, note, table))
             rep.markdown += [f"## {title}\n", note + "\n", _md(table)]
             rep.html += [f"<h2>{html.escape(title)}</h2>", f"<p>{html.escape(note)}</p>",
                          _html(table)]  # fmt: skip
@@ -303,6 +306,7 @@ def build(
         rep.html.append("<h2>Ship sweeps: peaks against the swept key</h2>")
         for name, table in rep.tables.items():
             if name.startswith("ship_sweep_"):
+                rep.sections.append(("Ship sweeps: peaks against the swept key", name, table))
                 rep.markdown += [f"`{name}`\n", _md(table)]
                 rep.html += [f"<p>{html.escape(name)}</p>", _html(table)]
     if rep.figures:
@@ -320,22 +324,28 @@ def build(
 
 
 def build_folder(
-    folder: Path, dpi: int = 150, units: str = "US", peak_window: str = "overall"
+    folder: Path,
+    dpi: int = 150,
+    units: str = "US",
+    peak_window: str = "overall",
+    fig_dir: Path | None = None,
+    tab_dir: Path | None = None,
 ) -> HullReport:
-    """:func:`build` from the study folder's Parquet files (figures into ``folder/figures``,
-    tables as CSV into ``folder/tables``)."""
+    """:func:`build` from the study folder's Parquet files (figures into ``fig_dir``, default
+    ``folder/figures``; tables as CSV into ``tab_dir``, default ``folder/tables``)."""
     summary = pd.read_parquet(folder / "summary.parquet")
     sec, frq = folder / "hull_sections.parquet", folder / "hull_frequencies.parquet"
     rep = build(
         summary,
         pd.read_parquet(sec) if sec.exists() else None,
         pd.read_parquet(frq) if frq.exists() else None,
-        folder / "figures",
+        fig_dir or folder / "figures",
         dpi,
         units,
         peak_window,
     )
-    (folder / "tables").mkdir(exist_ok=True)
+    tab_dir = tab_dir or folder / "tables"
+    tab_dir.mkdir(exist_ok=True)
     for name, df in rep.tables.items():
-        df.to_csv(folder / "tables" / f"{name}.csv", index=False)
+        df.to_csv(tab_dir / f"{name}.csv", index=False)
     return rep

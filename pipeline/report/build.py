@@ -20,6 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from ..analysis import critical_speeds  # noqa: E402
+from ..report_hull import build_folder as build_hull_report  # noqa: E402
 from ..tables import atomic_write_text  # noqa: E402
 from .conclusions import conclusions  # noqa: E402
 from .data import StudyData  # noqa: E402
@@ -221,6 +222,13 @@ def _build(data: StudyData, rep: Report, fig_dir: Path, tab_dir: Path, dpi: int)
             ),
             Table(loads, headers(loads, data)),
         )
+    # ships from their hull, ship sweeps (pipeline/report_hull.py)
+    hull = build_hull_report(data.folder, dpi, data.units, data.peak_window, fig_dir, tab_dir)
+    for title, note, table in hull.sections:
+        doc.add(Heading(title), Paragraph(note), Table(table))
+    figures += [Figure(n, hull.pngs[n], f"figures/{n}.png", hull.captions[n]) for n in hull.pngs]
+    rep.figures.update(hull.figures), rep.captions.update(hull.captions)
+    tables.update(hull.tables)
     doc.add(Heading("Figures"), *figures)
     doc.add(Heading("Resolved config"), Code(data.config_yaml, "yaml"))
     for name, df in tables.items():

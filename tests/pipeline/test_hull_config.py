@@ -7,6 +7,7 @@ from __future__ import annotations
 import re
 import shlex
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -214,6 +215,7 @@ def test_the_readme_hull_examples_run_through_make(tmp_path):
         " study.experiments.mass_ratio_sweep.sweep.v0_norm.num=20",
         1: f" results_dir={tmp_path} sweep.v0_norm.num=20",
     }
+    folders, runs = [], []
     for i, line in enumerate(lines):
         make, target, args = shlex.split(line)
         args += small[i]
@@ -223,30 +225,31 @@ def test_the_readme_hull_examples_run_through_make(tmp_path):
             [make, target, args], cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900
         )
         assert proc.returncode == 0, proc.stderr
-    summary = pd.read_parquet(tmp_path / "paper" / "summary.parquet")
+        folders.append(Path(re.search(r"cases -> (\S+)", proc.stderr).group(1)))
+        runs.append(args)
+    paper, sweep = folders
+    summary = pd.read_parquet(paper / "summary.parquet")
     assert (summary["hull_form"] == "parametric").all() and summary["hull_beam"].eq(2.592).all()
-    beams = pd.read_parquet(tmp_path / "paper_case-speed" / "summary.parquet")
+    beams = pd.read_parquet(sweep / "summary.parquet")
     assert sorted(beams["hull_beam"].unique()) == [2.2, 2.7, 3.2]
     proc = subprocess.run(
-        ["make", "report", f"ARGS=ship=table1_hull study=paper results_dir={tmp_path}"],
-        cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900,
-    )  # fmt: skip
+        ["make", "report", runs[0]], cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900
+    )
     assert proc.returncode == 0, proc.stderr
-    report = (tmp_path / "paper" / "report.md").read_text()
+    report = (paper / "report.md").read_text()
     assert "## Eq. (22) against strip theory from Table 1's dimensions" in report
     for name in ("hull_sections", "hull_frequencies"):
-        assert (tmp_path / "paper" / "figures" / f"{name}.png").stat().st_size > 10_000
-    eq22 = pd.read_csv(tmp_path / "paper" / "tables" / "eq22_vs_strip.csv")
+        assert (paper / "figures" / f"{name}.png").stat().st_size > 10_000
+    eq22 = pd.read_csv(paper / "tables" / "eq22_vs_strip.csv")
     assert list(eq22["coefficient"]) == list("abcdegABCDEG")
     # c, g, G match eq. (22) by construction of table1_hull's waterplane (Cwp, LCF from c, g):
     # to the station quadrature's residual (1e-4 at 41 stations, Hull.parametric)
     cgG = eq22.set_index("coefficient").loc[["c", "g", "G"], "ratio"]
     np.testing.assert_allclose(cgG, 1.0, rtol=1e-3)
     proc = subprocess.run(
-        ["make", "report", f"ARGS=ship=table1_hull sweep=speed results_dir={tmp_path}"],
-        cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900,
-    )  # fmt: skip
+        ["make", "report", runs[1]], cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900
+    )
     assert proc.returncode == 0, proc.stderr
-    peaks = pd.read_csv(tmp_path / "paper_case-speed" / "tables" / "ship_sweep_main.csv")
+    peaks = pd.read_csv(sweep / "tables" / "ship_sweep_main.csv")
     assert sorted(peaks["hull_beam"].unique()) == [2.2, 2.7, 3.2]
     assert set(peaks["model"]) == {"mass", "force"}
