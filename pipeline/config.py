@@ -8,19 +8,22 @@ allowed.
 
 from __future__ import annotations
 
+import copy
 import itertools
+import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
-from shipmodel import MODELS, ParameterError, ShipParameters, SolverSettings
+from shipmodel import COEFFICIENTS, MODELS, ParameterError, ShipParameters, SolverSettings
 from shipmodel.loads import DeckLoad
 
 from .paths import PROJECT_ROOT, resolve_name, study_name
+from .schema import SweepHullConf
 
 __all__ = [
     "AXES",
@@ -29,6 +32,8 @@ __all__ = [
     "ExperimentSpec",
     "LoadSpec",
     "RunnerSpec",
+    "SHIP_AXES",
+    "ShipPoint",
     "StudySpec",
     "PROJECT_ROOT",
     "compose",
@@ -40,6 +45,13 @@ __all__ = [
 AXES: tuple[str, ...] = ("model", "m", "mass_ratio", "x0", "v0", "v0_norm")
 #: Sweep axes of a several-loads experiment; each sets its value for every load.
 LOAD_AXES: tuple[str, ...] = AXES + ("a", "interval")
+#: Ship sweep axes (``sweep.ship.<key>``) of a ship given by its coefficients; they are the
+#: outermost axes of the cartesian product, in this order.
+SHIP_AXES: tuple[str, ...] = COEFFICIENTS + ("L", "Lg", "g0", "displacement")
+#: Hull sweep axes (``sweep.ship.hull.<key>``) of a ship given by its hull, after SHIP_AXES.
+HULL_AXES: tuple[str, ...] = tuple(f.name for f in fields(SweepHullConf))
+#: At most this many hulls per experiment's ship sweep (strip theory costs about a second each).
+MAX_HULLS = 1000
 _BACKENDS = ("loky", "threading", "multiprocessing", "dask")
 _MASS_REFERENCES = ("virtual", "displacement")
 _PEAK_WINDOWS = ("overall", "contact")
@@ -73,6 +85,21 @@ class LoadSpec:
 
 
 @dataclass(frozen=True)
+class ShipPoint:
+    """One ship of an experiment: its parameters, and the swept values that made it.
+
+    ``values`` maps each swept key, as written under ``ship`` (``"b"``, ``"hull.beam"``), to
+    its value at this point; empty when the ship is not swept. A ship given by its hull also
+    holds the hull (``hull``) and what strip theory returned for it (``strip``)."""
+
+    ship: ShipParameters
+    values: dict[str, float] = field(default_factory=dict)
+    hull: Any = None
+    strip: Any = None
+    hull_config: dict[str, Any] = field(default_factory=dict)  # the ship.hull node used
+
+
+@dataclass(frozen=True)
 class ExperimentSpec:
     """One experiment: its name, load case, sweep axes (key -> 1-D values) and series flag.
 
@@ -88,6 +115,8 @@ class ExperimentSpec:
     key: str  # config path of the experiment, for error messages ("" at the top level)
     load_sets: tuple[tuple[DeckLoad, ...], ...] = ()
     case_values: dict[str, np.ndarray] = field(default_factory=dict)
+    ships: tuple[ShipPoint, ...] = ()
+    ship_axes: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def several(self) -> bool:
@@ -97,7 +126,7 @@ class ExperimentSpec:
     def n_cases(self) -> int:
         if self.several:
             return len(self.load_sets)
-        return int(np.prod([len(v) for v in self.axes.values()]))
+        return max(1, len(self.ships)) * int(np.prod([len(v) for v in self.axes.values()]))
 
 
 @dataclass(frozen=True)
@@ -127,6 +156,7 @@ class StudySpec:
     dpi: int = 150
     config_yaml: str = ""
     extras: dict[str, Any] = field(default_factory=dict)
+    hull: ShipPoint | None = None  # the study's own ship when it is given by its hull
 
     @property
     def folder(self) -> Path:
@@ -453,34 +483,311 @@ def _deck_load(k, entry, point, case_model, load, lk, sk, ship, mass_ref, v_ref)
         raise ConfigError(src.get(err.key, f"{ek}.{err.key}"), err.value, err.allowed) from None
 
 
-def _ship(cfg: DictConfig) -> ShipParameters:
-    values = {
-        k: cfg.ship[k]
-        for k in (
-            "a",
-            "b",
-            "c",
-            "d",
-            "e",
-            "g",
-            "A",
-            "B",
-            "C",
-            "D",
-            "E",
-            "G",
-            "L",
-            "Lg",
-            "g0",
-            "displacement",
+def _named(key: str, value: object, allowed: str, values: dict[str, float], sk: str) -> ConfigError:
+    """An error of the ship's ``key`` (as written under ``ship``, e.g. ``"A"``,
+    ``"hull.draft"``) as a ConfigError naming the config key: the sweep key when the ship is a
+    point of a ship sweep (the swept key itself if it is the offending one)."""
+    if not values:
+        return ConfigError(f"ship.{key}", value, allowed)
+    if key in values:
+        return ConfigError(f"{sk}.ship.{key}", values[key], allowed)
+    (first, v), *rest = values.items()
+    others = "".join(f", {sk}.ship.{k}={x!r}" for k, x in rest)
+    return ConfigError(f"{sk}.ship.{first}", v, f"gives ship.{key}={value!r}{others}: {allowed}")
+
+
+def _ship_error(err: ParameterError, values: dict[str, float], sk: str) -> ConfigError:
+    """A ship's ParameterError as a ConfigError (see :func:`_named`)."""
+    return _named(err.key, err.value, err.allowed, values, sk)
+
+
+def _coefficient_ship(raw: dict[str, Any]) -> ShipParameters:
+    """The ship of a ``ship`` node given by its coefficients (raises ParameterError)."""
+    for k in SHIP_AXES:
+        if raw.get(k) is None:
+            raise ParameterError(
+                k, None, "set the twelve coefficients, L, Lg, g0 and displacement, or ship.hull"
+            )
+    return ShipParameters(**{k: raw[k] for k in SHIP_AXES}, units=str(raw["units"]))
+
+
+def _check_ship_node(raw: dict[str, Any]) -> None:
+    if raw.get("units") not in ("US", "SI"):
+        raise ConfigError("ship.units", raw.get("units"), "expected 'US' or 'SI'")
+    if raw.get("hull") is not None:
+        for k in SHIP_AXES:
+            if raw.get(k) is not None:
+                raise ConfigError(
+                    f"ship.{k}",
+                    raw[k],
+                    "a ship given by its hull (ship.hull) takes its coefficients from strip "
+                    "theory: set this key to null, or give no hull",
+                )
+
+
+class _Ships:
+    """Builds the ships of a study, once per distinct ``ship`` node (a hull's strip integrals
+    are computed once, however many experiments and cases use it)."""
+
+    def __init__(self, raw: dict[str, Any], n_jobs: int = 2) -> None:
+        _check_ship_node(raw)
+        self.raw = raw
+        self.n_jobs = n_jobs
+        self.memo: dict[str, ShipPoint] = {}
+
+    @property
+    def from_hull(self) -> bool:
+        return self.raw.get("hull") is not None
+
+    def _raw(self, values: dict[str, float]) -> tuple[dict[str, Any], str]:
+        """The ``ship`` node with ``values`` set, and its memo key."""
+        raw = copy.deepcopy(self.raw)
+        for key, value in values.items():
+            node = raw
+            *parents, last = key.split(".")
+            for p in parents:
+                node = node[p]
+            node[last] = float(value)
+        return raw, json.dumps(raw, sort_keys=True, default=repr)
+
+    def prefetch(self, combos: list[dict[str, float]], sk: str) -> None:
+        """Compute the hulls of ``combos`` not computed yet, over ``runner.n_jobs`` worker
+        processes when there are several (joblib, loky, one BLAS thread each; a hull's result
+        does not depend on where it is computed); the first invalid one, in ``combos`` order,
+        raises its ConfigError."""
+        if not self.from_hull:
+            return
+        todo: dict[str, tuple[dict[str, Any], dict[str, float]]] = {}
+        for values in combos:
+            raw, key = self._raw(values)
+            if key not in self.memo and key not in todo:
+                todo[key] = (raw, values)
+        if not todo:
+            return
+        jobs = list(todo.values())
+        workers = max(1, min(self.n_jobs, len(jobs)))
+        if workers == 1:  # one hull, or runner.n_jobs=1: here
+            results = _hull_points_or_errors(jobs, sk)
+        else:  # one batch per worker process (joblib, loky), each its hulls in turn
+            import joblib
+
+            batches = [jobs[i::workers] for i in range(workers)]
+            with joblib.parallel_config(backend="loky", inner_max_num_threads=1):
+                done = joblib.Parallel(n_jobs=workers)(
+                    joblib.delayed(_hull_points_or_errors)(batch, sk) for batch in batches
+                )
+            by_job = {id(job): r for batch, rs in zip(batches, done, strict=True)
+                      for job, r in zip(batch, rs, strict=True)}  # fmt: skip
+            results = [by_job[id(job)] for job in jobs]
+        for key, result in zip(todo, results, strict=True):
+            if isinstance(result, ShipPoint):
+                self.memo[key] = result
+        for result in results:
+            if not isinstance(result, ShipPoint):
+                raise ConfigError(*result)
+
+    def point(self, values: dict[str, float], sk: str) -> ShipPoint:
+        """The ship with ``values`` (key under ``ship`` -> value) replacing the node's own."""
+        raw, memo_key = self._raw(values)
+        if memo_key not in self.memo and raw.get("hull") is not None:
+            self.prefetch([values], sk)
+        if memo_key in self.memo:
+            return replace(self.memo[memo_key], values=dict(values))
+        try:
+            point = ShipPoint(_coefficient_ship(raw), dict(values))
+        except ParameterError as err:
+            raise _ship_error(err, values, sk) from None
+        self.memo[memo_key] = point
+        return point
+
+    def axes(self, sweep_ship: Any, sk: str) -> dict[str, np.ndarray]:
+        """The ship sweep axes of ``sweep.ship`` (key under ``ship`` -> values), checked."""
+        axes: dict[str, np.ndarray] = {}
+        if sweep_ship is None:
+            return axes
+        for k in SHIP_AXES:
+            vals = _axis(f"{sk}.ship.{k}", sweep_ship[k])
+            if vals is None:
+                continue
+            if self.from_hull:
+                raise ConfigError(
+                    f"{sk}.ship.{k}",
+                    sweep_ship[k],
+                    "the ship comes from its hull, which fixes its coefficients: sweep a hull "
+                    f"key instead ({sk}.ship.hull.<key>)",
+                )
+            axes[k] = vals
+        for k in HULL_AXES:
+            vals = _axis(f"{sk}.ship.hull.{k}", sweep_ship.hull[k])
+            if vals is None:
+                continue
+            if not self.from_hull:
+                raise ConfigError(
+                    f"{sk}.ship.hull.{k}",
+                    sweep_ship.hull[k],
+                    "the ship is given by its coefficients, not by a hull (choose a ship "
+                    "option with a hull, e.g. ship=table1_hull)",
+                )
+            axes[f"hull.{k}"] = vals
+        return axes
+
+    def points(self, axes: dict[str, np.ndarray], sk: str, max_cases: int) -> tuple:
+        """Every ship of the cartesian product of ``axes`` (first axis outermost)."""
+        n = int(np.prod([len(v) for v in axes.values()])) if axes else 1
+        if n > max_cases:
+            raise ConfigError(
+                "runner.max_cases", max_cases, f"the ship sweep alone has {n} ships; raise it"
+            )
+        names = list(axes)
+        combos = [
+            dict(zip(names, (float(v) for v in combo), strict=True))
+            for combo in itertools.product(*(axes[k] for k in names))
+        ]
+        self.prefetch(combos, sk)
+        return tuple(self.point(values, sk) for values in combos)
+
+
+#: Hull forms of ``ship.hull.form`` and the config keys each takes besides the common ones.
+HULL_FORMS: dict[str, tuple[str, ...]] = {
+    "table": ("L", "table"),
+    "box": ("L", "beam", "draft", "n"),
+    "wigley": ("L", "beam", "draft", "n"),
+    "parametric": ("L", "beam", "draft", "Cb", "Cwp", "LCB", "LCF", "n"),
+}
+_HULL_COMMON = ("Lg", "k_yy", "rho_w", "g0", "KG")
+_HULL_FORM_KEYS = ("L", "beam", "draft", "Cb", "Cwp", "LCB", "LCF", "n", "table")
+_HULL_REQUIRED = {"table": ("L", "table"), "parametric": ("L", "beam", "draft", "Cb", "Cwp", "LCB")}
+
+
+def _frequency_rule(value: Any) -> str | float:
+    """``ship.hull.frequency``: ``natural``, ``inf`` or a frequency > 0 [rad/s]."""
+    if isinstance(value, str) and value in ("natural", "inf"):
+        return value
+    if isinstance(value, int | float) and not isinstance(value, bool) and value > 0:
+        return float(value)
+    raise ConfigError(
+        "ship.hull.frequency", value, "expected natural, inf or a frequency > 0 [rad/s]"
+    )
+
+
+def build_hull(hull: dict[str, Any], units: str) -> Any:
+    """The :class:`shipmodel.strip.Hull` of a ``ship.hull`` node (plain dict).
+
+    Raises
+    ------
+    ConfigError
+        An unknown form, a key the form needs left null, or one it does not take set.
+    ParameterError
+        A value the hull rejects (raised by ``shipmodel.strip.Hull``).
+    """
+    from shipmodel.strip import Hull
+
+    form = hull.get("form")
+    if form not in HULL_FORMS:
+        raise ConfigError("ship.hull.form", form, f"expected one of {list(HULL_FORMS)}")
+    table = hull.get("table") or {}
+    given = {k: hull.get(k) for k in _HULL_FORM_KEYS}
+    given["table"] = table if any(table.get(k) for k in ("x", "beam", "draft", "sigma")) else None
+    for k, v in given.items():
+        if v is not None and k not in HULL_FORMS[form]:
+            raise ConfigError(f"ship.hull.{k}", v, f"the {form} form does not take it")
+    for k in _HULL_REQUIRED.get(form, ("L", "beam", "draft")):
+        if given[k] is None:
+            need = "ship.hull.table.x, beam, draft and sigma" if k == "table" else "it"
+            raise ConfigError(f"ship.hull.{k}", None, f"the {form} form needs {need}")
+    fields_ = {k: hull[k] for k in _HULL_COMMON if hull.get(k) is not None}
+    fields_["units"] = units
+    n = {} if hull.get("n") is None else {"n": int(hull["n"])}
+    if form == "table":
+        t = table
+        for k in ("beam", "draft", "sigma"):
+            if len(t[k]) != len(t["x"]):
+                raise ConfigError(
+                    f"ship.hull.table.{k}",
+                    t[k],
+                    f"expected one value per station of ship.hull.table.x ({len(t['x'])})",
+                )
+        return Hull(
+            x=tuple(t["x"]),
+            beam=tuple(t["beam"]),
+            draft=tuple(t["draft"]),
+            sigma=tuple(t["sigma"]),
+            L=hull["L"],
+            form="table",
+            **fields_,
         )
-    }
-    if cfg.ship.units not in ("US", "SI"):
-        raise ConfigError("ship.units", cfg.ship.units, "expected 'US' or 'SI'")
+    if form == "box":
+        return Hull.box(hull["L"], hull["beam"], hull["draft"], **n, **fields_)
+    if form == "wigley":
+        return Hull.wigley(hull["L"], hull["beam"], hull["draft"], **n, **fields_)
+    if hull.get("LCF") is not None:
+        fields_["LCF"] = hull["LCF"]
+    return Hull.parametric(
+        hull["L"], hull["beam"], hull["draft"], hull["Cb"], hull["Cwp"], hull["LCB"], **n, **fields_
+    )
+
+
+def _hull_key(err_key: str, form: str) -> str:
+    """The config key (under ``ship``) of a hull's ParameterError key."""
+    if form == "table" and err_key in ("x", "beam", "draft", "sigma"):
+        return f"hull.table.{err_key}"
+    if err_key in ("omega", "frequency"):
+        return "hull.frequency"
+    if form != "table" and err_key in ("B", "T"):
+        return {"B": "hull.beam", "T": "hull.draft"}[err_key]
+    if err_key == "units":
+        return "units"
+    if err_key == "LCB" or err_key in _HULL_COMMON or err_key in HULL_FORMS.get(form, ()):
+        return f"hull.{err_key}"
+    return "hull.form"  # a station the form generated (e.g. a section no Lewis form fits)
+
+
+def _hull_point(raw: dict[str, Any], values: dict[str, float], sk: str) -> ShipPoint:
+    """The ship of a hull: eq. (3) by strip theory at the hull's frequency rule."""
+    from shipmodel.strip import StripError, strip_coefficients
+
+    hull_raw = raw["hull"]
+    form = str(hull_raw.get("form"))
     try:
-        return ShipParameters(**values, units=str(cfg.ship.units))
+        rule = _frequency_rule(hull_raw.get("frequency"))
+    except ConfigError as err:
+        raise _named("hull.frequency", err.value, err.allowed, values, sk) from None
+    try:
+        hull = build_hull(hull_raw, str(raw["units"]))
+        strip = strip_coefficients(hull, frequency=rule)
     except ParameterError as err:
-        raise ConfigError(f"ship.{err.key}", err.value, err.allowed) from None
+        key = _hull_key(err.key, form)
+        if key == "hull.form":
+            raise _named(key, form, str(err), values, sk) from None
+        raise _named(key, err.value, err.allowed, values, sk) from None
+    except StripError as err:
+        raise _named("hull.frequency", rule, str(err), values, sk) from None
+    return ShipPoint(strip.ship, dict(values), hull, strip, copy.deepcopy(hull_raw))
+
+
+def _hull_points_or_errors(
+    jobs: list[tuple[dict[str, Any], dict[str, float]]], sk: str
+) -> list[ShipPoint | tuple[str, Any, str]]:
+    """:func:`_hull_point` of each ``(raw, values)`` in a worker: the point, or the
+    ConfigError's ``(key, value, allowed)`` (returned, not raised, so that it crosses the
+    process boundary intact)."""
+    out: list[ShipPoint | tuple[str, Any, str]] = []
+    for raw, values in jobs:
+        try:
+            out.append(_hull_point(raw, values, sk))
+        except ConfigError as err:
+            out.append((err.key, err.value, err.allowed))
+    return out
+
+
+def _n_jobs(cfg: DictConfig) -> int:
+    n = cfg.runner.n_jobs
+    return n if isinstance(n, int) and n >= 1 else 1
+
+
+def _ship(cfg: DictConfig) -> ShipParameters:
+    """The study's ship (unswept), checked."""
+    return _Ships(OmegaConf.to_container(cfg.ship, resolve=True)).point({}, "sweep").ship
 
 
 def compose(overrides: list[str] | tuple[str, ...] = ()) -> DictConfig:
@@ -516,7 +823,9 @@ def load_study(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> StudySpec:
     ConfigError
         The first invalid value, naming its key (e.g. ``sweep.v0``).
     """
-    ship = _ship(cfg)
+    ships = _Ships(OmegaConf.to_container(cfg.ship, resolve=True), _n_jobs(cfg))
+    base = ships.point({}, "sweep")
+    ship = base.ship
     if cfg.mass_reference not in _MASS_REFERENCES:
         raise ConfigError(
             "mass_reference", cfg.mass_reference, f"expected one of {list(_MASS_REFERENCES)}"
@@ -571,14 +880,50 @@ def load_study(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> StudySpec:
     if cfg.report.dpi < 150:
         raise ConfigError("report.dpi", cfg.report.dpi, "expected at least 150")
 
-    mass_ref = ship.reference_mass(str(cfg.mass_reference))
-
     def experiment(name: str, key: str, load, sweep, timeseries) -> ExperimentSpec:
-        if _is_several(load, sweep):
-            return _several_experiment(
-                name, key, load, sweep, timeseries, ship, mass_ref, runner.max_cases
-            )
-        return _experiment(name, key, load, sweep, timeseries, ship)
+        def build(p: ShipPoint) -> ExperimentSpec:
+            """The experiment's load cases on the ship of ``p``, checked against it."""
+            if _is_several(load, sweep):
+                mass_ref = p.ship.reference_mass(str(cfg.mass_reference))
+                return _several_experiment(
+                    name, key, load, sweep, timeseries, p.ship, mass_ref, runner.max_cases
+                )
+            return _experiment(name, key, load, sweep, timeseries, p.ship)
+
+        sk = f"{key}sweep" if key else "sweep"
+        ship_axes = ships.axes(sweep.ship, sk)
+        points: tuple[ShipPoint, ...] = (base,)
+        if ship_axes:
+            # count the cases before any hull is computed: the load cases on the study's own
+            # ship times the ships
+            n_ships = int(np.prod([len(v) for v in ship_axes.values()]))
+            first = build(base)
+            if n_ships * first.n_cases > runner.max_cases:
+                raise ConfigError(
+                    "runner.max_cases",
+                    runner.max_cases,
+                    f"the experiment {name} has {n_ships} ships x {first.n_cases} load cases; "
+                    "raise it to run them",
+                )
+            if ships.from_hull and n_ships > MAX_HULLS:
+                raise ConfigError(
+                    f"{sk}.ship.hull",
+                    {k: len(v) for k, v in ship_axes.items()},
+                    f"{n_ships} hulls: at most {MAX_HULLS} per experiment (each costs about a "
+                    "second of strip theory)",
+                )
+            points = ships.points(ship_axes, sk, runner.max_cases)
+        parts = []
+        for p in points:
+            parts.append(build(p))
+        first = parts[0]
+        if first.several:  # the ships outermost: every ship's cases in the load axes' order
+            values = {
+                k: np.concatenate([e.case_values[k] for e in parts]) for k in first.case_values
+            }
+            load_sets = tuple(s for e in parts for s in e.load_sets)
+            first = replace(first, load_sets=load_sets, case_values=values)
+        return replace(first, ships=points, ship_axes=ship_axes)
 
     if cfg.study is not None:
         if not cfg.study.experiments:
@@ -614,4 +959,5 @@ def load_study(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> StudySpec:
         peak_window=str(cfg.report.peak_window),
         dpi=int(cfg.report.dpi),
         config_yaml=OmegaConf.to_yaml(cfg, resolve=True),
+        hull=base if base.hull is not None else None,
     )

@@ -38,6 +38,7 @@ from . import schema  # noqa: F401  (registers the structured-config schema)
 from .cache import solver_fingerprint
 from .config import ConfigError, StudySpec, load_study
 from .expand import DECK_LOAD_FIELDS, expand_cases, parse_loads
+from .hull import HULL_FILES, hull_outputs
 from .paths import job_subdir, resolve_name
 from .solve import Interrupted, Solved, solve_cases, stop_workers
 from .tables import (
@@ -308,10 +309,15 @@ def _run_locked(
         stage("load_timeseries.parquet", load_ts, load_series_schema(units))
     else:
         remove.append(folder / "load_timeseries.parquet")
+    hull = hull_outputs(spec)  # ships from their hull: sections, a(w) ... E(w)
+    for name, df, arrow_schema in hull:
+        stage(name, df, arrow_schema)
+    if not hull:
+        remove += [folder / name for name in HULL_FILES]
     stage(
         "summary.parquet",
         _summary_parts(table, solved, spec, SUMMARY_ROWS),
-        summary_schema(units),
+        summary_schema(units, hull="hull_id" in table),
     )
     staged.append((stage_text(folder / "config.yaml", spec.config_yaml), folder / "config.yaml"))
     # every file is written: now put them in place (renames, which a full disk cannot stop);

@@ -15,27 +15,117 @@ from omegaconf import MISSING
 
 
 @dataclass
-class ShipConf:
-    """The hull: the coefficients of eq. (22) under the paper's symbols, and eq. (23)."""
+class HullTableConf:
+    """An explicit table of sections (``ship.hull.form: table``): per station its position
+    from the stern ``x`` [length], waterline beam ``beam`` [length], draft ``draft`` [length]
+    and area coefficient ``sigma`` [-], stations in increasing ``x``."""
 
-    a: float = MISSING
-    b: float = MISSING
-    c: float = MISSING
-    d: float = MISSING
-    e: float = MISSING
-    g: float = MISSING
-    A: float = MISSING
-    B: float = MISSING
-    C: float = MISSING
-    D: float = MISSING
-    E: float = MISSING
-    G: float = MISSING
-    L: float = MISSING
-    Lg: float = MISSING
-    g0: float = MISSING
-    displacement: float = MISSING
+    x: list[float] = field(default_factory=list)
+    beam: list[float] = field(default_factory=list)
+    draft: list[float] = field(default_factory=list)
+    sigma: list[float] = field(default_factory=list)
+
+
+@dataclass
+class HullConf:
+    """A hull from which strip theory computes the coefficients (eq. 3).
+
+    ``form``: ``box``, ``wigley`` or ``parametric`` (stations generated from the main
+    dimensions ``L, beam, draft`` [length] and, parametric, ``Cb, Cwp`` [-], ``LCB`` and
+    ``LCF`` [length from the stern]), or ``table`` (``table``'s stations and ``L``).
+    ``n``: stations of a form. ``Lg`` [length] (null: above the centre of buoyancy), ``k_yy``
+    [length] (null: 0.25 L), ``rho_w`` [mass/length^3], ``g0`` [length/s^2] (null: sea water
+    and standard gravity in the ship's units), ``KG`` [length] (null: eq. 3's waterplane
+    pitch stiffness only). ``frequency``: ``natural`` (each row at its natural frequency),
+    ``inf`` or a frequency [rad/s]."""
+
+    form: str = "parametric"
+    L: float | None = None
+    beam: float | None = None
+    draft: float | None = None
+    Cb: float | None = None
+    Cwp: float | None = None
+    LCB: float | None = None
+    LCF: float | None = None
+    n: int | None = None
+    table: HullTableConf = field(default_factory=HullTableConf)
+    Lg: float | None = None
+    k_yy: float | None = None
+    rho_w: float | None = None
+    g0: float | None = None
+    KG: float | None = None
+    frequency: Any = "natural"
+
+
+@dataclass
+class SweepHullConf:
+    """Sweep axes over the hull's numeric keys (``sweep.ship.hull.<key>``); ``frequency``
+    takes frequencies [rad/s] (finite numbers)."""
+
+    L: Any = None
+    beam: Any = None
+    draft: Any = None
+    Cb: Any = None
+    Cwp: Any = None
+    LCB: Any = None
+    LCF: Any = None
+    Lg: Any = None
+    k_yy: Any = None
+    rho_w: Any = None
+    g0: Any = None
+    KG: Any = None
+    frequency: Any = None
+
+
+@dataclass
+class ShipConf:
+    """The hull: the coefficients of eq. (22) under the paper's symbols, and eq. (23); or a
+    ``hull`` from which strip theory computes them (eq. 3), when the coefficients are null."""
+
+    a: float | None = None
+    b: float | None = None
+    c: float | None = None
+    d: float | None = None
+    e: float | None = None
+    g: float | None = None
+    A: float | None = None
+    B: float | None = None
+    C: float | None = None
+    D: float | None = None
+    E: float | None = None
+    G: float | None = None
+    L: float | None = None
+    Lg: float | None = None
+    g0: float | None = None
+    displacement: float | None = None
     units: str = "US"
     label: str = "custom"
+    hull: HullConf | None = None
+
+
+@dataclass
+class SweepShipConf:
+    """Sweep axes over the ship (``sweep.ship.<key>``): each ``null``, a list or
+    ``{start, stop, num}``, as the load axes. The coefficient keys sweep a ship given by its
+    coefficients; ``hull.<key>`` sweeps a ship given by its hull."""
+
+    a: Any = None
+    b: Any = None
+    c: Any = None
+    d: Any = None
+    e: Any = None
+    g: Any = None
+    A: Any = None
+    B: Any = None
+    C: Any = None
+    D: Any = None
+    E: Any = None
+    G: Any = None
+    L: Any = None
+    Lg: Any = None
+    g0: Any = None
+    displacement: Any = None
+    hull: SweepHullConf = field(default_factory=lambda: SweepHullConf())
 
 
 @dataclass
@@ -97,6 +187,7 @@ class SweepConf:
     a: Any = None
     interval: Any = None
     label: str = "custom"
+    ship: SweepShipConf = field(default_factory=SweepShipConf)
 
 
 @dataclass

@@ -332,7 +332,15 @@ def _load_cache_schemas() -> tuple[pa.Schema, pa.Schema]:
 LOADS_SCHEMA, LOAD_SERIES_SCHEMA = _load_cache_schemas()
 
 
-def _tasks(cases: pd.DataFrame, spec: StudySpec, groups, M: float) -> Iterator[tuple]:
+def _reference_mass(part: pd.DataFrame, mass_reference: str) -> np.ndarray:
+    """M of each case from its own ship's columns (a ship sweep changes it): ``a``, or
+    ``displacement / g0``, as ShipParameters.reference_mass."""
+    if mass_reference == "virtual":
+        return part["a"].to_numpy(float)
+    return part["displacement"].to_numpy(float) / part["g0"].to_numpy(float)
+
+
+def _tasks(cases: pd.DataFrame, spec: StudySpec, groups) -> Iterator[tuple]:
     """The chunks to solve, built one at a time (joblib draws them as workers free up), so
     that the inputs of every chunk are never all in memory."""
     for rows, tau, is_several in groups:
@@ -345,7 +353,7 @@ def _tasks(cases: pd.DataFrame, spec: StudySpec, groups, M: float) -> Iterator[t
             inputs = {k: part[k].to_numpy(float) for k in SHIP_COLUMNS + ("m", "x0", "v0")}
             inputs.update(
                 is_mass=(part["model"].to_numpy() == "mass"),
-                M_ref=np.full(len(part), M),
+                M_ref=_reference_mass(part, spec.mass_reference),
                 case_id=part["case_id"].to_numpy(object),
             )
             if is_several:
@@ -415,7 +423,6 @@ def solve_cases(
             have = [] if cached_ls is None else cached_ls["case_id"].unique()
             todo |= several & wants_s & ~among(have)
 
-    M = spec.ship.reference_mass(spec.mass_reference)
     # chunks mix models and speeds (ordered by the hash), so that they cost about the same and
     # the workers stay balanced; a case's result does not depend on its chunk
     order = np.flatnonzero(todo)
@@ -453,7 +460,7 @@ def solve_cases(
             ):
                 results = joblib.Parallel(return_as="generator_unordered")(
                     joblib.delayed(fn)(inputs, settings, tau)
-                    for fn, inputs, tau in _tasks(cases, spec, groups, M)
+                    for fn, inputs, tau in _tasks(cases, spec, groups)
                 )
                 for res in results:
                     mdf = pd.DataFrame(res["metrics"])
