@@ -18,14 +18,14 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 
 from .config import ShipPoint, StudySpec
-from .tables import hull_frequencies_schema, hull_sections_schema, write_table
+from .tables import hull_frequencies_schema, hull_sections_schema
 
 __all__ = [
     "FREQUENCY_GRID",
@@ -33,7 +33,8 @@ __all__ = [
     "hull_id",
     "hull_points",
     "hull_tables",
-    "write_hull_tables",
+    "HULL_FILES",
+    "hull_outputs",
 ]
 
 #: The grid of hull_frequencies.parquet: ``num`` frequencies, geometric, from ``low`` times the
@@ -140,17 +141,20 @@ def hull_tables(points: list[ShipPoint], grid: ShipPoint) -> tuple[pd.DataFrame,
     return pd.concat(sections, ignore_index=True), _frequency_table(grid)
 
 
-def write_hull_tables(spec: StudySpec, folder: Path, metadata: dict[str, str]) -> int:
-    """Write ``hull_sections.parquet`` and ``hull_frequencies.parquet`` (atomically) for a study
-    whose ship comes from its hull, or remove stale ones; returns the number of hulls."""
-    names = ("hull_sections.parquet", "hull_frequencies.parquet")
+#: The hull tables' file names, beside ``summary.parquet``.
+HULL_FILES: tuple[str, str] = ("hull_sections.parquet", "hull_frequencies.parquet")
+
+
+def hull_outputs(spec: StudySpec) -> list[tuple[str, pd.DataFrame, pa.Schema]]:
+    """``(file name, table, schema)`` of ``hull_sections.parquet`` and
+    ``hull_frequencies.parquet`` for a study whose ship comes from its hull; empty otherwise
+    (the run stage writes them with the other outputs, all or none)."""
     points = hull_points(spec)
     if not points:
-        for name in names:
-            (folder / name).unlink(missing_ok=True)
-        return 0
+        return []
     sections, freqs = hull_tables(points, spec.hull or points[0])
     units = spec.ship.units
-    write_table(sections, hull_sections_schema(units), folder / names[0], metadata)
-    write_table(freqs, hull_frequencies_schema(units), folder / names[1], metadata)
-    return len(points)
+    return [
+        (HULL_FILES[0], sections, hull_sections_schema(units)),
+        (HULL_FILES[1], freqs, hull_frequencies_schema(units)),
+    ]
