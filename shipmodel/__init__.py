@@ -1,7 +1,7 @@
 """shipmodel: heave and pitch of a rigid hull under a moving mass or force (the physics core).
 
 Pure functions over frozen dataclasses; no file, config or Hydra I/O. The model and its
-corrections to the paper are in ``physics.md``.
+corrections to the paper are in docs/model.md.
 """
 
 from importlib import metadata as _metadata

@@ -95,7 +95,7 @@ TIMESERIES: tuple[str, ...] = (
     "P_ratio",
 )
 #: The default time-series grid, ``tau = t / t1`` from 0 to 2 [-]: the contact phase, then as
-#: long again of free vibration (``physics.md``: the figures' horizontal range).
+#: long again of free vibration (docs/model.md: the figures' horizontal range).
 DEFAULT_TAU = np.linspace(0.0, 2.0, 401)
 #: Phase codes of the time series: 0 = contact, 1 = free vibration.
 PHASES: tuple[str, ...] = ("contact", "free")

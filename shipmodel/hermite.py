@@ -4,7 +4,7 @@ A sampled solution carries at every sample the value of a quantity and its first
 derivatives, all from the equations of motion. On each interval the polynomial that matches
 ``k`` of them at both ends (degree ``2k - 1``: quintic for ``k = 3``, septic for ``k = 4``) is
 accurate to ``O(h^(2k))``, so extrema and crossings refined on it are far more accurate than the
-largest sample (``physics.md``: "never just the largest grid sample").
+largest sample (docs/model.md, "Metrics and windows").
 
 Arrays here have a leading case axis and a sample axis: ``(cases, samples)``. A quantity is
 given as the list ``[f, f', f'', ...]`` of such arrays.

@@ -1,4 +1,4 @@
-"""Several loads on the deck, accelerating or decelerating (``physics.md``, "Extension: several
+"""Several loads on the deck, accelerating or decelerating (docs/model.md, "Several
 loads"; not in the paper). This module holds the load description, its kinematics and a
 per-case reference solver (``solve_ivp``); the batched solver of this model is still to come.
 

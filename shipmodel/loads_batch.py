@@ -1,4 +1,4 @@
-"""The batch solver for several loads (``physics.md``, "Extension: several loads").
+"""The batch solver for several loads (docs/model.md, "Several loads").
 
 Every case carries any number of loads (cases with fewer are padded with absent ones), each
 moving mass or force with its own kinematics (:mod:`shipmodel.loads`): constant speed, a

@@ -1,4 +1,4 @@
-"""The equations of motion in matrix form, ``M(t) q'' + Cd(t) q' + K q = F(t)`` (``physics.md``).
+"""The equations of motion in matrix form, ``M(t) q'' + Cd(t) q' + K q = F(t)`` (docs/model.md).
 
 ``q = [z, theta]``: heave of G [ft], positive downward, and pitch [rad]. Every function here
 broadcasts: the ship's coefficients and the load's parameters may be floats or arrays (a leading
@@ -121,7 +121,7 @@ def damping_matrix(ship: Hull, m_eff: ArrayLike, v0: ArrayLike, Lt: ArrayLike) -
     """``Cd(t)`` [lbf s/ft, lbf s; lbf s, lbf s ft] (eqs. 18-19; ``m_eff = 0``: eqs. 1-2).
 
     The pitch entry ``B - 2 m v0 Lt`` is negative while the load is far enough aft of G: the
-    work that keeps ``v0`` constant enters the hull (``physics.md``, Notes).
+    work that keeps ``v0`` constant enters the hull (docs/model.md, "Matrix form").
     """
     return _stack(*damping_entries(ship, m_eff, v0, Lt))
 

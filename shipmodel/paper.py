@@ -10,7 +10,7 @@ __all__ = ["paper_ship", "paper_load"]
 def paper_ship() -> ShipParameters:
     """The hull of eq. (22) in US customary units (units per field in
     :class:`ShipParameters`), ``L = 19.2 ft, Lg = 9.6 ft, g0 = 32.2 ft/s^2`` of eq. (23) and the
-    displacement of Table 1 (2837.76 lbf). Signs kept as printed (``physics.md``)."""
+    displacement of Table 1 (2837.76 lbf). Signs kept as printed (docs/model.md)."""
     return ShipParameters(
         a=164.4, b=106.7, c=2588.5, d=-14.27, e=-112.73, g=-1242.5,
         A=3148.7, B=2105.9, C=48306.24, D=-14.27, E=-112.73, G=-1242.5,

@@ -2,7 +2,7 @@
 
 Units are those of any consistent system. The paper's system is US customary (ft, slug, lbf, s,
 ``g0 = 32.2 ft/s^2``); the unit of each coefficient below is given in that system, as it follows
-from eqs. (1)-(2) (several labels printed with eq. 22 are garbled; see ``physics.md``).
+from eqs. (1)-(2) (several labels printed with eq. 22 are garbled; see docs/model.md).
 """
 
 from __future__ import annotations
@@ -129,7 +129,7 @@ class ShipParameters:
         """Reference mass ``M`` of the mass ratio ``m/M`` and of ``P/(M g0)`` [slug].
 
         ``"virtual"`` (default) is ``a``, the heave mass with added mass: the paper's ``m = 10
-        slug`` is its ``m/M = 0.06`` only for this choice (``physics.md``, Normalisation).
+        slug`` is its ``m/M = 0.06`` only for this choice (docs/model.md, "Normalisation").
         """
         if mass_reference == "virtual":
             return self.a

@@ -1,6 +1,6 @@
 """Unit systems: consistent rescaling of a hull and a load, and the US customary -> SI map.
 
-The equations are unit-consistent (``physics.md``, Units): rescaling length, mass and time
+The equations are unit-consistent (docs/model.md, "Units"): rescaling length, mass and time
 consistently leaves every normalised output unchanged, which the tests check.
 """
 

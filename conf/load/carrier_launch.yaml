@@ -1,4 +1,4 @@
-# A catapult take-off on the paper's hull (not in the paper; physics.md, "Extension: several
+# A catapult take-off on the paper's hull (not in the paper; docs/model.md, "Several
 # loads"): a 10 slug aircraft (m/M = 0.06) parked at the catapult, 2 ft from the stern, for
 # 0.5 s, then pushed along the deck at 20 ft/s^2 until it leaves over the bow (after 1.31 s,
 # at 26.2 ft/s). The catapult is part of the deck: its push m a acts on the deck, h = 1 ft

@@ -1,6 +1,6 @@
 # The hull of the paper's case study: Example 9-1 of Bhattacharyya (its ref. [7]), eq. (22),
 # Table 1 and eq. (23). US customary units; units follow from eqs. (1)-(2) (several labels
-# printed with eq. 22 are garbled, see physics.md). Signs kept as printed.
+# printed with eq. 22 are garbled, see docs/model.md). Signs kept as printed.
 label: bhattacharyya_9_1
 units: US
 a: 164.4          # heave inertia with added mass [slug = lbf s^2/ft]

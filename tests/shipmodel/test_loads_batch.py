@@ -1,4 +1,4 @@
-"""The batched solver for several loads (physics.md, "Extension: several loads").
+"""The batched solver for several loads (docs/model.md, "Several loads").
 
 Oracles: the single-load batch solver (the reduction, bit for bit and to rtol), the per-case
 DOP853 reference of :mod:`shipmodel.loads` at rtol 1e-12, the static equilibrium of the loaded
@@ -336,7 +336,7 @@ def test_random_cases_against_the_reference_solver(seed):
 
 def test_normalised_results_do_not_depend_on_the_unit_system():
     """The launch sequence and the mixed case in SI units (m, kg, s): every normalised metric
-    equal to its US value within 1e-9 (physics.md: checks any correct implementation passes)."""
+    equal to its US value within 1e-9 (docs/model.md, "Units and unit systems")."""
     from shipmodel import to_si
     from shipmodel.units import FT, SLUG
 

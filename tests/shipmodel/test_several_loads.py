@@ -1,4 +1,4 @@
-"""The several-loads reference solver (extension of physics.md) against the single-load model,
+"""The several-loads reference solver (docs/model.md) against the single-load model,
 and its limits: the groundwork of the batched solver for several loads."""
 
 from __future__ import annotations
