@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import importlib.util
 import re
+from pathlib import Path
+
+import pytest
 
 from pipeline.config import PROJECT_ROOT
 from pipeline.tables import load_series_schema, loads_schema, summary_schema, timeseries_schema
+from tests.pipeline.conftest import run_cli
 
 README = (PROJECT_ROOT / "README.md").read_text()
 
@@ -42,3 +47,238 @@ def test_the_physics_core_example_runs():
     res = namespace["res"]
     assert res.load_metrics["departure"].tolist() == [[0, 1]]  # bow, stern
     assert res.load_series["P"].shape == (1, 2, 3)
+
+
+# --------------------------------------------------------------------------------------------
+# Nothing the project ships points outside the repository; its Markdown links resolve.
+
+ROOT = PROJECT_ROOT.resolve()
+#: Names of places that exist only beside the checkout the project was developed in.
+OUTSIDE = ("physics.md", "../shared", "shared/seed", "/work/")
+#: Absolute filesystem paths (a URL's "//host/" is not one: the look-behind skips it).
+ABSOLUTE = re.compile(r"(?<![\w.:/~-])/(?:work|home|tmp|Users|mnt|root|opt|srv|var|private)/")
+#: A path that climbs out of its file's folder, e.g. ``../README.md#units``.
+UPWARD = re.compile(r"(?:\.\./)+[\w./#-]*")
+#: Inline Markdown links ``[text](target "title")`` and reference definitions ``[x]: target``.
+LINK = re.compile(
+    r"\[[^\]]*\]\(\s*<?([^)\s>]+)>?(?:\s+\"[^\"]*\")?\s*\)|^\s*\[[^\]]+\]:\s*(\S+)", re.M
+)
+
+
+def _markdown_files() -> list[Path]:
+    files = [ROOT / "README.md", ROOT / "results" / "README.md"]
+    return [f for f in files if f.is_file()] + sorted((ROOT / "docs").rglob("*.md"))
+
+
+def _shipped_files() -> list[Path]:
+    """The package, the pipeline, the configs, the benchmarks and the build files."""
+    out = []
+    for folder, pattern in (
+        ("shipmodel", "*.py"),
+        ("pipeline", "*.py"),
+        ("benchmarks", "*.py"),
+        ("conf", "*.yaml"),
+        (".ci", "*"),
+    ):
+        out += [p for p in sorted((ROOT / folder).rglob(pattern)) if p.is_file()]
+    return out + [p for p in (ROOT / "Makefile", ROOT / "pyproject.toml") if p.is_file()]
+
+
+def _test_files() -> list[Path]:
+    return [p for p in sorted((ROOT / "tests").rglob("*.py")) if p.name != "test_docs.py"]
+
+
+def _inside(path: Path) -> bool:
+    try:
+        path.resolve().relative_to(ROOT)
+    except ValueError:
+        return False
+    return True
+
+
+def github_slug(heading: str) -> str:
+    """The anchor GitHub gives a heading: inline code and link markup dropped, lower case,
+    punctuation other than ``-`` and ``_`` removed, each space a hyphen."""
+    text = re.sub(r"\[([^\]]*)\]\([^)]*\)", r"\1", heading).replace("`", "")
+    text = re.sub(r"[^\w\- ]", "", text.strip().lower())
+    return text.replace(" ", "-")
+
+
+def anchors(markdown: str) -> set[str]:
+    """Every heading anchor of a Markdown text (headings inside code fences are none), with
+    GitHub's ``-1``, ``-2`` suffixes for repeated headings."""
+    seen: dict[str, int] = {}
+    out = set()
+    fenced = False
+    for line in markdown.splitlines():
+        if line.lstrip().startswith("```"):
+            fenced = not fenced
+            continue
+        m = re.match(r"^#{1,6}\s+(.*?)\s*#*\s*$", line)
+        if fenced or not m:
+            continue
+        slug = github_slug(m.group(1))
+        n = seen.get(slug, 0)
+        out.add(slug if n == 0 else f"{slug}-{n}")
+        seen[slug] = n + 1
+    return out
+
+
+def test_github_slug_follows_githubs_rule():
+    """Anchors worked out by hand with GitHub's rule (github-slugger: lower case, punctuation
+    dropped, spaces to hyphens, repeats numbered), and a heading in a code fence is none."""
+    assert github_slug("Coefficients from the hull (eq. 3)") == "coefficients-from-the-hull-eq-3"
+    assert github_slug("Initial state: static equilibrium") == "initial-state-static-equilibrium"
+    assert github_slug("The paper study (`study=paper`)") == "the-paper-study-studypaper"
+    assert anchors("# A\n## A\n```\n# B\n```\n") == {"a", "a-1"}
+
+
+def outside_references(path: Path, text: str) -> list[str]:
+    """What in ``text`` (the contents of ``path``) names a place outside the repository: the
+    development machine's sibling folders, an absolute path, or a ``../`` path that leaves the
+    checkout or names nothing in it."""
+    found = [f"mentions {name!r}" for name in OUTSIDE if name in text]
+    found += [f"absolute path {m.group(0)!r}" for m in ABSOLUTE.finditer(text)]
+    for m in UPWARD.finditer(text):
+        resolved = path.parent / m.group(0).split("#", 1)[0]
+        if not (_inside(resolved) and resolved.exists()):
+            found.append(f"{m.group(0)!r} leaves the repository or is missing")
+    return found
+
+
+def broken_links(path: Path, text: str) -> list[str]:
+    """The Markdown links of ``text`` (the contents of ``path``) that do not resolve: a
+    relative target that is no file of the repository, an absolute one, or an anchor that is
+    no heading of its target. URLs (``https:``, ``mailto:``) are not checked."""
+    found = []
+    for m in LINK.finditer(text):
+        target = m.group(1) or m.group(2)
+        if re.match(r"^[a-z][a-z0-9+.-]*:", target):
+            continue
+        file_part, _, anchor = target.partition("#")
+        dest = (path.parent / file_part) if file_part else path
+        if file_part.startswith("/"):
+            found.append(f"{target!r} is absolute")
+        elif not (_inside(dest) and dest.exists()):
+            found.append(f"{target!r} does not resolve inside the repository")
+        elif anchor and dest.suffix == ".md":
+            headings = anchors(text if dest == path else dest.read_text(encoding="utf-8"))
+            if anchor not in headings:
+                found.append(f"{target!r}: no such heading")
+    return found
+
+
+def test_the_checks_find_what_they_look_for():
+    """Each kind of fault, planted in a text, is reported; the same text without it is clean."""
+    here = ROOT / "README.md"
+    bad = (
+        "see ../shared/physics.md and /work/shared/seed/ or /home/me/x, and ../../elsewhere\n"
+        "[a](docs/nowhere.md) [b](docs/model.md#no-such-heading) [c](/etc/passwd) [d](#top)\n"
+    )
+    faults = outside_references(here, bad)
+    assert any("physics.md" in f for f in faults)
+    assert any("absolute path '/home/" in f for f in faults)
+    assert any("'../../elsewhere'" in f for f in faults)
+    links = broken_links(here, bad)
+    assert len(links) == 4, links
+    good = "# Top\n[ok](docs/model.md#equations-of-motion) [web](https://hydra.cc/) [t](#top)\n"
+    assert outside_references(here, good) == [] and broken_links(here, good) == []
+
+
+@pytest.mark.parametrize(
+    "path", _markdown_files() + _shipped_files(), ids=lambda p: str(p.relative_to(ROOT))
+)
+def test_no_path_outside_the_repository(path: Path):
+    """README, docs, results/README.md, code and configs name no place outside the checkout."""
+    assert outside_references(path, path.read_text(encoding="utf-8", errors="replace")) == []
+
+
+@pytest.mark.parametrize("path", _test_files(), ids=lambda p: str(p.relative_to(ROOT)))
+def test_tests_cite_no_document_outside_the_repository(path: Path):
+    """Tests may use absolute or upward paths as inputs, but cite only what the project has."""
+    text = path.read_text(encoding="utf-8")
+    assert [name for name in OUTSIDE if name in text] == []
+
+
+@pytest.mark.parametrize("path", _markdown_files(), ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_markdown_link_resolves(path: Path):
+    """Every relative link of the README and the docs names a file of the repository, and an
+    anchor names a heading of its target."""
+    assert broken_links(path, path.read_text(encoding="utf-8")) == []
+
+
+def test_the_readme_links_to_the_model_documentation():
+    assert "](docs/model.md" in README
+    model = (ROOT / "docs" / "model.md").read_text(encoding="utf-8")
+    for heading in (
+        "equations-of-motion",
+        "initial-state-static-equilibrium",
+        "corrections-to-the-paper",
+        "metrics-and-windows",
+        "several-loads-beyond-the-paper",
+        "numerical-methods",
+        "coefficients-from-the-hull-eq-3",
+    ):
+        assert heading in anchors(model), heading
+
+
+# --------------------------------------------------------------------------------------------
+# "Reading the results", run as written against small real runs
+
+
+def _section_blocks(title: str) -> list[str]:
+    section = README.split(f"\n## {title}\n", 1)[1].split("\n## ", 1)[0]
+    return re.findall(r"```python\n(.*?)```", section, re.S)
+
+
+@pytest.fixture(scope="module")
+def small_results(tmp_path_factory) -> Path:
+    """``results/paper`` (the paper study, few speeds) and ``results/damping`` (the README's
+    multirun, two jobs of five speeds), made by the command line as a user makes them."""
+    work = tmp_path_factory.mktemp("reading")
+    results = work / "results"
+    few = "{start:0.2,stop:2.0,num:5}"
+    for args in (
+        [
+            "study=paper",
+            "name=paper",
+            f"study.experiments.speed_sweep.sweep.v0_norm={few}",
+            f"study.experiments.mass_ratio_sweep.sweep.v0_norm={few}",
+            "solver.tau_num=21",
+        ],
+        ["-m", "name=damping", "ship.b=80,130", "sweep=speed", f"sweep.v0_norm={few}"],
+    ):
+        multirun = args[:1] == ["-m"]
+        rest = args[1:] if multirun else args
+        proc = run_cli(["-m"] * multirun + [f"results_dir={results}", "runner.n_jobs=1", *rest])
+        assert proc.returncode == 0, proc.stderr
+    return work
+
+
+def test_reading_the_results_runs_as_written(small_results, monkeypatch, capsys):
+    """The section's pandas and pyarrow code on real files: the merge adds the summary's
+    columns without ``_x``/``_y`` duplicates and keeps every sample, the multirun reads as one
+    table of both jobs, and the several-loads example names the departures it describes."""
+    blocks = _section_blocks("Reading the results")
+    assert len(blocks) == 3, "pandas/pyarrow, duckdb, Python API"
+    monkeypatch.chdir(small_results)
+    ns: dict = {}
+    exec(compile(blocks[0], "README.md", "exec"), ns)  # noqa: S102 - our own README
+    series, one = ns["series"], ns["one"]
+    assert not [c for c in one.columns if c.endswith(("_x", "_y"))], list(one.columns)
+    assert {"model", "mass_ratio", "experiment"} <= set(one.columns)
+    assert len(one) == len(series)  # every sample found its case, none duplicated
+    assert set(one["experiment"]) == {"time_histories", "contact_force_histories"}
+    assert set(ns["fig5"]["model"]) == {"mass", "force"} and len(ns["fig8"]) == 5
+    printed = capsys.readouterr().out
+    assert "b'unit': b'ft'" in printed and "b'US'" in printed  # z_st's metadata, the units
+    table = ns["table"]
+    # 2 jobs x 2 models (the default load case runs mass and force) x 5 speeds
+    assert table.num_rows == 20 and sorted(set(table.column("b").to_pylist())) == [80.0, 130.0]
+
+    if importlib.util.find_spec("duckdb") is not None:  # optional, as the README says
+        exec(compile(blocks[1], "README.md", "exec"), {})  # noqa: S102
+
+    api: dict = {}
+    exec(compile(blocks[2], "README.md", "exec"), api)  # noqa: S102
+    assert api["departures"] == [["bow", "stern", "stays"], ["separated"]]
