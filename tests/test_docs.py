@@ -282,3 +282,52 @@ def test_reading_the_results_runs_as_written(small_results, monkeypatch, capsys)
     api: dict = {}
     exec(compile(blocks[2], "README.md", "exec"), api)  # noqa: S102
     assert api["departures"] == [["bow", "stern", "stays"], ["separated"]]
+
+
+# --------------------------------------------------------------------------------------------
+# The numbers docs/model.md quotes for the case study are the model's
+
+
+def test_the_case_study_numbers_of_the_model_documentation():
+    """Each value quoted in docs/model.md, recomputed: the closed forms of eqs. (20)-(21) from
+    eq. (22)'s coefficients by hand (and with the paper's misprinted ``A``), the envelope at the
+    bow, the bare hull's periods, and heavy_fast's loss of contact from the solver."""
+    import numpy as np
+
+    from shipmodel import CaseArrays, MovingLoad, natural_frequencies, paper_ship, solve_batch
+
+    doc = (ROOT / "docs" / "model.md").read_text(encoding="utf-8")
+    c, g, A, C, G, a = 2588.5, -1242.5, 3148.7, 48306.24, -1242.5, 164.4  # eq. (22)
+    L, Lg, g0, w = 19.2, 9.6, 32.2, 10.0 * 32.2  # eq. (23): m g0 of the 10 slug load
+    det = c * C - g * G
+    z_st, th_st = w * (C + g * Lg) / det, w * (G + c * Lg) / det
+    z_bow, th_bow = w * (C + g * (Lg - L)) / det, w * (G + c * (Lg - L)) / det
+    det_a = c * A - G * g  # the paper's eq. (21) as printed, with A
+    z_a, th_a = w * (g * Lg + A) / det_a, w * (G + c * Lg) / det_a
+    periods = 2 * np.pi / np.array(natural_frequencies(paper_ship()))
+    ship = paper_ship()
+    fast = MovingLoad("mass", 0.3 * ship.a, 0.0, 3.0 * np.sqrt(L * g0))
+    tau_sep = solve_batch(CaseArrays.from_cases(ship, [fast])).metrics["tau_sep"][0]
+    quoted = {
+        "z_st = 0.09485 ft": z_st,
+        "theta_st = 0.06155 rad": th_st,
+        "z_st = -0.428 ft": z_a,
+        "theta_st = 1.15 rad": th_a,
+        "1.656 and 1.105": (z_bow / z_st, abs(th_bow / th_st)),
+        "(0.905 for the case study)": th_st / abs(th_bow),
+        "the periods are\n  1.674 s and 1.526 s": periods,
+        "the window is 5.02 s": 3 * periods[0],
+        "`tau = 0.487`": tau_sep,
+        "(24.86 ft/s for the case study)": np.sqrt(L * g0),
+        "`10 / 164.4 = 0.061`": 10 / a,
+        "88.1 slug": 2837.76 / g0,
+        "74.6 ft/s": 3.0 * np.sqrt(L * g0),
+    }
+    for text, value in quoted.items():
+        assert text in doc, text
+        values = np.atleast_1d(value)
+        shown = [float(x) for x in re.findall(r"-?\d+\.\d+", text)][-values.size :]
+        # each quoted figure (the last ones of the text) is the value rounded to its digits
+        for s, v in zip(shown, values, strict=True):
+            digits = len(f"{s}".split(".")[1])
+            assert round(float(v), digits) == s, (text, v)
