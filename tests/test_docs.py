@@ -331,3 +331,29 @@ def test_the_case_study_numbers_of_the_model_documentation():
         for s, v in zip(shown, values, strict=True):
             digits = len(f"{s}".split(".")[1])
             assert round(float(v), digits) == s, (text, v)
+
+
+def test_the_table1_comparison_of_the_model_documentation():
+    """docs/model.md's table "eq. (22) against strip theory" is what ``shipmodel.strip``
+    computes for ``Hull.table1()`` with the default frequency rule, and eq. (22)'s column is
+    the paper's. The strip values are a snapshot printed to 4-5 significant digits: rtol 2e-3
+    lets the last digit move, and anything larger means the page must be updated."""
+    import numpy as np
+
+    from shipmodel import Hull, paper_ship, strip_coefficients
+
+    doc = (ROOT / "docs" / "model.md").read_text(encoding="utf-8")
+    table = doc.split("### The Table 1 hull", 1)[1]
+    res = strip_coefficients(Hull.table1())
+    paper = paper_ship()
+    for key in "abcdegABCDEG":
+        row = re.search(
+            rf"^\| `{key}` \[[^]]+\] \| ([-\d.]+) \| ([-\d.]+) \| ([-\d.]+) \|$", table, re.M
+        )
+        assert row, key
+        printed, strip, ratio = (float(v) for v in row.groups())
+        assert printed == getattr(paper, key), key
+        np.testing.assert_allclose(strip, getattr(res.ship, key), rtol=2e-3, err_msg=key)
+        np.testing.assert_allclose(ratio, strip / printed, rtol=2e-2, err_msg=key)  # 2 digits
+    assert f"`w_z = {res.omega_heave:.2f} rad/s`, `w_t = {res.omega_pitch:.2f} rad/s`" in doc
+    assert f"{res.ship.C / 64.0:.1f} ft^4" in doc
