@@ -65,23 +65,40 @@ LINK = re.compile(
 )
 
 
+#: Folders that hold no shipped source: environments, build outputs, caches, results.
+_NOT_SHIPPED = {".venv", "venv", ".git", "build", "dist", "results", "__pycache__", "node_modules"}
+
+
+def _repository_files(suffixes: tuple[str, ...], names: tuple[str, ...] = ()) -> list[Path]:
+    """The repository's own files with these suffixes or names, outside generated folders,
+    hidden folders (but ``.ci``) and ``*.egg-info``."""
+    out = []
+    for path in sorted(ROOT.rglob("*")):
+        parts = path.relative_to(ROOT).parts[:-1]
+        if any(
+            p in _NOT_SHIPPED or p.endswith(".egg-info") or (p.startswith(".") and p != ".ci")
+            for p in parts
+        ):
+            continue
+        if path.is_file() and (path.suffix in suffixes or path.name in names):
+            out.append(path)
+    return out
+
+
 def _markdown_files() -> list[Path]:
-    files = [ROOT / "README.md", ROOT / "results" / "README.md"]
-    return [f for f in files if f.is_file()] + sorted((ROOT / "docs").rglob("*.md"))
+    """README.md, docs/ and every other Markdown file of the repository, results/README.md
+    included (the one file of results/ that is committed)."""
+    readme = ROOT / "results" / "README.md"
+    return _repository_files((".md",)) + ([readme] if readme.is_file() else [])
 
 
 def _shipped_files() -> list[Path]:
-    """The package, the pipeline, the configs, the benchmarks and the build files."""
-    out = []
-    for folder, pattern in (
-        ("shipmodel", "*.py"),
-        ("pipeline", "*.py"),
-        ("benchmarks", "*.py"),
-        ("conf", "*.yaml"),
-        (".ci", "*"),
-    ):
-        out += [p for p in sorted((ROOT / folder).rglob(pattern)) if p.is_file()]
-    return out + [p for p in (ROOT / "Makefile", ROOT / "pyproject.toml") if p.is_file()]
+    """The package, the pipeline, the configs, the benchmarks, CI and the build files: every
+    source or config file outside ``tests/``."""
+    files = _repository_files(
+        (".py", ".yaml", ".yml", ".toml", ".cfg", ".sh"), ("Makefile", "MANIFEST.in")
+    )
+    return [p for p in files if p.relative_to(ROOT).parts[0] != "tests"]
 
 
 def _test_files() -> list[Path]:
