@@ -12,20 +12,11 @@ defaults:
   - override hydra/hydra_logging: none
   - _self_
 
-# The results folder's name under results_dir; null derives it from the study, or from the
-# load case and sweep ("<load.label>-<sweep.label>").
-name: null
-# Where results land: absolute, or relative to the project root (never to a Hydra folder).
-results_dir: results
-# Reference mass M of m/M and P/(M g0): virtual (M = a, the paper's choice) or displacement.
-mass_reference: virtual
-# Keep time series for the top-level experiment; null keeps them when the sweep has no axis.
-timeseries: null
-
-report:
-  # Which maximum the sweep plots use: overall (contact and free phase) or contact.
-  peak_window: overall
-  dpi: 150
+# The top-level keys and their defaults are the schema's (pipeline/schema.py, Config), not
+# repeated here: name (null: from the study, or "<load.label>-<sweep.label>"), results_dir
+# (results: relative to the project root in a checkout, to the current directory for an
+# installed package), mass_reference (virtual or displacement), timeseries (null: kept when
+# the sweep has no axis), report.peak_window (overall or contact), report.dpi (150).
 
 # Hydra writes nothing into the project: the run log and the resolved config go to the study
 # folder (pipeline/run.py), and Hydra's own scratch directories to the system's temp folder.

@@ -20,7 +20,8 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 from shipmodel import MODELS, ParameterError, ShipParameters, SolverSettings
 from shipmodel.loads import DeckLoad
 
-from .paths import PROJECT_ROOT, study_name
+from .paths import CONFIG_MODULE, PROJECT_ROOT, results_dir, study_name
+from .schema import unknown_key
 
 __all__ = [
     "AXES",
@@ -40,9 +41,6 @@ __all__ = [
 AXES: tuple[str, ...] = ("model", "m", "mass_ratio", "x0", "v0", "v0_norm")
 #: Sweep axes of a several-loads experiment; each sets its value for every load.
 LOAD_AXES: tuple[str, ...] = AXES + ("a", "interval")
-_BACKENDS = ("loky", "threading", "multiprocessing", "dask")
-_MASS_REFERENCES = ("virtual", "displacement")
-_PEAK_WINDOWS = ("overall", "contact")
 
 
 class ConfigError(ValueError):
@@ -448,24 +446,31 @@ def _ship(cfg: DictConfig) -> ShipParameters:
             "displacement",
         )
     }
-    if cfg.ship.units not in ("US", "SI"):
-        raise ConfigError("ship.units", cfg.ship.units, "expected 'US' or 'SI'")
     try:
         return ShipParameters(**values, units=str(cfg.ship.units))
     except ParameterError as err:
         raise ConfigError(f"ship.{err.key}", err.value, err.allowed) from None
 
 
-def compose(overrides: list[str] | tuple[str, ...] = ()) -> DictConfig:
-    """The config tree of ``conf/`` composed with Hydra's compose API (as the command line
-    would, without running anything)."""
+def compose(
+    overrides: list[str] | tuple[str, ...] = (),
+    config_dir: str | Path | None = None,
+    config_name: str = "config",
+) -> DictConfig:
+    """The config tree composed with Hydra's compose API, as the command line would, without
+    running anything: the installed tree (``pkg://shipstudy_conf``, the checkout's ``conf/``),
+    with ``config_dir`` (the command line's ``--config-dir``) searched first when given."""
     from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
+    from hydra import initialize_config_module
 
     from . import schema  # noqa: F401  (registers the structured-config schema)
 
-    with initialize_config_dir(config_dir=str(PROJECT_ROOT / "conf"), version_base="1.3"):
-        return hydra_compose(config_name="config", overrides=list(overrides))
+    overrides = list(overrides)
+    if config_dir is not None:
+        where = Path(config_dir).expanduser().resolve()
+        overrides.append(f"hydra.searchpath=[file://{where}]")
+    with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
+        return hydra_compose(config_name=config_name, overrides=overrides)
 
 
 def compose_study(overrides: list[str] | tuple[str, ...] = ()) -> StudySpec:
@@ -473,19 +478,23 @@ def compose_study(overrides: list[str] | tuple[str, ...] = ()) -> StudySpec:
     return load_study(compose(overrides))
 
 
-def load_study(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> StudySpec:
-    """Check the composed config and convert it to a :class:`StudySpec`.
+def load_study(cfg: DictConfig, project_root: Path | None = None) -> StudySpec:
+    """Check the composed config and convert it to a :class:`StudySpec`: the one place where
+    values are range-checked (types and enumerations are checked at composition, against
+    :mod:`pipeline.schema`). A relative ``results_dir`` is taken relative to ``project_root``,
+    by default :func:`pipeline.paths.base_dir`.
 
     Raises
     ------
     ConfigError
-        The first invalid value, naming its key (e.g. ``sweep.v0``).
+        The first invalid value, naming its key (e.g. ``sweep.v0``), or a key the schema does
+        not know (added with Hydra's ``+``).
     """
+    extra = unknown_key(cfg)
+    if extra is not None:
+        key, value, allowed = extra
+        raise ConfigError(key, value, f"not a key of the schema; expected one of {allowed}")
     ship = _ship(cfg)
-    if cfg.mass_reference not in _MASS_REFERENCES:
-        raise ConfigError(
-            "mass_reference", cfg.mass_reference, f"expected one of {list(_MASS_REFERENCES)}"
-        )
     s = cfg.solver
     try:
         solver = SolverSettings(
@@ -508,8 +517,6 @@ def load_study(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> StudySpec:
         )
     tau = np.linspace(float(s.tau_start), float(s.tau_stop), int(s.tau_num))
     r = cfg.runner
-    if r.backend not in _BACKENDS:
-        raise ConfigError("runner.backend", r.backend, f"expected one of {list(_BACKENDS)}")
     for key in ("n_jobs", "chunk_size", "max_cases"):
         if r[key] < 1:
             raise ConfigError(f"runner.{key}", r[key], "expected an integer >= 1")
@@ -522,10 +529,6 @@ def load_study(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> StudySpec:
         max_cases=int(r.max_cases),
         address=None if r.address is None else str(r.address),
     )
-    if cfg.report.peak_window not in _PEAK_WINDOWS:
-        raise ConfigError(
-            "report.peak_window", cfg.report.peak_window, f"expected one of {list(_PEAK_WINDOWS)}"
-        )
     if cfg.report.dpi < 150:
         raise ConfigError("report.dpi", cfg.report.dpi, "expected at least 150")
 
@@ -557,12 +560,9 @@ def load_study(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> StudySpec:
             runner.max_cases,
             f"the study has {total} cases; raise runner.max_cases to run it",
         )
-    results_dir = Path(str(cfg.results_dir)).expanduser()
-    if not results_dir.is_absolute():
-        results_dir = project_root / results_dir
     return StudySpec(
         name=name,
-        results_dir=results_dir,
+        results_dir=results_dir(cfg, project_root),
         ship=ship,
         mass_reference=str(cfg.mass_reference),
         solver=solver,

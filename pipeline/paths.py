@@ -1,4 +1,5 @@
-"""Where a study's results live, from the composed config alone (no physics, no solver).
+"""Where the configs are found and where a study's results live, from the composed config alone
+(no physics, no solver).
 
 Shared by the run stage and the report stage, so that ``pipeline.report`` needs nothing of
 ``shipmodel`` to find its input.
@@ -10,10 +11,38 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-__all__ = ["PROJECT_ROOT", "study_name", "results_dir"]
+__all__ = [
+    "CONFIG_MODULE",
+    "CONFIG_PATH",
+    "PROJECT_ROOT",
+    "base_dir",
+    "is_checkout",
+    "study_name",
+    "results_dir",
+]
 
-#: The project root (the folder holding ``conf/``): relative ``results_dir`` resolve here.
+#: The config tree as a package: the checkout's ``conf/`` is installed as ``shipstudy_conf``
+#: (package data, see ``setup.py``), in an editable install and in a wheel alike.
+CONFIG_MODULE = "shipstudy_conf"
+#: ``config_path`` of the entry points: Hydra's package search path, which resolves however
+#: the app is started (``python -m``, a console script, a wheel run from any folder).
+CONFIG_PATH = f"pkg://{CONFIG_MODULE}"
+
+#: The project root of a checkout (the folder holding ``pyproject.toml`` and ``conf/``).
 PROJECT_ROOT = Path(__file__).resolve().parents[1]
+
+
+def is_checkout(root: Path = PROJECT_ROOT) -> bool:
+    """Whether ``pipeline`` runs from a checkout (its folder beside ``pyproject.toml`` and
+    ``conf/config.yaml``) rather than from an installed wheel (site-packages)."""
+    return (root / "pyproject.toml").is_file() and (root / "conf" / "config.yaml").is_file()
+
+
+def base_dir() -> Path:
+    """What a relative ``results_dir`` is relative to: the project root in a checkout (an
+    editable install or ``python -m`` from the clone), the current directory for an installed
+    package (never site-packages, never Hydra's run folder)."""
+    return PROJECT_ROOT if is_checkout() else Path.cwd()
 
 
 def study_name(cfg: DictConfig) -> str:
@@ -25,7 +54,9 @@ def study_name(cfg: DictConfig) -> str:
     return f"{cfg.load.label}-{cfg.sweep.label}"
 
 
-def results_dir(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> Path:
-    """``results_dir``, absolute or relative to the project root (never to Hydra's folder)."""
+def results_dir(cfg: DictConfig, base: Path | None = None) -> Path:
+    """``results_dir``, absolute, or relative to ``base`` (default :func:`base_dir`)."""
     path = Path(str(cfg.results_dir)).expanduser()
-    return path if path.is_absolute() else project_root / path
+    if path.is_absolute():
+        return path
+    return (base_dir() if base is None else base) / path

@@ -1,17 +1,80 @@
-"""Structured-config schemas of ``conf/`` (Hydra's ConfigStore).
+"""Structured-config schema of ``conf/`` (Hydra's ConfigStore): every default and enumeration
+of the configuration, once.
 
-Every YAML file of the config tree is merged into these dataclasses at composition, so an
-unknown or misspelt key, or a value of the wrong type, fails there with Hydra's message. The
-values themselves (ranges, physics) are checked afterwards by :func:`pipeline.config.load_study`.
+Every YAML file of the config tree is merged into these dataclasses at composition, so a
+misspelt key, a value of the wrong type or a value outside an enumeration (:class:`Model`,
+:class:`Backend`, :class:`MassReference`, :class:`PeakWindow`, :class:`Units`) fails there. The
+YAML files set only what differs from these defaults. Every node is closed: a key added with
+Hydra's ``+`` that the schema does not know is refused by :func:`unknown_key` (called by
+:func:`pipeline.config.load_study`). The values themselves (ranges, physics) are checked by
+:func:`pipeline.config.load_study`, the one place of range checks.
+
+This module imports neither ``shipmodel`` nor the solver: the report stage composes the same
+tree. The solver defaults here are those of ``shipmodel.SolverSettings`` (a test keeps them
+equal); the pipeline passes every one of them explicitly.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import typing
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import Any
 
 from hydra.core.config_store import ConfigStore
-from omegaconf import MISSING
+from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
+
+__all__ = [
+    "Backend",
+    "Config",
+    "MassReference",
+    "Model",
+    "PeakWindow",
+    "Units",
+    "register",
+    "unknown_key",
+]
+
+
+class Model(StrEnum):
+    """How a load acts on the deck: ``mass`` (its inertia couples to the hull's motion) or
+    ``force`` (the constant weight m g0 only)."""
+
+    mass = "mass"
+    force = "force"
+
+
+class Backend(StrEnum):
+    """joblib backend of the runner (``dask``: joblib's Dask backend, ``runner/dask.yaml``)."""
+
+    loky = "loky"
+    threading = "threading"
+    multiprocessing = "multiprocessing"
+    dask = "dask"
+
+
+class MassReference(StrEnum):
+    """Reference mass M of m/M and P/(M g0): ``virtual`` (M = a, the paper's choice) or
+    ``displacement`` (the hull's displaced mass)."""
+
+    virtual = "virtual"
+    displacement = "displacement"
+
+
+class PeakWindow(StrEnum):
+    """Which maximum the report's sweep plots use: ``overall`` (contact and free phase) or
+    ``contact`` (while the load is on the deck)."""
+
+    overall = "overall"
+    contact = "contact"
+
+
+class Units(StrEnum):
+    """Unit system of a ship and its loads: ``US`` (ft, slug, s, lbf) or ``SI`` (m, kg, s, N)."""
+
+    US = "US"
+    SI = "SI"
 
 
 @dataclass
@@ -34,7 +97,7 @@ class ShipConf:
     Lg: float = MISSING
     g0: float = MISSING
     displacement: float = MISSING
-    units: str = "US"
+    units: Units = Units.US
     label: str = "custom"
 
 
@@ -44,7 +107,7 @@ class DeckLoadConf:
     the same name (``load.m``, ``load.a``, ...), and a sweep axis replaces it for every load.
     Units: m [mass], x0 [length], v0 [length/s], a [length/s^2], t_start [s], h [length]."""
 
-    model: str | None = None
+    model: Model | None = None
     m: float | None = None
     mass_ratio: float | None = None
     x0: float | None = None
@@ -59,7 +122,9 @@ class DeckLoadConf:
 
 @dataclass
 class LoadConf:
-    """A load case: ``model`` is ``mass``, ``force`` or a list of both (each is run).
+    """A load case: ``model`` is ``mass``, ``force`` or a list of both (each is run; a scalar
+    or a list, so the field is untyped here and its items are checked against :class:`Model` by
+    :func:`pipeline.config.load_study`).
 
     Exactly one of ``m`` / ``mass_ratio`` and one of ``v0`` / ``v0_norm`` is set (here or by a
     sweep axis). With ``loads`` (several loads), or any of ``a``, ``t_start``, ``interval``,
@@ -117,7 +182,19 @@ class StudyConf:
 
 @dataclass
 class SolverConf:
-    """Batch-solver settings and the time-series sampling (``tau = t / t1``)."""
+    """Batch-solver settings (``shipmodel.SolverSettings``) and the time-series sampling in
+    normalised time ``tau = t / t1``, both ends included.
+
+    Attributes
+    ----------
+    rtol : accuracy target relative to the static response [-]
+    free_periods : free-vibration window after contact, in periods of the slowest mode [-]
+    min_steps : fewest contact-phase steps per case [-]
+    max_entries : (case, step) pairs integrated at once; bounds memory (about 2 kB each) [-]
+    max_steps : a case needing more steps (a crawling load) is recorded as failed [-]
+    tau_start, tau_stop, tau_num : the sampling of the time series [-]
+    theta_term : eq. (16)'s ``h theta theta''`` term in the contact forces of several loads
+    """
 
     rtol: float = 1.0e-8
     free_periods: float = 3.0
@@ -132,9 +209,20 @@ class SolverConf:
 
 @dataclass
 class RunnerConf:
-    """Where and how the cases are solved."""
+    """Where and how the cases are solved.
 
-    backend: str = "loky"
+    Attributes
+    ----------
+    backend : joblib backend (:class:`Backend`)
+    n_jobs : parallel workers
+    chunk_size : cases per task; each worker runs the batch solver on a chunk
+    cache : reuse solved cases (keyed by the case inputs and the solver settings)
+    progress : progress bar on stderr (only when it is a terminal)
+    max_cases : refuse larger studies unless raised
+    address : a Dask scheduler (e.g. ``tcp://host:8786``); null starts a local cluster
+    """
+
+    backend: Backend = Backend.loky
     n_jobs: int = 2
     chunk_size: int = 2048
     cache: bool = True
@@ -145,14 +233,28 @@ class RunnerConf:
 
 @dataclass
 class ReportConf:
-    """Report settings (``pipeline.report``)."""
+    """Report settings (``pipeline.report``): ``peak_window`` (:class:`PeakWindow`) and the
+    figures' resolution ``dpi`` (at least 150)."""
 
-    peak_window: str = "overall"
+    peak_window: PeakWindow = PeakWindow.overall
     dpi: int = 150
 
 
 @dataclass
 class Config:
+    """The composed configuration.
+
+    Attributes
+    ----------
+    name : the results folder's name under ``results_dir``; null derives it from the study, or
+        from the load case and the sweep (``<load.label>-<sweep.label>``)
+    results_dir : where results land: absolute, or relative to the project root in a checkout
+        and to the current directory for an installed package (:func:`pipeline.paths.base_dir`)
+    mass_reference : reference mass M of m/M and P/(M g0) (:class:`MassReference`)
+    timeseries : keep time series for the top-level experiment; null keeps them when the sweep
+        has no axis
+    """
+
     ship: ShipConf = MISSING
     load: LoadConf = MISSING
     sweep: SweepConf = MISSING
@@ -162,7 +264,7 @@ class Config:
     report: ReportConf = field(default_factory=ReportConf)
     name: str | None = None
     results_dir: str = "results"
-    mass_reference: str = "virtual"
+    mass_reference: MassReference = MassReference.virtual
     timeseries: bool | None = None
 
 
@@ -170,6 +272,65 @@ def register() -> None:
     """Store the schema as ``base_config``, the first entry of ``config.yaml``'s defaults: every
     group option is merged into its typed field and validated there."""
     ConfigStore.instance().store(name="base_config", node=Config)
+
+
+def _fields(node_type: type) -> dict[str, Any]:
+    return typing.get_type_hints(node_type)
+
+
+def _children(tp: Any) -> tuple[str, Any] | None:
+    """How to walk into a value of declared type ``tp``: ("node", dataclass), ("dict", value
+    dataclass), ("list", item dataclass), or None (a leaf or an untyped value)."""
+    args = [a for a in typing.get_args(tp) if a is not type(None)]
+    if dataclasses.is_dataclass(tp):
+        return ("node", tp)
+    origin = typing.get_origin(tp)
+    if origin is dict and len(args) == 2 and dataclasses.is_dataclass(args[1]):
+        return ("dict", args[1])
+    if origin is list and args and dataclasses.is_dataclass(args[0]):
+        return ("list", args[0])
+    if len(args) == 1 and origin is not None and dataclasses.is_dataclass(args[0]):
+        return ("node", args[0])  # Optional[dataclass]
+    return None
+
+
+def unknown_key(
+    cfg: DictConfig, node_type: type | None = None, prefix: str = ""
+) -> tuple[str, Any, str] | None:
+    """The first key of ``cfg`` that its schema node does not declare, as ``(full key, value,
+    the keys allowed there)``, or None. Hydra refuses such a key at composition unless it is
+    added with ``+``; this closes every node against that too (``hydra`` itself excluded)."""
+    node_type = Config if node_type is None else node_type
+    hints = _fields(node_type)
+    for key in cfg.keys():
+        key = str(key)
+        full = f"{prefix}{key}"
+        if not prefix and key == "hydra":
+            continue
+        if OmegaConf.is_missing(cfg, key):
+            continue
+        value = cfg[key]
+        if key not in hints:
+            if isinstance(value, DictConfig | ListConfig):
+                value = OmegaConf.to_container(value)
+            allowed = ", ".join(f.name for f in dataclasses.fields(node_type))
+            return full, value, allowed
+        how = _children(hints[key])
+        if how is None or value is None:
+            continue
+        kind, sub = how
+        if kind == "node" and isinstance(value, DictConfig):
+            items = [(f"{full}.", value)]
+        elif kind == "dict" and isinstance(value, DictConfig):
+            items = [(f"{full}.{k}.", value[k]) for k in value.keys()]
+        elif kind == "list" and isinstance(value, ListConfig):
+            items = [(f"{full}.{i}.", item) for i, item in enumerate(value)]
+        else:
+            items = []
+        for where, item in items:
+            if isinstance(item, DictConfig) and (found := unknown_key(item, sub, where)):
+                return found
+    return None
 
 
 register()

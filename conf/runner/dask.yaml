@@ -1,8 +1,4 @@
-# Solve on a Dask cluster through joblib's Dask backend.
+# Solve on a Dask cluster through joblib's Dask backend: runner.n_jobs workers of a local
+# cluster when runner.address is null, else an existing scheduler (e.g. tcp://host:8786).
+# The other keys keep the schema's defaults (pipeline/schema.py, RunnerConf).
 backend: dask
-n_jobs: 2            # workers of the local cluster started when address is null
-chunk_size: 2048
-cache: true
-progress: true
-max_cases: 1000000
-address: null        # null: start a local cluster; else a scheduler, e.g. tcp://host:8786

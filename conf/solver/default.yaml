@@ -1,10 +1,4 @@
-# Batch solver (shipmodel.solve_batch).
-rtol: 1.0e-8          # accuracy target, relative to the static response [-]
-free_periods: 3.0     # free-vibration window after contact, in periods of the slowest mode [-]
-min_steps: 8          # fewest contact-phase steps per case [-]
-max_entries: 60000    # (case, step) pairs integrated at once: bounds memory (~2 kB each)
-max_steps: 2000000    # a case needing more steps (a crawling load) is recorded as failed [-]
-# Time-series sampling in normalised time tau = t / t1 [-], both ends included.
-tau_start: 0.0
-tau_stop: 2.0
-tau_num: 401
+# Batch solver (shipmodel.solve_batch) and the time-series sampling: the schema's defaults
+# (pipeline/schema.py, SolverConf), which this option does not repeat. Keys: rtol,
+# free_periods, min_steps, max_entries, max_steps, tau_start, tau_stop, tau_num, theta_term;
+# change any on the command line, e.g. `solver.rtol=1.0e-9 solver.tau_num=201`.

@@ -1,14 +1,18 @@
 # Aircraft on the deck of the paper's hull (not in the paper): a catapult launch, an arrested
 # landing and a launch sequence, with their time histories, and the peak response against the
-# catapult acceleration, the aircraft's mass and the launch interval. The load cases come from
-# the load group (conf/load/*.yaml); each experiment's sweep is written inline.
+# catapult acceleration, the aircraft's mass and the launch interval. The load cases and the
+# sweeps are options of the load and sweep groups (conf/load/*.yaml, conf/sweep/*.yaml),
+# referenced through the defaults list.
 defaults:
   - /load@experiments.launch_histories.load: carrier_launch
   - /load@experiments.landing_histories.load: arrested_landing
   - /load@experiments.sequence_histories.load: launch_sequence
   - /load@experiments.launch_acceleration.load: carrier_launch
+  - /sweep@experiments.launch_acceleration.sweep: acceleration
   - /load@experiments.launch_mass.load: carrier_launch
+  - /sweep@experiments.launch_mass.sweep: load_mass
   - /load@experiments.sequence_interval.load: launch_sequence
+  - /sweep@experiments.sequence_interval.sweep: launch_interval
   - _self_
 
 name: carrier
@@ -25,9 +29,6 @@ experiments:
   sequence_histories:         # three launches, 1.5 s apart
     sweep: {label: single}
     timeseries: true
-  launch_acceleration:        # peaks against the catapult acceleration
-    sweep: {label: acceleration, a: {start: 5.0, stop: 40.0, num: 36}}
-  launch_mass:                # peaks against the aircraft's mass
-    sweep: {label: load_mass, m: {start: 2.0, stop: 40.0, num: 20}}
-  sequence_interval:          # peaks against the launch interval
-    sweep: {label: launch_interval, interval: {start: 0.1, stop: 3.0, num: 30}}
+  launch_acceleration: {}     # peaks against the catapult acceleration (sweep/acceleration)
+  launch_mass: {}             # peaks against the aircraft's mass (sweep/load_mass)
+  sequence_interval: {}       # peaks against the launch interval (sweep/launch_interval)
