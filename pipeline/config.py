@@ -20,7 +20,8 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 from shipmodel import MODELS, ParameterError, ShipParameters, SolverSettings
 from shipmodel.loads import DeckLoad
 
-from .paths import CONFIG_MODULE, PROJECT_ROOT, results_dir, study_name
+from .entry import compose
+from .paths import PROJECT_ROOT, results_dir, study_name
 from .schema import unknown_key
 
 __all__ = [
@@ -450,27 +451,6 @@ def _ship(cfg: DictConfig) -> ShipParameters:
         return ShipParameters(**values, units=str(cfg.ship.units))
     except ParameterError as err:
         raise ConfigError(f"ship.{err.key}", err.value, err.allowed) from None
-
-
-def compose(
-    overrides: list[str] | tuple[str, ...] = (),
-    config_dir: str | Path | None = None,
-    config_name: str = "config",
-) -> DictConfig:
-    """The config tree composed with Hydra's compose API, as the command line would, without
-    running anything: the installed tree (``pkg://shipstudy_conf``, the checkout's ``conf/``),
-    with ``config_dir`` (the command line's ``--config-dir``) searched first when given."""
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_module
-
-    from . import schema  # noqa: F401  (registers the structured-config schema)
-
-    overrides = list(overrides)
-    if config_dir is not None:
-        where = Path(config_dir).expanduser().resolve()
-        overrides.append(f"hydra.searchpath=[file://{where}]")
-    with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
-        return hydra_compose(config_name=config_name, overrides=overrides)
 
 
 def compose_study(overrides: list[str] | tuple[str, ...] = ()) -> StudySpec:

@@ -29,7 +29,8 @@ from omegaconf import DictConfig  # noqa: E402
 
 from . import schema  # noqa: E402,F401  (registers the structured-config schema)
 from .analysis import critical_speeds, pair_models, speed_sweeps, with_peaks  # noqa: E402
-from .paths import results_dir, study_name  # noqa: E402
+from .entry import check_command_line  # noqa: E402
+from .paths import CONFIG_PATH, results_dir, study_name  # noqa: E402
 from .tables import UNITS, atomic_write_text  # noqa: E402
 
 __all__ = ["EXT_FIGURES", "FIGURES", "Report", "build_report", "main"]
@@ -918,7 +919,7 @@ def _definitions_frame(data: _Data) -> pd.DataFrame:
     return pd.DataFrame([[c.strip() for c in r] for r in rows], columns=["quantity", "definition"])
 
 
-@hydra.main(version_base="1.3", config_path="../conf", config_name="config")
+@hydra.main(version_base="1.3", config_path=CONFIG_PATH, config_name="config")
 def _hydra_main(cfg: DictConfig) -> None:
     folder = results_dir(cfg) / study_name(cfg)
     if cfg.report.peak_window not in ("overall", "contact"):
@@ -944,6 +945,7 @@ def _hydra_main(cfg: DictConfig) -> None:
 
 def main() -> None:
     """Console script ``shipstudy-report``."""
+    check_command_line()  # a composition error: one line, exit 2, before Hydra starts
     _hydra_main()
 
 

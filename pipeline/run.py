@@ -24,7 +24,9 @@ import shipmodel
 
 from . import schema  # noqa: F401  (registers the structured-config schema)
 from .config import ConfigError, StudySpec, load_study
+from .entry import check_command_line
 from .expand import DECK_LOAD_FIELDS, expand_cases, parse_loads
+from .paths import CONFIG_PATH
 from .solve import solve_cases
 from .tables import (
     atomic_write_text,
@@ -183,7 +185,7 @@ def _job_subdir() -> str:
     return name.replace("/", "_")
 
 
-@hydra.main(version_base="1.3", config_path="../conf", config_name="config")
+@hydra.main(version_base="1.3", config_path=CONFIG_PATH, config_name="config")
 def _hydra_main(cfg: DictConfig) -> None:
     try:
         spec = load_study(cfg)
@@ -202,6 +204,7 @@ def _hydra_main(cfg: DictConfig) -> None:
 def main() -> None:
     """Console script ``shipstudy-run``."""
     np.seterr(all="ignore")
+    check_command_line()  # a composition error: one line, exit 2, before Hydra starts
     _hydra_main()
 
 

@@ -1,0 +1,128 @@
+"""What the two Hydra entry points (``shipstudy-run``, ``shipstudy-report``) share: the config
+tree composed as the command line composes it, and composition errors in one line.
+
+Hydra reports a composition error (a misspelt key, a value of the wrong type or outside an
+enumeration, an unknown option) on several lines with exit 1. :func:`check_command_line`
+composes the command line's overrides first, with Hydra's compose API and the same search
+path, and turns such an error into the project's one line, ``shipstudy: invalid
+configuration: <key>=<value>: <what is allowed>``, exit 2, before anything is written. A key
+added with ``+`` that the schema does not know fails the same way. Solver-free: the report
+stage uses it too.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from hydra.errors import HydraException, MissingConfigException
+from omegaconf import DictConfig
+from omegaconf.errors import ConfigAttributeError, ConfigKeyError, OmegaConfBaseException
+
+from . import schema
+from .paths import CONFIG_MODULE
+
+__all__ = ["EXIT_CONFIG", "check_command_line", "compose", "composition_error"]
+
+#: Exit code of an invalid configuration (one line on stderr, nothing written).
+EXIT_CONFIG = 2
+
+
+def compose(
+    overrides: Sequence[str] = (),
+    config_dir: str | Path | None = None,
+    config_name: str = "config",
+) -> DictConfig:
+    """The config tree composed with Hydra's compose API, as the command line would, without
+    running anything: the installed tree (``pkg://shipstudy_conf``, the checkout's ``conf/``),
+    with ``config_dir`` (the command line's ``--config-dir``) searched first when given.
+
+    Raises
+    ------
+    hydra.errors.HydraException, omegaconf.errors.OmegaConfBaseException
+        Hydra's composition errors (:func:`composition_error` gives their one line).
+    """
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_module
+
+    overrides = list(overrides)
+    if config_dir is not None:
+        where = Path(config_dir).expanduser().resolve()
+        overrides.append(f"hydra.searchpath=[file://{where}]")
+    with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
+        return hydra_compose(config_name=config_name, overrides=overrides)
+
+
+def _override_text(overrides: Sequence[str], full_key: str | None) -> str | None:
+    """The command-line override that sets ``full_key`` (``key=value``, without ``+``/``~``)."""
+    if not full_key:
+        return None
+    dotted = full_key.replace("[", ".").replace("]", "")
+    for text in overrides:
+        key = text.split("=", 1)[0].lstrip("+~")
+        if key in (full_key, dotted):
+            return text.lstrip("+~")
+    return None
+
+
+def composition_error(err: Exception, overrides: Sequence[str] = ()) -> str:
+    """One line for a composition error: the override (or key) it concerns and what is
+    allowed there."""
+    if isinstance(err, MissingConfigException):
+        group = (err.missing_cfg_file or "").split("/")[0]
+        options = ", ".join(err.options or ())
+        text = _override_text(overrides, group) or err.missing_cfg_file or str(err)
+        if options:
+            return f"{text}: no such option of {group}; expected one of {options}"
+        return f"{text}: {str(err).splitlines()[0]}"
+    cause = err if isinstance(err, OmegaConfBaseException) else err.__cause__
+    if isinstance(cause, OmegaConfBaseException) and cause.full_key:
+        text = _override_text(overrides, cause.full_key) or cause.full_key
+        if isinstance(cause, ConfigAttributeError | ConfigKeyError) and dataclasses.is_dataclass(
+            cause.object_type
+        ):
+            allowed = ", ".join(f.name for f in dataclasses.fields(cause.object_type))
+            return f"{text}: not a key of the schema; expected one of {allowed}"
+        reason = (cause.msg or str(cause)).splitlines()[0]
+        return f"{text}: {reason}"
+    lines = [ln.strip() for ln in str(err).splitlines() if ln.strip()]
+    if cause is not None:
+        lines += [ln.strip() for ln in str(cause).splitlines()[:1] if ln.strip()]
+    return ": ".join(lines[:2]) or type(err).__name__
+
+
+def check_command_line(argv: Sequence[str] | None = None) -> None:
+    """Compose the command line's overrides as Hydra will, and exit 2 with one line if the
+    composition fails or adds a key the schema does not know. Skipped (Hydra handles it) for
+    ``--help``, ``--hydra-help``, ``--cfg``, ``--info``, ``--shell-completion``, ``-m`` and
+    ``--config-path``."""
+    from hydra.main import get_args_parser
+
+    args = get_args_parser().parse_args(list(sys.argv[1:] if argv is None else argv))
+    if (
+        args.help
+        or args.hydra_help
+        or args.cfg
+        or args.info
+        or args.shell_completion
+        or args.multirun
+        or args.experimental_rerun
+        or args.config_path
+    ):
+        return
+    overrides = list(args.overrides)
+    try:
+        cfg = compose(overrides, args.config_dir, args.config_name or "config")
+    except (HydraException, OmegaConfBaseException) as err:
+        _fail(composition_error(err, overrides))
+    extra = schema.unknown_key(cfg)
+    if extra is not None:
+        key, value, allowed = extra
+        _fail(f"{key}={value!r}: not a key of the schema; expected one of {allowed}")
+
+
+def _fail(line: str) -> None:
+    print(f"shipstudy: invalid configuration: {line}", file=sys.stderr)
+    sys.exit(EXIT_CONFIG)

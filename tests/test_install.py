@@ -1,0 +1,197 @@
+"""The ways in of an installed shipstudy, run as a user runs them: the console scripts from a
+folder outside the checkout (``--help``, ``--cfg job``, a run and its report), the README's
+own-config example (``--config-dir``), a wheel installed into a fresh venv, and the README's
+DuckDB example."""
+
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import shutil
+import subprocess
+import sys
+import sysconfig
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+from pipeline.config import PROJECT_ROOT
+from pipeline.run import run_study
+from tests.pipeline.conftest import spec_for
+
+README = (PROJECT_ROOT / "README.md").read_text()
+DEV_BIN = Path(sys.executable).parent
+
+
+def _env() -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "HYDRA_FULL_ERROR")}
+    return env
+
+
+def _run(cmd: list[str], cwd: Path, timeout: float = 300) -> subprocess.CompletedProcess:
+    return subprocess.run(cmd, cwd=cwd, env=_env(), capture_output=True, text=True, timeout=timeout)
+
+
+def _own_config_example() -> tuple[str, str, list[list[str]]]:
+    """The README's "Your own configs": the YAML file's path and text, and its commands."""
+    part = README.split("### Your own configs", 1)[1]
+    text = part.split("```yaml\n", 1)[1].split("```", 1)[0]
+    path = text.splitlines()[0].lstrip("# ").split(":")[0]
+    block = part.split("```sh\n", 1)[1].split("```", 1)[0]
+    commands = [shlex.split(line.split("#")[0]) for line in block.splitlines() if line.strip()]
+    return path, text, commands
+
+
+def _write_example(folder: Path) -> list[list[str]]:
+    path, text, commands = _own_config_example()
+    (folder / path).parent.mkdir(parents=True, exist_ok=True)
+    (folder / path).write_text(text)
+    return commands
+
+
+def test_console_scripts_work_from_any_folder(tmp_path):
+    """The console scripts of the dev install, started outside the checkout."""
+    work = tmp_path / "work"
+    work.mkdir()
+    run, report = str(DEV_BIN / "shipstudy-run"), str(DEV_BIN / "shipstudy-report")
+    for script in (run, report):
+        proc = _run([script, "--help"], work)
+        assert proc.returncode == 0, proc.stderr
+        assert "study: carrier, paper" in proc.stdout and "runner: dask, local" in proc.stdout
+    proc = _run([run, "--cfg", "job", "sweep=speed"], work)
+    assert proc.returncode == 0, proc.stderr
+    cfg = yaml.safe_load(proc.stdout)
+    assert cfg["sweep"]["label"] == "speed" and cfg["runner"]["backend"] == "loky"
+    out = tmp_path / "results"
+    args = [f"results_dir={out}", "name=s", "runner.n_jobs=1", "solver.tau_num=11"]
+    proc = _run([run, *args], work)
+    assert proc.returncode == 0, proc.stderr
+    assert "2 cases (2 solved" in proc.stderr
+    proc = _run([report, *args], work)
+    assert proc.returncode == 0, proc.stderr
+    assert (out / "s" / "summary.parquet").is_file() and (out / "s" / "report.html").is_file()
+    assert not list(work.iterdir())  # nothing written into the current folder
+
+
+def test_the_readme_own_config_example_with_config_dir_and_searchpath(tmp_path):
+    """The README's example through the dev install, once with ``--config-dir`` as written and
+    once with ``hydra.searchpath``; the results go to a temporary folder (in a checkout a
+    relative ``results_dir`` would land in the project)."""
+    commands = _write_example(tmp_path)
+    out = tmp_path / "results"
+    assert [c[0] for c in commands] == ["shipstudy-run", "shipstudy-report"]
+    for cmd in commands:
+        proc = _run([str(DEV_BIN / cmd[0]), *cmd[1:], f"results_dir={out}"], tmp_path)
+        assert proc.returncode == 0, proc.stderr
+    summary = pd.read_parquet(out / "mine" / "summary.parquet")
+    assert len(summary) == 5 and set(summary["model"]) == {"mass"}
+    assert (out / "mine" / "report.html").is_file()
+    searchpath = f"hydra.searchpath=[file://{tmp_path / 'myconf'}]"
+    proc = _run(
+        [str(DEV_BIN / "shipstudy-run"), searchpath, "study=mine", f"results_dir={out}"],
+        tmp_path,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "5 cases (0 solved, 5 cached" in proc.stderr
+
+
+@pytest.mark.slow
+def test_a_wheel_in_a_fresh_venv_runs_a_study_from_any_folder(tmp_path):
+    """Build the wheel from a copy of the checkout, install it (no dependencies) into a new
+    venv that reuses the dev venv's packages through a ``.pth`` line, and run the README's
+    own-config example verbatim from a temporary folder: a relative ``results_dir`` lands in
+    that folder."""
+    src = tmp_path / "src"
+    shutil.copytree(
+        PROJECT_ROOT,
+        src,
+        ignore=shutil.ignore_patterns(
+            ".venv", ".git", "results", "build", "dist", "*.egg-info", "__pycache__", ".*cache"
+        ),
+    )
+    dist = tmp_path / "dist"
+    proc = _run(
+        [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation",
+         "-w", str(dist), str(src)],
+        tmp_path,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    (wheel,) = dist.glob("shipstudy-*.whl")
+    venv = tmp_path / "venv"
+    proc = _run([sys.executable, "-m", "venv", "--without-pip", str(venv)], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    py = venv / "bin" / "python"
+    site = Path(
+        _run(
+            [str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], tmp_path
+        ).stdout.strip()
+    )
+    # the dev venv's dependencies, after the new venv's own site-packages (the wheel first)
+    (site / "_shipstudy_dev_packages.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    proc = _run(
+        [sys.executable, "-m", "pip", "--python", str(py), "install", "-q", "--no-deps",
+         "--no-index", str(wheel)],
+        tmp_path,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    work = tmp_path / "work"
+    work.mkdir()
+    where = _run(
+        [str(py), "-c", "import pipeline, shipstudy_conf; print(pipeline.__file__)"], work
+    ).stdout
+    assert where.startswith(str(site)), where  # the wheel's code, not the checkout's
+    bin_ = venv / "bin"
+    proc = _run([str(bin_ / "shipstudy-run"), "--help"], work)
+    assert proc.returncode == 0 and "study: carrier, paper" in proc.stdout, proc.stderr
+    proc = _run([str(bin_ / "shipstudy-run"), "--cfg", "job", "study=paper"], work)
+    assert proc.returncode == 0, proc.stderr
+    assert yaml.safe_load(proc.stdout)["study"]["name"] == "paper"
+    for cmd in _write_example(work):
+        proc = _run([str(bin_ / cmd[0]), *cmd[1:]], work)
+        assert proc.returncode == 0, proc.stderr
+    summary = pd.read_parquet(work / "results" / "mine" / "summary.parquet")
+    assert len(summary) == 5 and (summary["status"] == "ok").all()
+    assert (work / "results" / "mine" / "report.html").is_file()
+    proc = _run([str(bin_ / "shipstudy-run"), "+sweep.vo=[1,2]", "name=bad"], work)
+    assert proc.returncode == 2 and "sweep.vo=" in proc.stderr, proc.stderr
+    assert not (work / "results" / "bad").exists()
+
+
+def test_the_readme_duckdb_example_runs(tmp_path, monkeypatch, capsys):
+    """The README's DuckDB query, as written, on a small paper study in ``results/paper``; its
+    peaks are the pandas maxima of the same columns."""
+    duckdb = pytest.importorskip("duckdb")
+    spec = spec_for(
+        [
+            f"results_dir={tmp_path / 'results'}",
+            "study=paper",
+            "study.experiments.speed_sweep.sweep.v0_norm.num=6",
+            "study.experiments.mass_ratio_sweep.sweep.v0_norm.num=6",
+            "solver.tau_num=11",
+            "runner.n_jobs=1",
+        ]
+    )
+    summary = run_study(spec).summary
+    block = README.split("## Reading the results", 1)[1].split("```python", 1)[1]
+    code = "import duckdb" + block.split("import duckdb", 1)[1].split("```", 1)[0]
+    query = re.search(r'duckdb\.sql\("""(.*?)"""\)', code, re.S).group(1)
+    monkeypatch.chdir(tmp_path)
+    exec(compile(code, "README.md", "exec"), {})  # noqa: S102 - our own README
+    assert "z_peak" in capsys.readouterr().out
+    got = duckdb.sql(query).df().fillna(-1.0)
+    summary["z_peak"] = summary[["z_max_norm", "z_max_norm_free"]].max(axis=1)
+    want = (
+        summary.groupby(["model", "mass_ratio"], dropna=False)["z_peak"]
+        .max()
+        .reset_index()
+        .fillna(-1.0)
+        .sort_values(["model", "mass_ratio"])
+    )
+    got = got.sort_values(["model", "mass_ratio"])
+    assert got["model"].tolist() == want["model"].tolist()
+    pd.testing.assert_series_equal(  # the same float64 maxima: exact
+        got["z_peak"].reset_index(drop=True), want["z_peak"].reset_index(drop=True)
+    )
