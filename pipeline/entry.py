@@ -24,7 +24,13 @@ from omegaconf.errors import ConfigAttributeError, ConfigKeyError, OmegaConfBase
 from . import schema
 from .paths import CONFIG_MODULE
 
-__all__ = ["EXIT_CONFIG", "check_command_line", "compose", "composition_error"]
+__all__ = [
+    "EXIT_CONFIG",
+    "check_command_line",
+    "compose",
+    "composition_error",
+    "composition_problem",
+]
 
 #: Exit code of an invalid configuration (one line on stderr, nothing written).
 EXIT_CONFIG = 2
@@ -112,17 +118,26 @@ def check_command_line(argv: Sequence[str] | None = None) -> None:
         or args.config_path
     ):
         return
-    overrides = list(args.overrides)
+    line = composition_problem(args.overrides, args.config_dir, args.config_name or "config")
+    if line is not None:
+        print(f"shipstudy: invalid configuration: {line}", file=sys.stderr)
+        sys.exit(EXIT_CONFIG)
+
+
+def composition_problem(
+    overrides: Sequence[str],
+    config_dir: str | Path | None = None,
+    config_name: str = "config",
+) -> str | None:
+    """What is wrong with composing ``overrides`` (Hydra's error, or a key the schema does not
+    know), as one line, or None."""
+    overrides = list(overrides)
     try:
-        cfg = compose(overrides, args.config_dir, args.config_name or "config")
+        cfg = compose(overrides, config_dir, config_name)
     except (HydraException, OmegaConfBaseException) as err:
-        _fail(composition_error(err, overrides))
+        return composition_error(err, overrides)
     extra = schema.unknown_key(cfg)
     if extra is not None:
         key, value, allowed = extra
-        _fail(f"{key}={value!r}: not a key of the schema; expected one of {allowed}")
-
-
-def _fail(line: str) -> None:
-    print(f"shipstudy: invalid configuration: {line}", file=sys.stderr)
-    sys.exit(EXIT_CONFIG)
+        return f"{key}={value!r}: not a key of the schema; expected one of {allowed}"
+    return None

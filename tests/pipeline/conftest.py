@@ -14,7 +14,7 @@ from pipeline.config import compose as compose_cfg
 
 CONF = PROJECT_ROOT / "conf"
 spec_for = compose_study
-__all__ = ["CONF", "compose_cfg", "spec_for", "run_cli"]
+__all__ = ["CONF", "compose_cfg", "config_error", "spec_for", "run_cli"]
 
 
 def run_cli(
@@ -35,3 +35,20 @@ def run_cli(
 @pytest.fixture
 def results(tmp_path: Path) -> Path:
     return tmp_path / "results"
+
+
+def config_error(overrides: list[str]) -> str | None:
+    """What the command line says of ``overrides``, in-process: the one line after
+    ``shipstudy: invalid configuration: `` (composition and the closed schema as
+    ``pipeline.entry`` checks them, then the values), or None when the configuration is valid."""
+    from pipeline.config import ConfigError, load_study
+    from pipeline.entry import composition_problem
+
+    line = composition_problem(overrides)
+    if line is not None:
+        return line
+    try:
+        load_study(compose_cfg(overrides))
+    except ConfigError as err:
+        return str(err)
+    return None

@@ -1,13 +1,23 @@
-"""Every option of every config group composes and converts; names and keys are as documented."""
+"""Every option of every config group composes and converts; names and keys are as documented;
+the schema is closed, holds every default once and validates enumerations at composition;
+studies reference load and sweep options; relative ``results_dir`` resolve as documented."""
 
 from __future__ import annotations
 
-import numpy as np
-import pytest
+import dataclasses
+from pathlib import Path
 
-from pipeline.config import PROJECT_ROOT, ConfigError
-from shipmodel import paper_ship, to_si
-from tests.pipeline.conftest import CONF, compose_cfg, spec_for
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+from hydra.errors import ConfigCompositionException
+
+from pipeline import paths, schema
+from pipeline.config import PROJECT_ROOT, ConfigError, load_study
+from pipeline.expand import expand_cases
+from shipmodel import SolverSettings, paper_ship, to_si
+from tests.pipeline.conftest import CONF, compose_cfg, config_error, spec_for
 
 GROUPS = {
     g: sorted(p.stem for p in (CONF / g).glob("*.yaml"))
@@ -84,3 +94,161 @@ def test_name_derives_from_load_and_sweep():
 def test_max_cases_guard():
     with pytest.raises(ConfigError, match="runner.max_cases"):
         spec_for(["sweep.v0={start:1,stop:2,num:1000}", "runner.max_cases=100"])
+
+
+# --- closed schema: a key the schema does not know fails, with or without `+` ---------------
+
+EXP = "study.experiments.speed_sweep"
+UNKNOWN_KEYS = [
+    (["+sweep.vo=[1,2]"], "sweep.vo"),
+    (["sweep.vo=[1,2]"], "sweep.vo"),
+    (["+load.mass=10"], "load.mass"),
+    (["load.mass=10"], "load.mass"),
+    (["+solver.rtoll=1.0e-9"], "solver.rtoll"),
+    (["+runner.n_job=4"], "runner.n_job"),
+    (["+report.colour=red"], "report.colour"),
+    (["+ship.q=1.0"], "ship.q"),
+    (["+nmae=demo"], "nmae"),
+    (["study=paper", f"+{EXP}.sweep.vo=3"], f"{EXP}.sweep.vo"),
+    (["study=paper", f"{EXP}.sweep.vo=3"], f"{EXP}.sweep.vo"),
+    (["study=paper", f"+{EXP}.load.mm=3"], f"{EXP}.load.mm"),
+    (["study=paper", f"+{EXP}.timeserie=true"], f"{EXP}.timeserie"),
+    (["study=paper", "+study.nmae=x"], "study.nmae"),
+    (["load=carrier_launch", "+load.loads.0.mass=3"], "load.loads.0.mass"),
+]
+
+
+@pytest.mark.parametrize(
+    ("overrides", "key"), UNKNOWN_KEYS, ids=[" ".join(o) for o, _ in UNKNOWN_KEYS]
+)
+def test_an_unknown_key_is_refused_with_or_without_plus(overrides, key):
+    line = config_error(overrides)
+    assert line is not None and "\n" not in line
+    assert line.startswith(f"{key}=") and "not a key of the schema; expected one of" in line
+
+
+def test_load_study_refuses_a_plus_key_of_the_compose_api():
+    cfg = compose_cfg(["+sweep.vo=[1,2]"])  # Hydra adds it; the schema does not know it
+    with pytest.raises(ConfigError, match=r"^sweep\.vo=\[1, 2\]: not a key of the schema"):
+        load_study(cfg)
+
+
+# --- composition errors in one line, naming the override -------------------------------------
+
+INVALID = "Invalid value '{0}', expected one of [{1}]"
+NOT_A = "Value '{0}' of type 'str' could not be converted to {1}"
+COMPOSITION_ERRORS = [
+    (["runner.backend=mpi"],
+     "runner.backend=mpi: " + INVALID.format("mpi", "loky, threading, multiprocessing, dask")),
+    (["mass_reference=hull"],
+     "mass_reference=hull: " + INVALID.format("hull", "virtual, displacement")),
+    (["report.peak_window=middle"],
+     "report.peak_window=middle: " + INVALID.format("middle", "overall, contact")),
+    (["ship.units=imperial"], "ship.units=imperial: " + INVALID.format("imperial", "US, SI")),
+    (["load=carrier_launch", "load.loads.0.model=rocket"],
+     "load.loads.0.model=rocket: " + INVALID.format("rocket", "mass, force")),
+    (["load.m=heavy"], "load.m=heavy: " + NOT_A.format("heavy", "Float")),
+    (["runner.n_jobs=two"], "runner.n_jobs=two: " + NOT_A.format("two", "Integer")),
+    (["ship=titanic"],
+     "ship=titanic: no such option of ship; expected one of "
+     "bhattacharyya_9_1, bhattacharyya_9_1_si"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("overrides", "line"), COMPOSITION_ERRORS, ids=[" ".join(o) for o, _ in COMPOSITION_ERRORS]
+)
+def test_composition_errors_are_one_line_naming_the_override(overrides, line):
+    assert config_error(overrides) == line
+
+
+def test_enumerations_are_checked_at_composition():
+    for bad in ("runner.backend=mpi", "mass_reference=hull", "report.peak_window=middle"):
+        with pytest.raises(ConfigCompositionException):
+            compose_cfg([bad])
+    cfg = compose_cfg(["runner.backend=threading", "mass_reference=displacement"])
+    assert cfg.runner.backend == schema.Backend.threading
+    spec = load_study(cfg)
+    assert spec.runner.backend == "threading" and spec.mass_reference == "displacement"
+    assert "backend: threading" in spec.config_yaml  # the recorded config holds plain names
+
+
+# --- one definition of each default ----------------------------------------------------------
+
+
+def test_solver_defaults_are_those_of_the_solver():
+    """The schema's solver defaults (the only ones the pipeline uses) are the physics core's."""
+    core = SolverSettings()
+    conf = schema.SolverConf()
+    common = {f.name for f in dataclasses.fields(schema.SolverConf)} & {
+        f.name for f in dataclasses.fields(SolverSettings)
+    }
+    assert common == {"rtol", "free_periods", "min_steps", "max_entries", "max_steps", "theta_term"}
+    for name in common:
+        assert getattr(conf, name) == getattr(core, name), name
+    assert spec_for([]).solver == core
+
+
+def test_the_yaml_options_do_not_repeat_the_schema_defaults():
+    def keys(path: Path) -> dict:
+        return yaml.safe_load(path.read_text()) or {}
+
+    assert keys(CONF / "solver" / "default.yaml") == {}
+    assert keys(CONF / "runner" / "local.yaml") == {}
+    assert keys(CONF / "runner" / "dask.yaml") == {"backend": "dask"}
+    top = set(keys(CONF / "config.yaml"))
+    assert top == {"defaults", "hydra"}, top
+    cfg = compose_cfg([])
+    for field in dataclasses.fields(schema.RunnerConf):
+        assert cfg.runner[field.name] == field.default, field.name
+
+
+# --- studies reference load and sweep options --------------------------------------------------
+
+PAPER_AS_TOP_LEVEL = {  # each experiment of study=paper, composed from the top-level groups
+    "time_histories": ["load=paper_case", "sweep=none"],
+    "speed_sweep": ["load=paper_case", "load.v0=null", "sweep=speed"],
+    "mass_ratio_sweep": [
+        "load=paper_case", "load.m=null", "load.v0=null", "sweep=speed_mass_ratio",
+    ],
+    "contact_force_histories": [
+        "load=paper_case", "load.m=null", "load.model=mass", "sweep.mass_ratio=[0.03,0.06,0.1]",
+    ],
+}  # fmt: skip
+
+
+def test_the_paper_study_is_its_load_and_sweep_options():
+    """Each experiment of the paper study expands to the same case ids as the top-level load
+    and sweep options it references, composed on their own."""
+    study = expand_cases(spec_for(["study=paper"]))
+    for name, overrides in PAPER_AS_TOP_LEVEL.items():
+        mine = study[study["experiment"] == name].drop(columns=["experiment", "timeseries"])
+        alone = expand_cases(spec_for(overrides)).drop(columns=["experiment", "timeseries"])
+        pd.testing.assert_frame_equal(mine.reset_index(drop=True), alone.reset_index(drop=True))
+    assert len(study) == 2 + 2 * 2000 + 2 * 3 * 2000 + 3
+
+
+def test_studies_reference_their_options_through_the_defaults_list():
+    for study in ("paper", "carrier"):
+        text = yaml.safe_load((CONF / "study" / f"{study}.yaml").read_text())
+        refs = [d for d in text["defaults"] if isinstance(d, dict)]
+        assert any(next(iter(d)).startswith("/sweep@") for d in refs), study
+        assert all(next(iter(d)).split("@")[0] in ("/load", "/sweep") for d in refs), study
+
+
+# --- results_dir ---------------------------------------------------------------------------------
+
+
+def test_relative_results_dir_resolves_against_the_checkout_or_the_current_folder(
+    tmp_path, monkeypatch
+):
+    assert paths.is_checkout() and paths.base_dir() == PROJECT_ROOT  # this test runs in one
+    assert spec_for(["results_dir=out"]).results_dir == PROJECT_ROOT / "out"
+    assert spec_for([f"results_dir={tmp_path}"]).results_dir == tmp_path
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(paths, "PROJECT_ROOT", tmp_path / "site-packages")  # as installed
+    assert not paths.is_checkout(paths.PROJECT_ROOT)
+    monkeypatch.setattr(paths, "is_checkout", lambda root=None: False)
+    assert paths.base_dir() == tmp_path
+    assert spec_for(["results_dir=out"]).results_dir == tmp_path / "out"
+    assert spec_for(["results_dir='~/x'"]).results_dir == Path("~/x").expanduser()
