@@ -11,6 +11,7 @@ import subprocess
 import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -22,7 +23,7 @@ from omegaconf.errors import OmegaConfBaseException
 
 from pipeline.config import PROJECT_ROOT, ConfigError
 from pipeline.run import run_study
-from tests.pipeline.conftest import run_cli, spec_for
+from tests.pipeline.conftest import config_error, run_cli, spec_for
 
 # (overrides, the key the message must name); each is invalid
 BAD_INPUTS = [
@@ -61,51 +62,73 @@ BAD_INPUTS = [
     (["name=../escape"], "name"),
     (["report.peak_window=middle"], "report.peak_window"),
 ]
-# Hydra's own composition errors: exit non-zero with Hydra's message, no traceback
+# Hydra's composition errors: the same one line and exit 2 (pipeline.entry)
 HYDRA_ERRORS = [
-    (["load.mass=10"], "mass"),  # unknown key
-    (["ship=titanic"], "ship/titanic"),  # unknown option
+    (["load.mass=10"], "load.mass"),  # unknown key
+    (["+sweep.vo=[1,2]"], "sweep.vo"),  # unknown key added with +
+    (["ship=titanic"], "ship=titanic"),  # unknown option
     (["load.m=heavy"], "load.m"),  # wrong type
     (["runner.n_jobs=two"], "runner.n_jobs"),
+]
+# A handful through the real command line (exit code, one line, nothing written); every one
+# of BAD_INPUTS + HYDRA_ERRORS is checked in-process below, by the functions the CLI calls.
+CLI_SAMPLE = [
+    (["load.m=-1"], "load.m"),  # a value (pipeline.config)
+    (["sweep=speed", "runner.max_cases=100"], "runner.max_cases"),
+    (["runner.backend=mpi"], "runner.backend"),  # an enumeration (composition)
+    (["+sweep.vo=[1,2]"], "sweep.vo"),  # the closed schema
+    (["load.mass=10"], "load.mass"),
+    (["ship=titanic"], "ship=titanic"),
 ]
 
 
 @pytest.fixture(scope="module")
 def bad_runs(tmp_path_factory):
-    """Every bad input through the real command line, two at a time (2 cores)."""
+    """CLI_SAMPLE through the real command line, two at a time (2 cores), half of them by the
+    console script."""
     base = tmp_path_factory.mktemp("bad")
+    script = str(Path(sys.executable).parent / "shipstudy-run")
 
     def one(i_case):
         i, (overrides, _) = i_case
         results = base / f"r{i}"
-        return results, run_cli([f"results_dir={results}", *overrides])
+        args = [f"results_dir={results}", *overrides]
+        if i % 2:
+            env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+            proc = subprocess.run(
+                [script, *args], capture_output=True, text=True, env=env, timeout=300
+            )
+            return results, proc
+        return results, run_cli(args)
 
-    cases = list(enumerate(BAD_INPUTS + HYDRA_ERRORS))
     with ThreadPoolExecutor(max_workers=2) as pool:
-        return list(pool.map(one, cases))
+        return list(pool.map(one, enumerate(CLI_SAMPLE)))
 
 
 def test_there_are_at_least_25_bad_inputs():
     assert len(BAD_INPUTS) >= 25
 
 
-@pytest.mark.parametrize("i", range(len(BAD_INPUTS)), ids=[" ".join(o) for o, _ in BAD_INPUTS])
-def test_bad_input_gives_one_line_exit_2_and_writes_nothing(bad_runs, i):
+@pytest.mark.parametrize(
+    ("overrides", "key"),
+    BAD_INPUTS + HYDRA_ERRORS,
+    ids=[" ".join(o) for o, _ in BAD_INPUTS + HYDRA_ERRORS],
+)
+def test_bad_input_gives_one_line_naming_its_key(overrides, key):
+    line = config_error(overrides)
+    assert line is not None and "\n" not in line
+    assert line.startswith(key if "=" in key else f"{key}="), line
+
+
+@pytest.mark.parametrize("i", range(len(CLI_SAMPLE)), ids=[" ".join(o) for o, _ in CLI_SAMPLE])
+def test_bad_input_on_the_command_line_exits_2_with_one_line_and_writes_nothing(bad_runs, i):
     results, proc = bad_runs[i]
-    overrides, key = BAD_INPUTS[i]
+    overrides, key = CLI_SAMPLE[i]
     lines = proc.stderr.strip().splitlines()
     assert proc.returncode == 2, proc.stderr
     assert len(lines) == 1, proc.stderr
-    assert lines[0].startswith("shipstudy: invalid configuration: ") and f"{key}=" in lines[0]
-    assert "Traceback" not in proc.stderr and not proc.stdout
-    assert not results.exists()
-
-
-@pytest.mark.parametrize("j", range(len(HYDRA_ERRORS)), ids=[" ".join(o) for o, _ in HYDRA_ERRORS])
-def test_hydra_composition_errors_exit_nonzero_without_traceback(bad_runs, j):
-    results, proc = bad_runs[len(BAD_INPUTS) + j]
-    assert proc.returncode != 0 and HYDRA_ERRORS[j][1] in proc.stderr
-    assert "Traceback" not in proc.stderr
+    assert lines[0] == "shipstudy: invalid configuration: " + config_error(overrides)
+    assert f"{key}" in lines[0] and "Traceback" not in proc.stderr and not proc.stdout
     assert not results.exists()
 
 
