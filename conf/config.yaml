@@ -21,6 +21,8 @@ defaults:
 # Hydra writes nothing into the project: the run log and the resolved config go to the study
 # folder (pipeline/run.py), and Hydra's own scratch directories to the system's temp folder.
 hydra:
+  help:
+    app_name: shipstudy    # `shipstudy-run --help`, `shipstudy-report --help`
   output_subdir: null
   job:
     chdir: false

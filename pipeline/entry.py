@@ -22,7 +22,7 @@ from omegaconf import DictConfig
 from omegaconf.errors import ConfigAttributeError, ConfigKeyError, OmegaConfBaseException
 
 from . import schema
-from .paths import CONFIG_MODULE
+from .paths import CONFIG_MODULE, CONFIG_PATH
 
 __all__ = [
     "EXIT_CONFIG",
@@ -51,13 +51,17 @@ def compose(
         Hydra's composition errors (:func:`composition_error` gives their one line).
     """
     from hydra import compose as hydra_compose
-    from hydra import initialize_config_module
+    from hydra import initialize_config_dir, initialize_config_module
 
     overrides = list(overrides)
     if config_dir is not None:
         where = Path(config_dir).expanduser().resolve()
         overrides.append(f"hydra.searchpath=[file://{where}]")
-    with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
+    if CONFIG_PATH.startswith("pkg://"):
+        init = initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3")
+    else:  # a checkout that was never installed
+        init = initialize_config_dir(config_dir=CONFIG_PATH, version_base="1.3")
+    with init:
         return hydra_compose(config_name=config_name, overrides=overrides)
 
 

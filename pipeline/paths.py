@@ -7,6 +7,7 @@ Shared by the run stage and the report stage, so that ``pipeline.report`` needs 
 
 from __future__ import annotations
 
+from importlib.util import find_spec
 from pathlib import Path
 
 from omegaconf import DictConfig
@@ -24,12 +25,13 @@ __all__ = [
 #: The config tree as a package: the checkout's ``conf/`` is installed as ``shipstudy_conf``
 #: (package data, see ``setup.py``), in an editable install and in a wheel alike.
 CONFIG_MODULE = "shipstudy_conf"
-#: ``config_path`` of the entry points: Hydra's package search path, which resolves however
-#: the app is started (``python -m``, a console script, a wheel run from any folder).
-CONFIG_PATH = f"pkg://{CONFIG_MODULE}"
-
 #: The project root of a checkout (the folder holding ``pyproject.toml`` and ``conf/``).
 PROJECT_ROOT = Path(__file__).resolve().parents[1]
+
+#: ``config_path`` of the entry points: Hydra's package search path, which resolves however
+#: the app is started (``python -m``, a console script, a wheel run from any folder); in a
+#: checkout that was never installed (no ``shipstudy_conf`` to import), ``conf/`` itself.
+CONFIG_PATH = f"pkg://{CONFIG_MODULE}" if find_spec(CONFIG_MODULE) else str(PROJECT_ROOT / "conf")
 
 
 def is_checkout(root: Path = PROJECT_ROOT) -> bool:

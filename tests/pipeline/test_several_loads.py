@@ -10,12 +10,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pipeline.config import ConfigError
 from pipeline.report import EXT_FIGURES, build_report
 from pipeline.run import run_study
 from shipmodel import paper_ship
 from shipmodel.loads import DeckLoad, solve_reference_loads
-from tests.pipeline.conftest import run_cli, spec_for
+from tests.pipeline.conftest import config_error, run_cli, spec_for
 
 SHIP = paper_ship()
 # the carrier study with short sweeps
@@ -75,9 +74,8 @@ def test_the_load_case_model_list_runs_every_load_as_each_model():
     ],
 )
 def test_bad_several_loads_values_name_their_key(overrides, key):
-    with pytest.raises(ConfigError) as err:
-        spec_for(overrides)
-    assert err.value.key == key
+    line = config_error(overrides)  # a value, or an enumeration (model) at composition
+    assert line is not None and line.startswith(f"{key}="), line
 
 
 def test_a_bad_load_on_the_command_line_exits_2_and_writes_nothing(results):
@@ -277,9 +275,9 @@ def test_a_bad_value_in_any_entry_names_that_entry(drawn, bad, which):
     extra = [f"load.loads.{k}.{key}={value}"]
     if key == "mass_ratio":  # one of m, mass_ratio per entry
         extra.append(f"load.loads.{k}.m=null")
-    with pytest.raises(ConfigError) as err:
-        spec_for(overrides + extra)
-    assert err.value.key in (f"load.loads.{k}.{key}", f"load.loads.{k}.v0"), err.value
+    line = config_error(overrides + extra)  # a value, or an enumeration (model) at composition
+    assert line is not None, extra
+    assert line.split("=")[0] in (f"load.loads.{k}.{key}", f"load.loads.{k}.v0"), line
 
 
 def test_a_several_loads_case_that_cannot_be_solved_fails_alone(results):
