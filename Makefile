@@ -4,6 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 ARGS ?=
+PYTEST_ARGS ?=
 
 .DEFAULT_GOAL := help
 .PHONY: help install test lint study run report bench clean
@@ -22,9 +23,9 @@ install: $(STAMP) ## create .venv and install -e .[dev] (skipped when up to date
 lint: install ## ruff check
 	$(BIN)/ruff check .
 
-test: install ## ruff, then the whole pytest suite
+test: install ## ruff, then the whole pytest suite (two workers; PYTEST_ARGS='-n 0' for one)
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile $(PYTEST_ARGS)
 
 study: install ## run the full paper study (study=paper), then its report
 	$(BIN)/python -m pipeline.run study=paper $(ARGS)
