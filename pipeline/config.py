@@ -20,8 +20,8 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 from shipmodel import MODELS, ParameterError, ShipParameters, SolverSettings
 from shipmodel.loads import DeckLoad
 
-from .entry import compose
-from .paths import PROJECT_ROOT, results_dir, study_name
+from .entry import initialize
+from .paths import PROJECT_ROOT, resolve_name, results_dir, study_name
 from .schema import unknown_key
 
 __all__ = [
@@ -451,6 +451,29 @@ def _ship(cfg: DictConfig) -> ShipParameters:
         return ShipParameters(**values, units=str(cfg.ship.units))
     except ParameterError as err:
         raise ConfigError(f"ship.{err.key}", err.value, err.allowed) from None
+
+
+def compose(
+    overrides: list[str] | tuple[str, ...] = (), config_dir: str | Path | None = None
+) -> DictConfig:
+    """The config tree composed with Hydra's compose API (as the command line would, without
+    running anything: ``pkg://shipstudy_conf``, with ``config_dir`` searched first when
+    given), with ``name`` resolved as the command line resolves it
+    (:func:`pipeline.paths.study_name`)."""
+    from hydra import compose as hydra_compose
+    from omegaconf import open_dict
+
+    from . import schema  # noqa: F401  (registers the structured-config schema)
+
+    overrides = list(overrides)
+    if config_dir is not None:
+        overrides.append(f"hydra.searchpath=[file://{Path(config_dir).expanduser().resolve()}]")
+    with initialize():
+        cfg = hydra_compose(config_name="config", overrides=overrides, return_hydra_config=True)
+        choices = dict(cfg.hydra.runtime.choices)
+        with open_dict(cfg):
+            del cfg["hydra"]
+        return resolve_name(cfg, choices, multirun=False)
 
 
 def compose_study(overrides: list[str] | tuple[str, ...] = ()) -> StudySpec:

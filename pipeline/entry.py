@@ -16,6 +16,7 @@ import dataclasses
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from hydra.errors import HydraException, MissingConfigException
 from omegaconf import DictConfig
@@ -30,6 +31,7 @@ __all__ = [
     "compose",
     "composition_error",
     "composition_problem",
+    "initialize",
 ]
 
 #: Exit code of an invalid configuration (one line on stderr, nothing written).
@@ -51,18 +53,23 @@ def compose(
         Hydra's composition errors (:func:`composition_error` gives their one line).
     """
     from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir, initialize_config_module
 
     overrides = list(overrides)
     if config_dir is not None:
         where = Path(config_dir).expanduser().resolve()
         overrides.append(f"hydra.searchpath=[file://{where}]")
-    if CONFIG_PATH.startswith("pkg://"):
-        init = initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3")
-    else:  # a checkout that was never installed
-        init = initialize_config_dir(config_dir=CONFIG_PATH, version_base="1.3")
-    with init:
+    with initialize():
         return hydra_compose(config_name=config_name, overrides=overrides)
+
+
+def initialize() -> Any:
+    """Hydra's compose-API context over the installed config tree (``pkg://shipstudy_conf``;
+    ``conf/`` itself in a checkout that was never installed)."""
+    from hydra import initialize_config_dir, initialize_config_module
+
+    if CONFIG_PATH.startswith("pkg://"):
+        return initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3")
+    return initialize_config_dir(config_dir=CONFIG_PATH, version_base="1.3")
 
 
 def _override_text(overrides: Sequence[str], full_key: str | None) -> str | None:

@@ -1,16 +1,30 @@
-"""Where the configs are found and where a study's results live, from the composed config alone
-(no physics, no solver).
+"""Where the configs are found and where a study's results live, from the composed config
+alone (no physics, no solver).
 
 Shared by the run stage and the report stage, so that ``pipeline.report`` needs nothing of
-``shipmodel`` to find its input.
+``shipmodel`` to find its input, and both derive the same folder from the same overrides.
+
+The folder's default name identifies the configuration: the study's name (or
+``<load.label>-<sweep.label>``) alone when the result-relevant config is the one its
+``study``, ``load`` and ``sweep`` options compose to with every other default; else that
+name, ``-`` and the first 8 hex digits of the BLAKE2b digest of the result-relevant config
+(:func:`config_digest`). Result-relevant: everything but ``name``, ``results_dir``,
+``runner``, ``report`` and ``hydra`` (and, with a study, the top-level ``load``, ``sweep``
+and ``timeseries`` that the study replaces). A job of a Hydra
+multirun lands in ``<name>/<its overrides>`` (:func:`job_subdir`), ``<name>`` defaulting to
+``<base>-multirun``.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
+from collections.abc import Mapping
 from importlib.util import find_spec
 from pathlib import Path
+from typing import Any
 
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 __all__ = [
     "CONFIG_MODULE",
@@ -18,20 +32,127 @@ __all__ = [
     "PROJECT_ROOT",
     "base_dir",
     "is_checkout",
+    "GROUPS",
+    "NOT_RESULTS",
     "study_name",
     "results_dir",
+    "result_config",
+    "config_digest",
+    "job_subdir",
+    "resolve_name",
 ]
 
+#: The project root of a checkout (the folder holding ``pyproject.toml`` and ``conf/``).
+PROJECT_ROOT = Path(__file__).resolve().parents[1]
 #: The config tree as a package: the checkout's ``conf/`` is installed as ``shipstudy_conf``
 #: (package data, see ``setup.py``), in an editable install and in a wheel alike.
 CONFIG_MODULE = "shipstudy_conf"
-#: The project root of a checkout (the folder holding ``pyproject.toml`` and ``conf/``).
-PROJECT_ROOT = Path(__file__).resolve().parents[1]
-
 #: ``config_path`` of the entry points: Hydra's package search path, which resolves however
 #: the app is started (``python -m``, a console script, a wheel run from any folder); in a
 #: checkout that was never installed (no ``shipstudy_conf`` to import), ``conf/`` itself.
 CONFIG_PATH = f"pkg://{CONFIG_MODULE}" if find_spec(CONFIG_MODULE) else str(PROJECT_ROOT / "conf")
+#: The config groups whose options the base name already says (any other group's option,
+#: ``ship=...`` or ``solver=...``, adds the digest like a value override).
+GROUPS = ("study", "load", "sweep")
+#: Top-level keys that never change a result: they do not enter the folder's name.
+NOT_RESULTS = ("name", "results_dir", "runner", "report", "hydra")
+
+
+def result_config(cfg: DictConfig) -> dict[str, Any]:
+    """The resolved config less the keys that cannot change a result (:data:`NOT_RESULTS`;
+    with a study, also the top-level ``load``, ``sweep`` and ``timeseries`` it replaces)."""
+    tree = OmegaConf.to_container(cfg, resolve=True)
+    assert isinstance(tree, dict)
+    drop = set(NOT_RESULTS)
+    if tree.get("study") is not None:
+        drop |= {"load", "sweep", "timeseries"}
+    return {k: v for k, v in tree.items() if k not in drop}
+
+
+def config_digest(cfg: DictConfig) -> str:
+    """BLAKE2b (8 bytes, hex) of the canonical JSON of :func:`result_config`."""
+    text = json.dumps(result_config(cfg), sort_keys=True, default=str)
+    return hashlib.blake2b(text.encode(), digest_size=8).hexdigest()
+
+
+def _base(cfg: DictConfig) -> str:
+    if cfg.study is not None:
+        return str(cfg.study.name)
+    return f"{cfg.load.label}-{cfg.sweep.label}"
+
+
+def _hydra_choices() -> Mapping[str, Any] | None:
+    """The group options of the running Hydra job, or None outside ``@hydra.main``."""
+    from hydra.core.hydra_config import HydraConfig
+
+    if not HydraConfig.initialized():
+        return None
+    return dict(HydraConfig.get().runtime.choices)
+
+
+def _multirun() -> bool:
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    return HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN
+
+
+def _reference(choices: Mapping[str, Any]) -> DictConfig:
+    """The config the study, load and sweep options alone compose to."""
+    from hydra import compose
+    from hydra.core.global_hydra import GlobalHydra
+
+    from .entry import compose as compose_tree
+
+    overrides = [f"{g}={choices[g]}" for g in GROUPS if choices.get(g) is not None]
+    if GlobalHydra.instance().is_initialized():
+        return compose(config_name="config", overrides=overrides)
+    return compose_tree(overrides)
+
+
+def study_name(
+    cfg: DictConfig, choices: Mapping[str, Any] | None = None, multirun: bool | None = None
+) -> str:
+    """``name``, or else the name that identifies the configuration (the module's docstring).
+
+    Parameters
+    ----------
+    cfg : the composed config
+    choices : the group options it was composed from (``hydra.runtime.choices``); by default
+        those of the running Hydra job. Without them the digest is always appended.
+    multirun : a job of a Hydra multirun (its subfolder names its overrides, so the name is
+        ``<base>-multirun``); by default, whether the running Hydra job is one
+    """
+    if cfg.name is not None:
+        return str(cfg.name)
+    base = _base(cfg)
+    if _multirun() if multirun is None else multirun:
+        return f"{base}-multirun"  # each job's subfolder (job_subdir) names its overrides
+    choices = _hydra_choices() if choices is None else choices
+    if choices is not None and result_config(_reference(choices)) == result_config(cfg):
+        return base
+    return f"{base}-{config_digest(cfg)[:8]}"
+
+
+def resolve_name(
+    cfg: DictConfig, choices: Mapping[str, Any] | None = None, multirun: bool | None = None
+) -> DictConfig:
+    """Set ``cfg.name`` to :func:`study_name` (so that the resolved config records it)."""
+    if cfg.name is None:
+        cfg.name = study_name(cfg, choices, multirun)
+    return cfg
+
+
+def job_subdir() -> str:
+    """A multirun job's subfolder, named by its overrides (``hydra.job.override_dirname``,
+    less the run-wide keys of ``config.yaml``); "" outside a multirun."""
+    if not _multirun():
+        return ""
+    from hydra.core.hydra_config import HydraConfig
+
+    hc = HydraConfig.get()
+    name = hc.job.override_dirname or f"job{hc.job.num}"
+    return name.replace("/", "_")
 
 
 def is_checkout(root: Path = PROJECT_ROOT) -> bool:
@@ -47,18 +168,9 @@ def base_dir() -> Path:
     return PROJECT_ROOT if is_checkout() else Path.cwd()
 
 
-def study_name(cfg: DictConfig) -> str:
-    """``name``, or else the study's name, or else ``<load.label>-<sweep.label>``."""
-    if cfg.name is not None:
-        return str(cfg.name)
-    if cfg.study is not None:
-        return str(cfg.study.name)
-    return f"{cfg.load.label}-{cfg.sweep.label}"
-
-
-def results_dir(cfg: DictConfig, base: Path | None = None) -> Path:
-    """``results_dir``, absolute, or relative to ``base`` (default :func:`base_dir`)."""
+def results_dir(cfg: DictConfig, project_root: Path | None = None) -> Path:
+    """``results_dir``, absolute, or relative to ``project_root`` (default :func:`base_dir`)."""
     path = Path(str(cfg.results_dir)).expanduser()
     if path.is_absolute():
         return path
-    return (base_dir() if base is None else base) / path
+    return (base_dir() if project_root is None else project_root) / path

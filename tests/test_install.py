@@ -168,7 +168,10 @@ def test_the_readme_duckdb_example_runs(tmp_path, monkeypatch, capsys):
         [
             f"results_dir={tmp_path / 'results'}",
             "study=paper",
+            "name=paper",  # the README's folder (a changed grid would add a digest)
             "study.experiments.speed_sweep.sweep.v0_norm.num=6",
+            "study.experiments.speed_mass_ratio_map.sweep.v0_norm.num=4",
+            "study.experiments.speed_mass_ratio_map.sweep.mass_ratio.num=2",
             "study.experiments.mass_ratio_sweep.sweep.v0_norm.num=6",
             "solver.tau_num=11",
             "runner.n_jobs=1",

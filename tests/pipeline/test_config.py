@@ -64,6 +64,7 @@ def test_paper_study_experiments():
         "speed_sweep",
         "mass_ratio_sweep",
         "contact_force_histories",
+        "speed_mass_ratio_map",
     }
     assert ex["time_histories"].timeseries and ex["contact_force_histories"].timeseries
     v = ex["speed_sweep"].axes["v0_norm"]
@@ -225,7 +226,8 @@ def test_the_paper_study_is_its_load_and_sweep_options():
         mine = study[study["experiment"] == name].drop(columns=["experiment", "timeseries"])
         alone = expand_cases(spec_for(overrides)).drop(columns=["experiment", "timeseries"])
         pd.testing.assert_frame_equal(mine.reset_index(drop=True), alone.reset_index(drop=True))
-    assert len(study) == 2 + 2 * 2000 + 2 * 3 * 2000 + 3
+    mine = study[study["experiment"].isin(list(PAPER_AS_TOP_LEVEL))]
+    assert len(mine) == 2 + 2 * 2000 + 2 * 3 * 2000 + 3
 
 
 def test_studies_reference_their_options_through_the_defaults_list():
