@@ -13,7 +13,8 @@ defaults:
   - _self_
 
 # The top-level keys and their defaults are the schema's (pipeline/schema.py, Config), not
-# repeated here: name (null: from the study, or "<load.label>-<sweep.label>"), results_dir
+# repeated here: name (null: from the study, or "<load.label>-<sweep.label>", with a digest
+# when the config differs from what those options compose to; see the README), results_dir
 # (results: relative to the project root in a checkout, to the current directory for an
 # installed package), mass_reference (virtual or displacement), timeseries (null: kept when
 # the sweep has no axis), report.peak_window (overall or contact), report.dpi (150).

@@ -106,6 +106,12 @@ def _reference(choices: Mapping[str, Any]) -> DictConfig:
 
     overrides = [f"{g}={choices[g]}" for g in GROUPS if choices.get(g) is not None]
     if GlobalHydra.instance().is_initialized():
+        from hydra.core.hydra_config import HydraConfig
+
+        if HydraConfig.initialized() and HydraConfig.get().searchpath:
+            # a user's folder given as hydra.searchpath (--config-dir is in the global one)
+            paths = ",".join(f"'{p}'" for p in HydraConfig.get().searchpath)
+            overrides.append(f"hydra.searchpath=[{paths}]")
         return compose(config_name="config", overrides=overrides)
     return compose_tree(overrides)
 
