@@ -4,10 +4,17 @@ Every case carries any number of loads (cases with fewer are padded with absent 
 moving mass or force with its own kinematics (:mod:`shipmodel.loads`): constant speed, a
 take-off run, a roll-out that parks, or parked until ``t_start``. The run of each case is cut
 into pieces at its kinematic instants (a start, a stop, a departure over the bow or stern), so
-that the coefficients are smooth inside a piece, and at every loss of contact. A piece is
-integrated with fixed-step DOP853 and its dense output (the scipy tableau, applied to all
-cases of a group at once, elementwise); the pieces of all cases advance in rounds, the cases
-of a round grouped by their step count. Equations, with ``Lt_i = Lg - u_i``::
+that the coefficients are smooth inside a piece, and at every loss of contact. Each piece
+gets the cheaper of two kernels: a piece with constant coefficients (no mass moving on the
+deck: every load parked or gone, the free phase, moving forces) is solved exactly (matrix
+exponential and the polynomial particular solution) at samples spaced for the septic Hermite
+interpolation between them; any other piece is integrated with fixed-step DOP853 and its dense
+output (the scipy tableau, applied to all cases of a group at once, elementwise, with the
+coefficients of every stage time computed at once). The pieces of all cases advance in rounds,
+the cases of a round grouped by kernel and step count. Extrema are refined by Hermite
+interpolation with the derivatives of the state and of the contact forces from the equations
+(golden-section search on the dense output with ``theta_term``). Equations, with
+``Lt_i = Lg - u_i``::
 
     M = M0 + sum_i m_i [[1, Lt_i], [Lt_i, Lt_i^2]]              (masses on the deck)
     Cd = Cd0 + sum_i [[0, -2 m_i u_i'], [0, -2 m_i u_i' Lt_i]]
@@ -25,11 +32,13 @@ integrates it here instead; a test holds the two together).
 from __future__ import annotations
 
 from dataclasses import dataclass, fields, replace
+from functools import partial
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate._ivp import dop853_coefficients as _dop
 
+from . import hermite
 from .batch import (
     _RK_ORDER,
     _SHIP_FIELDS,
@@ -42,6 +51,7 @@ from .batch import (
     _damping_norm,
     _weighted_sum,
     solve_batch,
+    step_exponential,
 )
 from .loads import DeckLoad, kinematic_instants, stop_times
 from .model import _solve2, natural_frequencies, stiffness_entries, undamped_frequencies
@@ -84,6 +94,7 @@ _BISECTIONS = 60
 # error is 0.02, 0.08 and 0.03 of rtol at rtol 1e-6, 1e-8 and 1e-10 (the single-load constant,
 # 3e-6, measured on tau-maps, gave 0.03 rtol at 1e-8 for 1.6 times the steps).
 _LOADS_ERROR_CONSTANT = 3.0e-7
+_COEF_BLOCK = 400_000  # (stage time, case, load) entries of the coefficients computed at once
 _MAX_STEP = 0.7  # [rad]: beyond it the dense output between samples limits the accuracy
 
 
@@ -256,18 +267,41 @@ def _sums(lc: LoadCases, mode: _Mode, u: Array, ud: Array, udd: Array):
     return M, (c12, c22), F, lt, mm
 
 
+def _coefficients(lc: LoadCases, mode: _Mode, t: Array, theta_term: bool) -> list[Array]:
+    """The coefficients of the equations at the times ``t`` [s] (any shape ending in the case
+    axis): ``M`` (11, 12, 21, 22), ``Cd12``, ``Cd22``, ``F`` (1, 2) and, with ``theta_term``,
+    the sums ``m_i h_i`` and ``m_i h_i Lt_i`` of eq. (16)'s term; each broadcast to ``t``.
+    They depend on the time only, so a piece's are computed for all its stages at once."""
+    u, ud, udd = _kinematics(lc, mode, t[..., None])
+    M, (c12, c22), F, lt, mm = _sums(lc, mode, u, ud, udd)
+    out = [*M, c12, c22, *F]
+    if theta_term:
+        out += [_lsum(mm * lc.h), _lsum(mm * lc.h * lt)]
+    return [np.broadcast_to(x, t.shape) for x in out]
+
+
+def _accel_from(lc: LoadCases, cf: list[Array], y: Array, theta_term: bool):
+    """``z'', theta''`` [ft/s^2, rad/s^2] from the coefficients ``cf`` of
+    :func:`_coefficients` and the state ``y = [z, theta, z', theta']``."""
+    z, th, zd, thd = y[0], y[1], y[2], y[3]
+    m11, m12, m21, m22, c12, c22, f1, f2 = cf[:8]
+    if theta_term:  # eq. (16): + h theta theta'' in P_i moves -m_i h_i theta to the theta'' column
+        m12 = m12 - cf[8] * th
+        m22 = m22 - cf[9] * th
+    r1 = f1 - lc.b * zd - c12 * thd - lc.c * z + lc.g * th
+    r2 = f2 + lc.E * zd - c22 * thd + lc.G * z - lc.C * th
+    return _solve2(m11, m12, m21, m22, r1, r2)
+
+
 def _accel(lc: LoadCases, mode: _Mode, t: Array, y: Array, theta_term: bool):
     """``z'', theta''`` [ft/s^2, rad/s^2] at ``t`` [s] and state ``y = [z, theta, z', theta']``
     (each ``(..., N)``), and the kinematics ``(u, u', Lt)`` reused for ``P_i``."""
-    z, th, zd, thd = y[0], y[1], y[2], y[3]
     u, ud, udd = _kinematics(lc, mode, t[..., None])
-    (m11, m12, m21, m22), (c12, c22), (f1, f2), lt, mm = _sums(lc, mode, u, ud, udd)
-    if theta_term:  # eq. (16): + h theta theta'' in P_i moves -m_i h_i theta to the theta'' column
-        m12 = m12 - _lsum(mm * lc.h) * th
-        m22 = m22 - _lsum(mm * lc.h * lt) * th
-    r1 = f1 - lc.b * zd - c12 * thd - lc.c * z + lc.g * th
-    r2 = f2 + lc.E * zd - c22 * thd + lc.G * z - lc.C * th
-    return (*_solve2(m11, m12, m21, m22, r1, r2), (u, ud, lt))
+    M, (c12, c22), F, lt, mm = _sums(lc, mode, u, ud, udd)
+    cf = [*M, c12, c22, *F]
+    if theta_term:
+        cf += [_lsum(mm * lc.h), _lsum(mm * lc.h * lt)]
+    return (*_accel_from(lc, cf, y, theta_term), (u, ud, lt))
 
 
 def _contact_forces(lc, mode, y, zdd, thdd, kin, theta_term: bool) -> Array:
@@ -279,6 +313,78 @@ def _contact_forces(lc, mode, y, zdd, thdd, kin, theta_term: bool) -> Array:
         p = p + lc.m * lc.h * (y[1] * thdd)[..., None]
     p = np.where(lc.is_mass, p, lc.m * lc.g0[:, None])
     return np.where(mode.on, p, 0.0)
+
+
+def _derivatives(lc: LoadCases, mode: _Mode, t: Array, y: Array):
+    """``q, q', ..., q^(5)`` (pairs ``(z, theta)``) at ``t`` [s] and state ``y (4, R)`` from
+    the equations (``theta_term`` off, so that they are linear in the state), and the
+    kinematics ``(u', u'', Lt)`` of every load ``(R, n_loads)``.
+
+    Inside a piece every ``u_i`` is a quadratic in ``t``, so ``M``, ``Cd`` and ``F`` are
+    polynomials in ``t``; ``k`` derivatives of ``M q'' + Cd q' + K q = F`` give (Leibniz)
+    ``M q^(2+k) = F^(k) - K q^(k) - sum_j C(k,j) [Cd^(j) q^(1+k-j) + M^(j) q^(2+k-j)]``, the
+    last sum over ``j >= 1`` for ``M``.
+    """
+    u, u1, u2 = _kinematics(lc, mode, t[:, None])
+    lt = lc.Lg[:, None] - u
+    mm = np.where(mode.on & lc.is_mass, lc.m, 0.0)
+    mw = np.where(mode.on, lc.m, 0.0)
+    zero = np.zeros(t.shape)
+    s_u1, s_u2 = _lsum(mm * u1), _lsum(mm * u2)
+    M0, (c12, c22), F0, _, _ = _sums(lc, mode, u, u1, u2)
+    # derivatives of M (entries 11, 12, 21, 22), with d/dt Lt = -u' and u''' = 0:
+    # (Lt^2)' = -2 Lt u', (Lt^2)'' = 2 u'^2 - 2 Lt u'', (Lt^2)''' = 6 u' u''
+    dM = [
+        None,
+        (zero, -s_u1, -s_u1, _lsum(-2.0 * mm * lt * u1)),
+        (zero, -s_u2, -s_u2, _lsum(mm * (2.0 * u1 * u1 - 2.0 * lt * u2))),
+        (zero, zero, zero, _lsum(6.0 * mm * u1 * u2)),
+    ]
+    # of Cd: (u' Lt)' = u'' Lt - u'^2, (u' Lt)'' = -3 u' u'', (u' Lt)''' = -3 u''^2
+    Cd = [
+        (lc.b, c12, -lc.E, c22),
+        (zero, -2.0 * s_u2, zero, _lsum(-2.0 * mm * (u2 * lt - u1 * u1))),
+        (zero, zero, zero, _lsum(6.0 * mm * u1 * u2)),
+        (zero, zero, zero, _lsum(6.0 * mm * u2 * u2)),
+    ]
+    F = [F0, (zero, -lc.g0 * _lsum(mw * u1)), (zero, -lc.g0 * _lsum(mw * u2)), (zero, zero)]
+    K = stiffness_entries(lc)
+
+    def mv(m, v):
+        return m[0] * v[0] + m[1] * v[1], m[2] * v[0] + m[3] * v[1]
+
+    binom = [[1], [1, 1], [1, 2, 1], [1, 3, 3, 1]]
+    q = [(y[0], y[1]), (y[2], y[3])]
+    for k in range(4):
+        kq = mv(K, q[k])
+        r1, r2 = F[k][0] - kq[0], F[k][1] - kq[1]
+        for j in range(k + 1):
+            cq = mv(Cd[j], q[1 + k - j])
+            r1, r2 = r1 - binom[k][j] * cq[0], r2 - binom[k][j] * cq[1]
+            if j >= 1:
+                mq = mv(dM[j], q[2 + k - j])
+                r1, r2 = r1 - binom[k][j] * mq[0], r2 - binom[k][j] * mq[1]
+        q.append(_solve2(*M0, r1, r2))
+    return q, (u1, u2, lt)
+
+
+def _force_derivatives(lc: LoadCases, mode: _Mode, q, kin) -> list[Array]:
+    """``P_i`` [lbf] and its first three time derivatives for every load, each
+    ``(R, n_loads)``, from ``q^(k)`` of :func:`_derivatives`: eq. (17) with ``v0 -> u_i'``
+    differentiated with ``u_i''' = 0``; ``m g0`` (and zeros) for a force; zeros off the deck."""
+    u1, u2, lt = kin
+    z = [c[0][:, None] for c in q]
+    th = [c[1][:, None] for c in q]
+    p = [
+        lc.g0[:, None] - z[2] + 2.0 * u1 * th[1] - th[2] * lt,
+        -z[3] + 2.0 * u2 * th[1] + 3.0 * u1 * th[2] - th[3] * lt,
+        -z[4] + 5.0 * u2 * th[2] + 4.0 * u1 * th[3] - th[4] * lt,
+        -z[5] + 9.0 * u2 * th[3] + 5.0 * u1 * th[4] - th[5] * lt,
+    ]
+    mass = mode.on & lc.is_mass
+    out = [np.where(mass, lc.m * pk, 0.0) for pk in p]
+    out[0] = np.where(mode.on & ~lc.is_mass, lc.m * lc.g0[:, None], out[0])
+    return out
 
 
 def _rate(lc: LoadCases, mode: _Mode, t: Array) -> Array:
@@ -313,20 +419,33 @@ def _integrate(lc, mode, t0, t1, y0, n: int, theta_term: bool):
     dense = np.empty((n, 7, 4, nb))
     Y[0] = y0
     K = np.empty((_dop.N_STAGES_EXTENDED, 4, nb))
+    n_ext = _dop.N_STAGES_EXTENDED
+    # the coefficients at every stage time of a block of steps, computed at once (they
+    # depend on the time only); the stage times as the step loop would form them
+    block = max(1, _COEF_BLOCK // (n_ext * nb * max(1, lc.n_loads)))
+    cf: list[Array] = []
+    k_lo = 0
 
-    def f(t, y, out):
-        zdd, thdd, _ = _accel(lc, mode, t, y, theta_term)
+    def f(cf_at, y, out):
+        zdd, thdd = _accel_from(lc, cf_at, y, theta_term)
         out[0], out[1], out[2], out[3] = y[2], y[3], zdd, thdd
 
-    f(ts[0], Y[0], K[0])
+    f(_coefficients(lc, mode, ts[0], theta_term), Y[0], K[0])
     for k in range(n):
-        y, t = Y[k], ts[k]
+        if k == k_lo + block or k == 0:
+            k_lo = k
+            kk = np.arange(k, min(n, k + block))
+            st = ts[kk][:, None, :] + C[None, :, None] * h[None, None, :]
+            st[:, _N_STAGES] = ts[kk + 1]
+            cf = _coefficients(lc, mode, st, theta_term)
+        j = k - k_lo
+        y = Y[k]
         for s in range(1, _N_STAGES):
-            f(t + C[s] * h, y + h * _weighted_sum(A[s, :s], K[:s]), K[s])
+            f([x[j, s] for x in cf], y + h * _weighted_sum(A[s, :s], K[:s]), K[s])
         Y[k + 1] = y + h * _weighted_sum(B, K[:_N_STAGES])
-        f(ts[k + 1], Y[k + 1], K[_N_STAGES])
-        for s in range(_N_STAGES + 1, _dop.N_STAGES_EXTENDED):
-            f(t + C[s] * h, y + h * _weighted_sum(A[s, :s], K[:s]), K[s])
+        f([x[j, _N_STAGES] for x in cf], Y[k + 1], K[_N_STAGES])
+        for s in range(_N_STAGES + 1, n_ext):
+            f([x[j, s] for x in cf], y + h * _weighted_sum(A[s, :s], K[:s]), K[s])
         dy = Y[k + 1] - y
         dense[k, 0] = dy
         dense[k, 1] = h * K[0] - dy
@@ -336,6 +455,103 @@ def _integrate(lc, mode, t0, t1, y0, n: int, theta_term: bool):
         acc[k] = K[0, 2:4]
         K[0] = K[_N_STAGES]  # first-same-as-last
     acc[n] = K[0, 2:4]
+    return ts, Y, acc, dense
+
+
+def _dense_basis_inverse() -> Array:
+    """The map from the monomial coefficients ``p_1 .. p_7`` of a septic ``p(x) - p(0)`` on a
+    step (``x`` in [0, 1]) to the seven coefficients of :func:`_dense_eval`'s nested form."""
+    x, one = np.polynomial.Polynomial([0.0, 1.0]), np.polynomial.Polynomial([1.0])
+    cols = []
+    for i in range(7):
+        y = 0.0 * one
+        for j, c in enumerate(np.eye(7)[i][::-1]):
+            y = (y + c) * (x if j % 2 == 0 else one - x)
+        cols.append(np.pad(y.coef, (0, 8 - y.coef.size))[1:8])
+    return np.linalg.inv(np.array(cols).T)
+
+
+_DENSE_FROM_MONOMIAL = _dense_basis_inverse()
+
+
+def _constant(lc: LoadCases, mode: _Mode, theta_term: bool) -> NDArray[np.bool_]:
+    """Pieces with constant coefficients: no mass on the deck moves (each is parked, or gone;
+    forces may move: they only change the right-hand side, a polynomial in ``t``), and with
+    ``theta_term`` no mass on the deck with a deck height (its term depends on the state)."""
+    mass_on = mode.on & lc.is_mass
+    const = ~(mass_on & mode.run).any(axis=1)
+    if theta_term:
+        const &= ~(mass_on & (lc.h != 0)).any(axis=1)
+    return const
+
+
+def _exact_piece(lc: LoadCases, mode: _Mode, t0: Array, t1: Array, y0: Array, n: int):
+    """A piece with constant coefficients, exactly: the state at ``n + 1`` equal steps from
+    ``t0`` to ``t1`` [s] (per case) from ``y0 (4, Nb)``, and on each step the septic Hermite
+    interpolant of ``q`` and ``q'`` with derivatives from the equations, in the dense-output
+    form of :func:`_integrate` (same returns).
+
+    ``M q'' + Cd q' + K q = F0 + F1 s + F2 s^2`` (``s = t - t0``; moving forces make ``F``
+    polynomial) has the particular solution ``q_p = alpha + beta s + gamma s^2`` with
+    ``K gamma = F2``, ``K beta = F1 - 2 Cd gamma``, ``K alpha = F0 - Cd beta - 2 M gamma``;
+    the rest is ``exp(A (t - t0))`` of the first-order system applied to ``y0 - y_p(t0)``,
+    stepped by the exact step map ``exp(A h)``."""
+    nb = y0.shape[1]
+    h = (t1 - t0) / n
+    ts = t0[None, :] + h[None, :] * np.arange(n + 1)[:, None]
+    ts[n] = t1
+    u, u1, u2 = _kinematics(lc, mode, t0[:, None])
+    M, (c12, c22), F, _, _ = _sums(lc, mode, u, u1, u2)
+    mw = np.where(mode.on, lc.m, 0.0)
+    Cd = (lc.b, c12, -lc.E, c22)
+    K = stiffness_entries(lc)
+
+    def mv(m, v):
+        return m[0] * v[0] + m[1] * v[1], m[2] * v[0] + m[3] * v[1]
+
+    zero = np.zeros(nb)
+    f1 = (zero, -lc.g0 * _lsum(mw * u1))
+    f2 = (zero, -0.5 * lc.g0 * _lsum(mw * u2))
+    gamma = _solve2(*K, *f2)
+    cg = mv(Cd, gamma)
+    beta = _solve2(*K, f1[0] - 2.0 * cg[0], f1[1] - 2.0 * cg[1])
+    cb, mg = mv(Cd, beta), mv(M, gamma)
+    alpha = _solve2(*K, F[0] - cb[0] - 2.0 * mg[0], F[1] - cb[1] - 2.0 * mg[1])
+    # the first-order system's matrix (N, 4, 4) and its exact step map
+    w = [_solve2(*M, -K[0], -K[2]), _solve2(*M, -K[1], -K[3])]  # columns of -M^-1 K
+    v = [_solve2(*M, -Cd[0], -Cd[2]), _solve2(*M, -Cd[1], -Cd[3])]  # of -M^-1 Cd
+    a = np.zeros((4, 4, nb))
+    a[0, 2] = a[1, 3] = 1.0
+    for j in range(2):
+        a[2, j], a[3, j] = w[j]
+        a[2, 2 + j], a[3, 2 + j] = v[j]
+    step = step_exponential(a * h)
+    yh = np.empty((n + 1, 4, nb))
+    yh[0] = y0 - np.stack([alpha[0], alpha[1], beta[0], beta[1]])
+    for k in range(n):
+        yh[k + 1] = step[:, 0] * yh[k, 0]
+        for j in (1, 2, 3):
+            yh[k + 1] += step[:, j] * yh[k, j]
+    s = ts - t0[None, :]
+    Y = yh.copy()
+    for c in range(2):
+        Y[:, c] += alpha[c] + beta[c] * s + gamma[c] * s * s
+        Y[:, 2 + c] += beta[c] + 2.0 * gamma[c] * s
+    # derivatives from the equations at every sample, for the dense output
+    flat = np.tile(np.arange(nb), n + 1)
+    q, _ = _derivatives(
+        lc.take(flat), mode.take(flat), ts.ravel(), Y.transpose(1, 0, 2).reshape(4, -1)
+    )
+    q = [tuple(x.reshape(n + 1, nb) for x in pair) for pair in q]
+    acc = np.stack([q[2][0], q[2][1]], axis=1)
+    dense = np.empty((n, 7, 4, nb))
+    for row in range(4):
+        order, comp = divmod(row, 2)
+        d = [q[order + j][comp] for j in range(4)]
+        c = hermite.hermite_coefficients(h, [x[:-1] for x in d], [x[1:] for x in d])
+        mono = np.stack(c[1:])  # (7, n, Nb)
+        for i in range(7):  # term by term: a case's result does not depend on its batch
+            dense[:, i, row] = _weighted_sum(_DENSE_FROM_MONOMIAL[i], mono)
     return ts, Y, acc, dense
 
 
@@ -471,13 +687,26 @@ def _first_separation(lc, mode, t0, Y, acc, ts, dense, theta_term):
     return k, load, t_hit
 
 
-def _piece_steps(lc: LoadCases, tc: Array, tn: Array, leave: Array, separated, x_step: Array):
-    """The mode of the pieces ``[tc, tn]`` [s] and their step counts (a power of two): every
-    step has ``rho h <= x_step`` [rad], with ``rho`` the largest rate at both ends and the
-    midpoint."""
+def _piece_steps(
+    lc: LoadCases,
+    tc: Array,
+    tn: Array,
+    leave: Array,
+    separated,
+    x_step: Array,
+    x_exact: float,
+    theta_term: bool,
+):
+    """The mode of the pieces ``[tc, tn]`` [s], whether their coefficients are constant
+    (:func:`_constant`), and their step counts (a power of two): every step has
+    ``rho h <= x`` [rad], with ``rho`` the largest rate at both ends and the midpoint and
+    ``x`` the integrator's ``x_step``, or for an exact piece ``x_exact`` (the Hermite
+    interpolation between its exact samples)."""
     mode = _mode_at(lc, 0.5 * (tc + tn), leave, separated)
+    const = _constant(lc, mode, theta_term)
     rho = np.maximum.reduce([_rate(lc, mode, t) for t in (tc, 0.5 * (tc + tn), tn)])
-    return mode, _pow2(np.ceil(rho * (tn - tc) / x_step).astype(np.int64))
+    x = np.where(const, x_exact, x_step)
+    return mode, const, _pow2(np.ceil(rho * (tn - tc) / x).astype(np.int64))
 
 
 def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
@@ -511,6 +740,9 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
     span = _rate(lc, _mode_at(lc, t_cur, leave, separated), t_cur) * t_run
     x_rk = (settings.rtol / (_LOADS_ERROR_CONSTANT * np.maximum(span, 1.0))) ** (1.0 / _RK_ORDER)
     x_step = np.minimum(x_rk, _MAX_STEP)
+    # exact pieces: the septic Hermite interpolation between samples within a tenth of rtol
+    # (at the bound itself the launch cases reached 0.7 rtol at rtol 1e-10)
+    x_exact = min((0.1 * settings.rtol / hermite.error_constant(4)) ** 0.125, _MAX_STEP)
     # the whole run's steps, before any is taken: a case beyond the budget fails at once
     planned = np.zeros(n_cases, np.int64)
     t_prev = np.zeros(n_cases)
@@ -518,8 +750,15 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
         rows = np.nonzero(np.isfinite(marks[:, j]) & (marks[:, j] > t_prev))[0]
         if rows.size:
             tn = marks[rows, j]
-            _, n = _piece_steps(
-                lc.take(rows), t_prev[rows], tn, leave[rows], separated[rows], x_step[rows]
+            _, _, n = _piece_steps(
+                lc.take(rows),
+                t_prev[rows],
+                tn,
+                leave[rows],
+                separated[rows],
+                x_step[rows],
+                x_exact,
+                theta_term,
             )
             planned[rows] += np.maximum(n, _pow2(np.full_like(n, settings.min_steps)))
             t_prev[rows] = tn
@@ -536,7 +775,9 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
         sub = lc.take(active)
         tc = t_cur[active]
         tn = np.where(marks[active] > tc[:, None], marks[active], np.inf).min(axis=1)
-        mode, n = _piece_steps(sub, tc, tn, leave[active], separated[active], x_step[active])
+        mode, const, n = _piece_steps(
+            sub, tc, tn, leave[active], separated[active], x_step[active], x_exact, theta_term
+        )
         n = np.maximum(n, _pow2(np.full_like(n, settings.min_steps)))
         # the step budget covers the whole run of a case, across its pieces: checked before
         # a piece is integrated, so a case beyond it fails at once, never after a long run
@@ -547,13 +788,14 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
                 f"case {int(active[i])} needs at least {int(total[i])} steps over its run "
                 f"(more than max_steps={settings.max_steps})"
             )
-        for nk in np.unique(n):
-            g = np.nonzero(n == nk)[0]
+        key = 2 * n + const
+        for kk in np.unique(key):
+            nk, exact = divmod(int(kk), 2)
+            g = np.nonzero(key == kk)[0]
             cases = active[g]
             gl, gm = sub.take(g), mode.take(g)
-            ts, Y, acc, dense = _integrate(
-                gl, gm, tc[g], tn[g], y_cur[:, cases], int(nk), theta_term
-            )
+            kernel = _exact_piece if exact else partial(_integrate, theta_term=theta_term)
+            ts, Y, acc, dense = kernel(gl, gm, tc[g], tn[g], y_cur[:, cases], nk)
             k, load, t_hit = _first_separation(gl, gm, tc[g], Y, acc, ts, dense, theta_term)
             # steps kept per case: all, or those up to the one holding the loss of contact
             keep = np.where(k < 0, nk, np.maximum(k, 0))
@@ -689,6 +931,91 @@ def _quasi_static(sub: LoadCases, mode: _Mode, t: Array):
     return _solve2(*stiffness_entries(sub), *F)
 
 
+def _tree(fn, *data):
+    """``fn`` applied leaf by leaf to nested lists and tuples of arrays."""
+    if isinstance(data[0], list | tuple):
+        return type(data[0])(_tree(fn, *parts) for parts in zip(*data, strict=True))
+    return fn(*data)
+
+
+def _end_data(lc: LoadCases, rec: _Records, r: NDArray[np.int64], t: Array, leave: Array):
+    """At the times ``t`` [s] in the records ``r``: ``q .. q^(5)`` (:func:`_derivatives`),
+    the contact forces and their derivatives (:func:`_force_derivatives`), and the
+    quasi-static response ``K^-1 F`` with its derivatives, along the loads' paths whether or
+    not they are in contact (as the single-load envelope, every position up to the
+    departure)."""
+    at = _At(lc, rec, r)
+    sub = at.sub
+    q, kin = _derivatives(sub, at.mode, t, at.state(t))
+    P = _force_derivatives(sub, at.mode, q, kin)
+    on_qs = sub.present & ((at.t0 + 0.5 * at.h)[:, None] < leave[at.case])
+    mode_qs = _Mode(on_qs, at.mode.run, at.mode.t_frozen)
+    u, u1, u2 = _kinematics(sub, mode_qs, t[:, None])
+    _, _, F, _, _ = _sums(sub, mode_qs, u, u1, u2)
+    w = np.where(on_qs, sub.m, 0.0)
+    zero = 0.0 * F[0]
+    dF = [F, (zero, -sub.g0 * _lsum(w * u1)), (zero, -sub.g0 * _lsum(w * u2))]
+    K = stiffness_entries(sub)
+    qs = [_solve2(*K, *f) for f in dF] + [(zero, zero)]
+    return [q, P, qs]
+
+
+class _Ends:
+    """The data of the Hermite refinement (``theta_term`` off) at both ends of every record,
+    computed once; a window ``[lo, hi]`` [s] per case reuses it, recomputing only the ends of
+    the records that the window clips."""
+
+    def __init__(self, lc: LoadCases, rec: _Records, leave: Array):
+        self._lc, self._rec, self._leave = lc, rec, leave
+        every = np.arange(len(rec.t0))
+        self._base = [
+            _end_data(lc, rec, every, rec.t0, leave),
+            _end_data(lc, rec, every, rec.t_end, leave),
+        ]
+
+    def window(self, lo: Array, hi: Array) -> _Window:
+        rec = self._rec
+        ta = np.maximum(rec.t0, lo[rec.case])
+        tb = np.minimum(rec.t_end, hi[rec.case])
+        idx = np.nonzero(tb >= ta)[0]
+        sides = []
+        for base, t, t_rec in ((self._base[0], ta, rec.t0), (self._base[1], tb, rec.t_end)):
+            side = _tree(lambda x: x[idx], base)
+            moved = np.nonzero(t[idx] != t_rec[idx])[0]
+            if moved.size:
+                new = _end_data(self._lc, rec, idx[moved], t[idx[moved]], self._leave)
+
+                def put(x, y, moved=moved):
+                    x[moved] = y
+                    return x
+
+                side = _tree(put, side, new)
+            sides.append(side)
+        return _Window(idx, rec.case[idx], ta[idx], tb[idx], sides)
+
+
+@dataclass
+class _Window:
+    """The records ``idx`` of every case inside a window, clipped to ``[ta, tb]`` [s], with
+    the refinement data at both ends (``sides``, as :func:`_end_data`)."""
+
+    idx: NDArray[np.int64]
+    case: NDArray[np.int64]
+    ta: Array
+    tb: Array
+    sides: list
+
+    def maximum(self, quantity, n_cases: int, valid=None) -> tuple[Array, Array]:
+        """Largest value per case of ``quantity(side, case)`` over the window's records (or
+        those of ``valid``, a mask over all records), and its time [s]; NaN where a case has
+        none. ``quantity`` returns the value and its first three derivatives at one end."""
+        keep = slice(None) if valid is None else valid[self.idx]
+        ends = [[x[keep] for x in quantity(side, self.case)] for side in self.sides]
+        return hermite.interval_maxima(
+            self.case[keep], self.ta[keep], self.tb[keep], ends[0], ends[1], n_cases
+        )
+
+
 def _general_metrics(lc, rec, info, settings, theta_term):
     n_cases, n_loads = len(lc), lc.n_loads
     z_st, th_st = info["z_st"], info["theta_st"]
@@ -706,43 +1033,86 @@ def _general_metrics(lc, rec, info, settings, theta_term):
     free_lo, free_hi = t_contact, np.where(all_gone, t_contact + window, -np.inf)
     all_rec = np.ones(len(rec.t0), bool)
 
-    def state_fn(row: int, scale: Array, sign: float = 1.0):
-        def fn(at: _At, t):
-            return sign * at.state(t, slice(row, row + 1))[0] / scale[at.case]
+    windows = {
+        "contact": (zero, t_contact),
+        "free": (free_lo, free_hi),
+        "run": (zero, t_run),
+        "ref": (zero, t_ref),
+    }
+    ends = None if theta_term else _Ends(lc, rec, leave)
+    cut: dict[str, _Window] = {}
 
-        return fn
+    def hermite_max(win: str, quantity, valid=None):
+        """Linear equations: Hermite refinement with derivatives from the equations."""
+        if win not in cut:
+            cut[win] = ends.window(*windows[win])
+        return cut[win].maximum(quantity, n_cases, valid)
+
+    def state_max(row: int, scale: Array, sign: float, win: str):
+        if theta_term:  # eq. (16)'s term: golden-section search on the dense output
+
+            def fn(at: _At, t):
+                return sign * at.state(t, slice(row, row + 1))[0] / scale[at.case]
+
+            return _extremum(lc, rec, fn, all_rec, *windows[win], n_cases)
+        return hermite_max(win, lambda e, c: [sign * e[0][k][row] / scale[c] for k in range(4)])
+
+    def force_max(i: int, sign: float):
+        weight = np.where(lc.present[:, i], lc.m[:, i] * lc.g0, 1.0)  # padding: never valid
+        valid = rec.mode.on[:, i]
+        if theta_term:
+
+            def fn(at: _At, t):
+                return sign * at.forces(t, theta_term)[1][:, i] / weight[at.case]
+
+            return _extremum(lc, rec, fn, valid, *windows["run"], n_cases)
+        return hermite_max(
+            "run", lambda e, c: [sign * e[1][k][:, i] / weight[c] for k in range(4)], valid
+        )
+
+    def qs_max(row: int, scale: Array, absolute: bool):
+        """The quasi-static response along the loads' paths, whether or not they are in
+        contact (as the single-load envelope, over every position up to the departure)."""
+        if theta_term:
+
+            def fn(at: _At, t):
+                c, sub = at.case, at.sub
+                on = sub.present & ((at.t0 + 0.5 * at.h)[:, None] < leave[c])
+                mode = _Mode(on, at.mode.run, at.mode.t_frozen)
+                v = _quasi_static(sub, mode, t)[row] / scale[c]
+                return np.abs(v) if absolute else v
+
+            return _extremum(lc, rec, fn, all_rec, *windows["ref"], n_cases)[0]
+        signs = (1.0, -1.0) if absolute else (1.0,)
+        return np.maximum.reduce(
+            [
+                hermite_max(
+                    "ref", lambda e, c, sg=sg: [sg * e[2][k][row] / scale[c] for k in range(4)]
+                )[0]
+                for sg in signs
+            ]
+        )
 
     out: dict[str, NDArray] = {}
     lm: dict[str, NDArray] = {}
-    out["z_max_norm"], tz = _extremum(lc, rec, state_fn(0, z_st), all_rec, zero, t_contact, n_cases)
-    out["z_max_norm_free"], _ = _extremum(
-        lc, rec, state_fn(0, z_st), all_rec, free_lo, free_hi, n_cases
-    )
-    th_hi, t_hi = _extremum(lc, rec, state_fn(1, th_st), all_rec, zero, t_contact, n_cases)
-    th_lo, t_lo = _extremum(lc, rec, state_fn(1, th_st, -1.0), all_rec, zero, t_contact, n_cases)
+    out["z_max_norm"], tz = state_max(0, z_st, 1.0, "contact")
+    out["z_max_norm_free"], _ = state_max(0, z_st, 1.0, "free")
+    th_hi, t_hi = state_max(1, th_st, 1.0, "contact")
+    th_lo, t_lo = state_max(1, th_st, -1.0, "contact")
     out["theta_max_norm"], out["theta_min_norm"] = th_hi, -th_lo
     out["theta_absmax_norm"] = np.maximum(th_hi, th_lo)
     out["tau_theta_absmax"] = np.where(th_hi >= th_lo, t_hi, t_lo) / t_ref
     out["tau_z_max"] = tz / t_ref
-    fh, _ = _extremum(lc, rec, state_fn(1, th_st), all_rec, free_lo, free_hi, n_cases)
-    fl, _ = _extremum(lc, rec, state_fn(1, th_st, -1.0), all_rec, free_lo, free_hi, n_cases)
+    fh, _ = state_max(1, th_st, 1.0, "free")
+    fl, _ = state_max(1, th_st, -1.0, "free")
     out["theta_absmax_norm_free"] = np.maximum(fh, fl)
 
     p_min = np.full((n_cases, n_loads), np.nan)
     p_max = np.full((n_cases, n_loads), np.nan)
     t_pmin = np.full((n_cases, n_loads), np.nan)
     for i in range(n_loads):
-        weight = lc.m[:, i] * lc.g0
-
-        def p_fn(at: _At, t, i=i, sign=1.0, weight=weight):
-            return sign * at.forces(t, theta_term)[1][:, i] / weight[at.case]
-
-        valid = rec.mode.on[:, i]
-        p_max[:, i], _ = _extremum(lc, rec, p_fn, valid, zero, t_run, n_cases)
-        neg, t_pmin[:, i] = _extremum(
-            lc, rec, lambda at, t, i=i, w=weight: p_fn(at, t, i, -1.0, w), valid, zero, t_run,
-            n_cases,
-        )  # fmt: skip
+        p_max[:, i], _ = force_max(i, 1.0)
+        neg, t_pmin[:, i] = force_max(i, -1.0)
         p_min[:, i] = -neg
     # a load that loses contact has 0 as its minimum (the refined value there is ~1e-16)
     p_min = np.where(separated, 0.0, p_min)
@@ -765,20 +1135,8 @@ def _general_metrics(lc, rec, info, settings, theta_term):
     first_sep = np.where(separated, t_sep, np.inf).min(axis=1)
     out["tau_sep"] = np.where(out["separated"], first_sep, np.nan) / t_ref
 
-    def qs_fn(row: int, scale: Array, absolute: bool):
-        """The quasi-static response along the loads' paths, whether or not they are in
-        contact (as the single-load envelope, over every position up to the departure)."""
-
-        def fn(at: _At, t):
-            c, sub = at.case, at.sub
-            on = sub.present & ((at.t0 + 0.5 * at.h)[:, None] < leave[c])
-            v = _quasi_static(sub, _Mode(on, at.mode.run, at.mode.t_frozen), t)[row] / scale[c]
-            return np.abs(v) if absolute else v
-
-        return fn
-
-    zq, _ = _extremum(lc, rec, qs_fn(0, z_st, False), all_rec, zero, t_ref, n_cases)
-    thq, _ = _extremum(lc, rec, qs_fn(1, th_st, True), all_rec, zero, t_ref, n_cases)
+    zq = qs_max(0, z_st, False)
+    thq = qs_max(1, th_st, True)
     out["z_qs_max_norm"], out["theta_qs_absmax_norm"] = np.maximum(1.0, zq), np.maximum(1.0, thq)
     total = _lsum(np.where(lc.present, lc.m, 0.0))
     out.update(

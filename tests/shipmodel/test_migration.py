@@ -1,0 +1,116 @@
+"""The migration harness of the solver rewrite (issue #12): the solvers against their own
+results before the rewrite, ``tests/oracle/solver_oracle.npz`` (written by
+``python -m tests.oracle.generate`` at the commit it records, see that script).
+
+This is a regression guard, not an accuracy oracle (the other tests hold the solvers to exact
+solutions and to DOP853 at tight rtol). Where the arithmetic of a result is unchanged the
+comparison is bit for bit; where the rewrite changed how a result is computed, the tolerance
+and the reason are given in ``CHANGED`` below.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.oracle import generate
+
+ORACLE = Path(generate.__file__).with_name("solver_oracle.npz")
+
+# Results whose computation the rewrite changed: key pattern (``{solver}/{rtol}/{kind}/{name}``,
+# ``*`` for any part) -> (tolerance, why). A float tolerance is a multiple of the solver's rtol
+# times the result's scale (its largest magnitude); "time" is 1e-5 of t1; "ulps" 1e-14
+# relative; None: not compared.
+# Every other result is compared bit for bit.
+_EXTREMA = "extrema refined by Hermite interpolation with derivatives from the equations "
+_EXTREMA += "instead of golden-section search on the DOP853 dense output"
+_EXACT = "pieces with constant coefficients (no mass moving on the deck) solved exactly and "
+_EXACT += "interpolated by septic Hermite, instead of DOP853 steps; both within rtol of the truth"
+_TIMES = "the time of an extremum is ill-conditioned (error ~ sqrt of the value's); compared "
+_TIMES += "where the extremum is not the initial static value (a flat stretch puts it anywhere)"
+_VALUES = [
+    "z_max_norm",
+    "z_max_norm_free",
+    "theta_max_norm",
+    "theta_min_norm",
+    "theta_absmax_norm",
+    "theta_absmax_norm_free",
+    "P_min_ratio",
+    "P_max_ratio",
+    "z_qs_max_norm",
+    "theta_qs_absmax_norm",
+]
+CHANGED: dict[str, tuple[float | str | None, str]] = {
+    **{f"loads*/*/metrics/{k}": (0.1, _EXTREMA + "; " + _EXACT) for k in _VALUES},
+    **{f"loads*/*/load_metrics/{k}": (0.1, _EXTREMA) for k in ("P_min_ratio", "P_max_ratio")},
+    **{f"loads*/*/{kind}/*": (0.1, _EXACT) for kind in ("series", "load_series")},
+    **{f"loads*/*/metrics/{k}": ("time", _TIMES) for k in ("tau_z_max", "tau_theta_absmax")},
+    "loads*/*/metrics/tau_P_min": ("time", _TIMES),
+    "loads*/*/metrics/n_steps": (None, "an exact piece counts its samples, not DOP853 steps"),
+    # rounding of the departure times' arithmetic (1e-16) reaches the load series' times
+    **{f"loads*/*/load_metrics/{k}": ("ulps", "rounding") for k in ("t_leave", "tau_leave")},
+    **{
+        f"loads*/*/{kind}/{k}": ("ulps", "rounding")
+        for kind in ("metrics", "load_metrics")
+        for k in ("t_sep", "tau_sep")
+    },
+}
+# the value whose flat stretch makes the time of its extremum arbitrary
+_TIME_OF = {
+    "tau_z_max": "z_max_norm",
+    "tau_theta_absmax": "theta_absmax_norm",
+    "tau_P_min": "P_min_ratio",
+}
+
+
+def _rule(key: str):
+    parts = key.split("/")
+    for pattern, (tol, _) in CHANGED.items():
+        pat = pattern.split("/")
+        if len(pat) == len(parts) and all(
+            p == k or p == "*" or (p.endswith("*") and k.startswith(p[:-1]))
+            for p, k in zip(pat, parts, strict=True)
+        ):
+            return True, tol
+    return False, None
+
+
+@pytest.fixture(scope="module")
+def results():
+    with np.load(ORACLE) as f:
+        oracle = {k: f[k] for k in f.files if k != "commit"}
+    return oracle, generate.compute()
+
+
+def test_the_oracle_covers_both_solvers(results):
+    oracle, new = results
+    assert set(oracle) == set(new)
+    assert {k.split("/")[0] for k in oracle} == {"single", "loads0", "loads1"}
+
+
+@pytest.mark.parametrize("solver", ["single", "loads0", "loads1"])
+def test_the_solvers_reproduce_their_results_before_the_rewrite(results, solver):
+    oracle, new = results
+    for key in sorted(k for k in oracle if k.startswith(solver + "/")):
+        old, got = oracle[key], np.asarray(new[key])
+        assert got.shape == old.shape and got.dtype == old.dtype, key
+        changed, tol = _rule(key)
+        if not changed or (old.dtype.kind in "biu" and tol is not None):
+            np.testing.assert_array_equal(got, old, err_msg=key)
+            continue
+        if tol is None:
+            continue
+        rtol = float(key.split("/")[1])
+        if tol == "ulps":  # 1e-14 relative: a few units in the last place
+            np.testing.assert_allclose(got, old, rtol=1e-14, equal_nan=True, err_msg=key)
+            continue
+        if tol == "time":
+            value = oracle[key.replace(key.split("/")[-1], _TIME_OF[key.split("/")[-1]])]
+            keep = np.abs(value - 1.0) > 1e-9
+            np.testing.assert_allclose(got[keep], old[keep], rtol=0, atol=1e-5, err_msg=key)
+            continue
+        scale = float(np.nanmax(np.abs(old), initial=0.0)) or 1.0
+        atol = tol * rtol * scale
+        np.testing.assert_allclose(got, old, rtol=0, atol=atol, equal_nan=True, err_msg=key)
