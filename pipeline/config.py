@@ -22,8 +22,9 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 from shipmodel import COEFFICIENTS, MODELS, ParameterError, ShipParameters, SolverSettings
 from shipmodel.loads import DeckLoad
 
-from .paths import PROJECT_ROOT, resolve_name, study_name
-from .schema import SweepHullConf
+from .entry import initialize
+from .paths import PROJECT_ROOT, resolve_name, results_dir, study_name
+from .schema import SweepHullConf, unknown_key
 
 __all__ = [
     "AXES",
@@ -52,9 +53,6 @@ SHIP_AXES: tuple[str, ...] = COEFFICIENTS + ("L", "Lg", "g0", "displacement")
 HULL_AXES: tuple[str, ...] = tuple(f.name for f in fields(SweepHullConf))
 #: At most this many hulls per experiment's ship sweep (strip theory costs about a second each).
 MAX_HULLS = 1000
-_BACKENDS = ("loky", "threading", "multiprocessing", "dask")
-_MASS_REFERENCES = ("virtual", "displacement")
-_PEAK_WINDOWS = ("overall", "contact")
 
 
 class ConfigError(ValueError):
@@ -790,20 +788,23 @@ def _ship(cfg: DictConfig) -> ShipParameters:
     return _Ships(OmegaConf.to_container(cfg.ship, resolve=True)).point({}, "sweep").ship
 
 
-def compose(overrides: list[str] | tuple[str, ...] = ()) -> DictConfig:
-    """The config tree of ``conf/`` composed with Hydra's compose API (as the command line
-    would, without running anything), with ``name`` resolved as the command line resolves it
+def compose(
+    overrides: list[str] | tuple[str, ...] = (), config_dir: str | Path | None = None
+) -> DictConfig:
+    """The config tree composed with Hydra's compose API (as the command line would, without
+    running anything: ``pkg://shipstudy_conf``, with ``config_dir`` searched first when
+    given), with ``name`` resolved as the command line resolves it
     (:func:`pipeline.paths.study_name`)."""
     from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
     from omegaconf import open_dict
 
     from . import schema  # noqa: F401  (registers the structured-config schema)
 
-    with initialize_config_dir(config_dir=str(PROJECT_ROOT / "conf"), version_base="1.3"):
-        cfg = hydra_compose(
-            config_name="config", overrides=list(overrides), return_hydra_config=True
-        )
+    overrides = list(overrides)
+    if config_dir is not None:
+        overrides.append(f"hydra.searchpath=[file://{Path(config_dir).expanduser().resolve()}]")
+    with initialize():
+        cfg = hydra_compose(config_name="config", overrides=overrides, return_hydra_config=True)
         choices = dict(cfg.hydra.runtime.choices)
         with open_dict(cfg):
             del cfg["hydra"]
@@ -815,21 +816,25 @@ def compose_study(overrides: list[str] | tuple[str, ...] = ()) -> StudySpec:
     return load_study(compose(overrides))
 
 
-def load_study(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> StudySpec:
-    """Check the composed config and convert it to a :class:`StudySpec`.
+def load_study(cfg: DictConfig, project_root: Path | None = None) -> StudySpec:
+    """Check the composed config and convert it to a :class:`StudySpec`: the one place where
+    values are range-checked (types and enumerations are checked at composition, against
+    :mod:`pipeline.schema`). A relative ``results_dir`` is taken relative to ``project_root``,
+    by default :func:`pipeline.paths.base_dir`.
 
     Raises
     ------
     ConfigError
-        The first invalid value, naming its key (e.g. ``sweep.v0``).
+        The first invalid value, naming its key (e.g. ``sweep.v0``), or a key the schema does
+        not know (added with Hydra's ``+``).
     """
+    extra = unknown_key(cfg)
+    if extra is not None:
+        key, value, allowed = extra
+        raise ConfigError(key, value, f"not a key of the schema; expected one of {allowed}")
     ships = _Ships(OmegaConf.to_container(cfg.ship, resolve=True), _n_jobs(cfg))
     base = ships.point({}, "sweep")
     ship = base.ship
-    if cfg.mass_reference not in _MASS_REFERENCES:
-        raise ConfigError(
-            "mass_reference", cfg.mass_reference, f"expected one of {list(_MASS_REFERENCES)}"
-        )
     s = cfg.solver
     try:
         solver = SolverSettings(
@@ -852,8 +857,6 @@ def load_study(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> StudySpec:
         )
     tau = np.linspace(float(s.tau_start), float(s.tau_stop), int(s.tau_num))
     r = cfg.runner
-    if r.backend not in _BACKENDS:
-        raise ConfigError("runner.backend", r.backend, f"expected one of {list(_BACKENDS)}")
     for key in ("n_jobs", "chunk_size", "max_cases"):
         if r[key] < 1:
             raise ConfigError(f"runner.{key}", r[key], "expected an integer >= 1")
@@ -872,10 +875,6 @@ def load_study(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> StudySpec:
             "runner.max_cases",
             runner.max_cases,
             f"the study has {counted} cases; raise runner.max_cases to run it",
-        )
-    if cfg.report.peak_window not in _PEAK_WINDOWS:
-        raise ConfigError(
-            "report.peak_window", cfg.report.peak_window, f"expected one of {list(_PEAK_WINDOWS)}"
         )
     if cfg.report.dpi < 150:
         raise ConfigError("report.dpi", cfg.report.dpi, "expected at least 150")
@@ -944,12 +943,9 @@ def load_study(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> StudySpec:
             runner.max_cases,
             f"the study has {total} cases; raise runner.max_cases to run it",
         )
-    results_dir = Path(str(cfg.results_dir)).expanduser()
-    if not results_dir.is_absolute():
-        results_dir = project_root / results_dir
     return StudySpec(
         name=name,
-        results_dir=results_dir,
+        results_dir=results_dir(cfg, project_root),
         ship=ship,
         mass_reference=str(cfg.mass_reference),
         solver=solver,

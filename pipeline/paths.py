@@ -1,4 +1,5 @@
-"""Where a study's results live, from the composed config alone (no physics, no solver).
+"""Where the configs are found and where a study's results live, from the composed config
+alone (no physics, no solver).
 
 Shared by the run stage and the report stage, so that ``pipeline.report`` needs nothing of
 ``shipmodel`` to find its input, and both derive the same folder from the same overrides.
@@ -19,13 +20,18 @@ from __future__ import annotations
 import hashlib
 import json
 from collections.abc import Mapping
+from importlib.util import find_spec
 from pathlib import Path
 from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
 __all__ = [
+    "CONFIG_MODULE",
+    "CONFIG_PATH",
     "PROJECT_ROOT",
+    "base_dir",
+    "is_checkout",
     "GROUPS",
     "NOT_RESULTS",
     "study_name",
@@ -36,8 +42,15 @@ __all__ = [
     "resolve_name",
 ]
 
-#: The project root (the folder holding ``conf/``): relative ``results_dir`` resolve here.
+#: The project root of a checkout (the folder holding ``pyproject.toml`` and ``conf/``).
 PROJECT_ROOT = Path(__file__).resolve().parents[1]
+#: The config tree as a package: the checkout's ``conf/`` is installed as ``shipstudy_conf``
+#: (package data, see ``setup.py``), in an editable install and in a wheel alike.
+CONFIG_MODULE = "shipstudy_conf"
+#: ``config_path`` of the entry points: Hydra's package search path, which resolves however
+#: the app is started (``python -m``, a console script, a wheel run from any folder); in a
+#: checkout that was never installed (no ``shipstudy_conf`` to import), ``conf/`` itself.
+CONFIG_PATH = f"pkg://{CONFIG_MODULE}" if find_spec(CONFIG_MODULE) else str(PROJECT_ROOT / "conf")
 #: The config groups whose options the base name already says (any other group's option,
 #: ``ship=...`` or ``solver=...``, adds the digest like a value override).
 GROUPS = ("study", "load", "sweep")
@@ -86,14 +99,21 @@ def _multirun() -> bool:
 
 def _reference(choices: Mapping[str, Any]) -> DictConfig:
     """The config the study, load and sweep options alone compose to."""
-    from hydra import compose, initialize_config_dir
+    from hydra import compose
     from hydra.core.global_hydra import GlobalHydra
+
+    from .entry import compose as compose_tree
 
     overrides = [f"{g}={choices[g]}" for g in GROUPS if choices.get(g) is not None]
     if GlobalHydra.instance().is_initialized():
+        from hydra.core.hydra_config import HydraConfig
+
+        if HydraConfig.initialized() and HydraConfig.get().searchpath:
+            # a user's folder given as hydra.searchpath (--config-dir is in the global one)
+            paths = ",".join(f"'{p}'" for p in HydraConfig.get().searchpath)
+            overrides.append(f"hydra.searchpath=[{paths}]")
         return compose(config_name="config", overrides=overrides)
-    with initialize_config_dir(config_dir=str(PROJECT_ROOT / "conf"), version_base="1.3"):
-        return compose(config_name="config", overrides=overrides)
+    return compose_tree(overrides)
 
 
 def study_name(
@@ -141,7 +161,22 @@ def job_subdir() -> str:
     return name.replace("/", "_")
 
 
-def results_dir(cfg: DictConfig, project_root: Path = PROJECT_ROOT) -> Path:
-    """``results_dir``, absolute or relative to the project root (never to Hydra's folder)."""
+def is_checkout(root: Path = PROJECT_ROOT) -> bool:
+    """Whether ``pipeline`` runs from a checkout (its folder beside ``pyproject.toml`` and
+    ``conf/config.yaml``) rather than from an installed wheel (site-packages)."""
+    return (root / "pyproject.toml").is_file() and (root / "conf" / "config.yaml").is_file()
+
+
+def base_dir() -> Path:
+    """What a relative ``results_dir`` is relative to: the project root in a checkout (an
+    editable install or ``python -m`` from the clone), the current directory for an installed
+    package (never site-packages, never Hydra's run folder)."""
+    return PROJECT_ROOT if is_checkout() else Path.cwd()
+
+
+def results_dir(cfg: DictConfig, project_root: Path | None = None) -> Path:
+    """``results_dir``, absolute, or relative to ``project_root`` (default :func:`base_dir`)."""
     path = Path(str(cfg.results_dir)).expanduser()
-    return path if path.is_absolute() else project_root / path
+    if path.is_absolute():
+        return path
+    return (base_dir() if project_root is None else project_root) / path

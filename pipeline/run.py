@@ -37,9 +37,10 @@ import shipmodel
 from . import schema  # noqa: F401  (registers the structured-config schema)
 from .cache import solver_fingerprint
 from .config import ConfigError, StudySpec, load_study
+from .entry import check_command_line
 from .expand import DECK_LOAD_FIELDS, expand_cases, parse_loads
 from .hull import HULL_FILES, hull_outputs
-from .paths import job_subdir, resolve_name
+from .paths import CONFIG_PATH, job_subdir, resolve_name
 from .solve import Interrupted, Solved, solve_cases, stop_workers
 from .tables import (
     commit,
@@ -390,7 +391,7 @@ def _say(line: str) -> None:
     print(f"shipstudy: {line}", file=sys.stderr)
 
 
-@hydra.main(version_base="1.3", config_path="../conf", config_name="config")
+@hydra.main(version_base="1.3", config_path=CONFIG_PATH, config_name="config")
 def _hydra_main(cfg: DictConfig) -> None:
     try:
         spec = load_study(resolve_name(cfg))
@@ -406,6 +407,7 @@ def main() -> None:
     """Console script ``shipstudy-run``."""
     signal.signal(signal.SIGTERM, _on_sigterm)
     try:
+        check_command_line()  # a composition error: one line, exit 2, before Hydra starts
         _hydra_main()
     except KeyboardInterrupt:  # before the run started (composing the config)
         _say("interrupted before the run started: nothing written")

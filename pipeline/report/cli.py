@@ -19,7 +19,8 @@ import pandas as pd
 from omegaconf import DictConfig
 
 from .. import schema  # noqa: F401  (registers the structured-config schema)
-from ..paths import PROJECT_ROOT, job_subdir, resolve_name, results_dir
+from ..entry import check_command_line
+from ..paths import CONFIG_PATH, job_subdir, resolve_name, results_dir
 from ..tables import ResultsFileError, atomic_write_text, rerun_hint
 from .build import Report, build_report
 from .data import MixedRunsError
@@ -63,8 +64,8 @@ def write_index(parent: Path, jobs: list[tuple[str, Report]]) -> Path:
     return parent / "index.html"
 
 
-# the same conf/ as the run stage's (an absolute path resolves however the CLI is started)
-@hydra.main(version_base="1.3", config_path=str(PROJECT_ROOT / "conf"), config_name="config")
+# the same config tree as the run stage's: pkg://shipstudy_conf (pipeline.paths.CONFIG_PATH)
+@hydra.main(version_base="1.3", config_path=CONFIG_PATH, config_name="config")
 def _hydra_main(cfg: DictConfig) -> None:
     if cfg.report.peak_window not in ("overall", "contact"):
         _fail(
@@ -101,4 +102,5 @@ def _hydra_main(cfg: DictConfig) -> None:
 
 def main() -> None:
     """Console script ``shipstudy-report``."""
+    check_command_line()  # a composition error: one line, exit 2, before Hydra starts
     _hydra_main()
