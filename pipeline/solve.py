@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import sys
+import warnings
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -446,6 +447,7 @@ def solve_cases(
     ok_store = m_cache if enabled else run_store
     if n_todo:
         show = spec.runner.progress and sys.stderr.isatty()
+        results = None
         try:
             with (
                 _backend(spec),
@@ -486,8 +488,15 @@ def solve_cases(
                         failed_parts.append(mdf[~ok])
                     bar.update(len(mdf))
         except KeyboardInterrupt:
-            if spec.runner.backend == "loky":
-                stop_workers()
+            with warnings.catch_warnings():
+                # joblib's notice that the chunks in flight were cancelled: they are, on purpose
+                warnings.filterwarnings(
+                    "ignore", r".*tasks which were still being processed", UserWarning
+                )
+                if results is not None:
+                    results.close()  # its cleanup warns; here, not when it is collected later
+                if spec.runner.backend == "loky":
+                    stop_workers()
             kept = len(ids) - n_todo + (m_cache.stored if enabled else 0)
             raise Interrupted(kept, len(ids), enabled) from None
     series = None

@@ -152,7 +152,7 @@ COMPOSITION_ERRORS = [
     (["runner.n_jobs=two"], "runner.n_jobs=two: " + NOT_A.format("two", "Integer")),
     (["ship=titanic"],
      "ship=titanic: no such option of ship; expected one of "
-     "bhattacharyya_9_1, bhattacharyya_9_1_si"),
+     "bhattacharyya_9_1, bhattacharyya_9_1_si, box_barge, table1_hull, wigley"),
 ]  # fmt: skip
 
 
