@@ -20,11 +20,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from ..analysis import critical_speeds  # noqa: E402
-from ..report_hull import build_folder as build_hull_report  # noqa: E402
 from ..tables import atomic_write_text  # noqa: E402
 from .conclusions import conclusions  # noqa: E402
 from .data import StudyData  # noqa: E402
 from .figures import FAMILIES  # noqa: E402
+from .hull import build_folder as build_hull_report  # noqa: E402
 from .render import Code, Document, Figure, Heading, Paragraph, Table, to_html, to_markdown  # noqa: E402
 from .tables import case_peaks, headers, several_cases, several_loads  # noqa: E402
 
@@ -222,7 +222,7 @@ def _build(data: StudyData, rep: Report, fig_dir: Path, tab_dir: Path, dpi: int)
             ),
             Table(loads, headers(loads, data)),
         )
-    # ships from their hull, ship sweeps (pipeline/report_hull.py)
+    # ships from their hull, ship sweeps (pipeline/report/hull.py)
     hull = build_hull_report(data.folder, dpi, data.units, data.peak_window, fig_dir, tab_dir)
     for title, note, table in hull.sections:
         doc.add(Heading(title), Paragraph(note), Table(table))

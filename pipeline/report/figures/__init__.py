@@ -4,13 +4,12 @@ A family (:class:`Family`) is a condition on the study's data and a tuple of
 :class:`FigureSpec`; each figure's builder looks at what the experiments contain and draws,
 or says why not (the report lists it as skipped). To add a family, for instance the hull
 figures: a module with ``FAMILY = Family(name, applies, figures)`` built from
-:mod:`pipeline.report.figures.common`, appended to :data:`FAMILIES`. ``pipeline.report_hull``,
-when it exists and defines ``FAMILY``, is appended here.
+:mod:`pipeline.report.figures.common`, appended to :data:`FAMILIES`.
+The hull's figures and tables (:mod:`pipeline.report.hull`) are drawn per hull and per ship
+sweep from their own tables, by :func:`pipeline.report.build.build_report`.
 """
 
 from __future__ import annotations
-
-import importlib
 
 from . import comparisons, paper, several
 from .common import Drawn, Family, FigureSpec
@@ -18,14 +17,6 @@ from .common import Drawn, Family, FigureSpec
 __all__ = ["EXT_FIGURES", "FAMILIES", "FIGURES", "Drawn", "Family", "FigureSpec"]
 
 FAMILIES: list[Family] = [paper.FAMILY, comparisons.FAMILY, several.FAMILY]
-try:  # the hull family, written as its own module (pipeline/report_hull.py)
-    _hull = importlib.import_module("pipeline.report_hull")
-except ModuleNotFoundError as err:
-    if err.name != "pipeline.report_hull":
-        raise
-else:
-    if isinstance(getattr(_hull, "FAMILY", None), Family):
-        FAMILIES.append(_hull.FAMILY)
 
 #: The paper's figures and the comparisons (file names under figures/).
 FIGURES = tuple(f.name for fam in (paper.FAMILY, comparisons.FAMILY) for f in fam.figures)

@@ -7,13 +7,12 @@ Plain functions of DataFrames (the run's ``summary.parquet``, ``hull_sections.pa
 - :func:`fig_frequencies`: the hull's a(w), b(w), A(w), B(w), the frequencies used marked;
 - :func:`eq22_table`: the paper's eq. (22) against the strip-theory coefficients;
 - :func:`ship_sweep_peaks` and :func:`fig_ship_sweep`: peaks against a swept ship or hull key;
-- :func:`build`: all of them for a study folder, with markdown and HTML sections.
+- :func:`build`: all of them for a study folder, as sections and figures of the report's
+  document model (:mod:`pipeline.report.render` renders them, with the rest).
 """
 
 from __future__ import annotations
 
-import base64
-import html
 import io
 import math
 from dataclasses import dataclass, field
@@ -26,7 +25,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from .analysis import with_peaks  # noqa: E402
+from ..analysis import with_peaks  # noqa: E402
 
 __all__ = [
     "EQ22",
@@ -215,15 +214,13 @@ def _key_unit(key: str, units: str) -> str:
 @dataclass
 class HullReport:
     """What :func:`build` made: figure files, PNG bytes, captions, tables, and the report's
-    markdown and HTML sections (lists of strings)."""
+    sections ``(title, note, table)``."""
 
     figures: dict[str, list[Path]] = field(default_factory=dict)
     pngs: dict[str, bytes] = field(default_factory=dict)
     captions: dict[str, str] = field(default_factory=dict)
     tables: dict[str, pd.DataFrame] = field(default_factory=dict)
-    markdown: list[str] = field(default_factory=list)
-    html: list[str] = field(default_factory=list)
-    #: ``(title, note, table)`` of each section, for a document model
+    #: ``(title, note, table)`` of each section, for the document model
     sections: list[tuple[str, str, pd.DataFrame]] = field(default_factory=list)
 
 
@@ -237,20 +234,6 @@ def _save(rep: HullReport, fig: plt.Figure, name: str, caption: str, fig_dir: Pa
     plt.close(fig)
     rep.figures[name] = [fig_dir / f"{name}.png", fig_dir / f"{name}.pdf"]
     rep.captions[name] = caption
-
-
-def _md(df: pd.DataFrame) -> str:
-    cols = list(df.columns)
-    lines = ["| " + " | ".join(cols) + " |", "| " + " | ".join("---" for _ in cols) + " |"]
-    for row in df.itertuples(index=False):
-        lines.append(
-            "| " + " | ".join(f"{v:.6g}" if isinstance(v, float) else str(v) for v in row) + " |"
-        )
-    return "\n".join(lines) + "\n"
-
-
-def _html(df: pd.DataFrame) -> str:
-    return df.to_html(index=False, classes="t", float_format=lambda v: f"{v:.6g}", border=0)
 
 
 def build(
@@ -293,33 +276,14 @@ def build(
                 "strip / eq. (22) [-]."
             )
             rep.sections.append((title, note, table))
-            rep.markdown += [f"## {title}\n", note + "\n", _md(table)]
-            rep.html += [f"<h2>{html.escape(title)}</h2>", f"<p>{html.escape(note)}</p>",
-                         _html(table)]  # fmt: skip
     for exp, key, peaks in ship_sweep_peaks(summary, peak_window):
         name = f"ship_sweep_{exp}"
         _save(rep, fig_ship_sweep(peaks, key, units), name,
               f"experiment {exp}: peaks against the swept {key}", fig_dir, dpi)  # fmt: skip
         rep.tables[name] = peaks
-    if any(n.startswith("ship_sweep_") for n in rep.tables):
-        rep.markdown.append("## Ship sweeps: peaks against the swept key\n")
-        rep.html.append("<h2>Ship sweeps: peaks against the swept key</h2>")
-        for name, table in rep.tables.items():
-            if name.startswith("ship_sweep_"):
-                rep.sections.append(("Ship sweeps: peaks against the swept key", name, table))
-                rep.markdown += [f"`{name}`\n", _md(table)]
-                rep.html += [f"<p>{html.escape(name)}</p>", _html(table)]
-    if rep.figures:
-        rep.markdown.append("## Hull and ship-sweep figures\n")
-        rep.html.append("<h2>Hull and ship-sweep figures</h2>")
-        for name in rep.figures:
-            rep.markdown.append(f"![{name}](figures/{name}.png)\n\n{rep.captions[name]}\n")
-            b64 = base64.b64encode(rep.pngs[name]).decode()
-            rep.html.append(
-                f'<figure><img alt="{name}" src="data:image/png;base64,{b64}"/>'
-                f"<figcaption>{html.escape(name)}: {html.escape(rep.captions[name])}"
-                "</figcaption></figure>"
-            )
+    for name, table in rep.tables.items():
+        if name.startswith("ship_sweep_"):
+            rep.sections.append(("Ship sweeps: peaks against the swept key", name, table))
     return rep
 
 
