@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import shutil
 from collections.abc import Mapping
 from importlib.util import find_spec
 from pathlib import Path
@@ -27,9 +28,11 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 
 __all__ = [
+    "REPORT_OUTPUTS",
     "CONFIG_MODULE",
     "CONFIG_PATH",
     "PROJECT_ROOT",
+    "remove_report_outputs",
     "base_dir",
     "is_checkout",
     "GROUPS",
@@ -180,3 +183,17 @@ def results_dir(cfg: DictConfig, project_root: Path | None = None) -> Path:
     if path.is_absolute():
         return path
     return (base_dir() if project_root is None else project_root) / path
+
+
+#: What the report stage writes into a study folder (a run removes them with its results).
+REPORT_OUTPUTS = ("figures", "tables", "report.md", "report.html")
+
+
+def remove_report_outputs(folder: Path) -> None:
+    """Remove a report built from earlier results (figures/, tables/, report.md, .html)."""
+    for name in REPORT_OUTPUTS:
+        path = folder / name
+        if path.is_dir():
+            shutil.rmtree(path)
+        else:
+            path.unlink(missing_ok=True)

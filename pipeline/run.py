@@ -40,7 +40,7 @@ from .config import ConfigError, StudySpec, load_study
 from .entry import check_command_line
 from .expand import DECK_LOAD_FIELDS, expand_cases, parse_loads
 from .hull import HULL_FILES, hull_outputs
-from .paths import CONFIG_PATH, job_subdir, resolve_name
+from .paths import CONFIG_PATH, REPORT_OUTPUTS, job_subdir, remove_report_outputs, resolve_name
 from .solve import Interrupted, Solved, solve_cases, stop_workers
 from .tables import (
     commit,
@@ -127,18 +127,6 @@ def _setup_logging(folder: Path) -> logging.Handler:
 
 
 #: What a report writes into a study folder: removed when a run replaces the folder's results.
-REPORT_OUTPUTS = ("figures", "tables", "report.md", "report.html")
-
-
-def remove_report_outputs(folder: Path) -> None:
-    """Remove a report built from earlier results (figures/, tables/, report.md, .html)."""
-    for name in REPORT_OUTPUTS:
-        path = folder / name
-        if path.is_dir():
-            shutil.rmtree(path)
-        else:
-            path.unlink(missing_ok=True)
-
 
 def _metadata(spec: StudySpec, run_id: str) -> dict[str, str]:
     return {

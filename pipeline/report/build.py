@@ -20,6 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from ..analysis import critical_speeds  # noqa: E402
+from ..paths import REPORT_OUTPUTS, remove_report_outputs  # noqa: E402
 from ..tables import atomic_write_text  # noqa: E402
 from .conclusions import conclusions  # noqa: E402
 from .data import StudyData  # noqa: E402
@@ -29,9 +30,6 @@ from .render import Code, Document, Figure, Heading, Paragraph, Table, to_html, 
 from .tables import case_peaks, headers, several_cases, several_loads  # noqa: E402
 
 __all__ = ["Report", "build_report", "REPORT_OUTPUTS"]
-
-#: What a report writes into its study folder.
-REPORT_OUTPUTS = ("figures", "tables", "report.md", "report.html")
 
 
 @dataclass
@@ -114,12 +112,7 @@ def _definitions(data: StudyData) -> pd.DataFrame:
 
 def _swap_in(stage: Path, folder: Path) -> None:
     """Replace the folder's report outputs by the staged ones."""
-    for name in REPORT_OUTPUTS:
-        old = folder / name
-        if old.is_dir():
-            shutil.rmtree(old)
-        else:
-            old.unlink(missing_ok=True)
+    remove_report_outputs(folder)
     for name in REPORT_OUTPUTS:
         if (stage / name).exists():
             (stage / name).replace(folder / name)
