@@ -48,7 +48,9 @@ from .batch import (
     HullArrays,
     SolverError,
     SolverSettings,
+    _bucket,
     _damping_norm,
+    _scan,
     _weighted_sum,
     solve_batch,
     step_exponential,
@@ -59,6 +61,7 @@ from .parameters import ParameterError, ShipParameters
 
 __all__ = [
     "DEPARTURES",
+    "KERNELS",
     "LOAD_METRICS",
     "LOAD_TIMESERIES",
     "LoadCases",
@@ -96,6 +99,7 @@ _BISECTIONS = 60
 _LOADS_ERROR_CONSTANT = 3.0e-7
 _COEF_BLOCK = 400_000  # (stage time, case, load) entries of the coefficients computed at once
 _MAX_STEP = 0.7  # [rad]: beyond it the dense output between samples limits the accuracy
+_MAP_BLOCK = 200_000  # (step, stage, case, load) entries of the step maps built at once
 
 
 @dataclass(frozen=True)
@@ -318,14 +322,15 @@ def _contact_forces(lc, mode, y, zdd, thdd, kin, theta_term: bool) -> Array:
 def _derivatives(lc: LoadCases, mode: _Mode, t: Array, y: Array):
     """``q, q', ..., q^(5)`` (pairs ``(z, theta)``) at ``t`` [s] and state ``y (4, R)`` from
     the equations (``theta_term`` off, so that they are linear in the state), and the
-    kinematics ``(u', u'', Lt)`` of every load ``(R, n_loads)``.
+    kinematics ``(u', u'', Lt)`` of every load ``(R, n_loads)``. ``t`` may also be
+    ``(S, R)`` (samples of a piece) with ``y (4, S, R)``, broadcast against the cases.
 
     Inside a piece every ``u_i`` is a quadratic in ``t``, so ``M``, ``Cd`` and ``F`` are
     polynomials in ``t``; ``k`` derivatives of ``M q'' + Cd q' + K q = F`` give (Leibniz)
     ``M q^(2+k) = F^(k) - K q^(k) - sum_j C(k,j) [Cd^(j) q^(1+k-j) + M^(j) q^(2+k-j)]``, the
     last sum over ``j >= 1`` for ``M``.
     """
-    u, u1, u2 = _kinematics(lc, mode, t[:, None])
+    u, u1, u2 = _kinematics(lc, mode, t[..., None])
     lt = lc.Lg[:, None] - u
     mm = np.where(mode.on & lc.is_mass, lc.m, 0.0)
     mw = np.where(mode.on, lc.m, 0.0)
@@ -373,8 +378,8 @@ def _force_derivatives(lc: LoadCases, mode: _Mode, q, kin) -> list[Array]:
     ``(R, n_loads)``, from ``q^(k)`` of :func:`_derivatives`: eq. (17) with ``v0 -> u_i'``
     differentiated with ``u_i''' = 0``; ``m g0`` (and zeros) for a force; zeros off the deck."""
     u1, u2, lt = kin
-    z = [c[0][:, None] for c in q]
-    th = [c[1][:, None] for c in q]
+    z = [c[0][..., None] for c in q]
+    th = [c[1][..., None] for c in q]
     p = [
         lc.g0[:, None] - z[2] + 2.0 * u1 * th[1] - th[2] * lt,
         -z[3] + 2.0 * u2 * th[1] + 3.0 * u1 * th[2] - th[3] * lt,
@@ -403,7 +408,7 @@ def _rate(lc: LoadCases, mode: _Mode, t: Array) -> Array:
 # one piece of a group of cases: fixed-step DOP853 with dense output
 
 
-def _integrate(lc, mode, t0, t1, y0, n: int, theta_term: bool):
+def _integrate(lc, mode, t0, t1, y0, n: int, theta_term: bool, dense: bool = True):
     """``n`` DOP853 steps from ``t0`` to ``t1`` [s] (per case) from ``y0 (4, Nb)``.
 
     Returns the sample times ``(n + 1, Nb)``, states ``(n + 1, 4, Nb)``, accelerations at
@@ -455,7 +460,7 @@ def _integrate(lc, mode, t0, t1, y0, n: int, theta_term: bool):
         acc[k] = K[0, 2:4]
         K[0] = K[_N_STAGES]  # first-same-as-last
     acc[n] = K[0, 2:4]
-    return ts, Y, acc, dense
+    return ts, Y, acc, dense, None
 
 
 def _dense_basis_inverse() -> Array:
@@ -485,7 +490,29 @@ def _constant(lc: LoadCases, mode: _Mode, theta_term: bool) -> NDArray[np.bool_]
     return const
 
 
-def _exact_piece(lc: LoadCases, mode: _Mode, t0: Array, t1: Array, y0: Array, n: int):
+#: The kernels of a piece (``kernel`` of :func:`solve_loads_batch`): ``auto`` takes the exact
+#: solution for constant coefficients, the step maps for equations linear in the state and
+#: the DOP853 loop only for eq. (16)'s term; ``maps`` takes the step maps for every linear
+#: piece, constant or not; ``rk`` the DOP853 loop for every piece with moving masses.
+KERNELS: tuple[str, ...] = ("auto", "maps", "rk")
+_EXACT, _MAPS, _RK = 0, 1, 2
+
+
+def _kernel_codes(lc: LoadCases, mode: _Mode, theta_term: bool, kernel: str):
+    """The kernel of each piece (``_EXACT``, ``_MAPS`` or ``_RK``) for the option ``kernel``."""
+    const = _constant(lc, mode, theta_term)
+    linear = np.ones(len(lc), bool)
+    if theta_term:
+        linear = ~(mode.on & lc.is_mass & (lc.h != 0)).any(axis=1)
+    nonconst = np.where(linear, _MAPS, _RK) if kernel != "rk" else np.full(len(lc), _RK)
+    if kernel == "maps":
+        return np.where(linear, _MAPS, _RK)
+    return np.where(const, _EXACT, nonconst)
+
+
+def _exact_piece(
+    lc: LoadCases, mode: _Mode, t0: Array, t1: Array, y0: Array, n: int, dense: bool = True
+):
     """A piece with constant coefficients, exactly: the state at ``n + 1`` equal steps from
     ``t0`` to ``t1`` [s] (per case) from ``y0 (4, Nb)``, and on each step the septic Hermite
     interpolant of ``q`` and ``q'`` with derivatives from the equations, in the dense-output
@@ -537,22 +564,118 @@ def _exact_piece(lc: LoadCases, mode: _Mode, t0: Array, t1: Array, y0: Array, n:
     for c in range(2):
         Y[:, c] += alpha[c] + beta[c] * s + gamma[c] * s * s
         Y[:, 2 + c] += beta[c] + 2.0 * gamma[c] * s
-    # derivatives from the equations at every sample, for the dense output
-    flat = np.tile(np.arange(nb), n + 1)
-    q, _ = _derivatives(
-        lc.take(flat), mode.take(flat), ts.ravel(), Y.transpose(1, 0, 2).reshape(4, -1)
-    )
-    q = [tuple(x.reshape(n + 1, nb) for x in pair) for pair in q]
+    return (ts, Y, *_hermite_dense(lc, mode, ts, Y, h, dense))
+
+
+def _hermite_dense(lc: LoadCases, mode: _Mode, ts: Array, Y: Array, h: Array, dense: bool):
+    """The accelerations ``(n + 1, 2, Nb)`` at the samples ``ts (n + 1, Nb)`` of a piece with
+    states ``Y (n + 1, 4, Nb)``; with ``dense``, on each of its ``n`` steps the septic
+    Hermite interpolant of ``q`` and ``q'`` (derivatives from the equations,
+    :func:`_derivatives`) in the dense-output form of :func:`_integrate`, ``(n, 7, 4, Nb)``
+    (else None: the records interpolate from the derivatives themselves); and the
+    derivatives with the kinematics (:func:`_derivatives`'s returns)."""
+    n, nb = ts.shape[0] - 1, ts.shape[1]
+    q, kin = _derivatives(lc, mode, ts, Y.transpose(1, 0, 2))
     acc = np.stack([q[2][0], q[2][1]], axis=1)
-    dense = np.empty((n, 7, 4, nb))
+    if not dense:
+        return acc, None, (q, kin)
+    out = np.empty((n, 7, 4, nb))
     for row in range(4):
         order, comp = divmod(row, 2)
         d = [q[order + j][comp] for j in range(4)]
         c = hermite.hermite_coefficients(h, [x[:-1] for x in d], [x[1:] for x in d])
         mono = np.stack(c[1:])  # (7, n, Nb)
         for i in range(7):  # term by term: a case's result does not depend on its batch
-            dense[:, i, row] = _weighted_sum(_DENSE_FROM_MONOMIAL[i], mono)
-    return ts, Y, acc, dense
+            out[:, i, row] = _weighted_sum(_DENSE_FROM_MONOMIAL[i], mono)
+    return acc, out, (q, kin)
+
+
+def _step_maps(lc: LoadCases, mode: _Mode, ts: Array, h: Array) -> Array:
+    """The DOP853 step maps ``(n, 4, 5, Nb)`` of a piece whose equations are linear in the
+    state (``theta_term`` off, or no mass with a deck height on the deck), on the steps
+    between the samples ``ts (n + 1, Nb)`` of length ``h (Nb,)`` [s].
+
+    With the augmented state ``y = [z, theta, z', theta', 1]`` the equations are
+    ``y' = A(t) y``, ``A = [[0, I, 0], [W, V, w], [0, 0, 0]]`` (``W = -M^-1 K``,
+    ``V = -M^-1 Cd``, ``w = M^-1 F``). For a linear system the stages of a step applied to
+    the identity give the step map itself: ``K_i = A(t_i) S_i``,
+    ``S_i = I + h sum_j a_ij K_j``, ``Phi = I + h sum_i b_i K_i``; the coefficients are
+    polynomials in the time, so every step of every case of the piece is built in one
+    vectorised pass (in blocks of steps, bounding the memory), and only the scan
+    ``Y[k + 1] = Phi_k Y[k]`` runs step by step. The last row of a map, ``[0, 0, 0, 0, 1]``,
+    is not stored."""
+    a_tab, b_tab, c_tab = _dop.A, _dop.B, _dop.C
+    n_st = len(b_tab)  # the 12 stages of a step (the dense output's three are not needed)
+    n, nb = ts.shape[0] - 1, ts.shape[1]
+    out = np.empty((n, 4, 5, nb))
+    K = stiffness_entries(lc)
+    eye = np.zeros((4, 5, 1, 1))
+    eye[np.arange(4), np.arange(4)] = 1.0
+    block = max(1, _MAP_BLOCK // (nb * n_st * max(1, lc.n_loads)))
+    for k0 in range(0, n, block):
+        k1 = min(n, k0 + block)
+        st = ts[k0:k1, None, :] + c_tab[None, :n_st, None] * h[None, None, :]
+        m11, m12, m21, m22, c12, c22, f1, f2 = _coefficients(lc, mode, st, False)
+        det = m11 * m22 - m12 * m21
+        i11, i12, i21, i22 = m22 / det, -m12 / det, -m21 / det, m11 / det
+        rows = (
+            # (W_r1, W_r2, V_r1, V_r2, w_r) of the rows r = z'', theta'', per stage
+            (
+                -(i11 * K[0] + i12 * K[2]),
+                -(i11 * K[1] + i12 * K[3]),
+                -(i11 * lc.b - i12 * lc.E),
+                -(i11 * c12 + i12 * c22),
+                i11 * f1 + i12 * f2,
+            ),
+            (
+                -(i21 * K[0] + i22 * K[2]),
+                -(i21 * K[1] + i22 * K[3]),
+                -(i21 * lc.b - i22 * lc.E),
+                -(i21 * c12 + i22 * c22),
+                i21 * f1 + i22 * f2,
+            ),
+        )
+        shape = (4, 5, k1 - k0, nb)
+        ks = np.empty((n_st, *shape))
+        for i in range(n_st):
+            if i == 0:
+                S = np.broadcast_to(eye, shape)
+            else:
+                S = _weighted_sum(a_tab[i, :i], ks[:i])
+                S *= h
+                S += eye
+            Ki = ks[i]
+            Ki[0:2] = S[2:4]
+            for r in (0, 1):
+                g = [x[:, i] for x in rows[r]]
+                np.multiply(S[0], g[0], out=Ki[2 + r])
+                for j in (1, 2, 3):
+                    Ki[2 + r] += S[j] * g[j]
+                Ki[2 + r, 4] += g[4]
+        phi = _weighted_sum(b_tab, ks)
+        phi *= h
+        phi += eye
+        out[k0:k1] = phi.transpose(2, 0, 1, 3)
+    return out
+
+
+def _linear_piece(
+    lc: LoadCases, mode: _Mode, t0: Array, t1: Array, y0: Array, n: int, dense: bool = True
+):
+    """A piece whose equations are linear in the state, by the DOP853 step maps of
+    :func:`_step_maps`: the states at ``n + 1`` equal steps from ``t0`` to ``t1`` [s] (per
+    case) from ``y0 (4, Nb)``, and the septic Hermite interpolant of every step
+    (:func:`_hermite_dense`); same returns as :func:`_integrate`. The states are those of
+    :func:`_integrate` to rounding; the interpolant differs from DOP853's dense output within
+    the accuracy target (the step rule takes the tighter of the two spacings)."""
+    nb = y0.shape[1]
+    h = (t1 - t0) / n
+    ts = t0[None, :] + h[None, :] * np.arange(n + 1)[:, None]
+    ts[n] = t1
+    step = _step_maps(lc, mode, ts, h)
+    Y = _scan(step, np.concatenate([y0, np.ones((1, nb))]), n)[:, :4]
+    del step
+    return (ts, Y, *_hermite_dense(lc, mode, ts, Y, h, dense))
 
 
 def _dense_eval(t0: Array, h: Array, y0: Array, coef: Array, t: Array) -> Array:
@@ -574,9 +697,15 @@ class _Records:
     h: Array
     t_end: Array  # end of validity: t0 + h, or the loss of contact inside the step
     y0: Array  # (4, R)
-    coef: Array  # (7, 4, R)
+    coef: Array | None  # (7, 4, R) of the dense output, or None: Hermite from start and end
     mode: _Mode  # (R, n_loads)
     first: NDArray[np.int64]  # (N + 1,): the records of case i are first[i]:first[i + 1]
+    # the refinement data (:func:`_pack`) at the start and the end of each record, from the
+    # samples of its piece (None when a kernel has none: eq. 16's term), and the records
+    # whose end is a loss of contact inside the step (their end data is not a sample's)
+    start: Array | None = None
+    end: Array | None = None
+    cut: NDArray[np.bool_] | None = None
 
     def locate(self, case: NDArray[np.int64], t: Array) -> NDArray[np.int64]:
         """The record of each ``(case, t)``: the last one of the case starting before ``t``
@@ -596,9 +725,24 @@ class _At:
     def __init__(self, lc: LoadCases, rec: _Records, r: NDArray[np.int64]) -> None:
         self.r, self.case = r, rec.case[r]
         self.t0, self.h = rec.t0[r], rec.h[r]
-        self.y0, self.coef = rec.y0[:, r], rec.coef[:, :, r]
+        self.y0 = rec.y0[:, r]
         self.mode = rec.mode.take(r)
         self._lc, self._sub = lc, None
+        if rec.coef is not None:
+            self.coef, self.hermite = rec.coef[:, :, r], None
+        else:  # the septic Hermite interpolant of each row from the data at both ends
+            a = _unpack(rec.start[:, r], lc.n_loads)[0]
+            b = _unpack(rec.end[:, r], lc.n_loads)[0]
+            self.coef = None
+            self.hermite = [
+                hermite.hermite_coefficients(
+                    self.h,
+                    [a[order + j][comp] for j in range(4)],
+                    [b[order + j][comp] for j in range(4)],
+                )
+                for order in (0, 1)
+                for comp in (0, 1)
+            ]
 
     @property
     def sub(self) -> LoadCases:
@@ -608,8 +752,12 @@ class _At:
         return self._sub
 
     def state(self, t: Array, rows: slice = slice(None)) -> Array:
-        """``[z, theta, z', theta'][rows]`` at ``t``, from the dense output."""
-        return _dense_eval(self.t0, self.h, self.y0[rows], self.coef[:, rows], t)
+        """``[z, theta, z', theta'][rows]`` at ``t``, from the dense output or the Hermite
+        interpolant."""
+        if self.coef is not None:
+            return _dense_eval(self.t0, self.h, self.y0[rows], self.coef[:, rows], t)
+        s = (t - self.t0) / self.h
+        return np.stack([hermite.poly_eval(c, s) for c in self.hermite[rows]])
 
     def forces(self, t: Array, theta_term: bool) -> tuple[Array, Array]:
         """State ``(4, Q)`` and contact forces ``(Q, n_loads)`` [lbf] at ``t``."""
@@ -630,9 +778,11 @@ def _evaluate(lc: LoadCases, rec: _Records, r, t, theta_term: bool):
 # the rounds: pieces of all cases, grouped by step count
 
 
-def _pow2(n: NDArray[np.int64]) -> NDArray[np.int64]:
-    """Step counts rounded up to a power of two: few groups per round, each one array."""
-    return (2 ** np.ceil(np.log2(np.maximum(n, 1)) - 1e-9)).astype(np.int64)
+def _ladder(n: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Step counts rounded up to the single-load solver's ladder (ratio sqrt(2), integers):
+    few groups per round, each one array, at 17 % extra steps on average (a power of two
+    took 44 %)."""
+    return _bucket(np.maximum(n, 1))
 
 
 def _first_separation(lc, mode, t0, Y, acc, ts, dense, theta_term):
@@ -687,6 +837,54 @@ def _first_separation(lc, mode, t0, Y, acc, ts, dense, theta_term):
     return k, load, t_hit
 
 
+def _first_separation_hermite(lc: LoadCases, mode: _Mode, ts: Array, data: list):
+    """As :func:`_first_separation`, from the contact forces and their derivatives at the
+    samples (``data`` of :func:`_sample_data`): the root of each load's septic Hermite
+    interpolant of ``P_i`` (:func:`shipmodel.hermite.first_crossing_below`, which also finds
+    a dip below zero between two positive samples), the earliest over the loads. Also
+    returns the state at the refined instant ``(4, Nb)`` (NaN where none)."""
+    nb = ts.shape[1]
+    P = data[1]  # 4 x (n + 1, Nb, n_loads)
+    mass_on = mode.on & lc.is_mass
+    k = np.full(nb, -1)
+    load = np.full(nb, -1)
+    t_hit = np.full(nb, np.inf)
+    # at the first sample: the load with the most negative force leaves at once
+    p0 = np.where(mass_on & (P[0][0] < 0), P[0][0], np.inf)
+    at0 = np.isfinite(p0).any(axis=1)
+    tt = ts.T
+    for i in range(lc.n_loads):
+        rows = np.nonzero(mass_on[:, i] & ~at0)[0]
+        if not rows.size:
+            continue
+        valid = np.ones((rows.size, ts.shape[0]), bool)
+        crossed, tcr, kcr = hermite.first_crossing_below(
+            tt[rows], [P[j][:, rows, i].T for j in range(4)], valid
+        )
+        better = crossed & (tcr < t_hit[rows])
+        r = rows[better]
+        t_hit[r], load[r], k[r] = tcr[better], i, kcr[better] + 1
+    load[at0] = np.argmin(p0[at0], axis=1)
+    k[at0], t_hit[at0] = 0, ts[0, at0]
+    t_hit[k < 0] = np.nan
+    # the state at the refined instant, from the interpolant of its step
+    y_hit = np.full((4, nb), np.nan)
+    inner = np.nonzero(k > 0)[0]
+    if inner.size:
+        ks = k[inner] - 1
+        q = data[0]
+        h = ts[ks + 1, inner] - ts[ks, inner]
+        s = (t_hit[inner] - ts[ks, inner]) / h
+        for row in range(4):
+            order, comp = divmod(row, 2)
+            d = [q[order + j][comp] for j in range(4)]
+            c = hermite.hermite_coefficients(
+                h, [x[ks, inner] for x in d], [x[ks + 1, inner] for x in d]
+            )
+            y_hit[row, inner] = hermite.poly_eval(c, s)
+    return k, load, t_hit, y_hit
+
+
 def _piece_steps(
     lc: LoadCases,
     tc: Array,
@@ -696,20 +894,23 @@ def _piece_steps(
     x_step: Array,
     x_exact: float,
     theta_term: bool,
+    kernel: str = "auto",
 ):
-    """The mode of the pieces ``[tc, tn]`` [s], whether their coefficients are constant
-    (:func:`_constant`), and their step counts (a power of two): every step has
-    ``rho h <= x`` [rad], with ``rho`` the largest rate at both ends and the midpoint and
-    ``x`` the integrator's ``x_step``, or for an exact piece ``x_exact`` (the Hermite
-    interpolation between its exact samples)."""
+    """The mode of the pieces ``[tc, tn]`` [s], their kernels (:func:`_kernel_codes`), and
+    their step counts (on :func:`_ladder`): every step has ``rho h <= x`` [rad], with ``rho``
+    the largest rate at both ends and the midpoint and ``x`` the integrator's ``x_step`` for
+    the DOP853 loop, ``x_exact`` (the Hermite interpolation between samples) for an exact
+    piece, and the smaller of the two for the step maps (DOP853 steps, Hermite between)."""
     mode = _mode_at(lc, 0.5 * (tc + tn), leave, separated)
-    const = _constant(lc, mode, theta_term)
+    code = _kernel_codes(lc, mode, theta_term, kernel)
     rho = np.maximum.reduce([_rate(lc, mode, t) for t in (tc, 0.5 * (tc + tn), tn)])
-    x = np.where(const, x_exact, x_step)
-    return mode, const, _pow2(np.ceil(rho * (tn - tc) / x).astype(np.int64))
+    x = np.choose(code, [np.full(len(lc), x_exact), np.minimum(x_step, x_exact), x_step])
+    return mode, code, _ladder(np.ceil(rho * (tn - tc) / x).astype(np.int64))
 
 
-def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
+def _solve_general(
+    lc: LoadCases, settings: SolverSettings, theta_term: bool, kernel: str = "auto"
+):
     """Integrate every case to the end of its run; return the records and per-case data."""
     n_cases, n_loads = len(lc), lc.n_loads
     pres = np.where(lc.present, lc.m, 0.0)
@@ -759,8 +960,9 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
                 x_step[rows],
                 x_exact,
                 theta_term,
+                kernel,
             )
-            planned[rows] += np.maximum(n, _pow2(np.full_like(n, settings.min_steps)))
+            planned[rows] += np.maximum(n, _ladder(np.full_like(n, settings.min_steps)))
             t_prev[rows] = tn
     if n_cases and planned.max() > settings.max_steps:
         i = int(np.argmax(planned))
@@ -775,10 +977,18 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
         sub = lc.take(active)
         tc = t_cur[active]
         tn = np.where(marks[active] > tc[:, None], marks[active], np.inf).min(axis=1)
-        mode, const, n = _piece_steps(
-            sub, tc, tn, leave[active], separated[active], x_step[active], x_exact, theta_term
+        mode, code, n = _piece_steps(
+            sub,
+            tc,
+            tn,
+            leave[active],
+            separated[active],
+            x_step[active],
+            x_exact,
+            theta_term,
+            kernel,
         )
-        n = np.maximum(n, _pow2(np.full_like(n, settings.min_steps)))
+        n = np.maximum(n, _ladder(np.full_like(n, settings.min_steps)))
         # the step budget covers the whole run of a case, across its pieces: checked before
         # a piece is integrated, so a case beyond it fails at once, never after a long run
         total = n_steps[active] + n
@@ -788,15 +998,22 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
                 f"case {int(active[i])} needs at least {int(total[i])} steps over its run "
                 f"(more than max_steps={settings.max_steps})"
             )
-        key = 2 * n + const
+        key = 3 * n + code
+        kernels = (_exact_piece, _linear_piece, partial(_integrate, theta_term=theta_term))
         for kk in np.unique(key):
-            nk, exact = divmod(int(kk), 2)
+            nk, kc = divmod(int(kk), 3)
             g = np.nonzero(key == kk)[0]
             cases = active[g]
             gl, gm = sub.take(g), mode.take(g)
-            kernel = _exact_piece if exact else partial(_integrate, theta_term=theta_term)
-            ts, Y, acc, dense = kernel(gl, gm, tc[g], tn[g], y_cur[:, cases], nk)
-            k, load, t_hit = _first_separation(gl, gm, tc[g], Y, acc, ts, dense, theta_term)
+            ts, Y, acc, dense, qk = kernels[kc](
+                gl, gm, tc[g], tn[g], y_cur[:, cases], nk, dense=theta_term
+            )
+            if theta_term:  # eq. (16)'s term: bisection on the dense output
+                k, load, t_hit = _first_separation(gl, gm, tc[g], Y, acc, ts, dense, theta_term)
+            else:  # the data of the Hermite refinement, once per sample
+                on_qs = gl.present & ((0.5 * (tc[g] + tn[g]))[:, None] < leave[cases])
+                data = _sample_data(gl, gm, ts, Y.transpose(1, 0, 2), on_qs, qk)
+                k, load, t_hit, y_hit = _first_separation_hermite(gl, gm, ts, data)
             # steps kept per case: all, or those up to the one holding the loss of contact
             keep = np.where(k < 0, nk, np.maximum(k, 0))
             steps = np.arange(int(nk))[:, None]
@@ -805,14 +1022,19 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
             t_end = ts[si + 1, ci].copy()
             cut = (k[ci] > 0) & (si == k[ci] - 1)
             t_end[cut] = t_hit[ci[cut]]
+            if theta_term:
+                extra = dict(coef=dense[si, :, :, ci].transpose(1, 2, 0))
+            else:
+                full = _pack(data, ts.shape)
+                extra = dict(start=full[:, si, ci], end=full[:, si + 1, ci], cut=cut)
             parts.append(
                 dict(
+                    **extra,
                     case=cases[ci],
                     t0=ts[si, ci],
                     h=ts[si + 1, ci] - ts[si, ci],
                     t_end=t_end,
                     y0=Y[si, :, ci].T,
-                    coef=dense[si, :, :, ci].transpose(1, 2, 0),
                     on=gm.on[ci],
                     run=gm.run[ci],
                     t_frozen=gm.t_frozen[ci],
@@ -830,16 +1052,21 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
                 t_cur[cs] = t_hit[sep]
                 at = k[sep] > 0
                 ks = np.maximum(k[sep] - 1, 0)
-                y_mid = _dense_eval(
-                    ts[ks, sep],
-                    ts[ks + 1, sep] - ts[ks, sep],
-                    Y[ks, :, sep].T,
-                    dense[ks, :, :, sep].transpose(1, 2, 0),
-                    t_hit[sep],
-                )
+                if theta_term:
+                    y_mid = _dense_eval(
+                        ts[ks, sep],
+                        ts[ks + 1, sep] - ts[ks, sep],
+                        Y[ks, :, sep].T,
+                        dense[ks, :, :, sep].transpose(1, 2, 0),
+                        t_hit[sep],
+                    )
+                else:
+                    y_mid = y_hit[:, sep]
                 y_cur[:, cs] = np.where(at, y_mid, Y[0, :, sep].T)
     cat = {
-        k: np.concatenate([p[k] for p in parts], axis=-1 if k in ("y0", "coef") else 0)
+        k: np.concatenate(
+            [p[k] for p in parts], axis=-1 if k in ("y0", "coef", "start", "end") else 0
+        )
         for k in parts[0]
     }
     order = np.lexsort((cat["t0"], cat["case"]))
@@ -849,9 +1076,12 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool):
         h=cat["h"][order],
         t_end=cat["t_end"][order],
         y0=cat["y0"][:, order],
-        coef=cat["coef"][:, :, order],
+        coef=cat["coef"][:, :, order] if "coef" in cat else None,
         mode=_Mode(cat["on"][order], cat["run"][order], cat["t_frozen"][order]),
         first=np.searchsorted(cat["case"][order], np.arange(n_cases + 1)),
+        start=cat["start"][:, order] if "start" in cat else None,
+        end=cat["end"][:, order] if "end" in cat else None,
+        cut=cat["cut"][order] if "cut" in cat else None,
     )
     return rec, dict(
         z_st=z_st,
@@ -938,26 +1168,57 @@ def _tree(fn, *data):
     return fn(*data)
 
 
-def _end_data(lc: LoadCases, rec: _Records, r: NDArray[np.int64], t: Array, leave: Array):
-    """At the times ``t`` [s] in the records ``r``: ``q .. q^(5)`` (:func:`_derivatives`),
-    the contact forces and their derivatives (:func:`_force_derivatives`), and the
-    quasi-static response ``K^-1 F`` with its derivatives, along the loads' paths whether or
-    not they are in contact (as the single-load envelope, every position up to the
-    departure)."""
-    at = _At(lc, rec, r)
-    sub = at.sub
-    q, kin = _derivatives(sub, at.mode, t, at.state(t))
-    P = _force_derivatives(sub, at.mode, q, kin)
-    on_qs = sub.present & ((at.t0 + 0.5 * at.h)[:, None] < leave[at.case])
-    mode_qs = _Mode(on_qs, at.mode.run, at.mode.t_frozen)
-    u, u1, u2 = _kinematics(sub, mode_qs, t[:, None])
-    _, _, F, _, _ = _sums(sub, mode_qs, u, u1, u2)
-    w = np.where(on_qs, sub.m, 0.0)
+def _sample_data(lc: LoadCases, mode: _Mode, t: Array, y: Array, on_qs, qk=None) -> list:
+    """At the times ``t`` [s] (``(R,)``, or ``(S, R)`` samples of a piece) with states ``y``
+    (``(4, ...)`` like ``t``): ``q .. q^(5)`` (:func:`_derivatives`, or ``qk`` when the
+    kernel computed them), the contact forces and their derivatives
+    (:func:`_force_derivatives`), and the quasi-static response ``K^-1 F`` with its
+    derivatives with the loads ``on_qs`` on the deck, along their paths whether or not they
+    are in contact (as the single-load envelope, every position up to the departure)."""
+    q, kin = _derivatives(lc, mode, t, y) if qk is None else qk
+    P = _force_derivatives(lc, mode, q, kin)
+    mode_qs = _Mode(on_qs, mode.run, mode.t_frozen)
+    u, u1, u2 = _kinematics(lc, mode_qs, t[..., None])
+    _, _, F, _, _ = _sums(lc, mode_qs, u, u1, u2)
+    w = np.where(on_qs, lc.m, 0.0)
     zero = 0.0 * F[0]
-    dF = [F, (zero, -sub.g0 * _lsum(w * u1)), (zero, -sub.g0 * _lsum(w * u2))]
-    K = stiffness_entries(sub)
+    dF = [F, (zero, -lc.g0 * _lsum(w * u1)), (zero, -lc.g0 * _lsum(w * u2))]
+    K = stiffness_entries(lc)
     qs = [_solve2(*K, *f) for f in dF] + [(zero, zero)]
     return [q, P, qs]
+
+
+def _pack(data: list, shape: tuple) -> Array:
+    """The refinement data of :func:`_sample_data` on the samples ``shape`` as one array
+    ``(width, *shape)``: ``q`` (12 rows), ``P`` and its derivatives (4 per load),
+    ``K^-1 F`` (8). Entries that do not vary along the samples are broadcast."""
+    q, P, qs = data
+    n_loads = P[0].shape[-1]
+    full = np.empty((20 + 4 * n_loads, *shape))
+    for j, x in enumerate(x for pair in q for x in pair):
+        full[j] = x
+    for j, x in enumerate(P):
+        full[12 + n_loads * j : 12 + n_loads * (j + 1)] = np.moveaxis(x, -1, 0)
+    for j, x in enumerate(x for pair in qs for x in pair):
+        full[12 + 4 * n_loads + j] = x
+    return full
+
+
+def _unpack(a: Array, n_loads: int) -> list:
+    """The nested form of :func:`_sample_data` from :func:`_pack`'s rows ``(width, R)``:
+    views, except ``P`` (its loads back on the last axis, ``(R, n_loads)``, strided)."""
+    q = [(a[2 * k], a[2 * k + 1]) for k in range(6)]
+    P = [a[12 + n_loads * k : 12 + n_loads * (k + 1)].T for k in range(4)]
+    lo = 12 + 4 * n_loads
+    qs = [(a[lo + 2 * k], a[lo + 2 * k + 1]) for k in range(4)]
+    return [q, P, qs]
+
+
+def _end_data(lc: LoadCases, rec: _Records, r: NDArray[np.int64], t: Array, leave: Array):
+    """:func:`_sample_data` at the times ``t`` [s] in the records ``r``."""
+    at = _At(lc, rec, r)
+    on_qs = at.sub.present & ((at.t0 + 0.5 * at.h)[:, None] < leave[at.case])
+    return _sample_data(at.sub, at.mode, t, at.state(t), on_qs)
 
 
 class _Ends:
@@ -967,11 +1228,18 @@ class _Ends:
 
     def __init__(self, lc: LoadCases, rec: _Records, leave: Array):
         self._lc, self._rec, self._leave = lc, rec, leave
-        every = np.arange(len(rec.t0))
-        self._base = [
-            _end_data(lc, rec, every, rec.t0, leave),
-            _end_data(lc, rec, every, rec.t_end, leave),
-        ]
+        if rec.start is None:  # a kernel without the data at its samples
+            every = np.arange(len(rec.t0))
+            self._base = [self._packed(every, rec.t0), self._packed(every, rec.t_end)]
+            return
+        self._base = [rec.start, rec.end]
+        cut = np.nonzero(rec.cut)[0]  # ends at a loss of contact inside the step
+        if cut.size:
+            self._base[1] = rec.end.copy()
+            self._base[1][:, cut] = self._packed(cut, rec.t_end[cut])
+
+    def _packed(self, r: NDArray[np.int64], t: Array) -> Array:
+        return _pack(_end_data(self._lc, self._rec, r, t, self._leave), (r.size,))
 
     def window(self, lo: Array, hi: Array) -> _Window:
         rec = self._rec
@@ -979,18 +1247,13 @@ class _Ends:
         tb = np.minimum(rec.t_end, hi[rec.case])
         idx = np.nonzero(tb >= ta)[0]
         sides = []
+        every = idx.size == len(rec.t0)
         for base, t, t_rec in ((self._base[0], ta, rec.t0), (self._base[1], tb, rec.t_end)):
-            side = _tree(lambda x: x[idx], base)
             moved = np.nonzero(t[idx] != t_rec[idx])[0]
+            side = base if every and not moved.size else base[:, idx]
             if moved.size:
-                new = _end_data(self._lc, rec, idx[moved], t[idx[moved]], self._leave)
-
-                def put(x, y, moved=moved):
-                    x[moved] = y
-                    return x
-
-                side = _tree(put, side, new)
-            sides.append(side)
+                side[:, moved] = self._packed(idx[moved], t[idx[moved]])
+            sides.append(_unpack(side, self._lc.n_loads))
         return _Window(idx, rec.case[idx], ta[idx], tb[idx], sides)
 
 
@@ -1209,6 +1472,7 @@ def solve_loads_batch(
     *,
     theta_term: bool | None = None,
     general: bool = False,
+    kernel: str = "auto",
 ) -> LoadsBatchResult:
     """Solve N cases of several loads: contact of every load, its loss, departures, parking,
     the free vibration after the last departure, and the metrics.
@@ -1223,6 +1487,8 @@ def solve_loads_batch(
         ``settings.theta_term``
     general : integrate the single constant-speed loads here too, instead of with
         :func:`shipmodel.batch.solve_batch` (for tests; the results agree to ``rtol``)
+    kernel : the kernels of the pieces, one of :data:`KERNELS` (``auto``; the others for
+        tests and convergence studies: the results agree to ``rtol``)
 
     Returns
     -------
@@ -1235,6 +1501,8 @@ def solve_loads_batch(
     settings = settings or SolverSettings()
     if theta_term is None:
         theta_term = settings.theta_term
+    if kernel not in KERNELS:
+        raise ParameterError("kernel", kernel, f"expected one of {', '.join(KERNELS)}")
     n_cases, n_loads = len(cases), cases.n_loads
     tau_grid = None if tau is None else np.asarray(tau, float).ravel()
     if tau_grid is not None and (tau_grid.size == 0 or tau_grid.min() < 0):
@@ -1304,7 +1572,7 @@ def solve_loads_batch(
     idx = np.nonzero(~single)[0]
     if idx.size:
         sub = cases.take(idx)
-        rec, info = _solve_general(sub, settings, theta_term)
+        rec, info = _solve_general(sub, settings, theta_term, kernel)
         out, lm, t_ref, t_contact = _general_metrics(sub, rec, info, settings, theta_term)
         for k, v in out.items():
             metrics[k][idx] = v

@@ -100,8 +100,8 @@ def test_the_exact_kernel_equals_the_integrator_on_a_constant_piece():
     rng = np.random.default_rng(5)
     y0 = rng.normal(size=(4, 1)) * np.array([[0.05], [0.005], [0.1], [0.01]])
     n = 128
-    ts_e, Y_e, acc_e, dense_e = _exact_piece(lc, mode, t0, t1, y0, n)
-    ts_r, Y_r, acc_r, dense_r = _integrate(lc, mode, t0, t1, y0, n, False)
+    ts_e, Y_e, acc_e, dense_e, _ = _exact_piece(lc, mode, t0, t1, y0, n)
+    ts_r, Y_r, acc_r, dense_r, _ = _integrate(lc, mode, t0, t1, y0, n, False)
     np.testing.assert_array_equal(ts_e, ts_r)
     scale = np.abs(Y_r).max(axis=0)
     np.testing.assert_allclose(Y_e, Y_r, rtol=0, atol=1e-12 * scale.max())
@@ -116,3 +116,39 @@ def test_the_exact_kernel_equals_the_integrator_on_a_constant_piece():
             exact_mid = got
         else:
             np.testing.assert_allclose(exact_mid, got, rtol=0, atol=1e-9 * scale.max())
+
+
+def test_the_step_maps_equal_the_integrator_on_a_moving_mass_piece():
+    """Two accelerating driven masses (time-dependent coefficients, linear in the state):
+    the vectorised DOP853 step maps and the DOP853 loop are the same arithmetic in another
+    order, so they agree at the samples to rounding (1e-12 of the state's scale), and
+    their interpolants between samples (septic Hermite with derivatives from the equations
+    against DOP853's dense output, at rho h ~ 0.05) to 1e-9."""
+    from shipmodel.loads_batch import _dense_eval, _integrate, _linear_piece, _mode_at
+
+    loads = [
+        DL("mass", 12.0, 3.0, v0=4.0, a=6.0, h=1.5, driven=True),
+        DL("mass", 20.0, 9.0, v0=-2.0, a=-3.0, h=0.5, driven=True),
+    ]
+    lc = LoadCases.from_cases(SHIP, [loads] * 2)
+    leave = np.full((2, 2), np.inf)
+    t0, t1 = np.array([0.0, 0.1]), np.array([0.6, 0.5])
+    mode = _mode_at(lc, 0.5 * (t0 + t1), leave, np.zeros((2, 2), bool))
+    assert mode.run.all() and mode.on.all()
+    rng = np.random.default_rng(6)
+    y0 = rng.normal(size=(4, 2)) * np.array([[0.05], [0.005], [0.1], [0.01]])
+    n = 64
+    ts_m, Y_m, acc_m, dense_m, _ = _linear_piece(lc, mode, t0, t1, y0, n)
+    ts_r, Y_r, acc_r, dense_r, _ = _integrate(lc, mode, t0, t1, y0, n, False)
+    np.testing.assert_array_equal(ts_m, ts_r)
+    scale = np.abs(Y_r).max()
+    np.testing.assert_allclose(Y_m, Y_r, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(acc_m, acc_r, rtol=0, atol=1e-11 * np.abs(acc_r).max())
+    for c in range(2):
+        h = ts_r[1:, c] - ts_r[:-1, c]
+        mid = ts_r[:-1, c] + 0.37 * h
+        got = [
+            _dense_eval(ts_r[:-1, c], h, Y[:-1, :, c].T, d[:, :, :, c].transpose(1, 2, 0), mid)
+            for d, Y in ((dense_m, Y_m), (dense_r, Y_r))
+        ]
+        np.testing.assert_allclose(got[0], got[1], rtol=0, atol=1e-9 * scale)

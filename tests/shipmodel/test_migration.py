@@ -30,6 +30,10 @@ _EXACT = "pieces with constant coefficients (no mass moving on the deck) solved 
 _EXACT += "interpolated by septic Hermite, instead of DOP853 steps; both within rtol of the truth"
 _TIMES = "the time of an extremum is ill-conditioned (error ~ sqrt of the value's); compared "
 _TIMES += "where the extremum is not the initial static value (a flat stretch puts it anywhere)"
+_MAPS = "pieces with moving masses by vectorised DOP853 step maps and septic Hermite between "
+_MAPS += "samples, instead of the DOP853 loop with its dense output"
+_ROOTS = "loss of contact by the root of the Hermite interpolant of the contact force "
+_ROOTS += "instead of bisection on the DOP853 dense output; the departures' times to rounding"
 _VALUES = [
     "z_max_norm",
     "z_max_norm_free",
@@ -43,19 +47,34 @@ _VALUES = [
     "theta_qs_absmax_norm",
 ]
 CHANGED: dict[str, tuple[float | str | None, str]] = {
-    **{f"loads*/*/metrics/{k}": (0.1, _EXTREMA + "; " + _EXACT) for k in _VALUES},
-    **{f"loads*/*/load_metrics/{k}": (0.1, _EXTREMA) for k in ("P_min_ratio", "P_max_ratio")},
-    **{f"loads*/*/{kind}/*": (0.1, _EXACT) for kind in ("series", "load_series")},
+    **{f"loads*/*/metrics/{k}": (1.0, _EXTREMA + "; " + _EXACT + "; " + _MAPS) for k in _VALUES},
+    # the step maps take the Hermite spacing where it is tighter than DOP853's (at rtol
+    # 1e-11), so the contact forces' extrema move within the accuracy target (measured 0.47
+    # rtol at rtol 1e-11, 0.03 rtol at 1e-8)
+    **{
+        f"loads*/*/load_metrics/{k}": (1.0, _EXTREMA + "; " + _MAPS)
+        for k in ("P_min_ratio", "P_max_ratio")
+    },
+    # the series between samples by the Hermite interpolant instead of the dense output: the
+    # contact force of case 5 (a 50 slug mass at 60 ft/s) is 0.39 rtol from DOP853 at rtol
+    # 1e-13 (the old dense output 0.06), within the target; the difference is 0.33 rtol
+    **{
+        f"loads*/*/{kind}/*": (1.0, _EXACT + "; " + _MAPS)
+        for kind in ("series", "load_series")
+    },
     **{f"loads*/*/metrics/{k}": ("time", _TIMES) for k in ("tau_z_max", "tau_theta_absmax")},
     "loads*/*/metrics/tau_P_min": ("time", _TIMES),
     "loads*/*/metrics/n_steps": (None, "an exact piece counts its samples, not DOP853 steps"),
-    # rounding of the departure times' arithmetic (1e-16) reaches the load series' times
-    **{f"loads*/*/load_metrics/{k}": ("ulps", "rounding") for k in ("t_leave", "tau_leave")},
+    # a loss of contact is the root of the septic Hermite interpolant of P_i (derivatives
+    # from the equations) instead of bisection on the DOP853 dense output: a simple root,
+    # well conditioned, so both are within a few rtol of the truth (measured: 1.2e-9
+    # relative at rtol 1e-8); a departure over the bow or stern is unchanged to rounding
     **{
-        f"loads*/*/{kind}/{k}": ("ulps", "rounding")
+        f"loads*/*/{kind}/{k}": (10.0, _ROOTS)
         for kind in ("metrics", "load_metrics")
         for k in ("t_sep", "tau_sep")
     },
+    **{f"loads*/*/load_metrics/{k}": (10.0, _ROOTS) for k in ("t_leave", "tau_leave")},
 }
 # the value whose flat stretch makes the time of its extremum arbitrary
 _TIME_OF = {
