@@ -279,9 +279,19 @@ def first_crossing_below(
     if not r.size:
         return crossed, t_cross, k_cross
     h, c = _intervals(t, derivs, r, k)
+    is_end = end_below[r, k]
+    # a dip needs p(s) < 0 somewhere in [0, 1], impossible when c_0 > sum_j |c_j| (j >= 1):
+    # those intervals are dropped before the search for the minimum (the result is the same)
+    spread = np.abs(c[1])
+    for x in c[2:]:
+        spread = spread + np.abs(x)
+    maybe = is_end | (c[0] - spread < 0)
+    r, k, h, is_end = r[maybe], k[maybe], h[maybe], is_end[maybe]
+    c = [x[maybe] for x in c]
+    if not r.size:
+        return crossed, t_cross, k_cross
     zeros = np.zeros_like(h)
     s_min = _root(c, 1, zeros, zeros + 1.0, -1.0)
-    is_end = end_below[r, k]
     s_hi = np.where(is_end, 1.0, s_min)
     below = np.where(is_end, True, poly_eval(c, s_hi) < 0)
     r, k, h, s_hi = r[below], k[below], h[below], s_hi[below]

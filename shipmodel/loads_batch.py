@@ -58,6 +58,7 @@ from .batch import (
 from .loads import DeckLoad, kinematic_instants, stop_times
 from .model import _solve2, natural_frequencies, stiffness_entries, undamped_frequencies
 from .parameters import ParameterError, ShipParameters
+from .solver.free import _Take, free_maxima, free_state
 
 __all__ = [
     "DEPARTURES",
@@ -282,6 +283,51 @@ def _coefficients(lc: LoadCases, mode: _Mode, t: Array, theta_term: bool) -> lis
     if theta_term:
         out += [_lsum(mm * lc.h), _lsum(mm * lc.h * lt)]
     return [np.broadcast_to(x, t.shape) for x in out]
+
+
+def _coefficient_polynomials(lc: LoadCases, mode: _Mode, t0: Array) -> list[list[Array]]:
+    """The coefficients of :func:`_coefficients` (``theta_term`` off) inside a piece as
+    polynomials in ``s = t - t0`` [s], each a list of per-case coefficients ``(N,)`` of
+    ``s^0, s^1, ...``: inside a piece every ``u_i`` is a quadratic in the time (the mode fixes
+    each load's branch), so ``M12 = M21`` and ``F2`` are quadratics, ``M22`` a quartic,
+    ``Cd12`` linear and ``Cd22`` a cubic, and the sums over the loads are taken once per
+    piece instead of at every stage time."""
+    u, u1, u2 = _kinematics(lc, mode, t0[:, None])  # u, u', u'' at the piece's start
+    p1, p2 = u1, np.where(mode.run, 0.5 * lc.acc, 0.0)  # u = u + p1 s + p2 s^2
+    l0, l1, l2 = lc.Lg[:, None] - u, -p1, -p2  # Lt = Lg - u
+    mm = np.where(mode.on & lc.is_mass, lc.m, 0.0)
+    mw = np.where(mode.on, lc.m, 0.0)
+    s1 = [_lsum(mm * x) for x in (l0, l1, l2)]
+    s2 = [
+        _lsum(mm * x)
+        for x in (l0 * l0, 2.0 * l0 * l1, l1 * l1 + 2.0 * l0 * l2, 2.0 * l1 * l2, l2 * l2)
+    ]
+    # u' Lt = (p1 + 2 p2 s)(l0 + l1 s + l2 s^2)
+    ul = [
+        _lsum(mm * x)
+        for x in (p1 * l0, p1 * l1 + 2.0 * p2 * l0, p1 * l2 + 2.0 * p2 * l1, 2.0 * p2 * l2)
+    ]
+    moment = _lsum(np.where(mode.on & lc.driven, lc.m * lc.h * u2, 0.0))
+    m12 = [-lc.d + s1[0], s1[1], s1[2]]
+    m21 = [-lc.D + s1[0], s1[1], s1[2]]
+    return [
+        [lc.a + _lsum(mm)],
+        m12,
+        m21,
+        [lc.A + s2[0], *s2[1:]],
+        [-lc.e - 2.0 * _lsum(mm * p1), -4.0 * _lsum(mm * p2)],
+        [lc.B - 2.0 * ul[0], *(-2.0 * x for x in ul[1:])],
+        [lc.g0 * _lsum(mw)],
+        [lc.g0 * _lsum(mw * l0) + moment, lc.g0 * _lsum(mw * l1), lc.g0 * _lsum(mw * l2)],
+    ]
+
+
+def _horner(c: list[Array], s: Array) -> Array:
+    """``sum_j c[j] s^j`` (per-case coefficients broadcast against ``s``, case axis last)."""
+    total = np.broadcast_to(c[-1], s.shape)
+    for x in c[-2::-1]:
+        total = total * s + x
+    return total
 
 
 def _accel_from(lc: LoadCases, cf: list[Array], y: Array, theta_term: bool):
@@ -609,13 +655,15 @@ def _step_maps(lc: LoadCases, mode: _Mode, ts: Array, h: Array) -> Array:
     n, nb = ts.shape[0] - 1, ts.shape[1]
     out = np.empty((n, 4, 5, nb))
     K = stiffness_entries(lc)
+    polys = _coefficient_polynomials(lc, mode, ts[0])
     eye = np.zeros((4, 5, 1, 1))
     eye[np.arange(4), np.arange(4)] = 1.0
     block = max(1, _MAP_BLOCK // (nb * n_st * max(1, lc.n_loads)))
     for k0 in range(0, n, block):
         k1 = min(n, k0 + block)
-        st = ts[k0:k1, None, :] + c_tab[None, :n_st, None] * h[None, None, :]
-        m11, m12, m21, m22, c12, c22, f1, f2 = _coefficients(lc, mode, st, False)
+        # the stage times as the DOP853 loop forms them, as offsets from the piece's start
+        st = ts[None, k0:k1, :] + c_tab[:n_st, None, None] * h[None, None, :]
+        m11, m12, m21, m22, c12, c22, f1, f2 = (_horner(c, st - ts[0]) for c in polys)
         det = m11 * m22 - m12 * m21
         i11, i12, i21, i22 = m22 / det, -m12 / det, -m21 / det, m11 / det
         rows = (
@@ -647,7 +695,7 @@ def _step_maps(lc: LoadCases, mode: _Mode, ts: Array, h: Array) -> Array:
             Ki = ks[i]
             Ki[0:2] = S[2:4]
             for r in (0, 1):
-                g = [x[:, i] for x in rows[r]]
+                g = [x[i] for x in rows[r]]
                 np.multiply(S[0], g[0], out=Ki[2 + r])
                 for j in (1, 2, 3):
                     Ki[2 + r] += S[j] * g[j]
@@ -908,9 +956,7 @@ def _piece_steps(
     return mode, code, _ladder(np.ceil(rho * (tn - tc) / x).astype(np.int64))
 
 
-def _solve_general(
-    lc: LoadCases, settings: SolverSettings, theta_term: bool, kernel: str = "auto"
-):
+def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, kernel: str = "auto"):
     """Integrate every case to the end of its run; return the records and per-case data."""
     n_cases, n_loads = len(lc), lc.n_loads
     pres = np.where(lc.present, lc.m, 0.0)
@@ -931,6 +977,8 @@ def _solve_general(
 
     t_cur = np.zeros(n_cases)
     y_cur = np.zeros((4, n_cases))
+    t_free, y_free = np.full(n_cases, np.inf), np.full((4, n_cases), np.nan)
+    t_gone, y_gone = np.full(n_cases, np.inf), np.full((4, n_cases), np.nan)
     y_cur[0], y_cur[1] = z_st, th_st
     separated = np.zeros((n_cases, n_loads), bool)
     t_sep = np.full((n_cases, n_loads), np.nan)
@@ -951,7 +999,7 @@ def _solve_general(
         rows = np.nonzero(np.isfinite(marks[:, j]) & (marks[:, j] > t_prev))[0]
         if rows.size:
             tn = marks[rows, j]
-            _, _, n = _piece_steps(
+            mode, _, n = _piece_steps(
                 lc.take(rows),
                 t_prev[rows],
                 tn,
@@ -962,7 +1010,8 @@ def _solve_general(
                 theta_term,
                 kernel,
             )
-            planned[rows] += np.maximum(n, _ladder(np.full_like(n, settings.min_steps)))
+            n = np.maximum(n, _ladder(np.full_like(n, settings.min_steps)))
+            planned[rows] += np.where(mode.on.any(axis=1), n, 0)  # the bare hull: no steps
             t_prev[rows] = tn
     if n_cases and planned.max() > settings.max_steps:
         i = int(np.argmax(planned))
@@ -989,6 +1038,32 @@ def _solve_general(
             kernel,
         )
         n = np.maximum(n, _ladder(np.full_like(n, settings.min_steps)))
+        # every load gone for good: from here the hull is bare, and its free vibration is
+        # solved exactly afterwards (shipmodel.solver.free) from the state at that instant
+        off = ~mode.on.any(axis=1)
+        first_off = off & ~np.isfinite(t_gone[active])
+        t_gone[active[first_off]] = tc[first_off]
+        y_gone[:, active[first_off]] = y_cur[:, active[first_off]]
+        # the rest of the run takes no steps once every load has also passed its kinematic
+        # departure (the quasi-static envelope follows the paths up to there)
+        passed = np.where(sub.present, leave[active] <= tc[:, None], True).all(axis=1)
+        bare = off & passed
+        if bare.any():
+            done_b = active[bare]
+            t_free[done_b], y_free[:, done_b] = tc[bare], y_cur[:, done_b]
+            t_cur[done_b] = t_run[done_b]
+            live = np.nonzero(~bare)[0]
+            if not live.size:
+                continue
+            active, sub, tc, tn, n, code = (
+                active[live],
+                sub.take(live),
+                tc[live],
+                tn[live],
+                n[live],
+                code[live],
+            )
+            mode = mode.take(live)
         # the step budget covers the whole run of a case, across its pieces: checked before
         # a piece is integrated, so a case beyond it fails at once, never after a long run
         total = n_steps[active] + n
@@ -1091,6 +1166,11 @@ def _solve_general(
         t_sep=t_sep,
         t_run=t_run,
         n_steps=n_steps,
+        t_free=t_free,
+        y_free=y_free,
+        t_gone=t_gone,
+        y_gone=y_gone,
+        x_exact=x_exact,
     )
 
 
@@ -1359,16 +1439,19 @@ def _general_metrics(lc, rec, info, settings, theta_term):
     out: dict[str, NDArray] = {}
     lm: dict[str, NDArray] = {}
     out["z_max_norm"], tz = state_max(0, z_st, 1.0, "contact")
-    out["z_max_norm_free"], _ = state_max(0, z_st, 1.0, "free")
+    # the free vibration after the last load has gone: the bare hull, exactly
+    rate = _rate(lc, _Mode(lc.present & False, lc.present & False, 0.0 * lc.m), zero)
+    n_free = _bucket(np.maximum(8, np.ceil(window * rate / info["x_exact"])).astype(np.int64))
+    t_gone = np.where(all_gone, info["t_gone"], np.inf)  # = t_contact
+    out["z_max_norm_free"], out["theta_absmax_norm_free"] = free_maxima(
+        lc, info["y_gone"], t_gone, (z_st, th_st), window, n_free, settings.max_entries
+    )
     th_hi, t_hi = state_max(1, th_st, 1.0, "contact")
     th_lo, t_lo = state_max(1, th_st, -1.0, "contact")
     out["theta_max_norm"], out["theta_min_norm"] = th_hi, -th_lo
     out["theta_absmax_norm"] = np.maximum(th_hi, th_lo)
     out["tau_theta_absmax"] = np.where(th_hi >= th_lo, t_hi, t_lo) / t_ref
     out["tau_z_max"] = tz / t_ref
-    fh, _ = state_max(1, th_st, 1.0, "free")
-    fl, _ = state_max(1, th_st, -1.0, "free")
-    out["theta_absmax_norm_free"] = np.maximum(fh, fl)
 
     p_min = np.full((n_cases, n_loads), np.nan)
     p_max = np.full((n_cases, n_loads), np.nan)
@@ -1422,9 +1505,18 @@ def _general_series(lc, rec, info, t_ref, t_contact, tau, theta_term):
     case = np.repeat(np.arange(n_cases), q)
     tf = t.ravel()
     inside = tf <= info["t_run"][case] * (1 + 1e-14)
-    r = rec.locate(case, np.minimum(tf, info["t_run"][case]))
-    y, sub, mode, P = _evaluate(lc, rec, r, np.minimum(tf, info["t_run"][case]), theta_term)
+    t_free = info["t_free"][case]
+    tr = np.minimum(tf, np.minimum(info["t_run"][case], t_free))
+    r = rec.locate(case, tr)
+    y, sub, mode, P = _evaluate(lc, rec, r, tr, theta_term)
     u, _, _ = _kinematics(sub, mode, tf[:, None])
+    # after the last load has gone: the bare hull's free vibration, exactly
+    free = np.nonzero(tf > t_free)[0]
+    if free.size:
+        c = case[free]
+        y[:, free] = free_state(_Take(lc, c), info["y_free"][:, c], t_free[free], tf[free])
+        P[free] = 0.0
+        mode.on[free] = False
     nan = np.where(inside, 1.0, np.nan)
     series = {"t": t}
     for j, k in enumerate(("z", "theta", "zdot", "thetadot")):

@@ -1,0 +1,201 @@
+"""The free vibration of the bare hull (eqs. 1-2 with ``P = 0``), exactly: the maxima of the
+response over a window after the last load has gone, and the state at any time after it.
+
+The first-order form ``y' = A0 y`` (``y = [z, theta, z', theta']``) has constant
+coefficients, so the samples of the window and their derivatives are linear maps of the state
+at the window's start, ``[I, A0, A0^2] exp(A0 k dt)``. The maps are built once per distinct
+hull (vectorised over the hulls, from the hull alone, so that a case's result never depends
+on the other cases of its batch) and applied to all its cases; the maxima between samples are
+refined by septic Hermite interpolation with those derivatives.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .. import hermite
+from ..model import stiffness_entries
+from ..parameters import COEFFICIENTS
+
+__all__ = ["bare_hull_matrix", "free_maxima", "free_state", "matmul_cases", "step_exponential"]
+
+Array = NDArray[np.float64]
+
+#: The fields that make a hull (its coefficients, length, centre of gravity, gravity).
+HULL_FIELDS: tuple[str, ...] = COEFFICIENTS + ("L", "Lg", "g0")
+
+
+def matmul_cases(a: Array, b: Array) -> Array:
+    """Matrix product over the case axis: ``a (i, k, ..., N) @ b (k, j, ..., N)``.
+
+    Accumulated term by term with elementwise operations, so that each case's result is the
+    same whatever the other cases of the batch (a BLAS or einsum kernel may change its
+    rounding with the array's shape).
+    """
+    out = a[:, :1] * b[:1]
+    for k in range(1, a.shape[1]):
+        out += a[:, k : k + 1] * b[k : k + 1]
+    return out
+
+
+def step_exponential(a: Array) -> Array:
+    """``exp(a)`` for a stack of matrices ``a (d, d, N)`` (case axis last), vectorised: the
+    exact step maps of constant-coefficient equations (``a = A dt``, dimensionless).
+
+    Scaling and squaring with a degree-18 Taylor polynomial: each matrix is scaled by its own
+    ``2^-s`` until its 1-norm is at most 1/2, where the truncation error is below 1e-22
+    relative, and squared back ``s`` times. ``scipy.linalg.expm`` gives the same to rounding
+    (a test checks it) but loops over a stack in Python at ~20 us a matrix; the step maps of a
+    batch are thousands of small matrices of small norm.
+    """
+    d = a.shape[0]
+    norm = np.abs(a).sum(axis=0).max(axis=0)
+    s = np.maximum(0, np.ceil(np.log2(np.maximum(norm, 1e-300) / 0.5))).astype(np.int64)
+    b = a / np.ldexp(1.0, s)
+    eye = np.eye(d)[:, :, None]
+    p = eye + b / 18.0
+    for j in range(17, 0, -1):
+        p = eye + matmul_cases(b, p) / j
+    for j in range(int(s.max(initial=0))):
+        p = np.where(s > j, matmul_cases(p, p), p)
+    return p
+
+
+def _solve2(m11, m12, m21, m22, r1, r2):
+    det = m11 * m22 - m12 * m21
+    return (m22 * r1 - m12 * r2) / det, (m11 * r2 - m21 * r1) / det
+
+
+def bare_hull_matrix(hull) -> Array:
+    """``A0 (4, 4, N)``: the first-order form ``y' = A0 y`` of the bare hull (``M0``, ``C0``,
+    ``K`` of eqs. 1-2) [1/s, 1/s^2], state ``[z, theta, z', theta']``, for a hull with
+    per-case coefficient arrays (any object with the fields of :data:`HULL_FIELDS`)."""
+    M = (np.asarray(hull.a), -np.asarray(hull.d), -np.asarray(hull.D), np.asarray(hull.A))
+    Cd = (np.asarray(hull.b), -np.asarray(hull.e), -np.asarray(hull.E), np.asarray(hull.B))
+    K = stiffness_entries(hull)
+    n = np.broadcast(*M).shape
+    a = np.zeros((4, 4, *n))
+    a[0, 2] = a[1, 3] = 1.0
+    for j in range(2):
+        a[2, j], a[3, j] = _solve2(*M, -K[j], -K[2 + j])
+        a[2, 2 + j], a[3, 2 + j] = _solve2(*M, -Cd[j], -Cd[2 + j])
+    return a
+
+
+def _free_maps(a0: Array, n: int, dt: Array) -> Array:
+    """``(n + 1, 8, 4, H)``: for H bare hulls ``a0 (4, 4, H)``, the linear maps from the state
+    at the window's start to ``z, theta`` and their first three derivatives (interleaved) at
+    the samples ``k dt``, ``k = 0..n``."""
+    step = step_exponential(a0 * dt)
+    a0_sq = matmul_cases(a0, a0)
+    powers = [np.broadcast_to(np.eye(4)[:, :, None], a0.shape)]
+    for _ in range(n):
+        powers.append(matmul_cases(step, powers[-1]))
+    out = np.empty((n + 1, 8, 4, a0.shape[2]))
+    for k, pk in enumerate(powers):
+        out[k, 0:4] = pk  # z, theta and their first derivatives
+        out[k, 4:6] = matmul_cases(a0, pk)[2:4]  # second derivatives
+        out[k, 6:8] = matmul_cases(a0_sq, pk)[2:4]  # third derivatives
+    return out
+
+
+def distinct_hulls(hull, rows: NDArray[np.int64]):
+    """The distinct hulls among ``rows``: the index of each one's first row, and each row's
+    hull (rows of coefficients compared as raw bytes, much faster than ``np.unique`` on an
+    axis)."""
+    cols = np.ascontiguousarray(
+        np.column_stack([np.asarray(getattr(hull, k), float)[rows] for k in HULL_FIELDS])
+    )
+    _, first, hull_of = np.unique(
+        cols.view(np.dtype((np.void, cols.shape[1] * 8))).ravel(),
+        return_index=True,
+        return_inverse=True,
+    )
+    return rows[first], hull_of.ravel()
+
+
+def free_maxima(
+    hull,
+    y0: Array,
+    t0: Array,
+    scale: tuple[Array, Array],
+    window: Array,
+    n_samples: NDArray[np.int64],
+    max_entries: int,
+) -> tuple[Array, Array]:
+    """Maxima of ``z / z_scale`` and ``|theta / theta_scale|`` over the free vibration of the
+    bare hull in ``[t0, t0 + window]`` [s] from the state ``y0 (4, N)`` at ``t0``, sampled at
+    ``n_samples + 1`` equal steps per case and refined between samples (septic Hermite with
+    the derivatives of the exact solution). NaN where ``t0`` is not finite (no free phase).
+
+    ``hull`` holds per-case coefficient arrays (:data:`HULL_FIELDS`); ``max_entries`` bounds
+    the (case, sample) pairs evaluated at once.
+    """
+    n_cases = y0.shape[1]
+    z_free, th_free = np.full(n_cases, np.nan), np.full(n_cases, np.nan)
+    rows = np.nonzero(np.isfinite(t0))[0]
+    if not rows.size:
+        return z_free, th_free
+    first, hull_of = distinct_hulls(hull, rows)
+    for n in np.unique(n_samples[first]):
+        n = int(n)
+        local = np.full(first.size, -1)
+        sel = np.nonzero(n_samples[first] == n)[0]  # the distinct hulls with n samples
+        local[sel] = np.arange(sel.size)
+        a0 = bare_hull_matrix(_Take(hull, first[sel]))
+        maps = _free_maps(a0, n, window[first[sel]] / n)
+        group = rows[local[hull_of] >= 0]
+        per = max(1, max_entries // (n + 1))
+        for lo in range(0, group.size, per):
+            idx = group[lo : lo + per]
+            m = maps[..., local[hull_of[np.searchsorted(rows, idx)]]]  # (n + 1, 8, 4, Nb)
+            y = y0[:, idx]
+            vals = m[:, :, 0] * y[0]
+            for j in (1, 2, 3):
+                vals += m[:, :, j] * y[j]
+            vals = vals.transpose(1, 2, 0)  # (8, Nb, n + 1): z, theta, then their derivatives
+            dt = window[idx] / n
+            tf = t0[idx, None] + dt[:, None] * np.arange(n + 1)[None, :]
+            valid = np.ones(tf.shape, bool)
+            zs, ths = scale[0][idx, None], scale[1][idx, None]
+            zq = [vals[2 * j] / zs for j in range(4)]
+            thq = [vals[2 * j + 1] / ths for j in range(4)]
+            (z_free[idx], _), (hi, _), (lo_, _) = hermite.refined_maxima(
+                tf, [zq, thq, [-x for x in thq]], valid
+            )
+            th_free[idx] = np.maximum(hi, lo_)
+    return z_free, th_free
+
+
+def free_state(hull, y0: Array, t0: Array, t: Array) -> Array:
+    """The state ``(4, Q)`` of the bare hull at the times ``t (Q,)`` [s] from ``y0 (4, Q)``
+    at ``t0 (Q,)`` (per point; ``hull`` per point too), exactly: ``exp(A0 (t - t0)) y0``.
+
+    Per distinct hull, ``A0 = V diag(lambda) V^-1`` (its four modes, damped oscillations),
+    so each point costs four complex exponentials; a hull whose modes are close to defective
+    (``V`` ill-conditioned, above 1e6) takes the vectorised matrix exponential instead."""
+    out = np.empty((4, t.size))
+    first, hull_of = distinct_hulls(hull, np.arange(t.size))
+    a0 = bare_hull_matrix(_Take(hull, first))  # (4, 4, H)
+    for j in range(first.size):
+        pts = np.nonzero(hull_of == j)[0]
+        lam, vec = np.linalg.eig(a0[:, :, j])
+        if np.linalg.cond(vec) < 1e6:
+            coef = np.linalg.solve(vec, y0[:, pts].astype(complex))  # (4, P) modal amplitudes
+            growth = np.exp(lam[:, None] * (t[pts] - t0[pts])[None, :])
+            out[:, pts] = (vec @ (coef * growth)).real
+            continue
+        step = step_exponential(a0[:, :, j, None] * (t[pts] - t0[pts]))
+        y = y0[:, pts]
+        out[:, pts] = step[:, 0] * y[0] + step[:, 1] * y[1] + step[:, 2] * y[2] + step[:, 3] * y[3]
+    return out
+
+
+class _Take:
+    """The hull fields of ``hull`` at the rows ``idx`` (a light view for
+    :func:`bare_hull_matrix`)."""
+
+    def __init__(self, hull, idx) -> None:
+        for k in HULL_FIELDS:
+            setattr(self, k, np.asarray(getattr(hull, k))[idx])
