@@ -573,6 +573,27 @@ def _exact_piece(
     h = (t1 - t0) / n
     ts = t0[None, :] + h[None, :] * np.arange(n + 1)[:, None]
     ts[n] = t1
+    alpha, beta, gamma, a = _particular(lc, mode, t0)
+    step = step_exponential(a * h)
+    yh = np.empty((n + 1, 4, nb))
+    yh[0] = y0 - np.stack([alpha[0], alpha[1], beta[0], beta[1]])
+    for k in range(n):
+        yh[k + 1] = step[:, 0] * yh[k, 0]
+        for j in (1, 2, 3):
+            yh[k + 1] += step[:, j] * yh[k, j]
+    s = ts - t0[None, :]
+    Y = yh.copy()
+    for c in range(2):
+        Y[:, c] += alpha[c] + beta[c] * s + gamma[c] * s * s
+        Y[:, 2 + c] += beta[c] + 2.0 * gamma[c] * s
+    return (ts, Y, *_hermite_dense(lc, mode, ts, Y, h, dense))
+
+
+def _particular(lc: LoadCases, mode: _Mode, t0: Array):
+    """The particular solution ``q_p = alpha + beta s + gamma s^2`` (``s = t - t0`` [s],
+    each a pair of ``(N,)``) of a piece with constant coefficients (:func:`_exact_piece`),
+    and its first-order matrix ``A (4, 4, N)`` [1/s, 1/s^2]."""
+    nb = len(lc)
     u, u1, u2 = _kinematics(lc, mode, t0[:, None])
     M, (c12, c22), F, _, _ = _sums(lc, mode, u, u1, u2)
     mw = np.where(mode.on, lc.m, 0.0)
@@ -598,19 +619,50 @@ def _exact_piece(
     for j in range(2):
         a[2, j], a[3, j] = w[j]
         a[2, 2 + j], a[3, 2 + j] = v[j]
-    step = step_exponential(a * h)
-    yh = np.empty((n + 1, 4, nb))
-    yh[0] = y0 - np.stack([alpha[0], alpha[1], beta[0], beta[1]])
-    for k in range(n):
-        yh[k + 1] = step[:, 0] * yh[k, 0]
-        for j in (1, 2, 3):
-            yh[k + 1] += step[:, j] * yh[k, j]
-    s = ts - t0[None, :]
-    Y = yh.copy()
-    for c in range(2):
-        Y[:, c] += alpha[c] + beta[c] * s + gamma[c] * s * s
-        Y[:, 2 + c] += beta[c] + 2.0 * gamma[c] * s
-    return (ts, Y, *_hermite_dense(lc, mode, ts, Y, h, dense))
+    return alpha, beta, gamma, a
+
+
+def _decay_time(lc: LoadCases, mode: _Mode, t0: Array, y0: Array, scale, eps: float) -> Array:
+    """How long [s] after ``t0`` the transient of a constant-coefficient piece from ``y0``
+    takes to stay below ``eps`` of the response's scale for good (inf for a hull without
+    damping): with ``A = V diag(lambda) V^-1``, ``|y_h(t)| <= cond(V) exp(-sigma t) |y_h(0)|``
+    in the scaled norm (``z`` by ``z_scale``, ``theta`` by ``theta_scale``, rates by the
+    fastest rate ``rho`` too), ``sigma`` the slowest decay rate."""
+    alpha, beta, _, a = _particular(lc, mode, t0)
+    rho = _rate(lc, mode, t0)
+    zs, ths = np.abs(scale[0]), np.abs(scale[1])
+    d = np.stack([1.0 / zs, 1.0 / ths, 1.0 / (rho * zs), 1.0 / (rho * ths)])  # (4, N)
+    yh = (y0 - np.stack([alpha[0], alpha[1], beta[0], beta[1]])) * d
+    lam, vec = np.linalg.eig(a.transpose(2, 0, 1))
+    cond = np.linalg.cond(vec * d.T[:, :, None])
+    sigma = -lam.real.max(axis=1)
+    amp = cond * np.sqrt((yh * yh).sum(axis=0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_d = np.log(np.maximum(amp / eps, 1.0)) / sigma
+    return np.where((sigma > 0) & np.isfinite(t_d), t_d, np.inf)
+
+
+def _tail_record(lc: LoadCases, mode: _Mode, t0: Array, t1: Array, y0: Array, leave: Array):
+    """The rest ``[t0, t1]`` [s] of a constant-coefficient piece once its transient has
+    decayed (:func:`_decay_time`) as one exact step: the state at ``t1`` (the particular
+    solution plus the transient propagated by ``exp(A (t1 - t0))``), and the record's data at
+    both ends from the particular polynomial alone, which the septic Hermite interpolant
+    reproduces exactly (the transient left out is below a hundredth of rtol)."""
+    alpha, beta, gamma, a = _particular(lc, mode, t0)
+    H = t1 - t0
+    yp0 = np.stack([alpha[0], alpha[1], beta[0], beta[1]])
+    yp1 = np.stack(
+        [alpha[c] + beta[c] * H + gamma[c] * H * H for c in range(2)]
+        + [beta[c] + 2.0 * gamma[c] * H for c in range(2)]
+    )
+    step = step_exponential(a * H)
+    yh = y0 - yp0
+    y1 = yp1 + step[:, 0] * yh[0] + step[:, 1] * yh[1] + step[:, 2] * yh[2] + step[:, 3] * yh[3]
+    ts = np.stack([t0, t1])
+    on_qs = lc.present & ((0.5 * (t0 + t1))[:, None] < leave)
+    data = _sample_data(lc, mode, ts, np.stack([yp0, yp1], axis=1), on_qs)
+    full = _pack(data, ts.shape)
+    return y1, dict(t0=t0, h=H, t_end=t1, y0=yp0, start=full[:, 0], end=full[:, 1])
 
 
 def _hermite_dense(lc: LoadCases, mode: _Mode, ts: Array, Y: Array, h: Array, dense: bool):
@@ -999,7 +1051,7 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
         rows = np.nonzero(np.isfinite(marks[:, j]) & (marks[:, j] > t_prev))[0]
         if rows.size:
             tn = marks[rows, j]
-            mode, _, n = _piece_steps(
+            mode, code_j, n = _piece_steps(
                 lc.take(rows),
                 t_prev[rows],
                 tn,
@@ -1011,7 +1063,10 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
                 kernel,
             )
             n = np.maximum(n, _ladder(np.full_like(n, settings.min_steps)))
-            planned[rows] += np.where(mode.on.any(axis=1), n, 0)  # the bare hull: no steps
+            # the bare hull takes no steps, and a constant piece as many as its transient
+            # needs (known once it starts): counted when it is taken, below
+            counted = mode.on.any(axis=1) & ((code_j != _EXACT) | theta_term)
+            planned[rows] += np.where(counted, n, 0)
             t_prev[rows] = tn
     if n_cases and planned.max() > settings.max_steps:
         i = int(np.argmax(planned))
@@ -1064,6 +1119,31 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
                 code[live],
             )
             mode = mode.take(live)
+        # a long constant piece (loads parked, forces moving): once its transient has decayed
+        # below a hundredth of rtol the rest is the particular solution, one exact step
+        tail_end = np.full(active.size, np.nan)
+        ex = np.nonzero(code == _EXACT)[0] if not theta_term else np.zeros(0, np.int64)
+        if ex.size:
+            span = tn[ex] - tc[ex]
+            t_d = _decay_time(
+                sub.take(ex),
+                mode.take(ex),
+                tc[ex],
+                y_cur[:, active[ex]],
+                (z_st[active[ex]], th_st[active[ex]]),
+                0.01 * settings.rtol,
+            )
+            t_d = np.maximum(t_d, 8.0 * span / n[ex])  # the transient keeps a few samples
+            saved = n[ex] * (1.0 - t_d / span)
+            long = np.nonzero((t_d < span) & (saved > 16))[0]
+            if long.size:
+                sel = ex[long]
+                tail_end[sel] = tn[sel]
+                tn[sel] = tc[sel] + t_d[long]
+                n[sel] = np.maximum(
+                    _ladder(np.ceil(n[sel] * t_d[long] / span[long]).astype(np.int64)),
+                    _ladder(np.full(sel.size, settings.min_steps)),
+                )
         # the step budget covers the whole run of a case, across its pieces: checked before
         # a piece is integrated, so a case beyond it fails at once, never after a long run
         total = n_steps[active] + n
@@ -1119,6 +1199,25 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
             done = k < 0
             t_cur[cases[done]] = tn[g][done]
             y_cur[:, cases[done]] = Y[int(nk), :, done].T
+            tails = np.nonzero(done & np.isfinite(tail_end[g]))[0]
+            if tails.size:
+                ct = cases[tails]
+                gt, mt = gl.take(tails), gm.take(tails)
+                y1, rec_t = _tail_record(
+                    gt, mt, tn[g][tails], tail_end[g][tails], y_cur[:, ct], leave[ct]
+                )
+                parts.append(
+                    dict(
+                        case=ct,
+                        **rec_t,
+                        cut=np.zeros(tails.size, bool),
+                        on=mt.on,
+                        run=mt.run,
+                        t_frozen=mt.t_frozen,
+                    )
+                )
+                n_steps[ct] += 1
+                t_cur[ct], y_cur[:, ct] = tail_end[g][tails], y1
             sep = np.nonzero(~done)[0]
             if sep.size:
                 cs = cases[sep]

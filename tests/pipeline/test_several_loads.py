@@ -282,13 +282,14 @@ def test_a_bad_value_in_any_entry_names_that_entry(drawn, bad, which):
 
 
 def test_a_several_loads_case_that_cannot_be_solved_fails_alone(results):
-    """A launch interval of 3000 s leaves the later aircraft parked for a piece longer than
-    solver.max_steps allows: that case fails with its message, the other completes, the run
-    exits 3 and the failed case is not cached."""
+    """A launch interval of 3000 s leaves the later aircraft parked while the hull's transient
+    decays (about 2,200 steps in all; the parked rest is one exact step), more than
+    solver.max_steps=1000 allows: that case fails with its message, the other (64 steps)
+    completes, the run exits 3 and the failed case is not cached."""
     args = [
         "load=launch_sequence",
         "sweep.interval=[1.0,3000.0]",
-        "solver.max_steps=100000",
+        "solver.max_steps=1000",
         f"results_dir={results}",
         "name=failing",
     ]
@@ -298,7 +299,7 @@ def test_a_several_loads_case_that_cannot_be_solved_fails_alone(results):
     summary = pd.read_parquet(results / "failing" / "summary.parquet")
     bad = summary[summary["status"] == "failed"]
     assert list(bad["interval"]) == [3000.0]
-    assert "max_steps=100000" in bad["message"].iloc[0] and np.isnan(bad["z_max_norm"].iloc[0])
+    assert "max_steps=1000" in bad["message"].iloc[0] and np.isnan(bad["z_max_norm"].iloc[0])
     loads = pd.read_parquet(results / "failing" / "loads.parquet")
     assert set(loads.loc[loads["case_id"] == bad["case_id"].iloc[0], "status"]) == {"failed"}
     again = run_cli(args)

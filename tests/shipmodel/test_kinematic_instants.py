@@ -150,3 +150,29 @@ def test_a_driven_force_takes_the_tangential_push_too():
         LoadCases.from_cases(SHIP, [[DeckLoad("force", driven=d, **base)] for d in (True, False)])
     )
     assert res.metrics["theta_max_norm"][0] != res.metrics["theta_max_norm"][1]
+
+
+def test_a_load_parked_for_an_hour_takes_the_steps_of_its_transient_only():
+    """Issue #12: a launch sequence with 3000 s between launches parks the later aircraft for
+    50 minutes. Once the hull's transient has decayed below a hundredth of rtol the parked
+    rest is one exact step, so the run takes about as many steps as with 300 s between
+    launches (the transient lasts about 125 s on the paper's ship), not the ~25,000 that
+    sampling the parked pieces took. The oracle is an invariance: after the decay the hull
+    is at rest under the parked weights, so every metric of a launch equals the 300 s
+    case's to 1e-9 (the pieces start from the same static state to 1e-10 of the scale)."""
+    def sequence(interval):
+        return [
+            DeckLoad("mass", 10.0, 2.0, a=20.0, t_start=0.5 + k * interval, h=1.0, driven=True)
+            for k in range(3)
+        ]
+
+    settings = SolverSettings(max_steps=5_000)
+    short, long = (
+        solve_loads_batch(LoadCases.from_cases(SHIP, [sequence(iv)]), settings)
+        for iv in (300.0, 3000.0)
+    )
+    assert long.metrics["n_steps"][0] <= short.metrics["n_steps"][0] + 100
+    for k in ("z_max_norm", "theta_absmax_norm", "P_max_ratio", "P_min_ratio"):
+        np.testing.assert_allclose(long.metrics[k], short.metrics[k], rtol=1e-9)
+    for k in ("P_min_ratio", "P_max_ratio"):
+        np.testing.assert_allclose(long.load_metrics[k], short.load_metrics[k], rtol=1e-9)
