@@ -40,25 +40,28 @@ from scipy.integrate._ivp import dop853_coefficients as _dop
 
 from . import hermite
 from .batch import (
-    _RK_ORDER,
-    _SHIP_FIELDS,
     METRICS,
     TIMESERIES,
     CaseArrays,
     HullArrays,
     SolverError,
     SolverSettings,
-    _bucket,
-    _damping_norm,
-    _scan,
-    _weighted_sum,
     solve_batch,
-    step_exponential,
 )
 from .loads import DeckLoad, kinematic_instants, stop_times
-from .model import _solve2, natural_frequencies, stiffness_entries, undamped_frequencies
+from .model import natural_frequencies, stiffness_entries, undamped_frequencies
 from .parameters import ParameterError, ShipParameters
-from .solver.free import _Take, free_maxima, free_state
+from .solver.free import HullRows, free_maxima, free_state
+from .solver.kernels import (
+    HULL_FIELDS,
+    RK_ORDER,
+    damping_norm,
+    ladder,
+    scan,
+    solve2,
+    step_exponential,
+    weighted_sum,
+)
 
 __all__ = [
     "DEPARTURES",
@@ -166,7 +169,7 @@ class LoadCases(HullArrays):
                 flags["is_mass"][i, j] = ld.model == "mass"
                 flags["driven"][i, j] = ld.driven
                 flags["present"][i, j] = True
-        cols = {k: np.array([getattr(s, k) for s in ships], float) for k in _SHIP_FIELDS}
+        cols = {k: np.array([getattr(s, k) for s in ships], float) for k in HULL_FIELDS}
         refs = np.array([s.reference_mass(mass_reference) for s in ships], float)
         return cls(**cols, M_ref=refs, **arr, **flags)
 
@@ -178,7 +181,7 @@ class LoadCases(HullArrays):
         ship, e.g. a table's columns), reference masses [slug] and the loads of each case."""
         ships = [
             ShipParameters(
-                **{k: float(np.asarray(hull[k])[i]) for k in _SHIP_FIELDS}, displacement=1.0
+                **{k: float(np.asarray(hull[k])[i]) for k in HULL_FIELDS}, displacement=1.0
             )
             for i in range(len(cases))
         ]
@@ -340,7 +343,7 @@ def _accel_from(lc: LoadCases, cf: list[Array], y: Array, theta_term: bool):
         m22 = m22 - cf[9] * th
     r1 = f1 - lc.b * zd - c12 * thd - lc.c * z + lc.g * th
     r2 = f2 + lc.E * zd - c22 * thd + lc.G * z - lc.C * th
-    return _solve2(m11, m12, m21, m22, r1, r2)
+    return solve2(m11, m12, m21, m22, r1, r2)
 
 
 def _accel(lc: LoadCases, mode: _Mode, t: Array, y: Array, theta_term: bool):
@@ -415,7 +418,7 @@ def _derivatives(lc: LoadCases, mode: _Mode, t: Array, y: Array):
             if j >= 1:
                 mq = mv(dM[j], q[2 + k - j])
                 r1, r2 = r1 - binom[k][j] * mq[0], r2 - binom[k][j] * mq[1]
-        q.append(_solve2(*M0, r1, r2))
+        q.append(solve2(*M0, r1, r2))
     return q, (u1, u2, lt)
 
 
@@ -441,13 +444,13 @@ def _force_derivatives(lc: LoadCases, mode: _Mode, q, kin) -> list[Array]:
 def _rate(lc: LoadCases, mode: _Mode, t: Array) -> Array:
     """The largest rate of the first-order system [1/s] at ``t``: the higher undamped
     frequency plus the scaled norm of ``M^-1 Cd``, as for one load
-    (:func:`shipmodel.batch._rate_bound`)."""
+    (as ``shipmodel.batch.solve_batch`` does)."""
     u, ud, udd = _kinematics(lc, mode, t[:, None])
     M, (c12, c22), _, _, _ = _sums(lc, mode, u, ud, udd)
     _, w_hi = undamped_frequencies(M, stiffness_entries(lc))
-    v11, v21 = _solve2(*M, lc.b, -lc.E)  # M^-1 Cd, column by column
-    v12, v22 = _solve2(*M, c12, c22)
-    return w_hi + _damping_norm(lc, (v11, v12, v21, v22))
+    v11, v21 = solve2(*M, lc.b, -lc.E)  # M^-1 Cd, column by column
+    v12, v22 = solve2(*M, c12, c22)
+    return w_hi + damping_norm(lc, (v11, v12, v21, v22))
 
 
 # --------------------------------------------------------------------------------------------
@@ -492,17 +495,17 @@ def _integrate(lc, mode, t0, t1, y0, n: int, theta_term: bool, dense: bool = Tru
         j = k - k_lo
         y = Y[k]
         for s in range(1, _N_STAGES):
-            f([x[j, s] for x in cf], y + h * _weighted_sum(A[s, :s], K[:s]), K[s])
-        Y[k + 1] = y + h * _weighted_sum(B, K[:_N_STAGES])
+            f([x[j, s] for x in cf], y + h * weighted_sum(A[s, :s], K[:s]), K[s])
+        Y[k + 1] = y + h * weighted_sum(B, K[:_N_STAGES])
         f([x[j, _N_STAGES] for x in cf], Y[k + 1], K[_N_STAGES])
         for s in range(_N_STAGES + 1, n_ext):
-            f([x[j, s] for x in cf], y + h * _weighted_sum(A[s, :s], K[:s]), K[s])
+            f([x[j, s] for x in cf], y + h * weighted_sum(A[s, :s], K[:s]), K[s])
         dy = Y[k + 1] - y
         dense[k, 0] = dy
         dense[k, 1] = h * K[0] - dy
         dense[k, 2] = 2.0 * dy - h * (K[_N_STAGES] + K[0])
         for i in range(4):
-            dense[k, 3 + i] = h * _weighted_sum(D[i], K)
+            dense[k, 3 + i] = h * weighted_sum(D[i], K)
         acc[k] = K[0, 2:4]
         K[0] = K[_N_STAGES]  # first-same-as-last
     acc[n] = K[0, 2:4]
@@ -606,14 +609,14 @@ def _particular(lc: LoadCases, mode: _Mode, t0: Array):
     zero = np.zeros(nb)
     f1 = (zero, -lc.g0 * _lsum(mw * u1))
     f2 = (zero, -0.5 * lc.g0 * _lsum(mw * u2))
-    gamma = _solve2(*K, *f2)
+    gamma = solve2(*K, *f2)
     cg = mv(Cd, gamma)
-    beta = _solve2(*K, f1[0] - 2.0 * cg[0], f1[1] - 2.0 * cg[1])
+    beta = solve2(*K, f1[0] - 2.0 * cg[0], f1[1] - 2.0 * cg[1])
     cb, mg = mv(Cd, beta), mv(M, gamma)
-    alpha = _solve2(*K, F[0] - cb[0] - 2.0 * mg[0], F[1] - cb[1] - 2.0 * mg[1])
+    alpha = solve2(*K, F[0] - cb[0] - 2.0 * mg[0], F[1] - cb[1] - 2.0 * mg[1])
     # the first-order system's matrix (N, 4, 4) and its exact step map
-    w = [_solve2(*M, -K[0], -K[2]), _solve2(*M, -K[1], -K[3])]  # columns of -M^-1 K
-    v = [_solve2(*M, -Cd[0], -Cd[2]), _solve2(*M, -Cd[1], -Cd[3])]  # of -M^-1 Cd
+    w = [solve2(*M, -K[0], -K[2]), solve2(*M, -K[1], -K[3])]  # columns of -M^-1 K
+    v = [solve2(*M, -Cd[0], -Cd[2]), solve2(*M, -Cd[1], -Cd[3])]  # of -M^-1 Cd
     a = np.zeros((4, 4, nb))
     a[0, 2] = a[1, 3] = 1.0
     for j in range(2):
@@ -684,7 +687,7 @@ def _hermite_dense(lc: LoadCases, mode: _Mode, ts: Array, Y: Array, h: Array, de
         c = hermite.hermite_coefficients(h, [x[:-1] for x in d], [x[1:] for x in d])
         mono = np.stack(c[1:])  # (7, n, Nb)
         for i in range(7):  # term by term: a case's result does not depend on its batch
-            out[:, i, row] = _weighted_sum(_DENSE_FROM_MONOMIAL[i], mono)
+            out[:, i, row] = weighted_sum(_DENSE_FROM_MONOMIAL[i], mono)
     return acc, out, (q, kin)
 
 
@@ -741,7 +744,7 @@ def _step_maps(lc: LoadCases, mode: _Mode, ts: Array, h: Array) -> Array:
             if i == 0:
                 S = np.broadcast_to(eye, shape)
             else:
-                S = _weighted_sum(a_tab[i, :i], ks[:i])
+                S = weighted_sum(a_tab[i, :i], ks[:i])
                 S *= h
                 S += eye
             Ki = ks[i]
@@ -752,7 +755,7 @@ def _step_maps(lc: LoadCases, mode: _Mode, ts: Array, h: Array) -> Array:
                 for j in (1, 2, 3):
                     Ki[2 + r] += S[j] * g[j]
                 Ki[2 + r, 4] += g[4]
-        phi = _weighted_sum(b_tab, ks)
+        phi = weighted_sum(b_tab, ks)
         phi *= h
         phi += eye
         out[k0:k1] = phi.transpose(2, 0, 1, 3)
@@ -773,7 +776,7 @@ def _linear_piece(
     ts = t0[None, :] + h[None, :] * np.arange(n + 1)[:, None]
     ts[n] = t1
     step = _step_maps(lc, mode, ts, h)
-    Y = _scan(step, np.concatenate([y0, np.ones((1, nb))]), n)[:, :4]
+    Y = scan(step, np.concatenate([y0, np.ones((1, nb))]), n)[:, :4]
     del step
     return (ts, Y, *_hermite_dense(lc, mode, ts, Y, h, dense))
 
@@ -876,13 +879,6 @@ def _evaluate(lc: LoadCases, rec: _Records, r, t, theta_term: bool):
 
 # --------------------------------------------------------------------------------------------
 # the rounds: pieces of all cases, grouped by step count
-
-
-def _ladder(n: NDArray[np.int64]) -> NDArray[np.int64]:
-    """Step counts rounded up to the single-load solver's ladder (ratio sqrt(2), integers):
-    few groups per round, each one array, at 17 % extra steps on average (a power of two
-    took 44 %)."""
-    return _bucket(np.maximum(n, 1))
 
 
 def _first_separation(lc, mode, t0, Y, acc, ts, dense, theta_term):
@@ -997,7 +993,7 @@ def _piece_steps(
     kernel: str = "auto",
 ):
     """The mode of the pieces ``[tc, tn]`` [s], their kernels (:func:`_kernel_codes`), and
-    their step counts (on :func:`_ladder`): every step has ``rho h <= x`` [rad], with ``rho``
+    their step counts (on :func:`ladder`): every step has ``rho h <= x`` [rad], with ``rho``
     the largest rate at both ends and the midpoint and ``x`` the integrator's ``x_step`` for
     the DOP853 loop, ``x_exact`` (the Hermite interpolation between samples) for an exact
     piece, and the smaller of the two for the step maps (DOP853 steps, Hermite between)."""
@@ -1005,7 +1001,7 @@ def _piece_steps(
     code = _kernel_codes(lc, mode, theta_term, kernel)
     rho = np.maximum.reduce([_rate(lc, mode, t) for t in (tc, 0.5 * (tc + tn), tn)])
     x = np.choose(code, [np.full(len(lc), x_exact), np.minimum(x_step, x_exact), x_step])
-    return mode, code, _ladder(np.ceil(rho * (tn - tc) / x).astype(np.int64))
+    return mode, code, ladder(np.ceil(rho * (tn - tc) / x).astype(np.int64))
 
 
 def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, kernel: str = "auto"):
@@ -1013,7 +1009,7 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
     n_cases, n_loads = len(lc), lc.n_loads
     pres = np.where(lc.present, lc.m, 0.0)
     f1, f2 = lc.g0 * _lsum(pres), lc.g0 * _lsum(pres * (lc.Lg[:, None] - lc.x0))
-    z_st, th_st = _solve2(*stiffness_entries(lc), f1, f2)
+    z_st, th_st = solve2(*stiffness_entries(lc), f1, f2)
     start, stop, leave = kinematic_instants(lc.x0, lc.v0, lc.acc, lc.t_start, lc.L[:, None])
     leave = np.where(lc.present, leave, np.inf)
     # only the instants reached on the deck: a stop beyond a departure is none
@@ -1039,7 +1035,7 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
     # every step of a case has rho h <= x_step [rad]: C (rho h)^8 rho T <= rtol over the whole
     # run T (rho at the start), and at most _MAX_STEP
     span = _rate(lc, _mode_at(lc, t_cur, leave, separated), t_cur) * t_run
-    x_rk = (settings.rtol / (_LOADS_ERROR_CONSTANT * np.maximum(span, 1.0))) ** (1.0 / _RK_ORDER)
+    x_rk = (settings.rtol / (_LOADS_ERROR_CONSTANT * np.maximum(span, 1.0))) ** (1.0 / RK_ORDER)
     x_step = np.minimum(x_rk, _MAX_STEP)
     # exact pieces: the septic Hermite interpolation between samples within a tenth of rtol
     # (at the bound itself the launch cases reached 0.7 rtol at rtol 1e-10)
@@ -1062,7 +1058,7 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
                 theta_term,
                 kernel,
             )
-            n = np.maximum(n, _ladder(np.full_like(n, settings.min_steps)))
+            n = np.maximum(n, ladder(np.full_like(n, settings.min_steps)))
             # the bare hull takes no steps, and a constant piece as many as its transient
             # needs (known once it starts): counted when it is taken, below
             counted = mode.on.any(axis=1) & ((code_j != _EXACT) | theta_term)
@@ -1092,7 +1088,7 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
             theta_term,
             kernel,
         )
-        n = np.maximum(n, _ladder(np.full_like(n, settings.min_steps)))
+        n = np.maximum(n, ladder(np.full_like(n, settings.min_steps)))
         # every load gone for good: from here the hull is bare, and its free vibration is
         # solved exactly afterwards (shipmodel.solver.free) from the state at that instant
         off = ~mode.on.any(axis=1)
@@ -1141,8 +1137,8 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
                 tail_end[sel] = tn[sel]
                 tn[sel] = tc[sel] + t_d[long]
                 n[sel] = np.maximum(
-                    _ladder(np.ceil(n[sel] * t_d[long] / span[long]).astype(np.int64)),
-                    _ladder(np.full(sel.size, settings.min_steps)),
+                    ladder(np.ceil(n[sel] * t_d[long] / span[long]).astype(np.int64)),
+                    ladder(np.full(sel.size, settings.min_steps)),
                 )
         # the step budget covers the whole run of a case, across its pieces: checked before
         # a piece is integrated, so a case beyond it fails at once, never after a long run
@@ -1337,7 +1333,7 @@ def _quasi_static(sub: LoadCases, mode: _Mode, t: Array):
     """``K^-1 F(t)`` [ft, rad] with the loads on the deck at their places at ``t``."""
     u, ud, udd = _kinematics(sub, mode, t[:, None])
     _, _, F, _, _ = _sums(sub, mode, u, ud, udd)
-    return _solve2(*stiffness_entries(sub), *F)
+    return solve2(*stiffness_entries(sub), *F)
 
 
 def _tree(fn, *data):
@@ -1363,7 +1359,7 @@ def _sample_data(lc: LoadCases, mode: _Mode, t: Array, y: Array, on_qs, qk=None)
     zero = 0.0 * F[0]
     dF = [F, (zero, -lc.g0 * _lsum(w * u1)), (zero, -lc.g0 * _lsum(w * u2))]
     K = stiffness_entries(lc)
-    qs = [_solve2(*K, *f) for f in dF] + [(zero, zero)]
+    qs = [solve2(*K, *f) for f in dF] + [(zero, zero)]
     return [q, P, qs]
 
 
@@ -1540,7 +1536,7 @@ def _general_metrics(lc, rec, info, settings, theta_term):
     out["z_max_norm"], tz = state_max(0, z_st, 1.0, "contact")
     # the free vibration after the last load has gone: the bare hull, exactly
     rate = _rate(lc, _Mode(lc.present & False, lc.present & False, 0.0 * lc.m), zero)
-    n_free = _bucket(np.maximum(8, np.ceil(window * rate / info["x_exact"])).astype(np.int64))
+    n_free = ladder(np.maximum(8, np.ceil(window * rate / info["x_exact"])).astype(np.int64))
     t_gone = np.where(all_gone, info["t_gone"], np.inf)  # = t_contact
     out["z_max_norm_free"], out["theta_absmax_norm_free"] = free_maxima(
         lc, info["y_gone"], t_gone, (z_st, th_st), window, n_free, settings.max_entries
@@ -1613,7 +1609,7 @@ def _general_series(lc, rec, info, t_ref, t_contact, tau, theta_term):
     free = np.nonzero(tf > t_free)[0]
     if free.size:
         c = case[free]
-        y[:, free] = free_state(_Take(lc, c), info["y_free"][:, c], t_free[free], tf[free])
+        y[:, free] = free_state(HullRows(lc, c), info["y_free"][:, c], t_free[free], tf[free])
         P[free] = 0.0
         mode.on[free] = False
     nan = np.where(inside, 1.0, np.nan)
@@ -1724,7 +1720,7 @@ def solve_loads_batch(
         j = np.argmax(sub.present, axis=1)
         rows = np.arange(idx.size)
         one = CaseArrays(
-            **{k: getattr(sub, k) for k in _SHIP_FIELDS},
+            **{k: getattr(sub, k) for k in HULL_FIELDS},
             m=sub.m[rows, j],
             x0=sub.x0[rows, j],
             v0=sub.v0[rows, j],

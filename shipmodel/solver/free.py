@@ -16,56 +16,11 @@ from numpy.typing import NDArray
 
 from .. import hermite
 from ..model import stiffness_entries
-from ..parameters import COEFFICIENTS
+from .kernels import HULL_FIELDS, matmul_cases, solve2, step_exponential
 
-__all__ = ["bare_hull_matrix", "free_maxima", "free_state", "matmul_cases", "step_exponential"]
+__all__ = ["HullRows", "bare_hull_matrix", "distinct_hulls", "free_maxima", "free_state"]
 
 Array = NDArray[np.float64]
-
-#: The fields that make a hull (its coefficients, length, centre of gravity, gravity).
-HULL_FIELDS: tuple[str, ...] = COEFFICIENTS + ("L", "Lg", "g0")
-
-
-def matmul_cases(a: Array, b: Array) -> Array:
-    """Matrix product over the case axis: ``a (i, k, ..., N) @ b (k, j, ..., N)``.
-
-    Accumulated term by term with elementwise operations, so that each case's result is the
-    same whatever the other cases of the batch (a BLAS or einsum kernel may change its
-    rounding with the array's shape).
-    """
-    out = a[:, :1] * b[:1]
-    for k in range(1, a.shape[1]):
-        out += a[:, k : k + 1] * b[k : k + 1]
-    return out
-
-
-def step_exponential(a: Array) -> Array:
-    """``exp(a)`` for a stack of matrices ``a (d, d, N)`` (case axis last), vectorised: the
-    exact step maps of constant-coefficient equations (``a = A dt``, dimensionless).
-
-    Scaling and squaring with a degree-18 Taylor polynomial: each matrix is scaled by its own
-    ``2^-s`` until its 1-norm is at most 1/2, where the truncation error is below 1e-22
-    relative, and squared back ``s`` times. ``scipy.linalg.expm`` gives the same to rounding
-    (a test checks it) but loops over a stack in Python at ~20 us a matrix; the step maps of a
-    batch are thousands of small matrices of small norm.
-    """
-    d = a.shape[0]
-    norm = np.abs(a).sum(axis=0).max(axis=0)
-    s = np.maximum(0, np.ceil(np.log2(np.maximum(norm, 1e-300) / 0.5))).astype(np.int64)
-    b = a / np.ldexp(1.0, s)
-    eye = np.eye(d)[:, :, None]
-    p = eye + b / 18.0
-    for j in range(17, 0, -1):
-        p = eye + matmul_cases(b, p) / j
-    for j in range(int(s.max(initial=0))):
-        p = np.where(s > j, matmul_cases(p, p), p)
-    return p
-
-
-def _solve2(m11, m12, m21, m22, r1, r2):
-    det = m11 * m22 - m12 * m21
-    return (m22 * r1 - m12 * r2) / det, (m11 * r2 - m21 * r1) / det
-
 
 def bare_hull_matrix(hull) -> Array:
     """``A0 (4, 4, N)``: the first-order form ``y' = A0 y`` of the bare hull (``M0``, ``C0``,
@@ -78,8 +33,8 @@ def bare_hull_matrix(hull) -> Array:
     a = np.zeros((4, 4, *n))
     a[0, 2] = a[1, 3] = 1.0
     for j in range(2):
-        a[2, j], a[3, j] = _solve2(*M, -K[j], -K[2 + j])
-        a[2, 2 + j], a[3, 2 + j] = _solve2(*M, -Cd[j], -Cd[2 + j])
+        a[2, j], a[3, j] = solve2(*M, -K[j], -K[2 + j])
+        a[2, 2 + j], a[3, 2 + j] = solve2(*M, -Cd[j], -Cd[2 + j])
     return a
 
 
@@ -143,7 +98,7 @@ def free_maxima(
         local = np.full(first.size, -1)
         sel = np.nonzero(n_samples[first] == n)[0]  # the distinct hulls with n samples
         local[sel] = np.arange(sel.size)
-        a0 = bare_hull_matrix(_Take(hull, first[sel]))
+        a0 = bare_hull_matrix(HullRows(hull, first[sel]))
         maps = _free_maps(a0, n, window[first[sel]] / n)
         group = rows[local[hull_of] >= 0]
         per = max(1, max_entries // (n + 1))
@@ -177,7 +132,7 @@ def free_state(hull, y0: Array, t0: Array, t: Array) -> Array:
     (``V`` ill-conditioned, above 1e6) takes the vectorised matrix exponential instead."""
     out = np.empty((4, t.size))
     first, hull_of = distinct_hulls(hull, np.arange(t.size))
-    a0 = bare_hull_matrix(_Take(hull, first))  # (4, 4, H)
+    a0 = bare_hull_matrix(HullRows(hull, first))  # (4, 4, H)
     for j in range(first.size):
         pts = np.nonzero(hull_of == j)[0]
         lam, vec = np.linalg.eig(a0[:, :, j])
@@ -192,9 +147,9 @@ def free_state(hull, y0: Array, t0: Array, t: Array) -> Array:
     return out
 
 
-class _Take:
-    """The hull fields of ``hull`` at the rows ``idx`` (a light view for
-    :func:`bare_hull_matrix`)."""
+class HullRows:
+    """The hull fields (:data:`HULL_FIELDS`) of ``hull`` at the rows ``idx``: a light
+    per-row hull for :func:`bare_hull_matrix` and :func:`free_state`."""
 
     def __init__(self, hull, idx) -> None:
         for k in HULL_FIELDS:

@@ -1,0 +1,114 @@
+"""The arithmetic shared by the solvers, vectorised over cases (case axis last).
+
+Every reduction here is accumulated in a fixed order, element by element, so that a case's
+result never depends on the cases solved beside it (a BLAS or einsum kernel may round
+differently with an array's shape).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..parameters import COEFFICIENTS
+
+__all__ = [
+    "HULL_FIELDS",
+    "RK_ORDER",
+    "damping_norm",
+    "ladder",
+    "matmul_cases",
+    "scan",
+    "solve2",
+    "step_exponential",
+    "weighted_sum",
+]
+
+Array = NDArray[np.float64]
+
+#: The fields that make a hull (its coefficients, length, centre of gravity, gravity).
+HULL_FIELDS: tuple[str, ...] = COEFFICIENTS + ("L", "Lg", "g0")
+#: The order of the Dormand-Prince tableau (DOP853) of the step maps.
+RK_ORDER = 8
+
+
+def solve2(m11, m12, m21, m22, r1, r2):
+    """``M^-1 r`` for 2x2 matrices ``M`` given by their entries (Cramer's rule, elementwise)."""
+    det = m11 * m22 - m12 * m21
+    return (m22 * r1 - m12 * r2) / det, (m11 * r2 - m21 * r1) / det
+
+
+def weighted_sum(weights: Array, stack: Array) -> Array:
+    """``sum_j weights[j] * stack[j]``, accumulated in a fixed order element by element,
+    skipping zero weights (the tableau's)."""
+    total = stack[0] * weights[0]
+    for j in range(1, len(weights)):
+        if weights[j] != 0.0:
+            total += stack[j] * weights[j]
+    return total
+
+
+def ladder(n: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Round step counts up to a geometric ladder (ratio sqrt(2)), so that a batch holds a few
+    groups of equal step count, each integrated as one rectangular array.
+
+    The ratio trades extra steps (17 % on average) against per-group overhead: on the paper's
+    4000-case sweep, sqrt(2) took 16 % fewer instructions than 2^(1/4) (callgrind)."""
+    level = np.ceil(2.0 * np.log2(np.maximum(n, 1)) - 1e-9)
+    return np.maximum(n, np.ceil(2.0 ** (level / 2.0))).astype(np.int64)
+
+
+def scan(step: Array, y0: Array, n: int) -> Array:
+    """States ``Y[k + 1] = step_k @ Y[k]`` from ``Y[0] = y0``: ``(n + 1, d, Nb)``.
+
+    ``step`` is ``(n, r, d, Nb)``, one map per step; rows ``r..d-1`` of the state are constants
+    of the augmentation and are carried along. One vectorised product per step, over all the
+    cases of the group.
+    """
+    r = step.shape[-3]
+    d, nb = y0.shape
+    Y = np.empty((n + 1, d, nb))
+    Y[0] = y0
+    Y[1:, r:] = y0[r:]
+    for k in range(n):
+        np.add.reduce(step[k] * Y[k], axis=1, out=Y[k + 1, :r])
+    return Y
+
+
+def matmul_cases(a: Array, b: Array) -> Array:
+    """Matrix product over the case axis: ``a (i, k, ..., N) @ b (k, j, ..., N)``, term by
+    term with elementwise operations."""
+    out = a[:, :1] * b[:1]
+    for k in range(1, a.shape[1]):
+        out += a[:, k : k + 1] * b[k : k + 1]
+    return out
+
+
+def step_exponential(a: Array) -> Array:
+    """``exp(a)`` for a stack of matrices ``a (d, d, N)`` (case axis last), vectorised: the
+    exact step maps of constant-coefficient equations (``a = A dt``, dimensionless).
+
+    Scaling and squaring with a degree-18 Taylor polynomial: each matrix is scaled by its own
+    ``2^-s`` until its 1-norm is at most 1/2, where the truncation error is below 1e-22
+    relative, and squared back ``s`` times. ``scipy.linalg.expm`` gives the same to rounding
+    (a test checks it) but loops over a stack in Python at ~20 us a matrix; the step maps of a
+    batch are thousands of small matrices of small norm.
+    """
+    d = a.shape[0]
+    norm = np.abs(a).sum(axis=0).max(axis=0)
+    s = np.maximum(0, np.ceil(np.log2(np.maximum(norm, 1e-300) / 0.5))).astype(np.int64)
+    b = a / np.ldexp(1.0, s)
+    eye = np.eye(d)[:, :, None]
+    p = eye + b / 18.0
+    for j in range(17, 0, -1):
+        p = eye + matmul_cases(b, p) / j
+    for j in range(int(s.max(initial=0))):
+        p = np.where(s > j, matmul_cases(p, p), p)
+    return p
+
+
+def damping_norm(hull, V: tuple) -> Array:
+    """The norm [1/s] of ``V = M^-1 Cd`` (entries 11, 12, 21, 22; either sign), with heave and
+    pitch on one scale by the radius of gyration ``r = sqrt(A / a)``."""
+    r = np.sqrt(np.asarray(hull.A) / hull.a)
+    return np.maximum(np.abs(V[0]) + np.abs(V[1]) / r, np.abs(V[2]) * r + np.abs(V[3]))
