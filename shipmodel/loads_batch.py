@@ -62,6 +62,7 @@ from .solver.kernels import (
     step_exponential,
     weighted_sum,
 )
+from .solver.result import SolveResult
 
 __all__ = [
     "DEPARTURES",
@@ -189,27 +190,8 @@ class LoadCases(HullArrays):
         return replace(out, M_ref=np.asarray(M_ref, float).copy())
 
 
-@dataclass
-class LoadsBatchResult:
-    """Output of :func:`solve_loads_batch`.
-
-    Attributes
-    ----------
-    metrics : per-case arrays ``(N,)`` keyed by :data:`shipmodel.batch.METRICS` (``t1`` is
-        the time scale of ``tau``: the last departure, or the end of the run), plus
-        ``t_end`` (the end of the run [s]) and ``general`` (solved by the several-loads
-        integrator rather than the single-load solver)
-    load_metrics : per-load arrays ``(N, n_loads)`` keyed by :data:`LOAD_METRICS`
-    tau : the time-series grid [-] or None; series ``(N, Q)`` keyed by
-        :data:`shipmodel.batch.TIMESERIES` plus ``phase`` (``P`` the sum over the loads);
-        load_series ``(N, n_loads, Q)`` keyed by :data:`LOAD_TIMESERIES`
-    """
-
-    metrics: dict[str, NDArray]
-    load_metrics: dict[str, NDArray]
-    tau: Array | None = None
-    series: dict[str, NDArray] | None = None
-    load_series: dict[str, NDArray] | None = None
+#: The several-loads solver's results are the one result type (kept under its old name).
+LoadsBatchResult = SolveResult
 
 
 # --------------------------------------------------------------------------------------------
@@ -1660,7 +1642,7 @@ def solve_loads_batch(
     theta_term: bool | None = None,
     general: bool = False,
     kernel: str = "auto",
-) -> LoadsBatchResult:
+) -> SolveResult:
     """Solve N cases of several loads: contact of every load, its loss, departures, parking,
     the free vibration after the last departure, and the metrics.
 
@@ -1679,7 +1661,7 @@ def solve_loads_batch(
 
     Returns
     -------
-    LoadsBatchResult
+    SolveResult
         The run ends ``free_periods`` periods of the slowest mode of the bare hull after the
         last kinematic instant reached on the deck (a start, a stop or a departure; a load
         that leaves before its speed reaches zero never stops), and no earlier than twice
@@ -1774,4 +1756,4 @@ def solve_loads_batch(
     pad = ~cases.present
     for k in ("P_min_ratio", "P_max_ratio", "tau_sep", "t_sep", "t_leave", "tau_leave"):
         lmet[k][pad] = np.nan
-    return LoadsBatchResult(metrics, lmet, tau_grid, series, lseries)
+    return SolveResult(metrics, lmet, tau_grid, series, lseries)
