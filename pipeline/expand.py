@@ -1,9 +1,17 @@
-"""Study config -> case table: the cartesian product of every experiment's sweep axes."""
+"""Study config -> case table and load table: the cartesian product of every experiment's
+sweep axes.
+
+A case is a row of the case table (its ship, its load count, its settings); the loads of a
+several-loads case are rows of the load table, keyed by ``case_id``. Nothing inside the
+pipeline passes loads as JSON: the case table's ``loads`` column (JSON) is built here for
+``summary.parquet`` only, for analysts, and no stage of the pipeline reads it back.
+"""
 
 from __future__ import annotations
 
 import hashlib
 import json
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -18,8 +26,11 @@ __all__ = [
     "SHIP_COLUMNS",
     "EXTRA_SHIP_COLUMNS",
     "DECK_LOAD_FIELDS",
+    "LOAD_TABLE_COLUMNS",
+    "Expanded",
     "expand_cases",
     "case_ids",
+    "loads_json",
     "parse_loads",
 ]
 
@@ -29,6 +40,8 @@ SHIP_COLUMNS: tuple[str, ...] = COEFFICIENTS + ("L", "Lg", "g0")
 EXTRA_SHIP_COLUMNS: tuple[str, ...] = ("displacement",)
 #: The fields of one load in the ``loads`` column (JSON), in order.
 DECK_LOAD_FIELDS: tuple[str, ...] = ("model", "m", "x0", "v0", "a", "t_start", "h", "driven")
+#: The columns of the load table: one row per load of a several-loads case row.
+LOAD_TABLE_COLUMNS: tuple[str, ...] = ("case_id", "experiment", "load") + DECK_LOAD_FIELDS
 # BLAKE2b personalisations: at most 16 bytes each, used whole (a longer one would be refused,
 # not cut). "shipstudy-case-v" is the 16 bytes that earlier versions used, so the ids stay
 # the same; a change of the id's definition takes a new string, e.g. "shipstudy-case-2".
@@ -42,52 +55,81 @@ def _digest(row: np.ndarray, person: bytes) -> str:
     return hashlib.blake2b(data.tobytes(), digest_size=8, person=person).hexdigest()
 
 
-def case_ids(table: pd.DataFrame) -> np.ndarray:
+def case_ids(table: pd.DataFrame, loads: pd.DataFrame | None = None) -> np.ndarray:
     """Stable content hash of each case's inputs: model, the ship's coefficients and ``L, Lg,
     g0``, and ``m, x0, v0``. BLAKE2b of the little-endian IEEE bytes (``-0.0`` folded into
     ``0.0``), so the id is the same across runs and machines; 16 hex digits.
 
-    A several-loads row (non-empty ``loads``) hashes the ship and, per load in order, its
-    model, ``m, x0, v0, a, t_start, h`` and ``driven``, in a separate domain."""
-    several = table["loads"].to_numpy(object) if "loads" in table else np.full(len(table), "")
-    out = np.empty(len(table), dtype=object)
-    for lo in range(0, len(table), _ID_BLOCK):  # in blocks: no copy of the whole table
+    A several-loads row (one with rows in ``loads``, whose column ``row`` is the position of
+    their case row in ``table``, in the order of the case rows and, within one, of the loads)
+    hashes the ship and, per load in order, its model, ``m, x0, v0, a, t_start, h`` and
+    ``driven``, in a separate domain."""
+    n = len(table)
+    if loads is not None and len(loads):
+        rows_of = loads["row"].to_numpy(np.int64)
+        per_load = np.column_stack(
+            [np.where(loads["model"].to_numpy() == "mass", 1.0, 2.0)]
+            + [loads[k].to_numpy(float) for k in ("m", "x0", "v0", "a", "t_start", "h")]
+            + [loads["driven"].to_numpy(bool).astype(float)]
+        )
+        first = np.searchsorted(rows_of, np.arange(n), side="left")
+        end = np.searchsorted(rows_of, np.arange(n), side="right")
+    else:
+        per_load = np.zeros((0, 8))
+        first = end = np.zeros(n, np.int64)
+    n_ship = len(SHIP_COLUMNS)
+    out = np.empty(n, dtype=object)
+    for lo in range(0, n, _ID_BLOCK):  # in blocks: no copy of the whole table
         block = table.iloc[lo : lo + _ID_BLOCK]
         cols = [np.where(block["model"].to_numpy() == "mass", 1.0, 2.0)]
         cols += [block[k].to_numpy(float) for k in SHIP_COLUMNS + ("m", "x0", "v0")]
         rows = np.column_stack(cols)
         for j, row in enumerate(rows):
             i = lo + j
-            if not several[i]:
+            if first[i] == end[i]:
                 out[i] = _digest(row, _HASH_VERSION)
-                continue
-            values = [row[1 : 1 + len(SHIP_COLUMNS)]]
-            for ld in parse_loads(several[i]):
-                values.append(
-                    [1.0 if ld.model == "mass" else 2.0, ld.m, ld.x0, ld.v0, ld.a, ld.t_start]
-                    + [ld.h, float(ld.driven)]
-                )
-            out[i] = _digest(np.concatenate([np.ravel(v) for v in values]), _HASH_LOADS)
+            else:
+                values = np.concatenate([row[1 : 1 + n_ship], per_load[first[i] : end[i]].ravel()])
+                out[i] = _digest(values, _HASH_LOADS)
     return out
 
 
 def loads_json(loads: tuple[DeckLoad, ...]) -> str:
-    """The ``loads`` column: a JSON list of objects with :data:`DECK_LOAD_FIELDS` (floats
-    written exactly, as ``repr``)."""
+    """The summary's ``loads`` column: a JSON list of objects with :data:`DECK_LOAD_FIELDS`
+    (floats written exactly, as ``repr``). Built for ``summary.parquet`` only."""
     return json.dumps([{k: getattr(ld, k) for k in DECK_LOAD_FIELDS} for ld in loads])
 
 
 def parse_loads(text: str) -> list[DeckLoad]:
-    """The loads of a ``loads`` cell."""
+    """The loads of a ``loads`` cell of ``summary.parquet`` (for readers of the results; the
+    pipeline itself never parses it: it passes the load table)."""
     return [DeckLoad(**d) for d in json.loads(text)]
+
+
+def _load_rows(exp: ExperimentSpec, sets: tuple[tuple[DeckLoad, ...], ...]) -> dict:
+    """The load table's columns for the cases ``sets`` (``row``: the case's position among
+    them), one row per load, in case order and, within a case, in load order."""
+    counts = np.array([len(s) for s in sets], np.int64)
+    flat = [ld for s in sets for ld in s]
+    starts = np.repeat(np.cumsum(counts) - counts, counts)
+    out = {
+        "row": np.repeat(np.arange(len(sets), dtype=np.int64), counts),
+        "experiment": np.full(len(flat), exp.name, dtype=object),
+        "load": np.arange(len(flat), dtype=np.int64) - starts,
+        "model": np.array([ld.model for ld in flat], dtype=object),
+    }
+    for k in ("m", "x0", "v0", "a", "t_start", "h"):
+        out[k] = np.array([getattr(ld, k) for ld in flat], float)
+    out["driven"] = np.array([ld.driven for ld in flat], bool)
+    return out
 
 
 def _several_table(
     exp: ExperimentSpec, spec: StudySpec, ship: ShipParameters, part: slice
-) -> dict[str, np.ndarray]:
-    """Rows of a several-loads experiment on one ship (the cases ``part``): ``m`` is the total
-    mass; ``x0, v0`` are the load's when there is one, else NaN; ``loads`` describes every
-    load."""
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """Rows of a several-loads experiment on one ship (the cases ``part``) and their loads:
+    ``m`` is the total mass; ``x0, v0`` are the load's when there is one, else NaN; the
+    ``loads`` JSON describes every load for the summary."""
     M = ship.reference_mass(spec.mass_reference)
     v_ref = float(np.sqrt(ship.L * ship.g0))
     sets = exp.load_sets[part]
@@ -96,7 +138,7 @@ def _several_table(
     one = np.array([len(s) == 1 for s in sets])
     x0 = np.array([s[0].x0 if len(s) == 1 else np.nan for s in sets])
     v0 = np.array([s[0].v0 if len(s) == 1 else np.nan for s in sets])
-    return {
+    cases = {
         "experiment": np.full(n, exp.name, dtype=object),
         "model": exp.case_values["model"][part].astype(object),
         "m": total,
@@ -110,6 +152,7 @@ def _several_table(
         "interval": exp.case_values["interval"][part],
         "loads": np.array([loads_json(s) for s in sets], dtype=object),
     }
+    return cases, _load_rows(exp, sets)
 
 
 def _one_load_table(
@@ -140,43 +183,91 @@ def _one_load_table(
     return out
 
 
-def _experiment_table(exp: ExperimentSpec, spec: StudySpec) -> dict[str, np.ndarray]:
+def _experiment_table(
+    exp: ExperimentSpec, spec: StudySpec
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray] | None]:
     """The experiment's rows: per ship of its ship sweep (outermost, in the order of
-    ``exp.ships``), the load axes' cartesian product, with that ship's columns."""
+    ``exp.ships``), the load axes' cartesian product, with that ship's columns; and, for a
+    several-loads experiment, their loads (``row`` counted from the experiment's first)."""
     points = exp.ships or (ShipPoint(spec.ship),)
     per_ship = len(exp.load_sets) // len(points)
-    parts = []
+    parts, load_parts = [], []
+    done = 0
     for i, point in enumerate(points):
         if exp.several:
-            part = _several_table(exp, spec, point.ship, slice(i * per_ship, (i + 1) * per_ship))
+            part, loads = _several_table(
+                exp, spec, point.ship, slice(i * per_ship, (i + 1) * per_ship)
+            )
+            loads["row"] += done
+            load_parts.append(loads)
         else:
             part = _one_load_table(exp, spec, point.ship)
         n = len(part["experiment"])
+        done += n
         for k in SHIP_COLUMNS + EXTRA_SHIP_COLUMNS:
             part[k] = np.full(n, float(getattr(point.ship, k)))
         if point.hull is not None:
             for k, v in hull_columns(point).items():
                 part[k] = np.full(n, v, dtype=object if isinstance(v, str) else None)
         parts.append(part)
-    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    cases = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    loads = (
+        {k: np.concatenate([p[k] for p in load_parts]) for k in load_parts[0]}
+        if load_parts
+        else None
+    )
+    return cases, loads
 
 
-def expand_cases(spec: StudySpec) -> pd.DataFrame:
-    """One row per (experiment, case), in the order of the experiments and, within one, of the
-    cartesian product: the ship axes outermost (``sweep.ship.<key>``, in the order of
-    :data:`pipeline.config.SHIP_AXES` then the hull's keys), then model, mass, start, speed
-    (innermost).
+class Expanded(NamedTuple):
+    """What :func:`expand_cases` returns: the case table and the load table."""
 
-    Columns: ``case_id, experiment, model, m, mass_ratio, v0, v0_norm, x0, timeseries,
-    n_loads, acceleration, interval, loads``, the ship's parameters ``a ... G, L, Lg, g0`` and
-    ``displacement`` (each row its own ship's; ``a`` is the hull's heave inertia, the loads'
-    acceleration is ``acceleration``); for a ship given by its hull, also
-    :data:`pipeline.tables.HULL_SUMMARY_COLUMNS`.
+    cases: pd.DataFrame
+    loads: pd.DataFrame
+
+
+def _empty_load_table() -> pd.DataFrame:
+    dtypes = dict.fromkeys(LOAD_TABLE_COLUMNS[1:], float)  # case_id is inserted after
+    dtypes.update(experiment=object, model=object, load=np.int64, driven=bool, row=np.int64)
+    return pd.DataFrame({k: np.zeros(0, dtype=v) for k, v in dtypes.items()})
+
+
+def expand_cases(spec: StudySpec) -> Expanded:
+    """The case table and the load table of the study.
+
+    The case table has one row per (experiment, case), in the order of the experiments and,
+    within one, of the cartesian product: the ship axes outermost (``sweep.ship.<key>``, in
+    the order of :data:`pipeline.config.SHIP_AXES` then the hull's keys), then model, mass,
+    start, speed (innermost). Columns: ``case_id, experiment, model, m, mass_ratio, v0,
+    v0_norm, x0, timeseries, n_loads, acceleration, interval, loads``, the ship's parameters
+    ``a ... G, L, Lg, g0`` and ``displacement`` (each row its own ship's; ``a`` is the hull's
+    heave inertia, the loads' acceleration is ``acceleration``); for a ship given by its hull,
+    also :data:`pipeline.tables.HULL_SUMMARY_COLUMNS`. ``loads`` is the summary's JSON
+    description of a several-loads row's loads (empty for the paper's model); the pipeline
+    does not read it.
+
+    The load table has one row per load of every several-loads case row, in the order of the
+    case rows and, within one, of its loads: :data:`LOAD_TABLE_COLUMNS` (``case_id`` joins the
+    case table, ``load`` counts from 0, the rest as :class:`shipmodel.loads.DeckLoad`). A case
+    row without load rows is the paper's model: one load ``model, m, x0, v0`` at constant
+    speed from ``t = 0``.
     """
     parts = [_experiment_table(e, spec) for e in spec.experiments]
-    columns = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    columns = {k: np.concatenate([p[0][k] for p in parts]) for k in parts[0][0]}
+    load_parts, done = [], 0
+    for cases, loads in parts:
+        if loads is not None:
+            loads["row"] += done
+            load_parts.append(loads)
+        done += len(cases["experiment"])
     del parts
     table = pd.DataFrame(columns)
     del columns
-    table.insert(0, "case_id", case_ids(table))
-    return table
+    if load_parts:
+        loads = pd.DataFrame({k: np.concatenate([p[k] for p in load_parts]) for k in load_parts[0]})
+    else:
+        loads = _empty_load_table()
+    ids = case_ids(table, loads)
+    table.insert(0, "case_id", ids)
+    loads.insert(0, "case_id", ids[loads["row"].to_numpy()])
+    return Expanded(table, loads[list(LOAD_TABLE_COLUMNS)])

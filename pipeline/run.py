@@ -38,7 +38,7 @@ from . import schema  # noqa: F401  (registers the structured-config schema)
 from .cache import solver_fingerprint
 from .config import ConfigError, StudySpec, load_study
 from .entry import check_command_line
-from .expand import DECK_LOAD_FIELDS, expand_cases, parse_loads
+from .expand import expand_cases
 from .hull import HULL_FILES, hull_outputs
 from .paths import CONFIG_PATH, REPORT_OUTPUTS, job_subdir, remove_report_outputs, resolve_name
 from .solve import Interrupted, Solved, solve_cases, stop_workers
@@ -91,21 +91,6 @@ class RunResult:
     def summary(self) -> pd.DataFrame:
         """``summary.parquet`` of the run, as a DataFrame."""
         return pd.read_parquet(self.folder / "summary.parquet")
-
-
-def _load_rows(table: pd.DataFrame) -> pd.DataFrame:
-    """One row per (case row, load) of the several-loads cases: experiment and description."""
-    rows = []
-    for case_id, experiment, text in table[["case_id", "experiment", "loads"]].itertuples(
-        index=False
-    ):
-        if not text:
-            continue
-        for i, ld in enumerate(parse_loads(text)):
-            row = {"case_id": case_id, "experiment": experiment, "load": i}
-            row.update({k: getattr(ld, k) for k in DECK_LOAD_FIELDS})
-            rows.append(row)
-    return pd.DataFrame(rows)
 
 
 def _setup_logging(folder: Path) -> logging.Handler:
@@ -228,12 +213,12 @@ def run_study(spec: StudySpec, job_subdir: str = "") -> RunResult:
     start = time.perf_counter()
     folder = spec.folder / job_subdir if job_subdir else spec.folder
     with _folder_lock(folder, spec.results_dir):
-        table = expand_cases(spec)
+        table, load_table = expand_cases(spec)
         handler = _setup_logging(folder)
         scratch = folder / f".run-{uuid.uuid4().hex[:12]}"
         staged: list[tuple[Path, Path]] = []
         try:
-            return _run_locked(spec, folder, table, scratch, staged, start)
+            return _run_locked(spec, folder, table, load_table, scratch, staged, start)
         finally:
             for tmp, _ in staged:
                 tmp.unlink(missing_ok=True)
@@ -246,6 +231,7 @@ def _run_locked(
     spec: StudySpec,
     folder: Path,
     table: pd.DataFrame,
+    load_table: pd.DataFrame,
     scratch: Path,
     staged: list[tuple[Path, Path]],
     start: float,
@@ -265,7 +251,7 @@ def _run_locked(
     unique = table if table["case_id"].is_unique else table.drop_duplicates("case_id")
     series_ids = set(table.loc[table["timeseries"], "case_id"])
     _release_memory()
-    solved = solve_cases(unique, spec, series_ids, scratch)
+    solved = solve_cases(unique, spec, series_ids, scratch, load_table)
     if len(table) > SUMMARY_ROWS and spec.runner.backend == "loky":
         stop_workers()  # idle while a large summary is written: give their memory back
     counts = solved.counts
@@ -288,12 +274,13 @@ def _run_locked(
     else:
         remove.append(folder / "timeseries.parquet")
     if solved.loads is not None:
-        loads = _load_rows(table).merge(solved.loads, on=["case_id", "load"], how="left")
+        loads = load_table.merge(solved.loads, on=["case_id", "load"], how="left")
         stage("loads.parquet", loads, loads_schema(units))
     else:
         remove.append(folder / "loads.parquet")
     if solved.load_series is not None:
-        pairs = table.loc[table["timeseries"] & (table["loads"] != ""), ["case_id", "experiment"]]
+        several = table["case_id"].isin(load_table["case_id"])
+        pairs = table.loc[table["timeseries"] & several, ["case_id", "experiment"]]
         load_ts = pairs.merge(solved.load_series, on="case_id", how="inner")
         stage("load_timeseries.parquet", load_ts, load_series_schema(units))
     else:

@@ -1,8 +1,11 @@
-"""Case table -> solved metrics and time series: the batch solver in joblib workers.
+"""Case and load tables -> solved metrics and time series: one chunk solver in joblib workers.
 
-The parent splits the cases that the cache does not hold into chunks, workers run
-:func:`shipmodel.solve_batch` on a chunk each and return plain arrays (failures as values, with
-a status and a message), and the parent stores every chunk in the cache as it arrives.
+The parent splits the cases that the cache does not hold into chunks of plain arrays (each
+case's ship, and its loads padded to the chunk's most; no JSON), workers run
+:func:`solve_chunk` (:func:`shipmodel.loads_batch.solve_loads_batch`, for cases with any
+number of loads) on a chunk each and return plain arrays (failures as values, with a status
+and a message), and the parent stores every chunk in the cache as it arrives. There is no
+physics here: the solver sets every metric, ``t_end`` included.
 """
 
 from __future__ import annotations
@@ -23,15 +26,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 from tqdm import tqdm
 
-from shipmodel import (
-    METRICS,
-    PHASES,
-    TIMESERIES,
-    CaseArrays,
-    SolverSettings,
-    free_duration,
-    solve_batch,
-)
+from shipmodel import METRICS, PHASES, TIMESERIES, SolverSettings
 from shipmodel.loads_batch import (
     DEPARTURES,
     LOAD_METRICS,
@@ -42,7 +37,7 @@ from shipmodel.loads_batch import (
 
 from .cache import ResultCache
 from .config import StudySpec
-from .expand import SHIP_COLUMNS, parse_loads
+from .expand import SHIP_COLUMNS
 from .tables import load_series_schema, loads_schema, summary_schema, timeseries_schema
 
 __all__ = [
@@ -55,7 +50,9 @@ __all__ = [
     "solve_cases",
     "stop_workers",
     "solve_chunk",
-    "solve_loads_chunk",
+    "chunk_inputs",
+    "LoadIndex",
+    "LOAD_INPUTS",
 ]
 
 log = logging.getLogger("shipstudy")
@@ -70,80 +67,62 @@ LOAD_COLUMNS: tuple[str, ...] = ("load",) + LOAD_METRICS
 LOAD_SERIES_COLUMNS: tuple[str, ...] = ("load", "tau", "t") + LOAD_TIMESERIES
 
 
-def _case_arrays(inputs: dict[str, np.ndarray]) -> CaseArrays:
-    return CaseArrays(
+#: The per-load inputs of a chunk: ``(N, n_loads)`` arrays, the cases with fewer loads padded
+#: (``present`` False, the rest 0), as the fields of :class:`shipmodel.loads_batch.LoadCases`.
+LOAD_INPUTS: tuple[str, ...] = (
+    "is_mass",
+    "m",
+    "x0",
+    "v0",
+    "acc",
+    "t_start",
+    "h",
+    "driven",
+    "present",
+)
+
+
+def _load_cases(inputs: dict[str, np.ndarray]) -> LoadCases:
+    """The chunk's cases for the solver, built from its arrays by the dataclass itself (the
+    loads were checked when the config was loaded: each a valid DeckLoad on its ship)."""
+    return LoadCases(
         **{k: inputs[k] for k in SHIP_COLUMNS},
-        m=inputs["m"],
-        x0=inputs["x0"],
-        v0=inputs["v0"],
-        is_mass=inputs["is_mass"],
         M_ref=inputs["M_ref"],
+        **{k: inputs[k] for k in LOAD_INPUTS},
     )
 
 
-def _metrics_ok(metrics: dict[str, np.ndarray], several: bool = False) -> np.ndarray:
+def _metrics_ok(metrics: dict[str, np.ndarray], several: np.ndarray) -> np.ndarray:
     """Cases whose metrics are all finite (``tau_sep`` is NaN by definition when attached;
-    with several loads, the free-phase maxima are NaN when a load stays on the deck)."""
+    for the ``several`` cases, the free-phase maxima are NaN when a load stays on the
+    deck)."""
     ok = np.ones(metrics["z_st"].shape, bool)
     skip = ("separated", "tau_sep", "n_steps", "t_end")
-    if several:
-        skip += ("z_max_norm_free", "theta_absmax_norm_free")
+    free = ("z_max_norm_free", "theta_absmax_norm_free")
     for k in METRIC_COLUMNS:
         if k in skip:
             continue
-        ok &= np.isfinite(metrics[k])
+        finite = np.isfinite(metrics[k])
+        ok &= (finite | several) if k in free else finite
     return ok
 
 
-def solve_chunk(
-    inputs: dict[str, np.ndarray], settings: dict[str, Any], tau: np.ndarray | None
-) -> dict[str, Any]:
-    """Solve one chunk in a worker: metrics and status per case, and time series if ``tau``.
-
-    A failure of the whole batch falls back to one case at a time, so that only the cases
-    that really fail are marked ``failed`` (with the error's message); a case's result does
-    not depend on the others in its batch, so the fallback changes nothing for the rest.
-    """
-    cases = _case_arrays(inputs)
-    solver = SolverSettings(**settings)
-    n = len(cases)
-    status = np.full(n, "ok", dtype=object)
-    message = np.full(n, "", dtype=object)
-    try:
-        res = solve_batch(cases, solver, tau)
-        metrics, series = res.metrics, res.series
-    except Exception:  # noqa: BLE001 - isolated below, case by case
-        metrics, series = _empty_results(n, tau)
-
-        def store(i: int, one) -> None:
-            for k in METRIC_COLUMNS:
-                if k in one.metrics:
-                    metrics[k][i] = one.metrics[k][0]
-            if series is not None:
-                for k in series:
-                    series[k][i] = one.series[k][0]
-
-        status, message = _one_by_one(n, lambda i: solve_batch(cases.take([i]), solver, tau), store)
-    bad = (status == "ok") & ~_metrics_ok(metrics)
-    status[bad], message[bad] = "failed", "non-finite result"
-    out = {k: metrics[k] for k in METRIC_COLUMNS if k != "t_end"}
-    # the end of the run, as for several loads: free_periods after t1, at least 2 t1
-    t1 = metrics["t1"]
-    out["t_end"] = np.maximum(t1 + free_duration(cases, solver.free_periods), 2.0 * t1)
-    out.update(case_id=inputs["case_id"], status=status, message=message)
-    return {"metrics": out, "series": series}
-
-
-def _empty_results(n: int, tau: np.ndarray | None):
-    """NaN metrics and, with ``tau``, series of ``n`` cases, to fill case by case."""
+def _empty_results(n: int, n_loads: int, tau: np.ndarray | None):
+    """NaN metrics, per-load metrics and, with ``tau``, series of ``n`` cases, to fill case
+    by case."""
     metrics = {k: np.full(n, np.nan) for k in METRIC_COLUMNS}
     metrics["separated"] = np.zeros(n, bool)
     metrics["n_steps"] = np.zeros(n, np.int64)
-    series = None
+    lm = {k: np.full((n, n_loads), np.nan) for k in LOAD_METRICS}
+    lm["separated"] = np.zeros((n, n_loads), bool)
+    lm["departure"] = np.full((n, n_loads), DEPARTURES.index("stays"), np.int8)
+    series = lseries = None
     if tau is not None:
         series = {k: np.full((n, tau.size), np.nan) for k in TIMESERIES}
         series["phase"] = np.zeros((n, tau.size), np.int8)
-    return metrics, series
+        lseries = {k: np.full((n, n_loads, tau.size), np.nan) for k in LOAD_TIMESERIES}
+        lseries["on_deck"] = np.zeros((n, n_loads, tau.size), bool)
+    return metrics, lm, series, lseries
 
 
 def _one_by_one(n: int, solve_one, store) -> tuple[np.ndarray, np.ndarray]:
@@ -161,35 +140,38 @@ def _one_by_one(n: int, solve_one, store) -> tuple[np.ndarray, np.ndarray]:
     return status, message
 
 
-def solve_loads_chunk(
+def solve_chunk(
     inputs: dict[str, np.ndarray], settings: dict[str, Any], tau: np.ndarray | None
 ) -> dict[str, Any]:
-    """Solve one chunk of several-loads cases in a worker (``inputs["loads"]`` holds each
-    case's ``loads`` JSON): per-case metrics and status, per-load metrics as long rows, and
-    the time series if ``tau``. Failures are isolated case by case, as in
-    :func:`solve_chunk`."""
-    loads = [parse_loads(text) for text in inputs["loads"]]
-    n = len(loads)
-    n_loads = max(len(x) for x in loads)
-    cases = LoadCases.from_arrays({k: inputs[k] for k in SHIP_COLUMNS}, inputs["M_ref"], loads)
+    """Solve one chunk of cases with any number of loads (in a worker, or in the parent):
+    per-case metrics and status, per-load metrics as long rows of the ``several`` cases, and
+    the time series if ``tau``.
+
+    ``inputs`` holds plain arrays only: ``case_id``, the ship's columns and ``M_ref`` per
+    case, ``several`` (the case comes from a several-loads experiment: its per-load rows are
+    kept, its free-phase maxima may be NaN) and the ``(N, n_loads)`` :data:`LOAD_INPUTS`.
+    :func:`shipmodel.loads_batch.solve_loads_batch` solves them all (a single load at
+    constant speed through the single-load solver, bit for bit) and sets ``t_end``.
+
+    A failure of the whole batch falls back to one case at a time, so that only the cases
+    that really fail are marked ``failed`` (with the error's message); a case's result does
+    not depend on the others in its batch, so the fallback changes nothing for the rest.
+    """
+    cases = _load_cases(inputs)
+    several = np.asarray(inputs["several"], bool)
     solver = SolverSettings(**settings)
+    n, n_loads = len(cases), cases.n_loads
     status = np.full(n, "ok", dtype=object)
     message = np.full(n, "", dtype=object)
     try:
         res = solve_loads_batch(cases, solver, tau)
         metrics, lm, series, lseries = res.metrics, res.load_metrics, res.series, res.load_series
     except Exception:  # noqa: BLE001 - isolated below, case by case
-        metrics, series = _empty_results(n, tau)
-        lm = {k: np.full((n, n_loads), np.nan) for k in LOAD_METRICS}
-        lm["separated"] = np.zeros((n, n_loads), bool)
-        lm["departure"] = np.full((n, n_loads), DEPARTURES.index("stays"), np.int8)
-        lseries = None
-        if tau is not None:
-            lseries = {k: np.full((n, n_loads, tau.size), np.nan) for k in LOAD_TIMESERIES}
-            lseries["on_deck"] = np.zeros((n, n_loads, tau.size), bool)
+        metrics, lm, series, lseries = _empty_results(n, n_loads, tau)
+        counts = cases.present.sum(axis=1)
 
         def store(i: int, one) -> None:
-            k_i = len(loads[i])
+            k_i = counts[i]
             for k in METRIC_COLUMNS:
                 metrics[k][i] = one.metrics[k][0]
             for k in LOAD_METRICS:
@@ -203,29 +185,30 @@ def solve_loads_chunk(
         status, message = _one_by_one(
             n, lambda i: solve_loads_batch(cases.take([i]), solver, tau), store
         )
-    bad = (status == "ok") & ~_metrics_ok(metrics, several=True)
+    bad = (status == "ok") & ~_metrics_ok(metrics, several)
     status[bad], message[bad] = "failed", "non-finite result"
     out = {k: metrics[k] for k in METRIC_COLUMNS}
     out.update(case_id=inputs["case_id"], status=status, message=message)
-    # long tables: one row per present load (and per tau)
-    present = cases.present
-    ci, li = np.nonzero(present)
-    per_load = {"case_id": inputs["case_id"][ci], "load": li.astype(np.int64)}
-    for k in LOAD_METRICS:
-        per_load[k] = lm[k][ci, li]
-    per_load["departure"] = np.array(DEPARTURES, dtype=object)[per_load["departure"]]
-    per_load["status"] = status[ci]
-    long_series = None
     if series is not None:
-        q = tau.size
-        long_series = {
-            "case_id": np.repeat(inputs["case_id"][ci], q),
-            "load": np.repeat(li.astype(np.int64), q),
-            "tau": np.tile(tau, ci.size),
-            "t": series["t"][ci].ravel(),
-        }
-        for k in LOAD_TIMESERIES:
-            long_series[k] = lseries[k][ci, li].ravel()
+        series = {k: series[k] for k in TIMESERIES + ("phase",)}
+    per_load = long_series = None
+    if several.any():  # long tables: one row per present load (and per tau)
+        ci, li = np.nonzero(cases.present & several[:, None])
+        per_load = {"case_id": inputs["case_id"][ci], "load": li.astype(np.int64)}
+        for k in LOAD_METRICS:
+            per_load[k] = lm[k][ci, li]
+        per_load["departure"] = np.array(DEPARTURES, dtype=object)[per_load["departure"]]
+        per_load["status"] = status[ci]
+        if series is not None:
+            q = tau.size
+            long_series = {
+                "case_id": np.repeat(inputs["case_id"][ci], q),
+                "load": np.repeat(li.astype(np.int64), q),
+                "tau": np.tile(tau, ci.size),
+                "t": series["t"][ci].ravel(),
+            }
+            for k in LOAD_TIMESERIES:
+                long_series[k] = lseries[k][ci, li].ravel()
     return {"metrics": out, "series": series, "loads": per_load, "load_series": long_series}
 
 
@@ -341,7 +324,85 @@ def _reference_mass(part: pd.DataFrame, mass_reference: str) -> np.ndarray:
     return part["displacement"].to_numpy(float) / part["g0"].to_numpy(float)
 
 
-def _tasks(cases: pd.DataFrame, spec: StudySpec, groups) -> Iterator[tuple]:
+class LoadIndex:
+    """Where each case row's loads are in the load table: ``first`` (the row of its load 0;
+    -1 for a case of the paper's model, whose one load is in its case row) and ``count``;
+    and the load table's columns as arrays, gathered per chunk into padded arrays."""
+
+    def __init__(self, cases: pd.DataFrame, loads: pd.DataFrame | None) -> None:
+        n = len(cases)
+        self.first = np.full(n, -1, np.int64)
+        self.count = np.zeros(n, np.int64)
+        self.cols: dict[str, np.ndarray] = {}
+        if loads is None or not len(loads):
+            return
+        # a case's loads are consecutive rows, load 0 first; a case of two experiments has
+        # them twice: the first copy
+        start = np.flatnonzero(loads["load"].to_numpy() == 0)
+        size = np.diff(np.append(start, len(loads)))
+        ids = pd.Index(loads["case_id"].to_numpy(object)[start])
+        keep = ~ids.duplicated()
+        pos = ids[keep].get_indexer(cases["case_id"].to_numpy(object))
+        has = pos >= 0
+        self.first[has] = start[keep][pos[has]]
+        self.count[has] = size[keep][pos[has]]
+        self.cols = {
+            "is_mass": loads["model"].to_numpy() == "mass",
+            "acc": loads["a"].to_numpy(float),
+            "driven": loads["driven"].to_numpy(bool),
+        }
+        for k in ("m", "x0", "v0", "t_start", "h"):
+            self.cols[k] = loads[k].to_numpy(float)
+
+    @property
+    def several(self) -> np.ndarray:
+        """The case rows with rows in the load table (the several-loads experiments')."""
+        return self.count > 0
+
+    def padded(self, rows: np.ndarray, part: pd.DataFrame) -> dict[str, np.ndarray]:
+        """:data:`LOAD_INPUTS` of the case rows ``rows`` (``part`` their frame) as
+        ``(len(rows), n_loads)`` arrays, ``n_loads`` the most loads of one of them; a case of
+        the paper's model has its load in column 0, from its row (constant speed from
+        ``t = 0``, not driven)."""
+        first, count = self.first[rows], self.count[rows]
+        several = count > 0
+        j = np.arange(max(1, int(count.max(initial=0))))
+        take = j < count[:, None]
+        src = np.where(take, first[:, None] + j, 0)
+        out = {}
+        for k in LOAD_INPUTS[:-1]:
+            if k in self.cols:
+                col = self.cols[k]
+                out[k] = np.where(take, col[src], np.zeros((), col.dtype))
+            else:
+                out[k] = np.zeros(take.shape, bool if k in ("is_mass", "driven") else float)
+        out["present"] = take.copy()
+        one = ~several
+        if one.any():
+            out["is_mass"][one, 0] = part["model"].to_numpy()[one] == "mass"
+            for k in ("m", "x0", "v0"):
+                out[k][one, 0] = part[k].to_numpy(float)[one]
+            out["present"][one, 0] = True
+        return out
+
+
+def chunk_inputs(
+    cases: pd.DataFrame, loads: LoadIndex, rows: np.ndarray, mass_reference: str
+) -> dict[str, np.ndarray]:
+    """The inputs of :func:`solve_chunk` for the case rows ``rows`` (positions in ``cases``,
+    ``loads`` its :class:`LoadIndex`): plain arrays only, no JSON and no string but the ids."""
+    part = cases.iloc[rows]
+    inputs = {k: part[k].to_numpy(float) for k in SHIP_COLUMNS}
+    inputs.update(
+        M_ref=_reference_mass(part, mass_reference),
+        case_id=part["case_id"].to_numpy(object),
+        several=loads.several[rows],
+        **loads.padded(rows, part),
+    )
+    return inputs
+
+
+def _tasks(cases: pd.DataFrame, loads: LoadIndex, spec: StudySpec, groups) -> Iterator[tuple]:
     """The chunks to solve, built one at a time (joblib draws them as workers free up), so
     that the inputs of every chunk are never all in memory."""
     for rows, tau, is_several in groups:
@@ -350,16 +411,7 @@ def _tasks(cases: pd.DataFrame, spec: StudySpec, groups) -> Iterator[tuple]:
             workers = max(1, spec.runner.n_jobs)
             size = max(1, min(size // 4, -(-len(rows) // workers)))
         for sl in _chunks(len(rows), size):
-            part = cases.iloc[rows[sl]]
-            inputs = {k: part[k].to_numpy(float) for k in SHIP_COLUMNS + ("m", "x0", "v0")}
-            inputs.update(
-                is_mass=(part["model"].to_numpy() == "mass"),
-                M_ref=_reference_mass(part, spec.mass_reference),
-                case_id=part["case_id"].to_numpy(object),
-            )
-            if is_several:
-                inputs["loads"] = part["loads"].to_numpy(object)
-            yield (solve_loads_chunk if is_several else solve_chunk, inputs, tau)
+            yield (solve_chunk, chunk_inputs(cases, loads, rows[sl], spec.mass_reference), tau)
 
 
 def stop_workers() -> None:
@@ -373,18 +425,24 @@ def stop_workers() -> None:
 
 
 def solve_cases(
-    cases: pd.DataFrame, spec: StudySpec, series_ids: set[str], scratch: Path
+    cases: pd.DataFrame,
+    spec: StudySpec,
+    series_ids: set[str],
+    scratch: Path,
+    loads: pd.DataFrame | None = None,
 ) -> Solved:
     """Solve the unique cases of ``cases`` (one row per ``case_id``).
 
     Parameters
     ----------
-    cases : case rows with the inputs (``case_id, model, m, x0, v0, loads`` and the ship
-        columns); a row with a non-empty ``loads`` is a several-loads case
+    cases : case rows with the inputs (``case_id, model, m, x0, v0`` and the ship columns)
     spec : the study (solver, runner, cache location)
     series_ids : case ids whose time series on ``spec.tau`` are wanted
     scratch : a folder of this run for the metrics that the cache does not keep (failed
         cases; every case when ``runner.cache=false``); the caller removes it
+    loads : the load table (:func:`pipeline.expand.expand_cases`): the loads of the
+        several-loads cases, keyed by ``case_id``; a case without rows there is the paper's
+        model (one load at constant speed from ``t = 0``, from its row)
 
     Raises
     ------
@@ -401,9 +459,8 @@ def solve_cases(
     run_store = ResultCache(cache_root, "summary", spec.solver, folder=scratch)
     # the ids as one Arrow array (no Python object per case: 10^6 cases stay small)
     ids = pa.array(cases["case_id"], pa.string())
-    several = (
-        (cases["loads"] != "").to_numpy(bool) if "loads" in cases else np.zeros(len(ids), bool)
-    )
+    load_index = LoadIndex(cases, loads)
+    several = load_index.several
     several_ids = ids.filter(pa.array(several)).to_pylist() if several.any() else []
 
     def among(values) -> np.ndarray:
@@ -462,7 +519,7 @@ def solve_cases(
             ):
                 results = joblib.Parallel(return_as="generator_unordered")(
                     joblib.delayed(fn)(inputs, settings, tau)
-                    for fn, inputs, tau in _tasks(cases, spec, groups)
+                    for fn, inputs, tau in _tasks(cases, load_index, spec, groups)
                 )
                 for res in results:
                     mdf = pd.DataFrame(res["metrics"])

@@ -221,10 +221,10 @@ PAPER_AS_TOP_LEVEL = {  # each experiment of study=paper, composed from the top-
 def test_the_paper_study_is_its_load_and_sweep_options():
     """Each experiment of the paper study expands to the same case ids as the top-level load
     and sweep options it references, composed on their own."""
-    study = expand_cases(spec_for(["study=paper"]))
+    study = expand_cases(spec_for(["study=paper"])).cases
     for name, overrides in PAPER_AS_TOP_LEVEL.items():
         mine = study[study["experiment"] == name].drop(columns=["experiment", "timeseries"])
-        alone = expand_cases(spec_for(overrides)).drop(columns=["experiment", "timeseries"])
+        alone = expand_cases(spec_for(overrides)).cases.drop(columns=["experiment", "timeseries"])
         pd.testing.assert_frame_equal(mine.reset_index(drop=True), alone.reset_index(drop=True))
     mine = study[study["experiment"].isin(list(PAPER_AS_TOP_LEVEL))]
     assert len(mine) == 2 + 2 * 2000 + 2 * 3 * 2000 + 3

@@ -302,7 +302,7 @@ def test_case_ids_are_pinned_to_literal_values(tmp_path):
         assert hashlib.blake2b(data, digest_size=8, person=b"shipstudy-case-v").hexdigest() == (
             pinned
         )
-    table = expand_cases(spec_for([f"results_dir={tmp_path}"]))
+    table = expand_cases(spec_for([f"results_dir={tmp_path}"])).cases
     assert dict(zip(table["model"], table["case_id"], strict=True)) == PINNED_IDS
     one = spec_for(
         [
@@ -311,7 +311,7 @@ def test_case_ids_are_pinned_to_literal_values(tmp_path):
             "+load.loads=[{m:10.0,x0:2.0,v0:0.0,a:20.0,t_start:0.5,h:1.0,driven:true}]",
         ]
     )
-    assert list(expand_cases(one)["case_id"]) == [PINNED_LOAD_ID]
+    assert list(expand_cases(one).cases["case_id"]) == [PINNED_LOAD_ID]
 
 
 def test_a_personalisation_longer_than_blake2b_allows_is_refused_not_cut(tmp_path, monkeypatch):

@@ -257,8 +257,10 @@ def test_random_valid_load_lists_load_and_expand(drawn):
     for ld, e in zip(loads, expected, strict=True):
         for k, v in e.items():
             assert getattr(ld, k) == v, k
-    table = expand_cases(spec)
+    table, load_table = expand_cases(spec)
     assert parse_loads(table["loads"].iloc[0]) == list(loads)  # the JSON round-trips exactly
+    rows = load_table.drop(columns=["case_id", "experiment", "load"]).to_dict("records")
+    assert [DeckLoad(**r) for r in rows] == list(loads)  # and so does the load table
 
 
 BAD_LOAD_VALUES = st.sampled_from([
