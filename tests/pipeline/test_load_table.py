@@ -1,0 +1,202 @@
+"""The load table and the one chunk solver (issue #12, the pipeline side).
+
+Oracles: the loads that the config built (``StudySpec.experiments[i].load_sets``, checked
+``DeckLoad`` objects, read before the pipeline expands anything), and the shipmodel entry
+points called directly on objects built their own way (``CaseArrays.from_cases`` for the
+paper's model, ``LoadCases.from_cases`` for several loads), not through the pipeline's arrays.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import pipeline.solve as solve_mod
+from pipeline.expand import LOAD_TABLE_COLUMNS, expand_cases, loads_json
+from pipeline.run import run_study
+from pipeline.solve import LOAD_INPUTS, METRIC_COLUMNS, LoadIndex, chunk_inputs, solve_chunk
+from shipmodel import CaseArrays, MovingLoad, SolverSettings, free_duration, paper_ship, solve_batch
+from shipmodel.loads import DeckLoad
+from shipmodel.loads_batch import LoadCases, solve_loads_batch
+from tests.pipeline.conftest import spec_for
+
+
+def _deck_loads(rows: pd.DataFrame) -> list[DeckLoad]:
+    fields = list(LOAD_TABLE_COLUMNS[3:])
+    return [DeckLoad(**r) for r in rows[fields].to_dict("records")]
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        ["study=carrier"],
+        ["load=launch_sequence", "sweep=launch_interval", "sweep.ship.b=[80,106.7]"],
+        ["study=paper"],
+    ],
+    ids=["carrier", "ship_sweep", "paper"],
+)
+def test_the_load_table_holds_the_loads_the_config_asked_for(overrides, tmp_path):
+    """One row per load of every several-loads case row, keyed by case_id, loads numbered
+    from 0 in their order, equal to the config's DeckLoad objects; the summary's JSON column
+    describes the same loads; the paper's model has no load rows (its load is its row)."""
+    spec = spec_for([f"results_dir={tmp_path}", *overrides])
+    cases, loads = expand_cases(spec)
+    assert list(loads.columns) == list(LOAD_TABLE_COLUMNS)
+    for exp in spec.experiments:
+        mine = cases[cases["experiment"] == exp.name]
+        rows = loads[loads["experiment"] == exp.name]
+        if not exp.several:
+            assert rows.empty and (mine["loads"] == "").all()
+            assert not mine["case_id"].isin(loads["case_id"]).any()
+            continue
+        assert len(mine) == len(exp.load_sets)
+        assert len(rows) == sum(len(s) for s in exp.load_sets)
+        by_case = dict(tuple(rows.groupby("case_id", sort=False)))
+        for (_, case), asked in zip(mine.iterrows(), exp.load_sets, strict=True):
+            got = by_case[case["case_id"]]
+            assert list(got["load"]) == list(range(len(asked)))
+            assert _deck_loads(got) == list(asked)
+            assert case["n_loads"] == len(asked)
+            assert case["loads"] == loads_json(asked)
+            assert [DeckLoad(**d) for d in json.loads(case["loads"])] == list(asked)
+    several = cases["loads"] != ""
+    assert set(loads["case_id"]) == set(cases.loc[several, "case_id"])
+
+
+def _mixed_cases(tmp_path):
+    """The paper's two cases (one load), a launch sequence at two intervals (three driven
+    masses) and a catapult launch at two accelerations (one accelerating load): one table."""
+    parts = [
+        expand_cases(spec_for([f"results_dir={tmp_path}", *o]))
+        for o in (
+            [],
+            ["load=launch_sequence", "sweep.interval=[0.8,1.6]"],
+            ["load=carrier_launch", "load.model=mass", "sweep.a=[15.0,30.0]"],
+        )
+    ]
+    cases = pd.concat([p.cases for p in parts], ignore_index=True)
+    loads = pd.concat([p.loads for p in parts], ignore_index=True)
+    sets = [[] for _ in range(2)]
+    for spec_args in (
+        ["load=launch_sequence", "sweep.interval=[0.8,1.6]"],
+        ["load=carrier_launch", "load.model=mass", "sweep.a=[15.0,30.0]"],
+    ):
+        sets += [list(s) for s in spec_for(spec_args).experiments[0].load_sets]
+    return cases, loads, sets
+
+
+def _assert_same(a: dict, b: dict, keys) -> None:
+    for k in keys:
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)  # bit for bit, NaN == NaN
+
+
+def test_one_chunk_solver_on_a_mixed_chunk(tmp_path):
+    """One-load and several-loads cases in one chunk give, bit for bit, what each kind gives
+    in a chunk of its own and what shipmodel gives called directly: solve_batch for the
+    paper's two cases, solve_loads_batch on LoadCases.from_cases for the others (the chunk
+    pads the one-load cases to three loads, the single launch too)."""
+    cases, loads, sets = _mixed_cases(tmp_path)
+    index = LoadIndex(cases, loads)
+    assert list(index.several) == [False, False, True, True, True, True]
+    settings = SolverSettings()
+    tau = np.linspace(0.0, 2.0, 9)
+    rows = np.arange(len(cases))
+    inputs = chunk_inputs(cases, index, rows, "virtual")
+    assert inputs["m"].shape == (6, 3) and list(inputs["present"].sum(axis=1)) == [1, 1, 3, 3, 1, 1]
+    mixed = solve_chunk(inputs, vars(settings), tau)
+    one = solve_chunk(chunk_inputs(cases, index, rows[:2], "virtual"), vars(settings), tau)
+    many = solve_chunk(chunk_inputs(cases, index, rows[2:], "virtual"), vars(settings), tau)
+    keys = METRIC_COLUMNS + ("case_id", "status")
+    _assert_same({k: v[:2] for k, v in mixed["metrics"].items()}, one["metrics"], keys)
+    _assert_same({k: v[2:] for k, v in mixed["metrics"].items()}, many["metrics"], keys)
+    _assert_same({k: v[:2] for k, v in mixed["series"].items()}, one["series"], one["series"])
+    _assert_same({k: v[2:] for k, v in mixed["series"].items()}, many["series"], many["series"])
+    _assert_same(mixed["loads"], many["loads"], many["loads"])
+    _assert_same(mixed["load_series"], many["load_series"], many["load_series"])
+    assert one["loads"] is None and one["load_series"] is None  # the paper's model: no rows
+    assert list(mixed["metrics"]["status"]) == ["ok"] * 6
+    # shipmodel called directly, on objects built without the pipeline
+    ship = paper_ship()
+    direct = solve_batch(
+        CaseArrays.from_cases(ship, [MovingLoad(m, 10.0, 0.0, 20.0) for m in ("mass", "force")]),
+        settings,
+        tau,
+    )
+    _assert_same(one["metrics"], direct.metrics, [k for k in METRIC_COLUMNS if k != "t_end"])
+    _assert_same(one["series"], direct.series, one["series"])
+    t1 = direct.metrics["t1"]
+    ships = CaseArrays.from_cases(ship, [MovingLoad("mass", 10.0, 0.0, 20.0)] * 2)
+    t_end = np.maximum(t1 + free_duration(ships, settings.free_periods), 2.0 * t1)
+    np.testing.assert_array_equal(one["metrics"]["t_end"], t_end)  # the README's definition
+    res = solve_loads_batch(LoadCases.from_cases(ship, sets[2:]), settings, tau)
+    _assert_same(many["metrics"], res.metrics, METRIC_COLUMNS)
+    ci, li = np.nonzero(LoadCases.from_cases(ship, sets[2:]).present)
+    np.testing.assert_array_equal(
+        many["loads"]["P_max_ratio"], res.load_metrics["P_max_ratio"][ci, li]
+    )
+
+
+def test_a_failing_case_in_a_mixed_chunk_fails_alone(tmp_path):
+    """A case the solver refuses (a step budget it exceeds) fails alone with its message;
+    the others of the chunk, of both kinds, keep the results they have on their own."""
+    cases, loads, _ = _mixed_cases(tmp_path)
+    index = LoadIndex(cases, loads)
+    inputs = chunk_inputs(cases, index, np.arange(len(cases)), "virtual")
+    inputs["t_start"][3, 2] = 5000.0  # the third launch of a sequence parked for 5000 s
+    settings = {**vars(SolverSettings()), "max_steps": 100_000}
+    res = solve_chunk(inputs, settings, None)
+    status, message = res["metrics"]["status"], res["metrics"]["message"]
+    assert list(status) == ["ok", "ok", "ok", "failed", "ok", "ok"]
+    assert "max_steps" in message[3] and np.isnan(res["metrics"]["z_max_norm"][3])
+    keep = [0, 1, 2, 4, 5]
+    alone = solve_chunk(chunk_inputs(cases, index, np.array(keep), "virtual"), settings, None)
+    _assert_same({k: v[keep] for k, v in res["metrics"].items()}, alone["metrics"], METRIC_COLUMNS)
+    assert set(res["loads"]["status"][res["loads"]["case_id"] == inputs["case_id"][3]]) == {
+        "failed"
+    }
+
+
+def test_no_json_is_parsed_in_the_worker_path(tmp_path, monkeypatch):
+    """The chunk solver's inputs are plain numeric arrays (and the ids): no ``loads`` column,
+    no string but the case ids; and it never parses JSON while it solves."""
+    seen: list[dict] = []
+    original = solve_mod.solve_chunk
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError("JSON parsed in the worker path")
+
+    def recording(inputs, settings, tau):
+        seen.append(inputs)
+        with monkeypatch.context() as m:
+            m.setattr(json, "loads", forbidden)
+            m.setattr("pipeline.expand.parse_loads", forbidden)
+            return original(inputs, settings, tau)
+
+    monkeypatch.setattr(solve_mod, "solve_chunk", recording)
+    spec = spec_for(
+        [
+            f"results_dir={tmp_path}",
+            "load=launch_sequence",
+            "sweep.interval=[0.8,1.6]",
+            "timeseries=true",
+            "runner.n_jobs=1",
+            "runner.cache=false",
+            "runner.progress=false",
+        ]
+    )
+    result = run_study(spec)
+    assert seen and result.counts == {"solved": 2, "cached": 0, "failed": 0}
+    for inputs in seen:
+        assert "loads" not in inputs
+        for k, v in inputs.items():
+            assert isinstance(v, np.ndarray), k
+            if k == "case_id":
+                assert all(isinstance(x, str) and len(x) == 16 for x in v)
+            else:
+                assert v.dtype.kind in "fbi", (k, v.dtype)
+        for k in LOAD_INPUTS:
+            assert inputs[k].shape == (len(inputs["case_id"]), 3), k
+    assert len(result.loads) == 6 and result.load_timeseries is not None
