@@ -55,6 +55,13 @@ def _digest(row: np.ndarray, person: bytes) -> str:
     return hashlib.blake2b(data.tobytes(), digest_size=8, person=person).hexdigest()
 
 
+def _digests(rows: np.ndarray, person: bytes) -> list[str]:
+    """:func:`_digest` of each row of ``rows``, the conversion done once for all of them."""
+    data = np.ascontiguousarray(rows.astype("<f8") + 0.0)
+    blake2b = hashlib.blake2b
+    return [blake2b(row, digest_size=8, person=person).hexdigest() for row in data]
+
+
 def case_ids(table: pd.DataFrame, loads: pd.DataFrame | None = None) -> np.ndarray:
     """Stable content hash of each case's inputs: model, the ship's coefficients and ``L, Lg,
     g0``, and ``m, x0, v0``. BLAKE2b of the little-endian IEEE bytes (``-0.0`` folded into
@@ -65,6 +72,7 @@ def case_ids(table: pd.DataFrame, loads: pd.DataFrame | None = None) -> np.ndarr
     hashes the ship and, per load in order, its model, ``m, x0, v0, a, t_start, h`` and
     ``driven``, in a separate domain."""
     n = len(table)
+    count = np.zeros(n, np.int64)
     if loads is not None and len(loads):
         rows_of = loads["row"].to_numpy(np.int64)
         per_load = np.column_stack(
@@ -73,10 +81,7 @@ def case_ids(table: pd.DataFrame, loads: pd.DataFrame | None = None) -> np.ndarr
             + [loads["driven"].to_numpy(bool).astype(float)]
         )
         first = np.searchsorted(rows_of, np.arange(n), side="left")
-        end = np.searchsorted(rows_of, np.arange(n), side="right")
-    else:
-        per_load = np.zeros((0, 8))
-        first = end = np.zeros(n, np.int64)
+        count = np.searchsorted(rows_of, np.arange(n), side="right") - first
     n_ship = len(SHIP_COLUMNS)
     out = np.empty(n, dtype=object)
     for lo in range(0, n, _ID_BLOCK):  # in blocks: no copy of the whole table
@@ -84,20 +89,40 @@ def case_ids(table: pd.DataFrame, loads: pd.DataFrame | None = None) -> np.ndarr
         cols = [np.where(block["model"].to_numpy() == "mass", 1.0, 2.0)]
         cols += [block[k].to_numpy(float) for k in SHIP_COLUMNS + ("m", "x0", "v0")]
         rows = np.column_stack(cols)
-        for j, row in enumerate(rows):
-            i = lo + j
-            if first[i] == end[i]:
-                out[i] = _digest(row, _HASH_VERSION)
-            else:
-                values = np.concatenate([row[1 : 1 + n_ship], per_load[first[i] : end[i]].ravel()])
-                out[i] = _digest(values, _HASH_LOADS)
+        k_of = count[lo : lo + len(block)]
+        one = np.flatnonzero(k_of == 0)
+        out[lo + one] = _digests(rows[one], _HASH_VERSION)
+        for k in np.unique(k_of[k_of > 0]):  # several loads: the rows with k loads at once
+            at = np.flatnonzero(k_of == k)
+            take = first[lo + at][:, None] + np.arange(k)
+            values = np.hstack([rows[at, 1 : 1 + n_ship], per_load[take].reshape(at.size, -1)])
+            out[lo + at] = _digests(values, _HASH_LOADS)
     return out
+
+
+def _json_load(ld: DeckLoad) -> str | None:
+    """:func:`json.dumps` of one load's fields, written directly (ten times faster), or None
+    for a load whose values are not all of the plain types that this writes exactly."""
+    numbers = [getattr(ld, k) for k in DECK_LOAD_FIELDS[1:-1]]
+    if ld.model not in ("mass", "force") or type(ld.driven) is not bool:
+        return None
+    if not all(type(v) is float or type(v) is int for v in numbers):
+        return None
+    # json writes a finite float as float.__repr__ and an int as int.__repr__
+    items = [f'"model": "{ld.model}"']
+    items += [f'"{k}": {v!r}' for k, v in zip(DECK_LOAD_FIELDS[1:-1], numbers, strict=True)]
+    items.append(f'"driven": {"true" if ld.driven else "false"}')
+    return "{" + ", ".join(items) + "}"
 
 
 def loads_json(loads: tuple[DeckLoad, ...]) -> str:
     """The summary's ``loads`` column: a JSON list of objects with :data:`DECK_LOAD_FIELDS`
-    (floats written exactly, as ``repr``). Built for ``summary.parquet`` only."""
-    return json.dumps([{k: getattr(ld, k) for k in DECK_LOAD_FIELDS} for ld in loads])
+    (floats written exactly, as ``repr``), exactly as :func:`json.dumps` writes it. Built for
+    ``summary.parquet`` only."""
+    items = [_json_load(ld) for ld in loads]
+    if any(item is None for item in items):
+        return json.dumps([{k: getattr(ld, k) for k in DECK_LOAD_FIELDS} for ld in loads])
+    return "[" + ", ".join(items) + "]"
 
 
 def parse_loads(text: str) -> list[DeckLoad]:

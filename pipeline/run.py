@@ -250,7 +250,8 @@ def _run_locked(
         shutil.rmtree(stale, ignore_errors=True)
     unique = table if table["case_id"].is_unique else table.drop_duplicates("case_id")
     series_ids = set(table.loc[table["timeseries"], "case_id"])
-    _release_memory()
+    if len(table) > SUMMARY_ROWS:  # a small expansion frees little; a full gc costs ~0.1 s
+        _release_memory()
     solved = solve_cases(unique, spec, series_ids, scratch, load_table)
     if len(table) > SUMMARY_ROWS and spec.runner.backend == "loky":
         stop_workers()  # idle while a large summary is written: give their memory back

@@ -15,7 +15,7 @@ import logging
 import sys
 import warnings
 from collections.abc import Iterator
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -261,6 +261,21 @@ SERIES_SCHEMA = pa.schema(
 )
 
 
+#: With the cache off, the metrics of up to this many solved cases stay in memory (about
+#: 0.3 kB a case); beyond, they go to the run's scratch store, as the failed cases always do.
+HELD_ROWS = 65536
+#: A run with at most this many cases to solve solves them in this process: starting the
+#: workers (seconds, when they are not running yet) or even handing a warm worker a chunk
+#: and collecting it (tens of ms) would cost more than the second core saves.
+PARENT_CASES = 32
+
+
+def _arrow(df: pd.DataFrame, schema: pa.Schema) -> pa.Table:
+    """``df`` as an Arrow table of ``schema`` (its columns, in its order)."""
+    table = pa.Table.from_pandas(df[schema.names], schema=schema, preserve_index=False)
+    return table.replace_schema_metadata(schema.metadata)
+
+
 def _series_frame(
     case_id: np.ndarray, tau: np.ndarray, series: dict[str, np.ndarray]
 ) -> pd.DataFrame:
@@ -286,7 +301,9 @@ class Solved:
     """What :func:`solve_cases` returns: the stores holding every case's metrics row
     (looked up with :meth:`metrics_for`, never all held at once); the metrics of the failed
     cases; the long time series (or None); per-load rows of the several-loads cases and
-    their series (or None); and the ``solved``, ``cached`` and ``failed`` counts."""
+    their series (or None); the ``solved``, ``cached`` and ``failed`` counts; and, with the
+    cache off, the metrics of up to :data:`HELD_ROWS` cases held in memory (Arrow tables)
+    instead of written to the run's scratch store and read back."""
 
     stores: list[ResultCache]
     failed: pd.DataFrame
@@ -294,11 +311,15 @@ class Solved:
     loads: pd.DataFrame | None
     load_series: pd.DataFrame | None
     counts: dict[str, int]
+    held: list[pa.Table] = field(default_factory=list)
 
     def metrics_for(self, case_ids: np.ndarray) -> pd.DataFrame:
         """One metrics row per id of ``case_ids`` (a dataset scan with a ``case_id`` filter
-        over the chunks that hold this run's cases)."""
+        over the chunks that hold this run's cases, and the same filter on those held)."""
         parts = [t for store in self.stores for t in store.lookup(case_ids)]
+        if self.held:
+            want = pa.array(np.asarray(case_ids, dtype=object), pa.string())
+            parts += [t.filter(pc.is_in(t["case_id"], value_set=want)) for t in self.held]
         if not parts:
             return METRICS_SCHEMA.empty_table().to_pandas()
         df = pa.concat_tables(parts).to_pandas()
@@ -499,15 +520,54 @@ def solve_cases(
     load_parts = [] if cached_l is None else [cached_l]
     lseries_parts = [] if cached_ls is None else [cached_ls]
     failed_parts: list[pd.DataFrame] = []
+    held: list[pa.Table] = []  # cache off: this run's metrics, up to HELD_ROWS rows
+    n_held = 0
     failed = 0
     n_todo = int(todo.sum())
-    ok_store = m_cache if enabled else run_store
+
+    def take(res: dict[str, Any]) -> int:
+        """Store one solved chunk; returns its number of cases."""
+        nonlocal failed, n_held
+        m = res["metrics"]
+        ok = m["status"] == "ok"
+        failed += int((~ok).sum())
+        # the per-load rows and the series first: a cached summary row implies them
+        if res["loads"] is not None:
+            ldf = pd.DataFrame(res["loads"])
+            l_ok = res["loads"]["status"] == "ok"
+            if enabled:
+                l_cache.store(ldf[l_ok], LOADS_SCHEMA)
+            load_parts.append(ldf)
+            if res["load_series"] is not None:
+                lsdf = pd.DataFrame(res["load_series"])
+                if enabled:  # rows per (case, load), tau innermost
+                    ls_cache.store(lsdf[np.repeat(l_ok, spec.tau.size)], LOAD_SERIES_SCHEMA)
+                lseries_parts.append(lsdf)
+        if res["series"] is not None:
+            sdf = _series_frame(m["case_id"], spec.tau, res["series"])
+            if enabled:
+                s_cache.store(sdf[np.repeat(ok, spec.tau.size)], SERIES_SCHEMA)
+            series_parts.append(sdf)
+        mdf = pd.DataFrame(m)
+        if enabled:
+            m_cache.store(mdf[ok], METRICS_SCHEMA)
+        elif n_held + int(ok.sum()) <= HELD_ROWS:  # no file to write and read back
+            held.append(_arrow(mdf[ok], METRICS_SCHEMA))
+            n_held += int(ok.sum())
+        else:
+            run_store.store(mdf[ok], METRICS_SCHEMA)
+        if not ok.all():
+            run_store.store(mdf[~ok], METRICS_SCHEMA)
+            failed_parts.append(mdf[~ok])
+        return len(mdf)
+
     if n_todo:
         show = spec.runner.progress and sys.stderr.isatty()
         results = None
+        here = n_todo <= PARENT_CASES and spec.runner.backend != "dask"
         try:
             with (
-                _backend(spec),
+                contextlib.nullcontext() if here else _backend(spec),
                 tqdm(
                     total=n_todo,
                     unit="case",
@@ -517,33 +577,21 @@ def solve_cases(
                     mininterval=0.5,
                 ) as bar,
             ):
-                results = joblib.Parallel(return_as="generator_unordered")(
-                    joblib.delayed(fn)(inputs, settings, tau)
-                    for fn, inputs, tau in _tasks(cases, load_index, spec, groups)
-                )
+                tasks = _tasks(cases, load_index, spec, groups)
+                if here:
+                    log.info(
+                        "solving the %d case(s) in this process (at most %d: starting workers "
+                        "would cost more than they save)",
+                        n_todo,
+                        PARENT_CASES,
+                    )
+                    results = (fn(inputs, settings, tau) for fn, inputs, tau in tasks)
+                else:
+                    results = joblib.Parallel(return_as="generator_unordered")(
+                        joblib.delayed(fn)(inputs, settings, tau) for fn, inputs, tau in tasks
+                    )
                 for res in results:
-                    mdf = pd.DataFrame(res["metrics"])
-                    ok = mdf["status"] == "ok"
-                    ok_ids = set(mdf.loc[ok, "case_id"])
-                    failed += int((~ok).sum())
-                    # the per-load rows and the series first: a cached summary row implies them
-                    if res.get("loads") is not None:
-                        ldf = pd.DataFrame(res["loads"])
-                        l_cache.store(ldf[ldf["case_id"].isin(ok_ids)], LOADS_SCHEMA)
-                        load_parts.append(ldf)
-                    if res.get("load_series") is not None:
-                        lsdf = pd.DataFrame(res["load_series"])
-                        ls_cache.store(lsdf[lsdf["case_id"].isin(ok_ids)], LOAD_SERIES_SCHEMA)
-                        lseries_parts.append(lsdf)
-                    if res["series"] is not None:
-                        sdf = _series_frame(res["metrics"]["case_id"], spec.tau, res["series"])
-                        s_cache.store(sdf[sdf["case_id"].isin(ok_ids)], SERIES_SCHEMA)
-                        series_parts.append(sdf)
-                    ok_store.store(mdf[ok], METRICS_SCHEMA)
-                    if not ok.all():
-                        run_store.store(mdf[~ok], METRICS_SCHEMA)
-                        failed_parts.append(mdf[~ok])
-                    bar.update(len(mdf))
+                    bar.update(take(res))
         except KeyboardInterrupt:
             with warnings.catch_warnings():
                 # joblib's notice that the chunks in flight were cancelled: they are, on purpose
@@ -552,7 +600,7 @@ def solve_cases(
                 )
                 if results is not None:
                     results.close()  # its cleanup warns; here, not when it is collected later
-                if spec.runner.backend == "loky":
+                if spec.runner.backend == "loky" and not here:
                     stop_workers()
             kept = len(ids) - n_todo + (m_cache.stored if enabled else 0)
             raise Interrupted(kept, len(ids), enabled) from None
@@ -564,10 +612,11 @@ def solve_cases(
         )
     loads = lseries = None
     if several.any():
+        # every part holds asked-for cases only (the cache's rows were looked up by id, the
+        # chunks solved cases of this run): a row solved now replaces its cached one
         loads = pd.concat(load_parts, ignore_index=True)
-        loads = loads[loads["case_id"].isin(set(several_ids))].drop_duplicates(
-            ["case_id", "load"], keep="last"
-        )
+        if len(load_parts) > 1:
+            loads = loads.drop_duplicates(["case_id", "load"], keep="last", ignore_index=True)
         if series_ids and lseries_parts:
             lseries = pd.concat(lseries_parts, ignore_index=True)
             lseries = lseries[lseries["case_id"].isin(series_ids)].drop_duplicates(
@@ -580,4 +629,4 @@ def solve_cases(
         else METRICS_SCHEMA.empty_table().to_pandas()
     )
     stores = [m_cache, run_store] if enabled else [run_store]
-    return Solved(stores, failed_df, series, loads, lseries, counts)
+    return Solved(stores, failed_df, series, loads, lseries, counts, held)

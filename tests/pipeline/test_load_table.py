@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 
 import pipeline.solve as solve_mod
-from pipeline.expand import LOAD_TABLE_COLUMNS, expand_cases, loads_json
+from pipeline.expand import DECK_LOAD_FIELDS, LOAD_TABLE_COLUMNS, expand_cases
 from pipeline.run import run_study
 from pipeline.solve import LOAD_INPUTS, METRIC_COLUMNS, LoadIndex, chunk_inputs, solve_chunk
 from shipmodel import CaseArrays, MovingLoad, SolverSettings, free_duration, paper_ship, solve_batch
@@ -60,7 +60,8 @@ def test_the_load_table_holds_the_loads_the_config_asked_for(overrides, tmp_path
             assert list(got["load"]) == list(range(len(asked)))
             assert _deck_loads(got) == list(asked)
             assert case["n_loads"] == len(asked)
-            assert case["loads"] == loads_json(asked)
+            fields = [{k: getattr(ld, k) for k in DECK_LOAD_FIELDS} for ld in asked]
+            assert case["loads"] == json.dumps(fields)  # the summary's column, as json writes it
             assert [DeckLoad(**d) for d in json.loads(case["loads"])] == list(asked)
     several = cases["loads"] != ""
     assert set(loads["case_id"]) == set(cases.loc[several, "case_id"])
