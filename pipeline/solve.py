@@ -270,10 +270,11 @@ HELD_ROWS = 65536
 PARENT_CASES = 32
 
 
-def _arrow(df: pd.DataFrame, schema: pa.Schema) -> pa.Table:
-    """``df`` as an Arrow table of ``schema`` (its columns, in its order)."""
-    table = pa.Table.from_pandas(df[schema.names], schema=schema, preserve_index=False)
-    return table.replace_schema_metadata(schema.metadata)
+def _arrow(arrays: dict[str, np.ndarray], schema: pa.Schema, rows: np.ndarray) -> pa.Table:
+    """The ``rows`` (a mask) of a chunk's arrays as an Arrow table of ``schema`` (straight
+    from numpy: no DataFrame in between)."""
+    cols = [pa.array(arrays[f.name][rows], type=f.type) for f in schema]
+    return pa.Table.from_arrays(cols, schema=schema)
 
 
 def _series_frame(
@@ -521,6 +522,7 @@ def solve_cases(
     lseries_parts = [] if cached_ls is None else [cached_ls]
     failed_parts: list[pd.DataFrame] = []
     held: list[pa.Table] = []  # cache off: this run's metrics, up to HELD_ROWS rows
+    load_chunks: list[dict[str, np.ndarray]] = []  # the per-load rows solved by this run
     n_held = 0
     failed = 0
     n_todo = int(todo.sum())
@@ -533,11 +535,10 @@ def solve_cases(
         failed += int((~ok).sum())
         # the per-load rows and the series first: a cached summary row implies them
         if res["loads"] is not None:
-            ldf = pd.DataFrame(res["loads"])
             l_ok = res["loads"]["status"] == "ok"
             if enabled:
-                l_cache.store(ldf[l_ok], LOADS_SCHEMA)
-            load_parts.append(ldf)
+                l_cache.store(pd.DataFrame(res["loads"])[l_ok], LOADS_SCHEMA)
+            load_chunks.append(res["loads"])  # one frame of them all at the end
             if res["load_series"] is not None:
                 lsdf = pd.DataFrame(res["load_series"])
                 if enabled:  # rows per (case, load), tau innermost
@@ -548,18 +549,19 @@ def solve_cases(
             if enabled:
                 s_cache.store(sdf[np.repeat(ok, spec.tau.size)], SERIES_SCHEMA)
             series_parts.append(sdf)
-        mdf = pd.DataFrame(m)
+        n_ok = int(ok.sum())
         if enabled:
-            m_cache.store(mdf[ok], METRICS_SCHEMA)
-        elif n_held + int(ok.sum()) <= HELD_ROWS:  # no file to write and read back
-            held.append(_arrow(mdf[ok], METRICS_SCHEMA))
-            n_held += int(ok.sum())
+            m_cache.store(pd.DataFrame(m)[ok], METRICS_SCHEMA)
+        elif n_held + n_ok <= HELD_ROWS:  # no file to write and read back
+            held.append(_arrow(m, METRICS_SCHEMA, ok))
+            n_held += n_ok
         else:
-            run_store.store(mdf[ok], METRICS_SCHEMA)
-        if not ok.all():
-            run_store.store(mdf[~ok], METRICS_SCHEMA)
-            failed_parts.append(mdf[~ok])
-        return len(mdf)
+            run_store.store(pd.DataFrame(m)[ok], METRICS_SCHEMA)
+        if n_ok < ok.size:
+            bad = pd.DataFrame(m)[~ok]
+            run_store.store(bad, METRICS_SCHEMA)
+            failed_parts.append(bad)
+        return int(ok.size)
 
     if n_todo:
         show = spec.runner.progress and sys.stderr.isatty()
@@ -614,6 +616,12 @@ def solve_cases(
     if several.any():
         # every part holds asked-for cases only (the cache's rows were looked up by id, the
         # chunks solved cases of this run): a row solved now replaces its cached one
+        if load_chunks:
+            load_parts.append(
+                pd.DataFrame(
+                    {k: np.concatenate([c[k] for c in load_chunks]) for k in load_chunks[0]}
+                )
+            )
         loads = pd.concat(load_parts, ignore_index=True)
         if len(load_parts) > 1:
             loads = loads.drop_duplicates(["case_id", "load"], keep="last", ignore_index=True)
