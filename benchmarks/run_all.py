@@ -250,8 +250,12 @@ def bench_loads(repeats: int, n_ref: int = 3) -> dict:
 
 def bench_loads_runner(n_interval: int, n_side: int, repeats: int) -> dict:
     """Several loads through the whole run stage (``run_study``, 2 workers, no cache): the
-    launch-sequence interval sweep (3 driven masses) and a carrier launch sweep over the
-    catapult acceleration ``a`` and the aircraft mass ``m`` (``n_side^2`` cases, masses)."""
+    launch-sequence interval sweep (3 driven masses), the same with ten times the intervals
+    (``_sequence_large``: the fixed costs of a run spread over more cases) and a carrier
+    launch sweep over the catapult acceleration ``a`` and the aircraft mass ``m``
+    (``n_side^2`` cases, masses). Besides the wall time, the run's own CPU time [s] (the
+    parent process: expansion, chunking, collecting, Parquet; the workers' not included), a
+    figure that a loaded machine disturbs less than the wall time."""
     from pipeline.config import compose_study
     from pipeline.run import run_study
 
@@ -260,6 +264,10 @@ def bench_loads_runner(n_interval: int, n_side: int, repeats: int) -> dict:
         "sequence": [
             "load=launch_sequence",
             f"sweep.interval={{start:0.1,stop:3.0,num:{n_interval}}}",
+        ],
+        "sequence_large": [
+            "load=launch_sequence",
+            f"sweep.interval={{start:0.1,stop:3.0,num:{10 * n_interval}}}",
         ],
         "carrier": [
             "load=carrier_launch",
@@ -271,14 +279,23 @@ def bench_loads_runner(n_interval: int, n_side: int, repeats: int) -> dict:
     out: dict = {}
     rates = []
     for name, args in workloads.items():
+        cpu: list[float] = []
+
+        def run(spec, cpu: list[float] = cpu) -> None:
+            t = time.process_time()
+            run_study(spec)
+            cpu.append(time.process_time() - t)
+
         with tempfile.TemporaryDirectory() as tmp:
             spec = compose_study([f"results_dir={tmp}", f"name=bench_{name}", *args, *common])
-            t = _median_time(lambda spec=spec: run_study(spec), repeats=repeats)
+            t = _median_time(lambda spec=spec: run(spec), repeats=repeats)
         out[f"loads_runner_cases_{name}"] = spec.n_cases
         out[f"loads_runner_wall_s_{name}"] = t
         out[f"loads_runner_cases_per_s_{name}"] = spec.n_cases / t
-        rates.append(spec.n_cases / t)
-    out["loads_runner_cases_per_s"] = min(rates)  # the slower of the two workloads
+        out[f"loads_runner_parent_cpu_s_{name}"] = statistics.median(cpu[1:])  # not the warm-up
+        if name != "sequence_large":
+            rates.append(spec.n_cases / t)
+    out["loads_runner_cases_per_s"] = min(rates)  # the slower of sequence and carrier
     return out
 
 
