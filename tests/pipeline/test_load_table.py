@@ -147,7 +147,7 @@ def test_a_failing_case_in_a_mixed_chunk_fails_alone(tmp_path):
     index = LoadIndex(cases, loads)
     inputs = chunk_inputs(cases, index, np.arange(len(cases)), "virtual")
     inputs["t_start"][3, 2] = 5000.0  # the third launch of a sequence parked for 5000 s
-    settings = {**vars(SolverSettings()), "max_steps": 100_000}
+    settings = {**vars(SolverSettings()), "max_steps": 1000}
     res = solve_chunk(inputs, settings, None)
     status, message = res["metrics"]["status"], res["metrics"]["message"]
     assert list(status) == ["ok", "ok", "ok", "failed", "ok", "ok"]
