@@ -390,6 +390,61 @@ def _weighted_sum(weights: Array, stack: Array) -> Array:
     return total
 
 
+#: Step-map entries ``(case, step)`` built per pass of the stage loop: the pass's 13 stage maps
+#: (about 2 kB an entry) stay in the processor's cache, which the whole batch's would not.
+_RK_BLOCK = 1024
+#: Blocks whose stage coefficients are computed together.
+_RK_COEF_BLOCKS = 8
+
+
+def _stage_coefficients(cc: CaseArrays, t1: Array, tau0: Array, h: Array) -> Array:
+    """The rows of ``A(t)`` at every DOP853 stage of every step, ``(stages, 2, 5, E)``:
+    ``[W_r1, W_r2, V_r1, V_r2, w_r]`` for ``r = 1, 2`` (:func:`_second_order_rows` with
+    ``m_eff = m_force = m``).
+
+    The same arithmetic as :func:`_second_order_rows`, term by term, with the entries that do
+    not depend on the time computed once (``a + m + 0 Lt`` is ``a + m`` exactly,
+    ``-(x + y)`` is ``(-x) - y`` exactly): the same values to the last bit.
+    """
+    c_tab = DOP853.C[: len(DOP853.B)]
+    m = cc.m
+    mv = 2.0 * m * cc.v0
+    M0 = cc.a + m
+    arm0 = cc.Lg - cc.x0
+    nK0, nK1, K2, K3 = -np.asarray(cc.c), np.asarray(cc.g), -np.asarray(cc.G), np.asarray(cc.C)
+    nCd0, nCd1, Cd2 = -np.asarray(cc.b), -(-cc.e - mv), -np.asarray(cc.E)
+    wgt = m * cc.g0
+    coef = np.empty((len(c_tab), 2, 5, len(m)))
+    for i, ci in enumerate(c_tab):
+        Lt = arm0 - cc.v0 * (t1 * (tau0 + ci * h))
+        m_lt = m * Lt
+        M1 = -cc.d + m_lt
+        M2 = -cc.D + m_lt
+        M3 = cc.A + m_lt * Lt
+        det = M0 * M3 - M1 * M2
+        i11, i12, i21, i22 = M3 / det, -M1 / det, -M2 / det, M0 / det
+        Cd3 = cc.B - mv * Lt
+        for r, (ia, ib) in enumerate(((i11, i12), (i21, i22))):
+            row = coef[i, r]
+            np.subtract(ia * nK0, ib * K2, out=row[0])
+            np.subtract(ia * nK1, ib * K3, out=row[1])
+            np.subtract(ia * nCd0, ib * Cd2, out=row[2])
+            np.subtract(ia * nCd1, ib * Cd3, out=row[3])
+            np.add(ia * wgt, ib * wgt * Lt, out=row[4])
+    return coef
+
+
+def _accumulate(weights: Array, stack: Array, out: Array, tmp: Array) -> Array:
+    """:func:`_weighted_sum` into ``out`` (``tmp`` a scratch array of its shape): the same
+    terms in the same order, without temporaries."""
+    np.multiply(stack[0], weights[0], out=out)
+    for j in range(1, len(weights)):
+        if weights[j] != 0.0:
+            np.multiply(stack[j], weights[j], out=tmp)
+            out += tmp
+    return out
+
+
 def _rk_propagators(cc: CaseArrays, tau0: Array, h: Array) -> Array:
     """The DOP853 step maps of the moving-mass contact phase, ``(4, 5, E)``, for E steps:
     ``cc`` holds each step's case (arrays of length E), ``tau0`` its start and ``h`` its
@@ -401,37 +456,66 @@ def _rk_propagators(cc: CaseArrays, tau0: Array, h: Array) -> Array:
     applied to the identity give the step map itself: ``K_i = t1 A_i S_i``,
     ``S_i = I + h sum_j a_ij K_j`` and ``Phi = I + h sum_i b_i K_i``. The last row of every
     map is ``[0, 0, 0, 0, 1]`` and is not stored.
+
+    The steps are taken in blocks of :data:`_RK_BLOCK`, through scratch arrays reused from
+    block to block; every entry's arithmetic is elementwise and in a fixed order, so a step's
+    map does not depend on the steps beside it. ``S_0 = I`` makes the first stage
+    ``K_0 = t1 [[0, I, 0], [W, V, w]]`` exactly, and adding ``I`` touches the diagonal only.
     """
-    a_tab, b_tab, c_tab = DOP853.A, DOP853.B, DOP853.C
-    n_stages = len(b_tab)
+    n_stages = len(DOP853.B)
     n_ent = len(cc)
     t1 = contact_time(cc, cc.x0, cc.v0)
-    eye45 = np.zeros((4, 5, 1))
-    eye45[np.arange(4), np.arange(4)] = 1.0
-    ks = np.empty((n_stages, 4, 5, n_ent))
-    for i in range(n_stages):
-        Lt = cc.Lg - cc.x0 - cc.v0 * (t1 * (tau0 + c_tab[i] * h))
-        W, V, w = _second_order_rows(cc, cc.m, cc.m, Lt)
-        G = ((W[0], W[1], V[0], V[1]), (W[2], W[3], V[2], V[3]))
-        if i == 0:
-            S = np.broadcast_to(eye45, (4, 5, n_ent))
-        else:
-            S = _weighted_sum(a_tab[i, :i], ks)
-            S *= h
-            S += eye45
-        K = ks[i]
-        np.multiply(S[2:4], t1, out=K[0:2])
-        for r in (0, 1):
-            Gr = G[r]
-            np.multiply(S[0], Gr[0], out=K[2 + r])
-            for j in (1, 2, 3):
-                K[2 + r] += S[j] * Gr[j]
-            K[2 + r, 4] += w[r]
-            K[2 + r] *= t1
-    phi = _weighted_sum(b_tab, ks)
-    phi *= h
-    phi += eye45
+    phi = np.empty((4, 5, n_ent))
+    size = min(_RK_BLOCK, max(n_ent, 1))
+    scratch = (np.empty(n_stages * 20 * size), np.empty(20 * size), np.empty(20 * size))
+    span = _RK_COEF_BLOCKS * size
+    for lo0 in range(0, n_ent, span):
+        hi0 = min(lo0 + span, n_ent)
+        part = slice(lo0, hi0)
+        coef = _stage_coefficients(cc.take(part), t1[part], tau0[part], h[part])
+        for lo in range(0, hi0 - lo0, size):
+            hi = min(lo + size, hi0 - lo0)
+            _propagate_block(
+                coef[..., lo:hi],
+                t1[lo0 + lo : lo0 + hi],
+                h[lo0 + lo : lo0 + hi],
+                phi[:, :, lo0 + lo : lo0 + hi],
+                scratch,
+            )
     return phi
+
+
+def _propagate_block(coef: Array, t1: Array, h: Array, out: Array, scratch: tuple) -> None:
+    """The DOP853 step maps of one block of steps into ``out (4, 5, nb)``, from the stage
+    coefficients ``coef (stages, 2, 5, nb)`` (:func:`_rk_propagators`)."""
+    a_tab, b_tab = DOP853.A, DOP853.B
+    n_stages, nb = len(b_tab), len(t1)
+    # contiguous scratch of this block's length
+    ks = scratch[0][: n_stages * 20 * nb].reshape(n_stages, 4, 5, nb)
+    S, tmp = scratch[1][: 20 * nb].reshape(4, 5, nb), scratch[2][: 20 * nb].reshape(4, 5, nb)
+    for i in range(n_stages):
+        G = coef[i]  # (2, 5, nb)
+        K = ks[i]
+        if i == 0:
+            K[0:2] = 0.0
+            K[0, 2] = K[1, 3] = t1
+            np.multiply(G, t1, out=K[2:4])
+            continue
+        _accumulate(a_tab[i, :i], ks, S, tmp)
+        S *= h
+        S.reshape(20, nb)[::6] += 1.0  # the diagonal of the 4 x 4 part
+        np.multiply(S[2:4], t1, out=K[0:2])
+        # K[2 + r] = sum_j S[j] G[r, j] (+ w_r in the last column), then times t1
+        np.multiply(S[0], G[:, 0, None], out=K[2:4])
+        for j in (1, 2, 3):
+            np.multiply(S[j], G[:, j, None], out=tmp[:2])
+            K[2:4] += tmp[:2]
+        K[2:4, 4] += G[:, 4]
+        K[2:4] *= t1
+    _accumulate(b_tab, ks, S, tmp)
+    np.multiply(S, h, out=out)
+    for d in range(4):
+        out[d, d] += 1.0
 
 
 def _mass_step_maps(cases: CaseArrays, plan: list[tuple[int, Array]]) -> list[Array]:
