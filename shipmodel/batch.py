@@ -875,16 +875,18 @@ def _free_metrics(cases: CaseArrays, y_end: Array, t_end: Array, settings: Solve
         local = np.full(first.size, -1)
         local[hulls_n] = np.arange(hulls_n.size)
         maps = _free_maps(cases.take(first[hulls_n]), n, window[first[hulls_n]] / n)
+        maps = np.ascontiguousarray(maps.transpose(1, 2, 3, 0))  # (8, 4, H, n + 1)
         group = np.nonzero(local[hull_of] >= 0)[0]
         per = max(1, settings.max_entries // (n + 1))
         for lo in range(0, group.size, per):
             idx = group[lo : lo + per]
-            m = maps[..., local[hull_of[idx]]]  # (n + 1, 8, 4, Nb)
-            y = y_end[idx].T  # (4, Nb)
-            vals = m[:, :, 0] * y[0]
+            h_idx = local[hull_of[idx]]
+            # one hull for the whole chunk (a sweep of loads): its maps broadcast over the cases
+            m = maps[:, :, h_idx[:1]] if np.all(h_idx == h_idx[0]) else maps[:, :, h_idx]
+            y = y_end[idx].T[:, :, None]  # (4, Nb, 1)
+            vals = m[:, 0] * y[0]  # (8, Nb, n + 1): z, theta, then their derivatives
             for j in (1, 2, 3):
-                vals += m[:, :, j] * y[j]
-            vals = vals.transpose(1, 2, 0)  # (8, Nb, n + 1): z, theta, then their derivatives
+                vals += m[:, j] * y[j]
             dt = window[idx] / n
             tf = t_end[idx, None] + dt[:, None] * np.arange(n + 1)[None, :]
             valid = np.ones(tf.shape, bool)

@@ -91,34 +91,65 @@ def hermite_coefficients(h: Array, start: Sequence[Array], end: Sequence[Array])
 
 def poly_eval(c: Sequence[Array], s: Array, order: int = 0) -> Array:
     """``d^order p / ds^order`` at ``s`` (Horner)."""
-    n = len(c)
-    total = c[n - 1] * (_FACT[n - 1] / _FACT[n - 1 - order])
-    for j in range(n - 2, order - 1, -1):
-        total = total * s + c[j] * (_FACT[j] / _FACT[j - order])
+    d = _derivative(c, order)
+    total = d[-1] * 1.0
+    for j in range(len(d) - 2, -1, -1):
+        total = total * s + d[j]
     return total
+
+
+def _derivative(c: Sequence[Array], order: int) -> list[Array]:
+    """The coefficients of ``d^order p / ds^order``: ``c_j j! / (j - order)!`` for
+    ``j >= order`` (``c_j`` itself for ``order = 0``, where the factor is 1)."""
+    if order == 0:
+        return list(c)
+    return [c[j] * (_FACT[j] / _FACT[j - order]) for j in range(order, len(c))]
+
+
+def _horner(d: Sequence[Array], s: Array) -> Array:
+    """:func:`poly_eval`'s Horner rule in place, for coefficients and ``s`` of one shape."""
+    if len(d) == 1:
+        return d[0] * 1.0
+    total = d[-1] * s
+    total += d[-2]
+    for j in range(len(d) - 3, -1, -1):
+        total *= s
+        total += d[j]
+    return total
+
+
+def _same_sign(v: Array, sign: float) -> NDArray[np.bool_]:
+    """``sign(v) == sign`` (one comparison for the signs +1 and -1)."""
+    if sign == 1.0:
+        return v > 0
+    if sign == -1.0:
+        return v < 0
+    return np.sign(v) == sign
 
 
 def _root(c: Sequence[Array], order: int, lo: Array, hi: Array, sign_lo: float) -> Array:
     """Root of ``p^(order)`` in ``[lo, hi]`` where its sign at ``lo`` is ``sign_lo``.
 
     A few bisections bracket it, then safeguarded Newton steps (rtsafe: a step that leaves the
-    bracket falls back to bisection) polish it to rounding.
+    bracket falls back to bisection) polish it to rounding. The coefficients of ``p^(order)``
+    and ``p^(order + 1)`` are formed once.
     """
     lo, hi = lo.copy(), hi.copy()
+    p, dp = _derivative(c, order), _derivative(c, order + 1)
     for _ in range(_BISECTIONS):
         mid = 0.5 * (lo + hi)
-        same = np.sign(poly_eval(c, mid, order)) == sign_lo
-        lo = np.where(same, mid, lo)
-        hi = np.where(same, hi, mid)
+        same = _same_sign(_horner(p, mid), sign_lo)
+        np.copyto(lo, mid, where=same)
+        np.copyto(hi, mid, where=~same)
     s = 0.5 * (lo + hi)
-    for _ in range(_NEWTON):
-        f, df = poly_eval(c, s, order), poly_eval(c, s, order + 1)
-        same = np.sign(f) == sign_lo
-        lo = np.where(same, s, lo)
-        hi = np.where(same, hi, s)
-        with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for _ in range(_NEWTON):
+            f, df = _horner(p, s), _horner(dp, s)
+            same = _same_sign(f, sign_lo)
+            np.copyto(lo, s, where=same)
+            np.copyto(hi, s, where=~same)
             new = s - f / df
-        s = np.where(np.isfinite(new) & (new > lo) & (new < hi), new, 0.5 * (lo + hi))
+            s = np.where(np.isfinite(new) & (new > lo) & (new < hi), new, 0.5 * (lo + hi))
     return s
 
 
@@ -149,34 +180,7 @@ def refined_max(t: Array, derivs: Sequence[Array], valid: Array) -> tuple[Array,
     value : ``(cases,)`` the maximum (``-inf`` for a row with no valid sample)
     t_at : ``(cases,)`` its time [s]
     """
-    f, d = derivs[0], derivs[1]
-    n_cases, n_samp = f.shape
-    masked = np.where(valid, f, -np.inf)
-    k_best = np.argmax(masked, axis=1)
-    rows = np.arange(n_cases)
-    best = masked[rows, k_best]
-    t_best = t[rows, k_best]
-    if n_samp < 2:
-        return best, t_best
-    both = valid[:, :-1] & valid[:, 1:]
-    dd = np.abs(derivs[2])
-    h_all = np.diff(t, axis=1)
-    reach = np.maximum(f[:, :-1], f[:, 1:]) + 0.25 * h_all**2 * np.maximum(dd[:, :-1], dd[:, 1:])
-    r, k = np.nonzero(both & (d[:, :-1] >= 0) & (d[:, 1:] < 0) & (reach >= best[:, None]))
-    if r.size:
-        h, c = _intervals(t, derivs, r, k)
-        zeros = np.zeros_like(h)
-        # p'(0) may be exactly 0: sign 0 is not "same as +1", so s tends to 0, which is right.
-        s = _root(c, 1, zeros, zeros + 1.0, 1.0)
-        val = poly_eval(c, s)
-        tv = t[r, k] + s * h
-        order = np.lexsort((val, r))  # the best candidate of each row comes last
-        last = np.r_[r[order][1:] != r[order][:-1], True]
-        rr, vv, tt = r[order][last], val[order][last], tv[order][last]
-        better = vv > best[rr]
-        best[rr[better]] = vv[better]
-        t_best[rr[better]] = tt[better]
-    return best, t_best
+    return refined_maxima(t, [derivs], valid)[0]
 
 
 def interval_maxima(
@@ -240,13 +244,61 @@ def interval_maxima(
 def refined_maxima(
     t: Array, quantities: Sequence[Sequence[Array]], valid: Array
 ) -> list[tuple[Array, Array]]:
-    """:func:`refined_max` of several quantities sampled at the same times, in one pass (their
-    rows stacked, so that the root polishing runs once for all of them)."""
-    n = len(quantities)
-    stacked = [np.concatenate([q[j] for q in quantities]) for j in range(len(quantities[0]))]
-    vals, times = refined_max(np.tile(t, (n, 1)), stacked, np.tile(valid, (n, 1)))
-    rows = t.shape[0]
-    return [(vals[i * rows : (i + 1) * rows], times[i * rows : (i + 1) * rows]) for i in range(n)]
+    """:func:`refined_max` of several quantities sampled at the same times, in one pass: the
+    candidate intervals of all of them are gathered, so that the root polishing runs once.
+
+    Only the candidates' samples are gathered (a quantity's sign changes of ``f'``), and the
+    reach test runs on them alone; the values are those of :func:`refined_max` on each
+    quantity, to the last bit.
+    """
+    n_cases, n_samp = quantities[0][0].shape
+    all_valid = bool(valid.all())
+    rows = np.arange(n_cases)
+    best = np.empty((len(quantities), n_cases))
+    t_best = np.empty((len(quantities), n_cases))
+    found = []  # per quantity: rows, samples, lengths and end conditions of its candidates
+    for i, derivs in enumerate(quantities):
+        f, d = derivs[0], derivs[1]
+        masked = f if all_valid else np.where(valid, f, -np.inf)
+        k_best = np.argmax(masked, axis=1)
+        best[i], t_best[i] = masked[rows, k_best], t[rows, k_best]
+        if n_samp < 2:
+            continue
+        cand = (d[:, :-1] >= 0) & (d[:, 1:] < 0)
+        if not all_valid:
+            cand &= valid[:, :-1] & valid[:, 1:]
+        r, k = np.nonzero(cand)
+        if not r.size:
+            continue
+        h = t[r, k + 1] - t[r, k]
+        dd = derivs[2]
+        curv = np.maximum(np.abs(dd[r, k]), np.abs(dd[r, k + 1]))
+        reach = np.maximum(f[r, k], f[r, k + 1]) + 0.25 * h**2 * curv
+        keep = np.nonzero(reach >= best[i, r])[0]
+        r, k = r[keep], k[keep]
+        found.append((i, r, k, h[keep], [x[r, k] for x in derivs], [x[r, k + 1] for x in derivs]))
+    if found:
+        h = np.concatenate([x[3] for x in found])
+        n_d = len(found[0][4])
+        c = hermite_coefficients(
+            h,
+            [np.concatenate([x[4][j] for x in found]) for j in range(n_d)],
+            [np.concatenate([x[5][j] for x in found]) for j in range(n_d)],
+        )
+        zeros = np.zeros_like(h)
+        # p'(0) may be exactly 0: sign 0 is not "same as +1", so s tends to 0, which is right.
+        s = _root(c, 1, zeros, zeros + 1.0, 1.0)
+        val = poly_eval(c, s)
+        r = np.concatenate([x[0] * n_cases + x[1] for x in found])  # rows of the stacked table
+        tv = np.concatenate([t[x[1], x[2]] for x in found]) + s * h
+        order = np.lexsort((val, r))  # the best candidate of each row comes last
+        last = np.r_[r[order][1:] != r[order][:-1], True]
+        rr, vv, tt = r[order][last], val[order][last], tv[order][last]
+        flat_best, flat_t = best.reshape(-1), t_best.reshape(-1)
+        better = vv > flat_best[rr]
+        flat_best[rr[better]] = vv[better]
+        flat_t[rr[better]] = tt[better]
+    return [(best[i], t_best[i]) for i in range(len(quantities))]
 
 
 def first_crossing_below(
