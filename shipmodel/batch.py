@@ -5,8 +5,9 @@ integrated in normalised time ``tau = t / t1`` with the eighth-order Dormand-Pri
 (DOP853) at a fixed step chosen per case from the accuracy target. Because the equations are
 linear in the state, one step of any Runge-Kutta method is an affine map
 ``y_{k+1} = Phi_k y_k + psi_k`` whose coefficients depend on the time only; they are computed
-for every step of every case at once, and the states then follow from a two-level scan over
-the steps (``O(sqrt(n))`` vectorised Python iterations instead of ``n``).
+for every step of every case at once (in cache-sized blocks), and the states then follow from
+a scan over the steps that advances every case at once (one vectorised product per step of
+the longest case).
 
 The moving force (eqs. 1-2 with ``P = m g0``) and the free vibration after the load has left
 have constant coefficients and a forcing that is polynomial in ``t``: their steps are the exact
@@ -518,41 +519,46 @@ def _propagate_block(coef: Array, t1: Array, h: Array, out: Array, scratch: tupl
         out[d, d] += 1.0
 
 
-def _mass_step_maps(cases: CaseArrays, plan: list[tuple[int, Array]]) -> list[Array]:
-    """Step maps ``(n, 4, 5, Nb)`` of several groups of moving-mass cases at once: every step
-    of every case in one vectorised pass, so that a group's size costs nothing extra."""
-    case_idx, tau0, h = [], [], []
-    for n, idx in plan:
-        k = np.repeat(np.arange(n), idx.size)  # step-major: (n, Nb)
-        case_idx.append(np.tile(idx, n))
-        tau0.append(k / n)
-        h.append(np.full(k.size, 1.0 / n))
-    phi = _rk_propagators(
-        cases.take(np.concatenate(case_idx)), np.concatenate(tau0), np.concatenate(h)
-    )
-    out, lo = [], 0
-    for n, idx in plan:
-        block = phi[:, :, lo : lo + n * idx.size].reshape(4, 5, n, idx.size)
-        out.append(np.ascontiguousarray(block.transpose(2, 0, 1, 3)))
-        lo += n * idx.size
-    return out
+def _mass_states(cases: CaseArrays, plan: list[tuple[int, Array]]) -> list[list[Array]]:
+    """The contact-phase states of several groups of moving-mass cases at once: for each group
+    ``(n, idx)`` of the plan, ``[z, theta, z', theta']`` at its ``n + 1`` samples, each array
+    ``(Nb, n + 1)``.
 
-
-def _scan(step: Array, y0: Array, n: int) -> Array:
-    """States ``Y[k + 1] = step_k @ Y[k]`` from ``Y[0] = y0``: ``(n + 1, d, Nb)``.
-
-    ``step`` is ``(n, r, d, Nb)``, one map per step; rows ``r..d-1`` of the state are constants
-    of the augmentation and are carried along. One vectorised product per step, over all the
-    cases of the group.
+    The cases of all groups are ordered by step count, longest first, so that the cases still
+    integrating at step ``k`` are a leading run of them: the step maps of every step of every
+    case are built in one vectorised pass (:func:`_rk_propagators`, step-major), and the scan
+    advances all groups together, ``max(n)`` vectorised products in all instead of ``sum(n)``.
+    Each case's arithmetic is the same whatever the cases beside it: ``Y_{k+1} = Phi_k Y_k``,
+    summed over the five columns in order.
     """
-    r = step.shape[-3]
-    d, nb = y0.shape
-    Y = np.empty((n + 1, d, nb))
-    Y[0] = y0
-    Y[1:, r:] = y0[r:]
-    for k in range(n):
-        np.add.reduce(step[k] * Y[k], axis=1, out=Y[k + 1, :r])
-    return Y
+    by_n = sorted(range(len(plan)), key=lambda g: -plan[g][0])
+    idx_all = np.concatenate([plan[g][1] for g in by_n])
+    n_of = np.concatenate([np.full(plan[g][1].size, plan[g][0]) for g in by_n])
+    start = dict(zip(by_n, np.cumsum([0] + [plan[g][1].size for g in by_n[:-1]]), strict=True))
+    n_max = int(n_of[0])
+    # active[k]: the cases with more than k steps (a leading run); offsets of the step-major
+    # entries of each step, and of the states of each sample (sample k + 1: active[k] cases)
+    active = n_of.size - np.searchsorted(n_of[::-1], np.arange(n_max), side="right")
+    step_at = np.concatenate([[0], np.cumsum(active)])
+    state_at = np.concatenate([[0], n_of.size + step_at])
+    pos = np.arange(step_at[-1]) - np.repeat(step_at[:-1], active)  # each entry's case
+    k = np.repeat(np.arange(n_max), active)
+    n_e = n_of[pos]
+    phi = _rk_propagators(cases.take(idx_all[pos]), k / n_e, 1.0 / n_e)
+    sub = cases.take(idx_all)
+    z_st, th_st = static_equilibrium(sub, sub.m, sub.x0)
+    Y = np.empty((5, state_at[-1]))
+    Y[0, : n_of.size], Y[1, : n_of.size], Y[2:4, : n_of.size] = z_st, th_st, 0.0
+    Y[4] = 1.0
+    for j in range(n_max):
+        a, lo, hi = int(active[j]), state_at[j], state_at[j + 1]
+        step = phi[:, :, step_at[j] : step_at[j] + a]
+        np.add.reduce(step * Y[:, lo : lo + a], axis=1, out=Y[:4, hi : hi + a])
+    out = []
+    for g, (n, idx) in enumerate(plan):
+        at = state_at[: n + 1][None, :] + (start[g] + np.arange(idx.size))[:, None]
+        out.append([Y[c][at] for c in range(4)])
+    return out
 
 
 def _mul(a: Array, b: Array) -> Array:
@@ -716,7 +722,11 @@ def _solve_group(
     settings: SolverSettings,
     tau_grid: Array | None,
     step: Array | None = None,
+    states: list[Array] | None = None,
 ) -> tuple[dict[str, Array], dict[str, Array] | None]:
+    """Metrics (and series) of a group of cases with ``n`` contact-phase steps: of moving
+    masses from their ``states`` (:func:`_mass_states`), of moving forces from the exact step
+    maps ``step`` (built here when None)."""
     nb = len(cc)
     col = cc.column()
     t1 = contact_time(cc, cc.x0, cc.v0)
@@ -724,11 +734,7 @@ def _solve_group(
     m_eff = col.m if is_mass else 0.0
 
     # ---- contact phase ------------------------------------------------------------------
-    zeros, ones = np.zeros(nb), np.ones(nb)
-    if is_mass:
-        y0 = np.stack([z_st, th_st, zeros, zeros, ones])
-        Y = _scan(step, y0, n).transpose(2, 0, 1)  # (Nb, n + 1, 5)
-    else:
+    if not is_mass:
         # exact: y = y_h + y_p, with the affine particular solution of the linear forcing and
         # the homogeneous part propagated by the exact step map of the bare hull
         a0 = _bare_hull_matrix(cc)
@@ -741,7 +747,8 @@ def _solve_group(
     t = t1[:, None] * (np.arange(n + 1) / n)[None, :]
     if not is_mass:
         Y = Yh + _affine_state(alpha, beta, t)
-    q, Lt = _derivs(col, m_eff, col.m, t, *(np.ascontiguousarray(Y[..., j]) for j in range(4)))
+        states = [np.ascontiguousarray(Y[..., j]) for j in range(4)]
+    q, Lt = _derivs(col, m_eff, col.m, t, *states)
     P = _contact_force_samples(col, is_mass, q, Lt)
     valid = np.ones((nb, n + 1), bool)
 
@@ -1040,8 +1047,8 @@ def solve_batch(
     if force_idx.size:
         force_steps = _force_step_maps(cases.take(force_idx), n_steps[force_idx])
 
-    def run(is_mass: bool, n: int, sub: Array, step: Array | None) -> None:
-        m, s = _solve_group(cases.take(sub), n, is_mass, settings, tau_grid, step)
+    def run(is_mass: bool, n: int, sub: Array, step: Array | None, states=None) -> None:
+        m, s = _solve_group(cases.take(sub), n, is_mass, settings, tau_grid, step, states)
         for k in METRICS:
             if k in m:
                 metrics[k][sub] = m[k]
@@ -1051,8 +1058,8 @@ def solve_batch(
                 series[k][sub] = s[k]
 
     def flush() -> None:
-        for (n, sub), step in zip(pending, _mass_step_maps(cases, pending), strict=True):
-            run(True, n, sub, step)
+        for (n, sub), states in zip(pending, _mass_states(cases, pending), strict=True):
+            run(True, n, sub, None, states)
         pending.clear()
 
     for is_mass, n, sub in plan:
