@@ -615,9 +615,12 @@ def step_exponential(a: Array) -> Array:
     eye = np.eye(d)[:, :, None]
     p = eye + b / 18.0
     for j in range(17, 0, -1):
-        p = eye + _mul(b, p) / j
+        p = _mul(b, p)
+        p /= j
+        p += eye
     for j in range(int(s.max(initial=0))):
-        p = np.where(s > j, _mul(p, p), p)
+        sq = np.nonzero(s > j)[0]  # the matrices still to square
+        p[:, :, sq] = _mul(p[:, :, sq], p[:, :, sq])
     return p
 
 

@@ -323,10 +323,12 @@ def first_crossing_below(
     k_cross = np.full(n_cases, -1)
     if n_samp < 2:
         return crossed, t_cross, k_cross
-    both = valid[:, :-1] & valid[:, 1:]
     f0, f1 = f[:, :-1], f[:, 1:]
-    end_below = both & (f0 >= 0) & (f1 < 0)
-    dips = both & (f0 >= 0) & (f1 >= 0) & (d[:, :-1] < 0) & (d[:, 1:] > 0)
+    start_ok = f0 >= 0
+    if not valid.all():
+        start_ok &= valid[:, :-1] & valid[:, 1:]
+    end_below = start_ok & (f1 < 0)
+    dips = start_ok & (f1 >= 0) & (d[:, :-1] < 0) & (d[:, 1:] > 0)
     r, k = np.nonzero(end_below | dips)
     if not r.size:
         return crossed, t_cross, k_cross
