@@ -5,8 +5,9 @@ integrated in normalised time ``tau = t / t1`` with the eighth-order Dormand-Pri
 (DOP853) at a fixed step chosen per case from the accuracy target. Because the equations are
 linear in the state, one step of any Runge-Kutta method is an affine map
 ``y_{k+1} = Phi_k y_k + psi_k`` whose coefficients depend on the time only; they are computed
-for every step of every case at once, and the states then follow from a two-level scan over
-the steps (``O(sqrt(n))`` vectorised Python iterations instead of ``n``).
+for every step of every case at once (in cache-sized blocks), and the states then follow from
+a scan over the steps that advances every case at once (one vectorised product per step of
+the longest case).
 
 The moving force (eqs. 1-2 with ``P = m g0``) and the free vibration after the load has left
 have constant coefficients and a forcing that is polynomial in ``t``: their steps are the exact
@@ -390,6 +391,61 @@ def _weighted_sum(weights: Array, stack: Array) -> Array:
     return total
 
 
+#: Step-map entries ``(case, step)`` built per pass of the stage loop: the pass's 13 stage maps
+#: (about 2 kB an entry) stay in the processor's cache, which the whole batch's would not.
+_RK_BLOCK = 1024
+#: Blocks whose stage coefficients are computed together.
+_RK_COEF_BLOCKS = 8
+
+
+def _stage_coefficients(cc: CaseArrays, t1: Array, tau0: Array, h: Array) -> Array:
+    """The rows of ``A(t)`` at every DOP853 stage of every step, ``(stages, 2, 5, E)``:
+    ``[W_r1, W_r2, V_r1, V_r2, w_r]`` for ``r = 1, 2`` (:func:`_second_order_rows` with
+    ``m_eff = m_force = m``).
+
+    The same arithmetic as :func:`_second_order_rows`, term by term, with the entries that do
+    not depend on the time computed once (``a + m + 0 Lt`` is ``a + m`` exactly,
+    ``-(x + y)`` is ``(-x) - y`` exactly): the same values to the last bit.
+    """
+    c_tab = DOP853.C[: len(DOP853.B)]
+    m = cc.m
+    mv = 2.0 * m * cc.v0
+    M0 = cc.a + m
+    arm0 = cc.Lg - cc.x0
+    nK0, nK1, K2, K3 = -np.asarray(cc.c), np.asarray(cc.g), -np.asarray(cc.G), np.asarray(cc.C)
+    nCd0, nCd1, Cd2 = -np.asarray(cc.b), -(-cc.e - mv), -np.asarray(cc.E)
+    wgt = m * cc.g0
+    coef = np.empty((len(c_tab), 2, 5, len(m)))
+    for i, ci in enumerate(c_tab):
+        Lt = arm0 - cc.v0 * (t1 * (tau0 + ci * h))
+        m_lt = m * Lt
+        M1 = -cc.d + m_lt
+        M2 = -cc.D + m_lt
+        M3 = cc.A + m_lt * Lt
+        det = M0 * M3 - M1 * M2
+        i11, i12, i21, i22 = M3 / det, -M1 / det, -M2 / det, M0 / det
+        Cd3 = cc.B - mv * Lt
+        for r, (ia, ib) in enumerate(((i11, i12), (i21, i22))):
+            row = coef[i, r]
+            np.subtract(ia * nK0, ib * K2, out=row[0])
+            np.subtract(ia * nK1, ib * K3, out=row[1])
+            np.subtract(ia * nCd0, ib * Cd2, out=row[2])
+            np.subtract(ia * nCd1, ib * Cd3, out=row[3])
+            np.add(ia * wgt, ib * wgt * Lt, out=row[4])
+    return coef
+
+
+def _accumulate(weights: Array, stack: Array, out: Array, tmp: Array) -> Array:
+    """:func:`_weighted_sum` into ``out`` (``tmp`` a scratch array of its shape): the same
+    terms in the same order, without temporaries."""
+    np.multiply(stack[0], weights[0], out=out)
+    for j in range(1, len(weights)):
+        if weights[j] != 0.0:
+            np.multiply(stack[j], weights[j], out=tmp)
+            out += tmp
+    return out
+
+
 def _rk_propagators(cc: CaseArrays, tau0: Array, h: Array) -> Array:
     """The DOP853 step maps of the moving-mass contact phase, ``(4, 5, E)``, for E steps:
     ``cc`` holds each step's case (arrays of length E), ``tau0`` its start and ``h`` its
@@ -401,74 +457,108 @@ def _rk_propagators(cc: CaseArrays, tau0: Array, h: Array) -> Array:
     applied to the identity give the step map itself: ``K_i = t1 A_i S_i``,
     ``S_i = I + h sum_j a_ij K_j`` and ``Phi = I + h sum_i b_i K_i``. The last row of every
     map is ``[0, 0, 0, 0, 1]`` and is not stored.
+
+    The steps are taken in blocks of :data:`_RK_BLOCK`, through scratch arrays reused from
+    block to block; every entry's arithmetic is elementwise and in a fixed order, so a step's
+    map does not depend on the steps beside it. ``S_0 = I`` makes the first stage
+    ``K_0 = t1 [[0, I, 0], [W, V, w]]`` exactly, and adding ``I`` touches the diagonal only.
     """
-    a_tab, b_tab, c_tab = DOP853.A, DOP853.B, DOP853.C
-    n_stages = len(b_tab)
+    n_stages = len(DOP853.B)
     n_ent = len(cc)
     t1 = contact_time(cc, cc.x0, cc.v0)
-    eye45 = np.zeros((4, 5, 1))
-    eye45[np.arange(4), np.arange(4)] = 1.0
-    ks = np.empty((n_stages, 4, 5, n_ent))
-    for i in range(n_stages):
-        Lt = cc.Lg - cc.x0 - cc.v0 * (t1 * (tau0 + c_tab[i] * h))
-        W, V, w = _second_order_rows(cc, cc.m, cc.m, Lt)
-        G = ((W[0], W[1], V[0], V[1]), (W[2], W[3], V[2], V[3]))
-        if i == 0:
-            S = np.broadcast_to(eye45, (4, 5, n_ent))
-        else:
-            S = _weighted_sum(a_tab[i, :i], ks)
-            S *= h
-            S += eye45
-        K = ks[i]
-        np.multiply(S[2:4], t1, out=K[0:2])
-        for r in (0, 1):
-            Gr = G[r]
-            np.multiply(S[0], Gr[0], out=K[2 + r])
-            for j in (1, 2, 3):
-                K[2 + r] += S[j] * Gr[j]
-            K[2 + r, 4] += w[r]
-            K[2 + r] *= t1
-    phi = _weighted_sum(b_tab, ks)
-    phi *= h
-    phi += eye45
+    phi = np.empty((4, 5, n_ent))
+    size = min(_RK_BLOCK, max(n_ent, 1))
+    scratch = (np.empty(n_stages * 20 * size), np.empty(20 * size), np.empty(20 * size))
+    span = _RK_COEF_BLOCKS * size
+    for lo0 in range(0, n_ent, span):
+        hi0 = min(lo0 + span, n_ent)
+        part = slice(lo0, hi0)
+        coef = _stage_coefficients(cc.take(part), t1[part], tau0[part], h[part])
+        for lo in range(0, hi0 - lo0, size):
+            hi = min(lo + size, hi0 - lo0)
+            _propagate_block(
+                coef[..., lo:hi],
+                t1[lo0 + lo : lo0 + hi],
+                h[lo0 + lo : lo0 + hi],
+                phi[:, :, lo0 + lo : lo0 + hi],
+                scratch,
+            )
     return phi
 
 
-def _mass_step_maps(cases: CaseArrays, plan: list[tuple[int, Array]]) -> list[Array]:
-    """Step maps ``(n, 4, 5, Nb)`` of several groups of moving-mass cases at once: every step
-    of every case in one vectorised pass, so that a group's size costs nothing extra."""
-    case_idx, tau0, h = [], [], []
-    for n, idx in plan:
-        k = np.repeat(np.arange(n), idx.size)  # step-major: (n, Nb)
-        case_idx.append(np.tile(idx, n))
-        tau0.append(k / n)
-        h.append(np.full(k.size, 1.0 / n))
-    phi = _rk_propagators(
-        cases.take(np.concatenate(case_idx)), np.concatenate(tau0), np.concatenate(h)
-    )
-    out, lo = [], 0
-    for n, idx in plan:
-        block = phi[:, :, lo : lo + n * idx.size].reshape(4, 5, n, idx.size)
-        out.append(np.ascontiguousarray(block.transpose(2, 0, 1, 3)))
-        lo += n * idx.size
-    return out
+def _propagate_block(coef: Array, t1: Array, h: Array, out: Array, scratch: tuple) -> None:
+    """The DOP853 step maps of one block of steps into ``out (4, 5, nb)``, from the stage
+    coefficients ``coef (stages, 2, 5, nb)`` (:func:`_rk_propagators`)."""
+    a_tab, b_tab = DOP853.A, DOP853.B
+    n_stages, nb = len(b_tab), len(t1)
+    # contiguous scratch of this block's length
+    ks = scratch[0][: n_stages * 20 * nb].reshape(n_stages, 4, 5, nb)
+    S, tmp = scratch[1][: 20 * nb].reshape(4, 5, nb), scratch[2][: 20 * nb].reshape(4, 5, nb)
+    for i in range(n_stages):
+        G = coef[i]  # (2, 5, nb)
+        K = ks[i]
+        if i == 0:
+            K[0:2] = 0.0
+            K[0, 2] = K[1, 3] = t1
+            np.multiply(G, t1, out=K[2:4])
+            continue
+        _accumulate(a_tab[i, :i], ks, S, tmp)
+        S *= h
+        S.reshape(20, nb)[::6] += 1.0  # the diagonal of the 4 x 4 part
+        np.multiply(S[2:4], t1, out=K[0:2])
+        # K[2 + r] = sum_j S[j] G[r, j] (+ w_r in the last column), then times t1
+        np.multiply(S[0], G[:, 0, None], out=K[2:4])
+        for j in (1, 2, 3):
+            np.multiply(S[j], G[:, j, None], out=tmp[:2])
+            K[2:4] += tmp[:2]
+        K[2:4, 4] += G[:, 4]
+        K[2:4] *= t1
+    _accumulate(b_tab, ks, S, tmp)
+    np.multiply(S, h, out=out)
+    for d in range(4):
+        out[d, d] += 1.0
 
 
-def _scan(step: Array, y0: Array, n: int) -> Array:
-    """States ``Y[k + 1] = step_k @ Y[k]`` from ``Y[0] = y0``: ``(n + 1, d, Nb)``.
+def _mass_states(cases: CaseArrays, plan: list[tuple[int, Array]]) -> list[list[Array]]:
+    """The contact-phase states of several groups of moving-mass cases at once: for each group
+    ``(n, idx)`` of the plan, ``[z, theta, z', theta']`` at its ``n + 1`` samples, each array
+    ``(Nb, n + 1)``.
 
-    ``step`` is ``(n, r, d, Nb)``, one map per step; rows ``r..d-1`` of the state are constants
-    of the augmentation and are carried along. One vectorised product per step, over all the
-    cases of the group.
+    The cases of all groups are ordered by step count, longest first, so that the cases still
+    integrating at step ``k`` are a leading run of them: the step maps of every step of every
+    case are built in one vectorised pass (:func:`_rk_propagators`, step-major), and the scan
+    advances all groups together, ``max(n)`` vectorised products in all instead of ``sum(n)``.
+    Each case's arithmetic is the same whatever the cases beside it: ``Y_{k+1} = Phi_k Y_k``,
+    summed over the five columns in order.
     """
-    r = step.shape[-3]
-    d, nb = y0.shape
-    Y = np.empty((n + 1, d, nb))
-    Y[0] = y0
-    Y[1:, r:] = y0[r:]
-    for k in range(n):
-        np.add.reduce(step[k] * Y[k], axis=1, out=Y[k + 1, :r])
-    return Y
+    by_n = sorted(range(len(plan)), key=lambda g: -plan[g][0])
+    idx_all = np.concatenate([plan[g][1] for g in by_n])
+    n_of = np.concatenate([np.full(plan[g][1].size, plan[g][0]) for g in by_n])
+    start = dict(zip(by_n, np.cumsum([0] + [plan[g][1].size for g in by_n[:-1]]), strict=True))
+    n_max = int(n_of[0])
+    # active[k]: the cases with more than k steps (a leading run); offsets of the step-major
+    # entries of each step, and of the states of each sample (sample k + 1: active[k] cases)
+    active = n_of.size - np.searchsorted(n_of[::-1], np.arange(n_max), side="right")
+    step_at = np.concatenate([[0], np.cumsum(active)])
+    state_at = np.concatenate([[0], n_of.size + step_at])
+    pos = np.arange(step_at[-1]) - np.repeat(step_at[:-1], active)  # each entry's case
+    k = np.repeat(np.arange(n_max), active)
+    n_e = n_of[pos]
+    phi = _rk_propagators(cases.take(idx_all[pos]), k / n_e, 1.0 / n_e)
+    sub = cases.take(idx_all)
+    z_st, th_st = static_equilibrium(sub, sub.m, sub.x0)
+    Y = np.empty((5, state_at[-1]))
+    Y[0, : n_of.size], Y[1, : n_of.size], Y[2:4, : n_of.size] = z_st, th_st, 0.0
+    Y[4] = 1.0
+    for j in range(n_max):
+        a, lo, hi = int(active[j]), state_at[j], state_at[j + 1]
+        step = phi[:, :, step_at[j] : step_at[j] + a]
+        np.add.reduce(step * Y[:, lo : lo + a], axis=1, out=Y[:4, hi : hi + a])
+    out = []
+    for g, (n, idx) in enumerate(plan):
+        at = state_at[: n + 1][None, :] + (start[g] + np.arange(idx.size))[:, None]
+        out.append([Y[c][at] for c in range(4)])
+    return out
 
 
 def _mul(a: Array, b: Array) -> Array:
@@ -525,9 +615,12 @@ def step_exponential(a: Array) -> Array:
     eye = np.eye(d)[:, :, None]
     p = eye + b / 18.0
     for j in range(17, 0, -1):
-        p = eye + _mul(b, p) / j
+        p = _mul(b, p)
+        p /= j
+        p += eye
     for j in range(int(s.max(initial=0))):
-        p = np.where(s > j, _mul(p, p), p)
+        sq = np.nonzero(s > j)[0]  # the matrices still to square
+        p[:, :, sq] = _mul(p[:, :, sq], p[:, :, sq])
     return p
 
 
@@ -632,7 +725,11 @@ def _solve_group(
     settings: SolverSettings,
     tau_grid: Array | None,
     step: Array | None = None,
+    states: list[Array] | None = None,
 ) -> tuple[dict[str, Array], dict[str, Array] | None]:
+    """Metrics (and series) of a group of cases with ``n`` contact-phase steps: of moving
+    masses from their ``states`` (:func:`_mass_states`), of moving forces from the exact step
+    maps ``step`` (built here when None)."""
     nb = len(cc)
     col = cc.column()
     t1 = contact_time(cc, cc.x0, cc.v0)
@@ -640,11 +737,7 @@ def _solve_group(
     m_eff = col.m if is_mass else 0.0
 
     # ---- contact phase ------------------------------------------------------------------
-    zeros, ones = np.zeros(nb), np.ones(nb)
-    if is_mass:
-        y0 = np.stack([z_st, th_st, zeros, zeros, ones])
-        Y = _scan(step, y0, n).transpose(2, 0, 1)  # (Nb, n + 1, 5)
-    else:
+    if not is_mass:
         # exact: y = y_h + y_p, with the affine particular solution of the linear forcing and
         # the homogeneous part propagated by the exact step map of the bare hull
         a0 = _bare_hull_matrix(cc)
@@ -657,7 +750,8 @@ def _solve_group(
     t = t1[:, None] * (np.arange(n + 1) / n)[None, :]
     if not is_mass:
         Y = Yh + _affine_state(alpha, beta, t)
-    q, Lt = _derivs(col, m_eff, col.m, t, *(np.ascontiguousarray(Y[..., j]) for j in range(4)))
+        states = [np.ascontiguousarray(Y[..., j]) for j in range(4)]
+    q, Lt = _derivs(col, m_eff, col.m, t, *states)
     P = _contact_force_samples(col, is_mass, q, Lt)
     valid = np.ones((nb, n + 1), bool)
 
@@ -791,16 +885,18 @@ def _free_metrics(cases: CaseArrays, y_end: Array, t_end: Array, settings: Solve
         local = np.full(first.size, -1)
         local[hulls_n] = np.arange(hulls_n.size)
         maps = _free_maps(cases.take(first[hulls_n]), n, window[first[hulls_n]] / n)
+        maps = np.ascontiguousarray(maps.transpose(1, 2, 3, 0))  # (8, 4, H, n + 1)
         group = np.nonzero(local[hull_of] >= 0)[0]
         per = max(1, settings.max_entries // (n + 1))
         for lo in range(0, group.size, per):
             idx = group[lo : lo + per]
-            m = maps[..., local[hull_of[idx]]]  # (n + 1, 8, 4, Nb)
-            y = y_end[idx].T  # (4, Nb)
-            vals = m[:, :, 0] * y[0]
+            h_idx = local[hull_of[idx]]
+            # one hull for the whole chunk (a sweep of loads): its maps broadcast over the cases
+            m = maps[:, :, h_idx[:1]] if np.all(h_idx == h_idx[0]) else maps[:, :, h_idx]
+            y = y_end[idx].T[:, :, None]  # (4, Nb, 1)
+            vals = m[:, 0] * y[0]  # (8, Nb, n + 1): z, theta, then their derivatives
             for j in (1, 2, 3):
-                vals += m[:, :, j] * y[j]
-            vals = vals.transpose(1, 2, 0)  # (8, Nb, n + 1): z, theta, then their derivatives
+                vals += m[:, j] * y[j]
             dt = window[idx] / n
             tf = t_end[idx, None] + dt[:, None] * np.arange(n + 1)[None, :]
             valid = np.ones(tf.shape, bool)
@@ -954,8 +1050,8 @@ def solve_batch(
     if force_idx.size:
         force_steps = _force_step_maps(cases.take(force_idx), n_steps[force_idx])
 
-    def run(is_mass: bool, n: int, sub: Array, step: Array | None) -> None:
-        m, s = _solve_group(cases.take(sub), n, is_mass, settings, tau_grid, step)
+    def run(is_mass: bool, n: int, sub: Array, step: Array | None, states=None) -> None:
+        m, s = _solve_group(cases.take(sub), n, is_mass, settings, tau_grid, step, states)
         for k in METRICS:
             if k in m:
                 metrics[k][sub] = m[k]
@@ -965,8 +1061,8 @@ def solve_batch(
                 series[k][sub] = s[k]
 
     def flush() -> None:
-        for (n, sub), step in zip(pending, _mass_step_maps(cases, pending), strict=True):
-            run(True, n, sub, step)
+        for (n, sub), states in zip(pending, _mass_states(cases, pending), strict=True):
+            run(True, n, sub, None, states)
         pending.clear()
 
     for is_mass, n, sub in plan:
