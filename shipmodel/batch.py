@@ -40,7 +40,16 @@ from .model import (
     static_equilibrium,
     stiffness_entries,
 )
-from .parameters import COEFFICIENTS, MovingLoad, ParameterError, ShipParameters
+from .parameters import MovingLoad, ParameterError, ShipParameters
+from .solver.free import bare_hull_matrix, free_maxima
+from .solver.kernels import (
+    HULL_FIELDS,
+    RK_ORDER,
+    damping_norm,
+    ladder,
+    matmul_cases,
+    step_exponential,
+)
 
 __all__ = [
     "CaseArrays",
@@ -101,12 +110,10 @@ DEFAULT_TAU = np.linspace(0.0, 2.0, 401)
 #: Phase codes of the time series: 0 = contact, 1 = free vibration.
 PHASES: tuple[str, ...] = ("contact", "free")
 
-_SHIP_FIELDS = COEFFICIENTS + ("L", "Lg", "g0")
 # Error model of the fixed-step DOP853 on these equations: global error ~ C (rho h)^8 (rho t1),
 # with rho the largest rate of the first-order system. C was measured on the paper's ship
 # (tests/shipmodel/test_convergence.py checks the order and that the target is met).
 _RK_ERROR_CONSTANT = 3.0e-6
-_RK_ORDER = 8
 
 
 def _x_interp(rtol: float, k: int) -> float:
@@ -227,7 +234,7 @@ class CaseArrays(HullArrays):
             raise ValueError(f"{len(ships)} ships for {len(loads)} loads")
         for s, ld in zip(ships, loads, strict=True):
             ld.check_on(s)
-        cols = {k: np.array([getattr(s, k) for s in ships], float) for k in _SHIP_FIELDS}
+        cols = {k: np.array([getattr(s, k) for s in ships], float) for k in HULL_FIELDS}
         return cls(
             **cols,
             m=np.array([ld.m for ld in loads], float),
@@ -251,7 +258,7 @@ class CaseArrays(HullArrays):
         of the loads: use :func:`validate_loads`)."""
         model_arr, m, x0, v0 = np.broadcast_arrays(np.asarray(model), m, x0, v0)
         n = m.size
-        cols = {k: np.full(n, float(getattr(ship, k))) for k in _SHIP_FIELDS}
+        cols = {k: np.full(n, float(getattr(ship, k))) for k in HULL_FIELDS}
         return cls(
             **cols,
             m=np.asarray(m, float).ravel().copy(),
@@ -336,14 +343,7 @@ def _rate_bound(cc: CaseArrays, m_eff, Lt) -> Array:
     """
     _, w_hi = natural_frequencies(cc, m_eff, Lt)
     _, V, _ = _second_order_rows(cc, m_eff, 0.0, Lt)
-    return w_hi + _damping_norm(cc, V)
-
-
-def _damping_norm(hull, V: tuple) -> Array:
-    """The norm [1/s] of ``V = M^-1 Cd`` (entries 11, 12, 21, 22; either sign), with heave and
-    pitch on one scale by the radius of gyration ``r = sqrt(A / a)``."""
-    r = np.sqrt(np.asarray(hull.A) / hull.a)
-    return np.maximum(np.abs(V[0]) + np.abs(V[1]) / r, np.abs(V[2]) * r + np.abs(V[3]))
+    return w_hi + damping_norm(cc, V)
 
 
 def steps_for(cases: CaseArrays, settings: SolverSettings) -> NDArray[np.int64]:
@@ -360,35 +360,14 @@ def steps_for(cases: CaseArrays, settings: SolverSettings) -> NDArray[np.int64]:
         Lt = cases.Lg - cases.x0 - cases.v0 * t1 * tau
         rho = np.maximum(rho, _rate_bound(cases, m_eff, Lt))
     span = rho * t1  # radians of the fastest rate covered by the contact phase
-    x_rk = (settings.rtol / (_RK_ERROR_CONSTANT * np.maximum(span, 1.0))) ** (1.0 / _RK_ORDER)
+    x_rk = (settings.rtol / (_RK_ERROR_CONSTANT * np.maximum(span, 1.0))) ** (1.0 / RK_ORDER)
     x_int = _x_interp(settings.rtol, 4)
     x = np.where(cases.is_mass, np.minimum(x_rk, x_int), x_int)
     return np.maximum(settings.min_steps, np.ceil(span / x)).astype(np.int64)
 
 
-def _bucket(n: NDArray[np.int64]) -> NDArray[np.int64]:
-    """Round step counts up to a geometric ladder (ratio sqrt(2)), so that a batch holds a few
-    groups of equal step count, each integrated as one rectangular array.
-
-    The ratio trades extra steps (17 % on average) against per-group overhead: on the paper's
-    4000-case sweep, sqrt(2) took 16 % fewer instructions than 2^(1/4) (callgrind)."""
-    level = np.ceil(2.0 * np.log2(np.maximum(n, 1)) - 1e-9)
-    return np.maximum(n, np.ceil(2.0 ** (level / 2.0))).astype(np.int64)
-
-
 # --------------------------------------------------------------------------------------------
 # step propagators and the scan
-
-
-def _weighted_sum(weights: Array, stack: Array) -> Array:
-    """``sum_j weights[j] * stack[j]``, accumulated in a fixed order element by element (a BLAS
-    call may round differently with the array's length, and a case's result must not depend on
-    the cases beside it)."""
-    total = stack[0] * weights[0]
-    for j in range(1, len(weights)):
-        if weights[j] != 0.0:
-            total += stack[j] * weights[j]
-    return total
 
 
 #: Step-map entries ``(case, step)`` built per pass of the stage loop: the pass's 13 stage maps
@@ -436,7 +415,7 @@ def _stage_coefficients(cc: CaseArrays, t1: Array, tau0: Array, h: Array) -> Arr
 
 
 def _accumulate(weights: Array, stack: Array, out: Array, tmp: Array) -> Array:
-    """:func:`_weighted_sum` into ``out`` (``tmp`` a scratch array of its shape): the same
+    """:func:`weighted_sum` into ``out`` (``tmp`` a scratch array of its shape): the same
     terms in the same order, without temporaries."""
     np.multiply(stack[0], weights[0], out=out)
     for j in range(1, len(weights)):
@@ -561,19 +540,6 @@ def _mass_states(cases: CaseArrays, plan: list[tuple[int, Array]]) -> list[list[
     return out
 
 
-def _mul(a: Array, b: Array) -> Array:
-    """Matrix product over the case axis: ``a (i, k, ..., N) @ b (k, j, ..., N)``.
-
-    Accumulated term by term with elementwise operations, so that each case's result is the
-    same whatever the other cases of the batch (a BLAS or einsum kernel may change its
-    rounding with the array's shape).
-    """
-    out = a[:, :1] * b[:1]
-    for k in range(1, a.shape[1]):
-        out += a[:, k : k + 1] * b[k : k + 1]
-    return out
-
-
 def _scan_constant(step: Array, y0: Array, n: int) -> Array:
     """States ``Y[k] = step^k @ y0`` for ``k = 0..n``: ``(n + 1, d, Nb)``, for a map
     ``step (d, d, Nb)`` that is the same at every step (constant coefficients).
@@ -586,42 +552,16 @@ def _scan_constant(step: Array, y0: Array, n: int) -> Array:
     nblk = -(-(n + 1) // bs)
     powers = [np.broadcast_to(np.eye(d)[:, :, None], (d, d, nb))]
     for _ in range(1, bs):
-        powers.append(_mul(step, powers[-1]))
-    jump = _mul(step, powers[-1])
+        powers.append(matmul_cases(step, powers[-1]))
+    jump = matmul_cases(step, powers[-1])
     starts = [y0[:, None, :]]
     for _ in range(1, nblk):
-        starts.append(_mul(jump, starts[-1]))
+        starts.append(matmul_cases(jump, starts[-1]))
     # states[b, s] = powers[s] @ starts[b], with the block axes after the matrix axes
     pw = np.stack(powers, axis=2)[:, :, None, :, :]  # (d, d, 1, bs, Nb)
     st = np.stack(starts, axis=2)[:, :, :, None, :]  # (d, 1, nblk, 1, Nb)
-    states = _mul(pw, st)[:, 0]  # (d, nblk, bs, Nb)
+    states = matmul_cases(pw, st)[:, 0]  # (d, nblk, bs, Nb)
     return states.reshape(d, nblk * bs, nb).transpose(1, 0, 2)[: n + 1]
-
-
-def step_exponential(a: Array) -> Array:
-    """``exp(a)`` for a stack of matrices ``a (d, d, N)`` (case axis last), vectorised: the
-    exact step maps of the constant-coefficient eqs. (1)-(2) (``a = A dt``, dimensionless).
-
-    Scaling and squaring with a degree-18 Taylor polynomial: each matrix is scaled by its own
-    ``2^-s`` until its 1-norm is at most 1/2, where the truncation error is below 1e-22
-    relative, and squared back ``s`` times. ``scipy.linalg.expm`` gives the same to rounding
-    (a test checks it) but loops over a stack in Python at ~20 us a matrix; the step maps of a
-    batch are thousands of small matrices of small norm.
-    """
-    d = a.shape[0]
-    norm = np.abs(a).sum(axis=0).max(axis=0)
-    s = np.maximum(0, np.ceil(np.log2(np.maximum(norm, 1e-300) / 0.5))).astype(np.int64)
-    b = a / np.ldexp(1.0, s)
-    eye = np.eye(d)[:, :, None]
-    p = eye + b / 18.0
-    for j in range(17, 0, -1):
-        p = _mul(b, p)
-        p /= j
-        p += eye
-    for j in range(int(s.max(initial=0))):
-        sq = np.nonzero(s > j)[0]  # the matrices still to square
-        p[:, :, sq] = _mul(p[:, :, sq], p[:, :, sq])
-    return p
 
 
 def _force_step_maps(cc: CaseArrays, n: NDArray[np.int64]) -> Array:
@@ -666,13 +606,9 @@ def _affine_state(alpha: Array, beta: Array, t: Array) -> Array:
 
 def _bare_hull_matrix(cc: CaseArrays) -> Array:
     """``A0 (N, 4, 4)``: the first-order form ``y' = A0 y`` of the bare hull (``M0``, ``C0``,
-    ``K``; eqs. 1-2 without forcing) in physical time, state ``[z, theta, z', theta']``."""
-    W, V, _ = _second_order_rows(cc, 0.0, 0.0, 0.0)
-    a = np.zeros((len(cc), 4, 4))
-    a[:, 0, 2] = a[:, 1, 3] = 1.0
-    a[:, 2, 0], a[:, 2, 1], a[:, 3, 0], a[:, 3, 1] = W
-    a[:, 2, 2], a[:, 2, 3], a[:, 3, 2], a[:, 3, 3] = V
-    return a
+    ``K``; eqs. 1-2 without forcing) in physical time, state ``[z, theta, z', theta']``
+    (:func:`shipmodel.solver.free.bare_hull_matrix`, case axis first)."""
+    return np.ascontiguousarray(bare_hull_matrix(cc).transpose(2, 0, 1))
 
 
 # --------------------------------------------------------------------------------------------
@@ -854,78 +790,21 @@ def _solve_group(
 
 
 def _free_metrics(cases: CaseArrays, y_end: Array, t_end: Array, settings: SolverSettings):
-    """Maxima of ``z/z_st`` and ``|theta/theta_st|`` over the free-vibration window.
+    """Maxima of ``z/z_st`` and ``|theta/theta_st|`` over the free-vibration window
+    (:func:`shipmodel.solver.free.free_maxima`).
 
     The window spans ``free_periods`` periods of the slowest undamped mode of the bare hull,
-    from the end of contact (``t_end``, state ``y_end (N, 4)``). It is sampled at a spacing
-    chosen per case from ``rtol`` and refined between samples. The samples and their
-    derivatives are linear in ``y_end``: for each distinct hull the maps
-    ``[I, A0, A0^2] exp(A0 k dt)`` are built once (from the hull alone, so a case's result
-    never depends on the other cases of the batch; vectorised over the hulls, so a sweep over
-    ship parameters costs no Python loop per hull) and applied to all its cases.
+    from the end of contact (``t_end``, state ``y_end (N, 4)``), sampled at a spacing chosen
+    per case from ``rtol`` and refined between samples.
     """
-    n_cases = len(cases)
     window = settings.free_periods * 2.0 * np.pi / natural_frequencies(cases)[0]
     x_int = _x_interp(settings.rtol, 4)
     rate = _rate_bound(cases, 0.0, 0.0)
-    n_win = _bucket(np.maximum(8, np.ceil(window * rate / x_int)).astype(np.int64))
+    n_win = ladder(np.maximum(8, np.ceil(window * rate / x_int)).astype(np.int64))
     z_st, th_st = static_equilibrium(cases, cases.m, cases.x0)
-    z_free, th_free = np.empty(n_cases), np.empty(n_cases)
-    # distinct hulls: rows of coefficients compared as raw bytes (much faster than axis=0)
-    hulls = np.ascontiguousarray(np.column_stack([getattr(cases, k) for k in _SHIP_FIELDS]))
-    _, first, hull_of = np.unique(
-        hulls.view(np.dtype((np.void, hulls.shape[1] * 8))).ravel(),
-        return_index=True,
-        return_inverse=True,
+    return free_maxima(
+        cases, y_end.T, t_end, (z_st, th_st), window, n_win, settings.max_entries
     )
-    hull_of = hull_of.ravel()
-    for n in np.unique(n_win[first]):
-        n = int(n)
-        hulls_n = np.nonzero(n_win[first] == n)[0]  # the distinct hulls with n samples
-        local = np.full(first.size, -1)
-        local[hulls_n] = np.arange(hulls_n.size)
-        maps = _free_maps(cases.take(first[hulls_n]), n, window[first[hulls_n]] / n)
-        maps = np.ascontiguousarray(maps.transpose(1, 2, 3, 0))  # (8, 4, H, n + 1)
-        group = np.nonzero(local[hull_of] >= 0)[0]
-        per = max(1, settings.max_entries // (n + 1))
-        for lo in range(0, group.size, per):
-            idx = group[lo : lo + per]
-            h_idx = local[hull_of[idx]]
-            # one hull for the whole chunk (a sweep of loads): its maps broadcast over the cases
-            m = maps[:, :, h_idx[:1]] if np.all(h_idx == h_idx[0]) else maps[:, :, h_idx]
-            y = y_end[idx].T[:, :, None]  # (4, Nb, 1)
-            vals = m[:, 0] * y[0]  # (8, Nb, n + 1): z, theta, then their derivatives
-            for j in (1, 2, 3):
-                vals += m[:, j] * y[j]
-            dt = window[idx] / n
-            tf = t_end[idx, None] + dt[:, None] * np.arange(n + 1)[None, :]
-            valid = np.ones(tf.shape, bool)
-            zs, ths = z_st[idx, None], th_st[idx, None]
-            zq = [vals[2 * j] / zs for j in range(4)]
-            thq = [vals[2 * j + 1] / ths for j in range(4)]
-            (z_free[idx], _), (hi, _), (lo_, _) = hermite.refined_maxima(
-                tf, [zq, thq, [-x for x in thq]], valid
-            )
-            th_free[idx] = np.maximum(hi, lo_)
-    return z_free, th_free
-
-
-def _free_maps(hulls: CaseArrays, n: int, dt: Array) -> Array:
-    """``(n + 1, 8, 4, H)``: for each of H bare hulls (eqs. 1-2 with ``P = 0``), the linear
-    maps from the state at the end of contact to ``z, theta`` and their first three
-    derivatives (interleaved) at the free-phase samples ``t_end + k dt``, ``k = 0..n``."""
-    a0 = _bare_hull_matrix(hulls).transpose(1, 2, 0)  # (4, 4, H)
-    step = step_exponential(a0 * dt)
-    a0_sq = _mul(a0, a0)
-    powers = [np.broadcast_to(np.eye(4)[:, :, None], a0.shape)]
-    for _ in range(n):
-        powers.append(_mul(step, powers[-1]))
-    out = np.empty((n + 1, 8, 4, a0.shape[2]))
-    for k, pk in enumerate(powers):
-        out[k, 0:4] = pk  # z, theta and their first derivatives
-        out[k, 4:6] = _mul(a0, pk)[2:4]  # second derivatives
-        out[k, 6:8] = _mul(a0_sq, pk)[2:4]  # third derivatives
-    return out
 
 
 def _exact_at(a_mat: Array, t_samp: Array, Y: Array, tq: Array) -> Array:
@@ -1018,7 +897,7 @@ def solve_batch(
     if tau_grid is not None and (tau_grid.size == 0 or tau_grid.min() < 0):
         raise ParameterError("tau", tau, "expected a non-empty grid of tau >= 0")
     if settings.fixed_steps is None:
-        n_steps = _bucket(steps_for(cases, settings))
+        n_steps = ladder(steps_for(cases, settings))
     else:
         n_steps = np.full(n_cases, settings.fixed_steps, np.int64)
     if n_cases and n_steps.max() > settings.max_steps:

@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from .. import hermite
 from ..model import stiffness_entries
-from .kernels import HULL_FIELDS, matmul_cases, solve2, step_exponential
+from .kernels import HULL_FIELDS, matmul_cases, step_exponential
 
 __all__ = ["HullRows", "bare_hull_matrix", "distinct_hulls", "free_maxima", "free_state"]
 
@@ -25,16 +25,20 @@ Array = NDArray[np.float64]
 def bare_hull_matrix(hull) -> Array:
     """``A0 (4, 4, N)``: the first-order form ``y' = A0 y`` of the bare hull (``M0``, ``C0``,
     ``K`` of eqs. 1-2) [1/s, 1/s^2], state ``[z, theta, z', theta']``, for a hull with
-    per-case coefficient arrays (any object with the fields of :data:`HULL_FIELDS`)."""
+    per-case coefficient arrays (any object with the fields of :data:`HULL_FIELDS`):
+    ``W = -M0^-1 K`` and ``V = -M0^-1 C0`` from the explicit inverse of ``M0``."""
     M = (np.asarray(hull.a), -np.asarray(hull.d), -np.asarray(hull.D), np.asarray(hull.A))
     Cd = (np.asarray(hull.b), -np.asarray(hull.e), -np.asarray(hull.E), np.asarray(hull.B))
     K = stiffness_entries(hull)
-    n = np.broadcast(*M).shape
-    a = np.zeros((4, 4, *n))
+    det = M[0] * M[3] - M[1] * M[2]
+    i11, i12, i21, i22 = M[3] / det, -M[1] / det, -M[2] / det, M[0] / det
+    a = np.zeros((4, 4, *det.shape))
     a[0, 2] = a[1, 3] = 1.0
-    for j in range(2):
-        a[2, j], a[3, j] = solve2(*M, -K[j], -K[2 + j])
-        a[2, 2 + j], a[3, 2 + j] = solve2(*M, -Cd[j], -Cd[2 + j])
+    for r, (ia, ib) in enumerate(((i11, i12), (i21, i22))):
+        a[2 + r, 0] = -(ia * K[0] + ib * K[2])
+        a[2 + r, 1] = -(ia * K[1] + ib * K[3])
+        a[2 + r, 2] = -(ia * Cd[0] + ib * Cd[2])
+        a[2 + r, 3] = -(ia * Cd[1] + ib * Cd[3])
     return a
 
 
@@ -84,32 +88,39 @@ def free_maxima(
     ``n_samples + 1`` equal steps per case and refined between samples (septic Hermite with
     the derivatives of the exact solution). NaN where ``t0`` is not finite (no free phase).
 
-    ``hull`` holds per-case coefficient arrays (:data:`HULL_FIELDS`); ``max_entries`` bounds
-    the (case, sample) pairs evaluated at once.
+    The samples and their derivatives are linear in ``y0``: for each distinct hull the maps
+    ``[I, A0, A0^2] exp(A0 k dt)`` are built once (from the hull alone, so that a case's
+    result never depends on the other cases of the batch; vectorised over the hulls, so that
+    a sweep over ship parameters costs no Python loop per hull) and applied to all its cases;
+    a chunk of one hull broadcasts them. ``hull`` holds per-case coefficient arrays
+    (:data:`HULL_FIELDS`); ``max_entries`` bounds the (case, sample) pairs evaluated at once.
     """
     n_cases = y0.shape[1]
     z_free, th_free = np.full(n_cases, np.nan), np.full(n_cases, np.nan)
     rows = np.nonzero(np.isfinite(t0))[0]
     if not rows.size:
         return z_free, th_free
-    first, hull_of = distinct_hulls(hull, rows)
+    first, hull_of = distinct_hulls(hull, rows)  # hull_of: per position in rows
     for n in np.unique(n_samples[first]):
         n = int(n)
-        local = np.full(first.size, -1)
         sel = np.nonzero(n_samples[first] == n)[0]  # the distinct hulls with n samples
+        local = np.full(first.size, -1)
         local[sel] = np.arange(sel.size)
         a0 = bare_hull_matrix(HullRows(hull, first[sel]))
         maps = _free_maps(a0, n, window[first[sel]] / n)
-        group = rows[local[hull_of] >= 0]
+        maps = np.ascontiguousarray(maps.transpose(1, 2, 3, 0))  # (8, 4, H, n + 1)
+        group = np.nonzero(local[hull_of] >= 0)[0]  # positions in rows
         per = max(1, max_entries // (n + 1))
         for lo in range(0, group.size, per):
-            idx = group[lo : lo + per]
-            m = maps[..., local[hull_of[np.searchsorted(rows, idx)]]]  # (n + 1, 8, 4, Nb)
-            y = y0[:, idx]
-            vals = m[:, :, 0] * y[0]
+            pos = group[lo : lo + per]
+            idx = rows[pos]
+            h_idx = local[hull_of[pos]]
+            # one hull for the whole chunk (a sweep of loads): its maps broadcast over the cases
+            m = maps[:, :, h_idx[:1]] if np.all(h_idx == h_idx[0]) else maps[:, :, h_idx]
+            y = y0[:, idx][:, :, None]  # (4, Nb, 1)
+            vals = m[:, 0] * y[0]  # (8, Nb, n + 1): z, theta, then their derivatives
             for j in (1, 2, 3):
-                vals += m[:, :, j] * y[j]
-            vals = vals.transpose(1, 2, 0)  # (8, Nb, n + 1): z, theta, then their derivatives
+                vals += m[:, j] * y[j]
             dt = window[idx] / n
             tf = t0[idx, None] + dt[:, None] * np.arange(n + 1)[None, :]
             valid = np.ones(tf.shape, bool)

@@ -101,9 +101,12 @@ def step_exponential(a: Array) -> Array:
     eye = np.eye(d)[:, :, None]
     p = eye + b / 18.0
     for j in range(17, 0, -1):
-        p = eye + matmul_cases(b, p) / j
+        p = matmul_cases(b, p)
+        p /= j
+        p += eye
     for j in range(int(s.max(initial=0))):
-        p = np.where(s > j, matmul_cases(p, p), p)
+        sq = np.nonzero(s > j)[0]  # the matrices still to square
+        p[:, :, sq] = matmul_cases(p[:, :, sq], p[:, :, sq])
     return p
 
 
