@@ -50,6 +50,24 @@ _HASH_LOADS = b"shipstudy-load-1"  # several loads: another domain, so no id can
 _ID_BLOCK = 65536  # rows hashed per block
 
 
+def _constant(n: int, value, dtype=None) -> np.ndarray:
+    """``n`` copies of ``value`` as a read-only view of one element (no memory per row): the
+    columns that do not vary within an experiment (the ship's, most of the load's) cost
+    nothing in a large case table."""
+    return np.broadcast_to(np.asarray(value, dtype=dtype), (n,))
+
+
+def _concat(arrays: list[np.ndarray]) -> np.ndarray:
+    """``np.concatenate``, except that parts which all repeat one value (the same bytes,
+    views made by :func:`_constant`) stay such a view."""
+    first = arrays[0]
+    if all(a.size and a.strides == (0,) for a in arrays) and all(
+        a.dtype == first.dtype and a[:1].tobytes() == first[:1].tobytes() for a in arrays
+    ):
+        return _constant(sum(a.size for a in arrays), first[0], first.dtype)
+    return np.concatenate(arrays)
+
+
 def _digest(row: np.ndarray, person: bytes) -> str:
     data = np.ascontiguousarray(row.astype("<f8") + 0.0)  # -0.0 folded into 0.0
     return hashlib.blake2b(data.tobytes(), digest_size=8, person=person).hexdigest()
@@ -164,14 +182,14 @@ def _several_table(
     x0 = np.array([s[0].x0 if len(s) == 1 else np.nan for s in sets])
     v0 = np.array([s[0].v0 if len(s) == 1 else np.nan for s in sets])
     cases = {
-        "experiment": np.full(n, exp.name, dtype=object),
+        "experiment": _constant(n, exp.name, object),
         "model": exp.case_values["model"][part].astype(object),
         "m": total,
         "mass_ratio": total / M,
         "v0": np.where(one, v0, np.nan),
         "v0_norm": v0 / v_ref,
         "x0": x0,
-        "timeseries": np.full(n, exp.timeseries),
+        "timeseries": _constant(n, exp.timeseries),
         "n_loads": np.array([len(s) for s in sets], np.int64),
         "acceleration": exp.case_values["a"][part],
         "interval": exp.case_values["interval"][part],
@@ -197,14 +215,14 @@ def _one_load_table(
     else:
         cols["v0"] = cols["v0_norm"] * v_ref
     n = cols["model"].size
-    out = {"experiment": np.full(n, exp.name, dtype=object), "model": cols["model"].astype(object)}
+    out = {"experiment": _constant(n, exp.name, object), "model": cols["model"].astype(object)}
     for k in ("m", "mass_ratio", "v0", "v0_norm", "x0"):
         out[k] = np.asarray(cols[k], float)
-    out["timeseries"] = np.full(n, exp.timeseries)
-    out["n_loads"] = np.ones(n, np.int64)
-    out["acceleration"] = np.zeros(n)  # one load at constant speed
-    out["interval"] = np.full(n, np.nan)
-    out["loads"] = np.full(n, "", dtype=object)
+    out["timeseries"] = _constant(n, exp.timeseries)
+    out["n_loads"] = _constant(n, 1, np.int64)
+    out["acceleration"] = _constant(n, 0.0)  # one load at constant speed
+    out["interval"] = _constant(n, np.nan)
+    out["loads"] = _constant(n, "", object)
     return out
 
 
@@ -230,12 +248,12 @@ def _experiment_table(
         n = len(part["experiment"])
         done += n
         for k in SHIP_COLUMNS + EXTRA_SHIP_COLUMNS:
-            part[k] = np.full(n, float(getattr(point.ship, k)))
+            part[k] = _constant(n, float(getattr(point.ship, k)))
         if point.hull is not None:
             for k, v in hull_columns(point).items():
-                part[k] = np.full(n, v, dtype=object if isinstance(v, str) else None)
+                part[k] = _constant(n, v, object if isinstance(v, str) else None)
         parts.append(part)
-    cases = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    cases = {k: _concat([p[k] for p in parts]) for k in parts[0]}
     loads = (
         {k: np.concatenate([p[k] for p in load_parts]) for k in load_parts[0]}
         if load_parts
@@ -278,7 +296,7 @@ def expand_cases(spec: StudySpec) -> Expanded:
     speed from ``t = 0``.
     """
     parts = [_experiment_table(e, spec) for e in spec.experiments]
-    columns = {k: np.concatenate([p[0][k] for p in parts]) for k in parts[0][0]}
+    columns = {k: _concat([p[0][k] for p in parts]) for k in parts[0][0]}
     load_parts, done = [], 0
     for cases, loads in parts:
         if loads is not None:
@@ -286,7 +304,7 @@ def expand_cases(spec: StudySpec) -> Expanded:
             load_parts.append(loads)
         done += len(cases["experiment"])
     del parts
-    table = pd.DataFrame(columns)
+    table = pd.DataFrame(columns, copy=False)  # the constant columns stay views
     del columns
     if load_parts:
         loads = pd.DataFrame({k: np.concatenate([p[k] for p in load_parts]) for k in load_parts[0]})
