@@ -30,6 +30,8 @@ from pathlib import Path
 
 import hydra
 import pandas as pd
+import pyarrow as pa
+import pyarrow.compute as pc
 from omegaconf import DictConfig
 
 import shipmodel
@@ -183,12 +185,28 @@ SUMMARY_ROWS = 65536
 
 def _release_memory() -> None:
     """Hand the memory freed by the expansion (many small temporaries) back to the system,
-    so that the workers' memory adds to a smaller parent (glibc's ``malloc_trim``)."""
+    so that the workers' memory adds to a smaller parent (glibc's ``malloc_trim``, and the
+    pages Arrow's allocator keeps for reuse: over 100 MB after 10^6 cases' string columns)."""
     gc.collect()
+    pa.default_memory_pool().release_unused()
     try:
         ctypes.CDLL(None).malloc_trim(0)
     except (AttributeError, OSError):  # not glibc
         pass
+
+
+def _light_workers() -> None:
+    """Send this package's functions to the workers by value (cloudpickle, which loky and Dask
+    pickle with), so that a worker imports what the chunk solver uses (numpy, scipy,
+    :mod:`shipmodel`) and not what the package imports besides (pandas, pyarrow, Hydra):
+    about 110 MB less per worker. The function is pickled for each chunk (a few ms)."""
+    import importlib
+
+    for name in ("joblib.externals.cloudpickle", "cloudpickle"):
+        try:
+            importlib.import_module(name).register_pickle_by_value(sys.modules[__package__])
+        except ImportError:
+            continue
 
 
 def run_study(spec: StudySpec, job_subdir: str = "") -> RunResult:
@@ -248,10 +266,13 @@ def _run_locked(
         stale.unlink(missing_ok=True)
     for stale in folder.glob(".run-*"):
         shutil.rmtree(stale, ignore_errors=True)
-    unique = table if table["case_id"].is_unique else table.drop_duplicates("case_id")
+    # counted in Arrow: pandas' is_unique would hash 10^6 ids as Python strings (90 MB)
+    distinct = pc.count_distinct(pa.array(table["case_id"], pa.string())).as_py()
+    unique = table if distinct == len(table) else table.drop_duplicates("case_id")
     series_ids = set(table.loc[table["timeseries"], "case_id"])
     if len(table) > SUMMARY_ROWS:  # a small expansion frees little; a full gc costs ~0.1 s
         _release_memory()
+    _light_workers()
     solved = solve_cases(unique, spec, series_ids, scratch, load_table)
     if len(table) > SUMMARY_ROWS and spec.runner.backend == "loky":
         stop_workers()  # idle while a large summary is written: give their memory back
