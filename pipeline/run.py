@@ -113,8 +113,6 @@ def _setup_logging(folder: Path) -> logging.Handler:
     return fh
 
 
-#: What a report writes into a study folder: removed when a run replaces the folder's results.
-
 def _metadata(spec: StudySpec, run_id: str) -> dict[str, str]:
     return {
         "shipstudy.run_id": run_id,
