@@ -100,3 +100,18 @@ def test_the_workers_import_the_solver_not_the_pipeline(tmp_path):
     assert not any(pandas or arrow for _, pandas, arrow, _ in seen), seen
     assert all(solver for *_, solver in seen), seen  # they did solve chunks
     stop_workers()
+
+
+def test_repeated_cases_are_solved_once_and_written_in_every_row(tmp_path):
+    """Distinct ids are counted in Arrow: a sweep that repeats a value solves it once, and the
+    summary still has a row per case row, equal to the run without the repeat."""
+    common = [f"results_dir={tmp_path}", "runner.n_jobs=1", "runner.cache=false"]
+    twice = run_study(spec_for([*common, "name=twice", "sweep.v0=[10,20,10]"]))
+    once = run_study(spec_for([*common, "name=once", "sweep.v0=[10,20]"]))
+    assert len(twice.summary) == 6 and twice.counts["solved"] == 4 == len(once.summary)
+    got = twice.summary.drop_duplicates("case_id", ignore_index=True)
+    assert sorted(got["case_id"]) == sorted(once.summary["case_id"])
+    by_id = once.summary.set_index("case_id")
+    pd.testing.assert_frame_equal(
+        twice.summary.set_index("case_id"), by_id.loc[twice.summary["case_id"]], check_exact=True
+    )
