@@ -70,20 +70,20 @@ def test_concat_keeps_one_repeated_value_a_view_and_compares_bits():
 
 
 def test_the_workers_import_the_solver_not_the_pipeline(tmp_path):
+    """One load and several loads: the workers solve without pandas or pyarrow."""
     import joblib
 
     stop_workers()  # fresh workers: none left from earlier tests
-    spec = spec_for(
-        [
-            f"results_dir={tmp_path}",
-            "sweep=speed",
-            "sweep.v0_norm.num=40",
-            "runner.n_jobs=2",
-            "runner.chunk_size=8",
-            "runner.cache=false",
-        ]
-    )
+    spec_args = [
+        f"results_dir={tmp_path}",
+        "runner.n_jobs=2",
+        "runner.chunk_size=8",
+        "runner.cache=false",
+    ]
+    spec = spec_for([*spec_args, "sweep=speed", "sweep.v0_norm.num=40"])
     run_study(spec)
+    several = ["load=carrier_launch", "sweep=acceleration", "sweep.a={start:20,stop:40,num:4}"]
+    run_study(spec_for([f"results_dir={tmp_path}", *several, *spec_args[1:]]))
 
     def modules() -> tuple[int, bool, bool, bool]:
         import os
@@ -92,13 +92,14 @@ def test_the_workers_import_the_solver_not_the_pipeline(tmp_path):
 
         time.sleep(0.2)  # let every worker take one
         have = sys.modules
-        return os.getpid(), "pandas" in have, "pyarrow" in have, "shipmodel.batch" in have
+        solver = "shipmodel.batch" in have and "shipmodel.loads_batch" in have
+        return os.getpid(), "pandas" in have, "pyarrow" in have, solver
 
     with joblib.parallel_config(backend="loky", n_jobs=2):
         seen = set(joblib.Parallel()(joblib.delayed(modules)() for _ in range(6)))
     assert len({pid for pid, *_ in seen}) == 2, seen
     assert not any(pandas or arrow for _, pandas, arrow, _ in seen), seen
-    assert all(solver for *_, solver in seen), seen  # they did solve chunks
+    assert all(solver for *_, solver in seen), seen  # they were sent chunks
     stop_workers()
 
 
