@@ -31,12 +31,12 @@ STUDIES = {
 @pytest.mark.parametrize("overrides", list(STUDIES.values()), ids=list(STUDIES))
 def test_the_case_table_equals_the_one_materialised_the_plain_way(tmp_path, monkeypatch, overrides):
     spec = spec_for([f"results_dir={tmp_path}", *overrides])
-    got = expand_cases(spec)
+    got = expand_cases(spec).cases
     # the independent route: every column materialised, np.full and np.concatenate
     with monkeypatch.context() as m:
         m.setattr(pipeline.expand, "_constant", lambda n, v, dtype=None: np.full(n, v, dtype))
         m.setattr(pipeline.expand, "_concat", np.concatenate)
-        plain = expand_cases(spec)
+        plain = expand_cases(spec).cases
     pd.testing.assert_frame_equal(got, plain, check_exact=True)
     for k in plain.columns:  # bit for bit, -0.0 and NaN payloads included
         if plain[k].dtype.kind in "fib":
@@ -47,7 +47,7 @@ def test_a_large_grid_keeps_its_constant_columns_as_views(tmp_path):
     spec = spec_for(
         [f"results_dir={tmp_path}", "sweep=speed", "load.m=null", "sweep.mass_ratio=[0.02,0.1]"]
     )
-    table = expand_cases(spec)
+    table = expand_cases(spec).cases
     for k in ("a", "C", "L", "g0", "displacement", "acceleration", "interval", "n_loads"):
         assert table[k].to_numpy().strides == (0,), k
     for k in ("m", "mass_ratio", "v0", "v0_norm"):  # the swept ones are real columns
