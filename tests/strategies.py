@@ -61,3 +61,52 @@ def random_cases(n: int, seed: int, v_range=(0.02, 5.0)) -> list[tuple[ShipParam
         )
         out.append((ship, load))
     return out
+
+
+#: The kinds of motion of :func:`deck_loads` (docs/model.md, "A load and its kinematics").
+MOTIONS = ("constant", "take_off", "roll_out", "parked_start")
+
+
+@st.composite
+def deck_loads(draw, ship: ShipParameters, motion: str | None = None, model: str | None = None):
+    """One :class:`shipmodel.loads.DeckLoad` on ``ship``'s deck: either model, ``m/a`` in
+    [0.01, 0.2], ``x0`` in [0.05, 0.85] L, a deck height ``h`` in [0.1, 3] ft (``h > 0``),
+    driven or not, and one of :data:`MOTIONS`: constant speed either way (``|v0| / sqrt(L g0)``
+    in [0.08, 1.6]); a take-off run (``v0 / sqrt(L g0)`` in [0, 0.4], ``a`` in [5, 40]
+    ft/s^2); a roll-out that brakes to a stop on the deck (``v0 / sqrt(L g0)`` in [0.4, 1.2],
+    ``a < 0`` such that it parks after 10 % to 95 % of its way to the bow); or parked until
+    ``t_start`` in [0.1, 2] s, then accelerating either way (``|a|`` in [5, 40] ft/s^2).
+    Lengths and accelerations are the paper hull's (L = 19.2 ft, g0 = 32.2 ft/s^2), scaled by
+    ``L / 19.2`` and ``g0 / 32.2`` for another ship."""
+    from shipmodel.loads import DeckLoad
+
+    v_ref = float(np.sqrt(ship.L * ship.g0))
+    g_scale = ship.g0 / 32.2
+    motion = motion or draw(st.sampled_from(MOTIONS))
+    model = model or draw(st.sampled_from(["mass", "force"]))
+    x0 = draw(st.floats(0.05, 0.85)) * ship.L
+    kw: dict = dict(
+        h=draw(st.floats(0.1, 3.0)) * ship.L / 19.2, driven=draw(st.booleans())
+    )  # fmt: skip
+    if motion == "constant":
+        kw["v0"] = draw(st.sampled_from([-1.0, 1.0])) * draw(st.floats(0.08, 1.6)) * v_ref
+    elif motion == "take_off":
+        kw["v0"] = draw(st.floats(0.0, 0.4)) * v_ref
+        kw["a"] = draw(st.floats(5.0, 40.0)) * g_scale
+    elif motion == "roll_out":
+        v0 = draw(st.floats(0.4, 1.2)) * v_ref
+        stop = draw(st.floats(0.1, 0.95)) * (ship.L - x0)  # where it parks, from x0 [ft]
+        kw.update(v0=v0, a=-(v0 * v0) / (2.0 * stop))
+    else:
+        kw["t_start"] = draw(st.floats(0.1, 2.0))
+        kw["a"] = draw(st.sampled_from([-1.0, 1.0])) * draw(st.floats(5.0, 40.0)) * g_scale
+    return DeckLoad(model, draw(st.floats(0.01, 0.2)) * ship.a, x0, **kw)
+
+
+@st.composite
+def mixtures(draw, max_loads: int = 4, spread: float = 0.3):
+    """A ship within +-``spread`` of the paper's (every coefficient) and 1 to ``max_loads``
+    loads of :func:`deck_loads` on it: masses and forces, every kind of motion mixed."""
+    ship = draw(ships(spread))
+    n = draw(st.integers(1, max_loads))
+    return ship, [draw(deck_loads(ship)) for _ in range(n)]

@@ -1,0 +1,250 @@
+"""The step rule of the several-loads solver holds its accuracy target (issue #12: "the step
+rule holds its rtol on the calibration cases and on random mixtures"; "every metric within
+1e-6 of DOP853 at rtol 1e-12; contact-force metrics within 10 rtol at any solver.rtol from
+1e-6 to 1e-11").
+
+Oracle: the per-case reference :func:`shipmodel.loads.solve_reference_loads`, DOP853 at rtol
+1e-12 (``atol`` 1e-12 of the static response), which shares only the model's matrices with
+the batch solver. It returns states and contact forces, not metrics: the metrics are derived
+from its samples by ``tests/shipmodel/reference_metrics.py`` (extrema on a fine grid per
+piece, refined by an interpolant maximised with scipy.optimize; see that module for its
+error, below 1e-14 of the quantity's scale).
+
+The calibration cases' states and forces at rtol 1e-6, 1e-8, 1e-10 are held by
+``test_loads_batch.py::test_every_path_meets_each_accuracy_target``; this file adds their
+metrics, and random mixtures (Hypothesis: 1-4 loads, masses and forces, every kind of motion,
+``h > 0``, driven or not, ships within +-30 % of eq. 22 in every coefficient) for states,
+forces and metrics.
+
+Measured on 25 random draws while writing this (worst over the draws): states and forces
+0.004, 0.010, 0.16 rtol at rtol 1e-6, 1e-8, 1e-10 (the last mostly the reference's own
+~1e-11); contact-force metrics 0.015, 0.033, 0.33 rtol at rtol 1e-6, 1e-8, 1e-11; every
+other metric within 4e-11 (rtol 1e-8) and 9e-12 (rtol 1e-10) of its scale.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+
+from shipmodel import SolverSettings, paper_ship
+from shipmodel.loads import DeckLoad
+from shipmodel.loads_batch import LoadCases, solve_loads_batch
+from tests.shipmodel.reference_metrics import reference_metrics
+from tests.shipmodel.test_loads_batch import PATHS
+from tests.strategies import mixtures
+
+SHIP = paper_ship()
+TAU = np.linspace(0.0, 2.0, 121)
+REF_RTOL = 1e-12  # the oracle's tolerance: its error (~1e-12 of the scale) is 1/100 of the
+# tightest target compared here (rtol 1e-10 on states, 10 x 1e-11 on contact-force metrics)
+STATE_RTOLS = (1e-6, 1e-8, 1e-10)  # the step rule's calibration range (shipmodel.loads_batch)
+METRIC_RTOLS = (1e-8, 1e-10)  # "rtol 1e-8 or tighter": the issue's 1e-6 on every metric
+FORCE_RTOLS = (1e-6, 1e-8, 1e-11)  # "any solver.rtol from 1e-6 to 1e-11": both ends, a middle
+ALL_RTOLS = tuple(sorted(set(STATE_RTOLS + METRIC_RTOLS + FORCE_RTOLS), reverse=True))
+
+# The step rule's target: the states and the contact forces within rtol of their scales
+# (SolverSettings.rtol: "accuracy target of the solution relative to its scale"). Held at 1 x
+# rtol, no margin: the rule is calibrated to stay an order below it (0.08 rtol at worst on the
+# calibration cases, shipmodel.loads_batch).
+STATE_MULTIPLE = 1.0
+# Every metric within 1e-6 of the oracle's, relative to its family's scale (below): the
+# issue's accuracy target for one load, held for several.
+METRIC_TOL = 1e-6
+# The contact-force metrics P_min_ratio, P_max_ratio [-] (per load) within 10 rtol, absolute
+# in the ratio to the load's weight (the issue's target).
+FORCE_MULTIPLE = 10.0
+# A load whose contact force only grazes zero (its minimum within GRAZE of 0 in the oracle)
+# may or may not separate within the solver's accuracy; such draws are rejected, not judged.
+GRAZE = 1e-4
+
+CASE_METRICS = (
+    "z_max_norm", "theta_max_norm", "theta_min_norm", "theta_absmax_norm", "z_max_norm_free",
+    "theta_absmax_norm_free", "P_min_ratio", "P_max_ratio", "z_qs_max_norm",
+    "theta_qs_absmax_norm", "z_st", "theta_st", "t1",
+)  # fmt: skip
+
+
+def _metric_scale(name: str, ref: dict[str, float]) -> float:
+    """The scale a metric's error is measured against: heave metrics by the contact phase's
+    largest heave (>= 1, the static start), pitch metrics by the largest |pitch| (>= 1),
+    contact forces by the weight (ratio 1), the static state and t1 by themselves."""
+    if name.startswith("z_") and name != "z_st":
+        return abs(ref["z_max_norm"])
+    if name.startswith("theta_") and name != "theta_st":
+        return abs(ref["theta_absmax_norm"])
+    if name.startswith("P_"):
+        return 1.0
+    return abs(ref[name])
+
+
+@dataclass
+class Measured:
+    """What one case gives at each rtol, against the oracle (see the module docstring)."""
+
+    state: dict[float, float] = field(default_factory=dict)  # worst error / rtol
+    force_metrics: dict[float, float] = field(default_factory=dict)  # worst error / rtol
+    metrics: dict[float, dict[str, float]] = field(default_factory=dict)  # error / scale
+    separated: dict[float, bool] = field(default_factory=dict)  # same losses of contact
+    grazing: bool = False
+
+
+def measure(ship, loads: list[DeckLoad]) -> Measured:
+    """Solve one case by :func:`solve_loads_batch` at every rtol and by the oracle once."""
+    cases = LoadCases.from_cases(ship, [loads])
+    res = {r: solve_loads_batch(cases, SolverSettings(rtol=r), tau=TAU) for r in ALL_RTOLS}
+    m0 = res[ALL_RTOLS[0]].metrics
+    for r in ALL_RTOLS:  # the kinematic time scale and the run do not depend on rtol
+        assert res[r].metrics["t1"][0] == m0["t1"][0]
+        assert res[r].metrics["t_end"][0] == m0["t_end"][0]
+    t1, t_end = float(m0["t1"][0]), float(m0["t_end"][0])
+    t = TAU * t1
+    t = t[t <= t_end]
+    # the oracle's state where the batch solver puts its extrema (their instants are metrics
+    # too: the state there must be the extremum, to the metric tolerance)
+    instants = ("tau_z_max", "tau_theta_absmax")
+    at = np.array([res[r].metrics[k][0] * t1 for r in METRIC_RTOLS for k in instants])
+    ref = reference_metrics(ship, loads, t_end, times=t, extra=at, rtol=REF_RTOL)
+    s, rm, rl = ref.series, ref.metrics, ref.load_metrics
+    n, q = len(loads), t.size
+    out = Measured()
+    out.grazing = any(
+        not sep and p < GRAZE for sep, p in zip(rl["separated"], rl["P_min_ratio"], strict=True)
+    )
+    z_scale, th_scale = np.max(np.abs(s.z)), np.max(np.abs(s.theta))
+    weight = np.array([ld.m * ship.g0 for ld in loads])[:, None]
+    gone = np.where(rl["separated"], rl["t_sep"], rl["t_leave"])
+    for r in ALL_RTOLS:
+        b = res[r]
+        err = max(
+            np.max(np.abs(b.series["z"][0, :q] - s.z)) / z_scale,
+            np.max(np.abs(b.series["theta"][0, :q] - s.theta)) / th_scale,
+            np.max(np.abs(b.load_series["P"][0, :n, :q] - s.P) / weight),
+        )
+        out.state[r] = float(err / r)
+        lm = b.load_metrics
+        df = max(
+            np.max(np.abs(lm["P_min_ratio"][0, :n] - rl["P_min_ratio"])),
+            np.max(np.abs(lm["P_max_ratio"][0, :n] - rl["P_max_ratio"])),
+        )
+        out.force_metrics[r] = float(df / r)
+        out.separated[r] = list(lm["separated"][0, :n]) == list(rl["separated"])
+        errs = {}
+        for k in CASE_METRICS:
+            a, e = float(b.metrics[k][0]), float(rm[k])
+            if math.isnan(e) and math.isnan(a):
+                continue  # no free phase when a load stays on the deck: NaN in both
+            errs[k] = abs(a - e) / _metric_scale(k, rm)
+        # when each load left (departure or loss of contact), as a fraction of t1
+        left = np.where(np.isfinite(gone), gone, np.nan)
+        d = np.abs(np.nan_to_num(lm["t_leave"][0, :n], nan=-1.0) - np.nan_to_num(left, nan=-1.0))
+        errs["tau_leave"] = float(np.max(d) / t1)
+        out.metrics[r] = errs
+    k = 0
+    for r in METRIC_RTOLS:
+        zt, tht = ref.at.z[k] / rm["z_st"], ref.at.theta[k + 1] / rm["theta_st"]
+        k += 2
+        out.metrics[r]["tau_z_max"] = (rm["z_max_norm"] - zt) / _metric_scale("z_max_norm", rm)
+        th_scale = _metric_scale("theta_absmax_norm", rm)
+        out.metrics[r]["tau_theta_absmax"] = (rm["theta_absmax_norm"] - abs(tht)) / th_scale
+    return out
+
+
+def check_states(m: Measured) -> None:
+    for r in STATE_RTOLS:
+        v = m.state[r]
+        assert v <= STATE_MULTIPLE, f"rtol {r:g}: states/forces off by {v:.3g} rtol"
+
+
+def check_metrics(m: Measured) -> None:
+    for r in METRIC_RTOLS:
+        assert m.separated[r], f"rtol {r:g}: not the oracle's losses of contact"
+        bad = {k: v for k, v in m.metrics[r].items() if not v <= METRIC_TOL}
+        assert not bad, f"rtol {r:g}: metrics off by (of their scale) {bad}"
+
+
+def check_force_metrics(m: Measured) -> None:
+    for r in FORCE_RTOLS:
+        assert m.separated[r], f"rtol {r:g}: not the oracle's losses of contact"
+        v = m.force_metrics[r]
+        assert v <= FORCE_MULTIPLE, f"rtol {r:g}: P_min/P_max_ratio off by {v:.3g} rtol"
+
+
+# --- random mixtures ------------------------------------------------------------------------
+# Each example costs one oracle run (~0.3-1 s: DOP853 at rtol 1e-12, per case) and six batch
+# solves; 6 examples per claim keep this file's default run near 15 s on one core. The slow
+# test below draws 30 more and checks every claim on each.
+FAST = settings(
+    max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+)  # fmt: skip
+
+
+@FAST
+@given(mixtures())
+def test_random_mixtures_hold_states_and_forces_to_rtol(case):
+    """Series of z, theta and every load's contact force on 121 times of tau in [0, 2]
+    within rtol of their scales (the largest |z| and |theta| of the oracle over the run,
+    which is the static response up to the dynamic amplification; each load's weight) at
+    rtol 1e-6, 1e-8, 1e-10."""
+    m = measure(*case)
+    assume(not m.grazing)
+    check_states(m)
+
+
+@FAST
+@given(mixtures())
+def test_random_mixtures_hold_every_metric_to_1e_6(case):
+    """At rtol 1e-8 and 1e-10: every case metric (extrema in the contact and the free phase,
+    contact-force extremes, quasi-static envelope, static state, t1), each load's departure
+    or loss-of-contact instant, and the instants of the heave and pitch extrema (the oracle's
+    state there equals the extremum) within 1e-6 of their scales; the same losses of
+    contact."""
+    m = measure(*case)
+    assume(not m.grazing)
+    check_metrics(m)
+
+
+@FAST
+@given(mixtures())
+def test_random_mixtures_hold_contact_force_metrics_to_10_rtol(case):
+    """Each load's P_min_ratio and P_max_ratio within 10 rtol of the oracle's at rtol 1e-6,
+    1e-8 and 1e-11."""
+    m = measure(*case)
+    assume(not m.grazing)
+    check_force_metrics(m)
+
+
+@pytest.mark.slow
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(mixtures())
+def test_more_random_mixtures_hold_every_accuracy_target(case):
+    """The three claims above on 30 more draws (about 20 s)."""
+    m = measure(*case)
+    assume(not m.grazing)
+    check_states(m)
+    check_metrics(m)
+    check_force_metrics(m)
+
+
+# --- the calibration cases --------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def calibration() -> dict[str, Measured]:
+    return {name: measure(SHIP, loads) for name, loads in PATHS.items()}
+
+
+@pytest.mark.parametrize("name", list(PATHS))
+def test_the_calibration_cases_hold_every_metric_to_1e_6(calibration, name):
+    """The seven kinds of case the step rule was calibrated on (test_loads_batch.PATHS):
+    every metric as in the random test above, at rtol 1e-8 and 1e-10."""
+    check_metrics(calibration[name])
+
+
+@pytest.mark.parametrize("name", list(PATHS))
+def test_the_calibration_cases_hold_contact_force_metrics_to_10_rtol(calibration, name):
+    check_force_metrics(calibration[name])
