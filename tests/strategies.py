@@ -104,9 +104,10 @@ def deck_loads(draw, ship: ShipParameters, motion: str | None = None, model: str
 
 
 @st.composite
-def mixtures(draw, max_loads: int = 4, spread: float = 0.3):
+def mixtures(draw, max_loads: int = 4, spread: float = 0.3, model: str | None = None):
     """A ship within +-``spread`` of the paper's (every coefficient) and 1 to ``max_loads``
-    loads of :func:`deck_loads` on it: masses and forces, every kind of motion mixed."""
+    loads of :func:`deck_loads` on it: every kind of motion mixed, masses and forces (only
+    ``model`` if given)."""
     ship = draw(ships(spread))
     n = draw(st.integers(1, max_loads))
-    return ship, [draw(deck_loads(ship)) for _ in range(n)]
+    return ship, [draw(deck_loads(ship, model=model)) for _ in range(n)]

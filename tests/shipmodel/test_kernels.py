@@ -1,0 +1,224 @@
+"""The kernels of the several-loads solver against each other where they overlap, and each
+against the reference (issue #12: "the kernels against each other where they overlap (a
+moving force through the step maps equals its exact solution)").
+
+``solve_loads_batch(..., kernel=...)`` picks the kernel of every piece of a run: ``"auto"``
+(the default: the exact matrix exponential for constant coefficients, the vectorised step
+maps for moving masses, the DOP853 loop only for eq. 16's term), ``"maps"`` (the step maps
+even on constant pieces) and ``"rk"`` (the DOP853 loop with dense output for every piece with
+a moving mass). Where two kernels solve the same piece they must agree:
+
+- a piece with constant coefficients (moving forces, parked masses, the free phase): the
+  step maps (``"maps"``) against the exact solution (``"auto"``);
+- a piece with moving masses: the step maps against the DOP853 loop (``"maps"`` and
+  ``"rk"``), and the default against the loop (``"auto"`` and ``"rk"``).
+
+Tolerance: each kernel is held to rtol of the truth by the step rule (so their difference
+could reach 2 rtol in principle); the issue asks them to agree within rtol, and they are held
+to 1 x rtol of the scales: series of z and theta by their largest magnitude in the run, each
+load's contact force by its weight, metrics by the scales of
+``test_step_rule_mixtures._metric_scale``. Each kernel's series are also held to rtol of the
+reference (DOP853 per case at rtol 1e-12, :func:`shipmodel.loads.solve_reference_loads`),
+whose own error is ~1e-12 of the scale.
+
+Until ``solve_loads_batch`` takes ``kernel`` these tests are skipped.
+"""
+
+from __future__ import annotations
+
+import inspect
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+
+from shipmodel import ParameterError, SolverSettings, paper_ship
+from shipmodel.loads import DeckLoad as DL
+from shipmodel.loads import solve_reference_loads
+from shipmodel.loads_batch import LoadCases, solve_loads_batch
+from tests.shipmodel.test_loads_batch import PATHS
+from tests.shipmodel.test_step_rule_mixtures import CASE_METRICS, _metric_scale
+from tests.strategies import mixtures
+
+pytestmark = pytest.mark.skipif(
+    "kernel" not in inspect.signature(solve_loads_batch).parameters,
+    reason="solve_loads_batch takes no kernel yet (issue #12: the step-map kernel)",
+)
+
+SHIP = paper_ship()
+TAU = np.linspace(0.0, 2.0, 121)
+RTOLS = (1e-6, 1e-8, 1e-10)  # the step rule's calibration range
+AGREE = 1.0  # kernels agree within AGREE x rtol of the scales (module docstring)
+TRUTH = 1.0  # each kernel within TRUTH x rtol of the reference's series
+
+# Only constant coefficients: every load a force (moving at constant speed, accelerating,
+# braking to a stop, parked until it starts), or a parked mass. ``general=True`` sends the
+# single constant-speed force through the several-loads solver too.
+FORCES = {
+    "paper_force": [DL("force", 10.0, 0.0, v0=20.0)],
+    "take_off": [DL("force", 10.0, 2.0, a=20.0, t_start=0.5, h=1.0, driven=True)],
+    "roll_out": [DL("force", 10.0, 0.5, v0=20.0, a=-25.0, h=1.0, driven=True)],
+    "sequence": [
+        DL("force", 10.0, 2.0, a=20.0, t_start=0.5 + 1.5 * k, h=1.0, driven=True) for k in range(3)
+    ],
+    "parked_mass": [DL("force", 15.0, 3.0, v0=10.0), DL("force", 10.0, 12.0, v0=-6.0),
+                    DL("mass", 25.0, 9.0)],
+}  # fmt: skip
+# Moving masses: the seven kinds of case the step rule was calibrated on.
+MASSES = PATHS
+GROUPS = {"forces": FORCES, "masses": MASSES}
+
+
+def _solve(cases: dict, kernel: str, rtol: float, theta_term: bool = False):
+    lc = LoadCases.from_cases(SHIP, list(cases.values()))
+    return solve_loads_batch(
+        lc, SolverSettings(rtol=rtol), tau=TAU, general=True, kernel=kernel,
+        theta_term=theta_term,
+    )  # fmt: skip
+
+
+def _series_error(a, b, i: int, loads: list, g0: float) -> float:
+    """Largest difference of z, theta (by their largest magnitude in ``b``) and of each
+    load's contact force (by its weight) between results ``a`` and ``b``, case ``i``."""
+    n = len(loads)
+    z, th = b.series["z"][i], b.series["theta"][i]
+    on = np.isfinite(z)
+    assert np.array_equal(on, np.isfinite(a.series["z"][i]))  # the same run
+    w = np.array([ld.m * g0 for ld in loads])[:, None]
+    return max(
+        np.max(np.abs(a.series["z"][i][on] - z[on])) / np.max(np.abs(z[on])),
+        np.max(np.abs(a.series["theta"][i][on] - th[on])) / np.max(np.abs(th[on])),
+        np.max(np.abs(a.load_series["P"][i, :n][:, on] - b.load_series["P"][i, :n][:, on]) / w),
+    )
+
+
+def _metric_errors(a, b, i: int, n: int) -> dict[str, float]:
+    """Metric differences between results ``a`` and ``b`` (case ``i``) by their scales."""
+    ref = {k: float(b.metrics[k][i]) for k in CASE_METRICS}
+    out = {}
+    for k in CASE_METRICS:
+        x, y = float(a.metrics[k][i]), ref[k]
+        if np.isnan(x) and np.isnan(y):
+            continue  # no free phase when a load stays: NaN for both
+        out[k] = abs(x - y) / _metric_scale(k, ref)
+    for k in ("P_min_ratio", "P_max_ratio"):
+        out[f"load {k}"] = float(
+            np.max(np.abs(a.load_metrics[k][i, :n] - b.load_metrics[k][i, :n]))
+        )
+    out["separated"] = 0.0 if np.array_equal(
+        a.load_metrics["separated"][i, :n], b.load_metrics["separated"][i, :n]
+    ) else np.inf  # fmt: skip
+    return out
+
+
+def _check_agree(cases: dict, k1: str, k2: str, rtol: float, theta_term: bool = False) -> None:
+    a, b = _solve(cases, k1, rtol, theta_term), _solve(cases, k2, rtol, theta_term)
+    for i, (name, loads) in enumerate(cases.items()):
+        e = _series_error(a, b, i, loads, SHIP.g0)
+        assert e <= AGREE * rtol, f"{name}: {k1} vs {k2} series differ by {e / rtol:.3g} rtol"
+        bad = {
+            k: v / rtol for k, v in _metric_errors(a, b, i, len(loads)).items()
+            if not v <= AGREE * rtol
+        }  # fmt: skip
+        assert not bad, f"{name}: {k1} vs {k2} metrics differ by (rtol) {bad}"
+
+
+@pytest.mark.parametrize("rtol", RTOLS)
+def test_a_moving_force_through_the_step_maps_equals_its_exact_solution(rtol):
+    """Constant coefficients: ``"maps"`` against the exact ``"auto"``, within rtol."""
+    _check_agree(FORCES, "maps", "auto", rtol)
+
+
+@pytest.mark.parametrize("rtol", RTOLS)
+def test_the_step_maps_and_the_dopri_loop_agree_on_moving_masses(rtol):
+    """Moving masses: ``"maps"`` against ``"rk"``, and ``"auto"`` against ``"rk"``."""
+    _check_agree(MASSES, "maps", "rk", rtol)
+    _check_agree(MASSES, "auto", "rk", rtol)
+
+
+def test_with_eq_16s_term_every_kernel_integrates_it_alike():
+    """Eq. (16)'s ``h theta theta''`` makes the pieces with a mass at ``h != 0`` quadratic in
+    the state: every kernel takes the DOP853 loop there; the linear pieces still differ by
+    kernel, within rtol."""
+    _check_agree(MASSES, "maps", "rk", 1e-8, theta_term=True)
+    _check_agree(MASSES, "auto", "rk", 1e-8, theta_term=True)
+
+
+@pytest.fixture(scope="module")
+def references():
+    """The reference's series of every case at the batch's tau grid (its t1 and t_end)."""
+    out = {}
+    for label, group in GROUPS.items():
+        res = _solve(group, "auto", 1e-10)
+        for i, (name, loads) in enumerate(group.items()):
+            t_end = float(res.metrics["t_end"][i])
+            t = TAU * res.metrics["t1"][i]
+            out[label, name] = solve_reference_loads(
+                SHIP, loads, t_end=t_end, rtol=1e-12, times=t[t <= t_end]
+            )  # fmt: skip
+    return out
+
+
+@pytest.mark.parametrize("kernel", ["auto", "maps", "rk"])
+@pytest.mark.parametrize("rtol", RTOLS)
+def test_every_kernel_against_the_reference(references, kernel, rtol):
+    """Series of z, theta and the contact forces of every case (forces and masses) within
+    rtol of the reference's, whichever kernel solves them."""
+    for label, group in GROUPS.items():
+        res = _solve(group, kernel, rtol)
+        for i, (name, loads) in enumerate(group.items()):
+            ref = references[label, name]
+            q, n = ref.t.size, len(loads)
+            w = np.array([ld.m * SHIP.g0 for ld in loads])[:, None]
+            e = max(
+                np.max(np.abs(res.series["z"][i, :q] - ref.z)) / np.max(np.abs(ref.z)),
+                np.max(np.abs(res.series["theta"][i, :q] - ref.theta)) / np.max(np.abs(ref.theta)),
+                np.max(np.abs(res.load_series["P"][i, :n, :q] - ref.P) / w),
+            )
+            assert e <= TRUTH * rtol, f"{label} {name}, {kernel}: {e / rtol:.3g} rtol off"
+
+
+_RANDOM = settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+@_RANDOM
+@given(mixtures(model="force"))
+def test_random_moving_forces_through_the_step_maps_equal_their_exact_solution(case):
+    """Random forces (every kind of motion, ships within +-30 %): ``"maps"`` against the
+    exact ``"auto"``, within rtol at rtol 1e-6, 1e-8, 1e-10 (batch solves only: fast)."""
+    ship, loads = case
+    lc = LoadCases.from_cases(ship, [loads])
+    for rtol in RTOLS:
+        kw = dict(tau=TAU, general=True)
+        a = solve_loads_batch(lc, SolverSettings(rtol=rtol), kernel="maps", **kw)
+        b = solve_loads_batch(lc, SolverSettings(rtol=rtol), kernel="auto", **kw)
+        e = _series_error(a, b, 0, loads, ship.g0)
+        assert e <= AGREE * rtol, f"rtol {rtol:g}: series differ by {e / rtol:.3g} rtol"
+        bad = {k: v for k, v in _metric_errors(a, b, 0, len(loads)).items() if not v <= rtol}
+        assert not bad, f"rtol {rtol:g}: metrics differ by {bad}"
+
+
+@_RANDOM
+@given(mixtures())
+def test_random_mixtures_through_the_step_maps_and_the_dopri_loop_agree(case):
+    """Random mixtures with at least one moving mass: ``"maps"`` against ``"rk"`` within
+    rtol at rtol 1e-6, 1e-8, 1e-10."""
+    ship, loads = case
+    assume(any(ld.model == "mass" and (ld.v0 != 0 or ld.a != 0) for ld in loads))
+    lc = LoadCases.from_cases(ship, [loads])
+    for rtol in RTOLS:
+        kw = dict(tau=TAU, general=True)
+        a = solve_loads_batch(lc, SolverSettings(rtol=rtol), kernel="maps", **kw)
+        b = solve_loads_batch(lc, SolverSettings(rtol=rtol), kernel="rk", **kw)
+        p_min = b.load_metrics["P_min_ratio"][0, : len(loads)]
+        assume(not np.any((p_min > 0) & (p_min < 1e-4)))  # a graze: separation is a coin toss
+        e = _series_error(a, b, 0, loads, ship.g0)
+        assert e <= AGREE * rtol, f"rtol {rtol:g}: series differ by {e / rtol:.3g} rtol"
+        bad = {k: v for k, v in _metric_errors(a, b, 0, len(loads)).items() if not v <= rtol}
+        assert not bad, f"rtol {rtol:g}: metrics differ by {bad}"
+
+
+def test_an_unknown_kernel_is_refused_naming_the_key():
+    with pytest.raises(ParameterError) as err:
+        _solve(FORCES, "euler", 1e-8)
+    assert err.value.key == "kernel"
