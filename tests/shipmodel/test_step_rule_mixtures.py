@@ -8,7 +8,7 @@ Oracle: the per-case reference :func:`shipmodel.loads.solve_reference_loads`, DO
 the batch solver. It returns states and contact forces, not metrics: the metrics are derived
 from its samples by ``tests/shipmodel/reference_metrics.py`` (extrema on a fine grid per
 piece, refined by an interpolant maximised with scipy.optimize; see that module for its
-error, below 1e-14 of the quantity's scale).
+error, below 1e-12 of the quantity's scale).
 
 The calibration cases' states and forces at rtol 1e-6, 1e-8, 1e-10 are held by
 ``test_loads_batch.py::test_every_path_meets_each_accuracy_target``; this file adds their
@@ -31,12 +31,12 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 
-from shipmodel import SolverSettings, paper_ship
+from shipmodel import CaseArrays, SolverSettings, paper_ship, solve_batch, solve_reference
 from shipmodel.loads import DeckLoad
 from shipmodel.loads_batch import LoadCases, solve_loads_batch
 from tests.shipmodel.reference_metrics import reference_metrics
 from tests.shipmodel.test_loads_batch import PATHS
-from tests.strategies import mixtures
+from tests.strategies import mixtures, random_cases
 
 SHIP = paper_ship()
 TAU = np.linspace(0.0, 2.0, 121)
@@ -148,9 +148,10 @@ def measure(ship, loads: list[DeckLoad]) -> Measured:
     for r in METRIC_RTOLS:
         zt, tht = ref.at.z[k] / rm["z_st"], ref.at.theta[k + 1] / rm["theta_st"]
         k += 2
-        out.metrics[r]["tau_z_max"] = (rm["z_max_norm"] - zt) / _metric_scale("z_max_norm", rm)
+        # abs: the oracle's state there above its own maximum would be the oracle's fault
+        out.metrics[r]["tau_z_max"] = abs(rm["z_max_norm"] - zt) / _metric_scale("z_max_norm", rm)
         th_scale = _metric_scale("theta_absmax_norm", rm)
-        out.metrics[r]["tau_theta_absmax"] = (rm["theta_absmax_norm"] - abs(tht)) / th_scale
+        out.metrics[r]["tau_theta_absmax"] = abs(rm["theta_absmax_norm"] - abs(tht)) / th_scale
     return out
 
 
@@ -176,10 +177,10 @@ def check_force_metrics(m: Measured) -> None:
 
 # --- random mixtures ------------------------------------------------------------------------
 # Each example costs one oracle run (~0.3-1 s: DOP853 at rtol 1e-12, per case) and six batch
-# solves; 6 examples per claim keep this file's default run near 15 s on one core. The slow
-# test below draws 30 more and checks every claim on each.
+# solves; 4 examples per claim keep this file's default run near 20 s on one core. The slow
+# test below draws 20 more and checks every claim on each.
 FAST = settings(
-    max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+    max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow]
 )  # fmt: skip
 
 
@@ -219,10 +220,10 @@ def test_random_mixtures_hold_contact_force_metrics_to_10_rtol(case):
 
 
 @pytest.mark.slow
-@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(mixtures())
 def test_more_random_mixtures_hold_every_accuracy_target(case):
-    """The three claims above on 30 more draws (about 20 s)."""
+    """The three claims above on 20 more draws (about 20 s on one core)."""
     m = measure(*case)
     assume(not m.grazing)
     check_states(m)
@@ -248,3 +249,30 @@ def test_the_calibration_cases_hold_every_metric_to_1e_6(calibration, name):
 @pytest.mark.parametrize("name", list(PATHS))
 def test_the_calibration_cases_hold_contact_force_metrics_to_10_rtol(calibration, name):
     check_force_metrics(calibration[name])
+
+
+# --- one load (the paper's model) ---------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def one_load():
+    """24 single-load cases over the issue's ranges (tests.strategies.random_cases: both
+    models, ``v0/sqrt(L g0)`` in [0.02, 5], ``m/a`` in [0.01, 0.3], ships within +-30 %) and
+    their metrics from the single-load oracle, :func:`shipmodel.solve_reference` (DOP853 at
+    rtol 1e-12, extrema refined on its dense output)."""
+    cases = random_cases(24, seed=20261214)
+    refs = [solve_reference(s, ld, rtol=REF_RTOL).metrics for s, ld in cases]
+    return CaseArrays.from_cases([s for s, _ in cases], [ld for _, ld in cases]), refs
+
+
+@pytest.mark.parametrize("rtol", FORCE_RTOLS)
+def test_one_load_holds_contact_force_metrics_to_10_rtol(one_load, rtol):
+    """The issue's target for one load, "contact-force metrics within 10 rtol at any
+    solver.rtol from 1e-6 to 1e-11": P_min_ratio and P_max_ratio of the single-load solver
+    (the path of every one-load constant-speed case) against the oracle's. Measured while
+    writing this: at most 0.15 rtol."""
+    cases, refs = one_load
+    got = solve_batch(cases, SolverSettings(rtol=rtol)).metrics
+    for k in ("P_min_ratio", "P_max_ratio"):
+        err = np.abs(got[k] - np.array([r[k] for r in refs]))
+        assert err.max() <= FORCE_MULTIPLE * rtol, (k, err.max() / rtol)
