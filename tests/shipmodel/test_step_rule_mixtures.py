@@ -16,10 +16,12 @@ metrics, and random mixtures (Hypothesis: 1-4 loads, masses and forces, every ki
 ``h > 0``, driven or not, ships within +-30 % of eq. 22 in every coefficient) for states,
 forces and metrics.
 
-Measured on 25 random draws while writing this (worst over the draws): states and forces
-0.004, 0.010, 0.16 rtol at rtol 1e-6, 1e-8, 1e-10 (the last mostly the reference's own
-~1e-11); contact-force metrics 0.015, 0.033, 0.33 rtol at rtol 1e-6, 1e-8, 1e-11; every
-other metric within 4e-11 (rtol 1e-8) and 9e-12 (rtol 1e-10) of its scale.
+Measured on 80 random draws while writing this (worst over the draws): states and forces
+0.004, 0.022, 0.13 rtol at rtol 1e-6, 1e-8, 1e-10 (the last is the oracle's own error: the
+same absolute error at rtol 1e-11, where the batch solver is within 5e-13 of DOP853 at rtol
+1e-13); contact-force metrics 0.009, 0.006, 0.38 rtol at
+rtol 1e-6, 1e-8, 1e-11; every other metric within 1.3e-10 (rtol 1e-8) and 1.2e-11
+(rtol 1e-10) of its scale.
 """
 
 from __future__ import annotations
@@ -40,7 +42,8 @@ from tests.strategies import mixtures, random_cases
 
 SHIP = paper_ship()
 TAU = np.linspace(0.0, 2.0, 121)
-REF_RTOL = 1e-12  # the oracle's tolerance: its error (~1e-12 of the scale) is 1/100 of the
+REF_RTOL = 1e-12  # the oracle's tolerance (the issue's): its error, 1e-12 to 1e-11 of the
+# scale (measured against DOP853 at rtol 1e-13 on random draws), is at most 1/10 of the
 # tightest target compared here (rtol 1e-10 on states, 10 x 1e-11 on contact-force metrics)
 STATE_RTOLS = (1e-6, 1e-8, 1e-10)  # the step rule's calibration range (shipmodel.loads_batch)
 METRIC_RTOLS = (1e-8, 1e-10)  # "rtol 1e-8 or tighter": the issue's 1e-6 on every metric
