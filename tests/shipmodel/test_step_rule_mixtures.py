@@ -27,18 +27,25 @@ rtol 1e-6, 1e-8, 1e-11; every other metric within 1.3e-10 (rtol 1e-8) and 1.2e-1
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 
-from shipmodel import CaseArrays, SolverSettings, paper_ship, solve_batch, solve_reference
+from shipmodel import (
+    CaseArrays,
+    MovingLoad,
+    SolverSettings,
+    paper_ship,
+    solve_batch,
+    solve_reference,
+)
 from shipmodel.loads import DeckLoad
 from shipmodel.loads_batch import LoadCases, solve_loads_batch
 from tests.shipmodel.reference_metrics import reference_metrics
 from tests.shipmodel.test_loads_batch import PATHS
-from tests.strategies import mixtures, random_cases
+from tests.strategies import V_REF, mixtures, random_cases
 
 SHIP = paper_ship()
 TAU = np.linspace(0.0, 2.0, 121)
@@ -279,3 +286,46 @@ def test_one_load_holds_contact_force_metrics_to_10_rtol(one_load, rtol):
     for k in ("P_min_ratio", "P_max_ratio"):
         err = np.abs(got[k] - np.array([r[k] for r in refs]))
         assert err.max() <= FORCE_MULTIPLE * rtol, (k, err.max() / rtol)
+
+
+# Heavy fast single loads, found by a wider random search than the strategies above (m/a 0.15
+# to 0.3 at v0/sqrt(L g0) 1.5 to 3.5): the single-load solver takes its floor of 8 steps
+# (SolverSettings.min_steps) at every rtol from 1e-6 to 1e-10 for the first, and its error is
+# then the same 3e-9 of the weight on P_max_ratio whatever rtol asks (30 rtol at rtol 1e-10).
+# Its step rule estimates the error from the system's rates (about 5 /s here), but the
+# coefficients change on the time scale of the load's passage (Lt^2 m, 2 m v0 Lt): the
+# contact force's derivatives grow about 5 times faster. The several-loads integrator meets
+# the target on the same cases (77 to 154 steps; test_random_mixtures_* hold it there).
+HEAVY_FAST = {
+    # m/a = 0.24 at v0/sqrt(L g0) = 2.66 from x0 = 7.2 ft, on a ship within +-30 % of eq. 22
+    "perturbed_ship": (
+        replace(
+            SHIP, a=206.15493620009602, b=86.29278594558244, c=2145.096792853587,
+            d=-15.697000000000001, e=-88.44068395364702, g=-1143.4441132913817, A=3463.57,
+            B=2105.8789410000004, C=53136.864, D=-10.518119520178445, E=-88.44068395364702,
+            G=-1143.4441132913817,
+        ),
+        MovingLoad("mass", 49.40380626665904, 7.229632164837784, 66.17083189174639),
+        1e-10,
+    ),
+    # the paper's ship, m/a = 0.2 at v0/sqrt(L g0) = 4 from the stern: 12 rtol at rtol 1e-11
+    "paper_ship": (SHIP, MovingLoad("mass", 0.2 * SHIP.a, 0.0, 4.0 * V_REF), 1e-11),
+}  # fmt: skip
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason="finding (issue #12, one load): the single-load step rule misses the error of heavy "
+    "fast loads; P_max_ratio 30 rtol off at rtol 1e-10, 12 rtol at 1e-11",
+)
+@pytest.mark.parametrize("name", list(HEAVY_FAST))
+def test_one_heavy_fast_load_holds_contact_force_metrics_to_10_rtol(name):
+    """As above (the oracle: the single-load solve_reference at rtol 1e-12, whose P_max_ratio
+    moves by 6e-13 at rtol 1e-13), on the heavy fast cases of HEAVY_FAST."""
+    ship, load, rtol = HEAVY_FAST[name]
+    ref = solve_reference(ship, load, rtol=REF_RTOL).metrics
+    got = solve_batch(CaseArrays.from_cases([ship], [load]), SolverSettings(rtol=rtol)).metrics
+    for k in ("P_min_ratio", "P_max_ratio"):
+        err = abs(float(got[k][0]) - ref[k])
+        assert err <= FORCE_MULTIPLE * rtol, (k, err / rtol)
