@@ -103,10 +103,14 @@ class Measured:
     grazing: bool = False
 
 
-def measure(ship, loads: list[DeckLoad]) -> Measured:
-    """Solve one case by :func:`solve_loads_batch` at every rtol and by the oracle once."""
+def measure(ship, loads: list[DeckLoad], general: bool = False) -> Measured:
+    """Solve one case by :func:`solve_loads_batch` at every rtol (``general``: through the
+    several-loads integrator even if it is one constant-speed load) and by the oracle once."""
     cases = LoadCases.from_cases(ship, [loads])
-    res = {r: solve_loads_batch(cases, SolverSettings(rtol=r), tau=TAU) for r in ALL_RTOLS}
+    res = {
+        r: solve_loads_batch(cases, SolverSettings(rtol=r), tau=TAU, general=general)
+        for r in ALL_RTOLS
+    }
     m0 = res[ALL_RTOLS[0]].metrics
     for r in ALL_RTOLS:  # the kinematic time scale and the run do not depend on rtol
         assert res[r].metrics["t1"][0] == m0["t1"][0]
@@ -329,3 +333,15 @@ def test_one_heavy_fast_load_holds_contact_force_metrics_to_10_rtol(name):
     for k in ("P_min_ratio", "P_max_ratio"):
         err = abs(float(got[k][0]) - ref[k])
         assert err <= FORCE_MULTIPLE * rtol, (k, err / rtol)
+
+
+@pytest.mark.parametrize("name", list(HEAVY_FAST))
+def test_heavy_fast_loads_through_the_several_loads_integrator_hold_every_target(name):
+    """The same heavy fast loads through the several-loads integrator (``general=True``),
+    whose step rule budgets the whole run: states and forces within rtol, every metric within
+    1e-6, contact-force metrics within 10 rtol, against the several-loads oracle."""
+    ship, load, _ = HEAVY_FAST[name]
+    m = measure(ship, [DeckLoad("mass", load.m, load.x0, load.v0)], general=True)
+    check_states(m)
+    check_metrics(m)
+    check_force_metrics(m)
