@@ -335,14 +335,16 @@ def test_one_heavy_fast_load_holds_contact_force_metrics_to_10_rtol(name):
         assert err <= FORCE_MULTIPLE * rtol, (k, err / rtol)
 
 
-# A finding on the several-loads step maps (main at 3737191): the paper-ship case loses
-# contact at tau 0.546 and takes 13 steps at rtol 1e-8 (77 before the step maps); its contact
-# force series is 3.3 rtol off at rtol 1e-8 and 1.5 rtol at 1e-10 (states 0.5 rtol, its
-# metrics within target: P_max_ratio 1.2 rtol).
+# A finding on the several-loads step rule (main at 3737191, whatever the kernel: "maps" and
+# "rk" take the same steps and agree): the paper-ship case loses contact at tau 0.546 and
+# takes 13 steps at rtol 1e-8 (77 before 77e8a88); its contact force series is 3.3 rtol off
+# at rtol 1e-8 and 1.5 rtol at 1e-10 (states 0.5 rtol; its metrics within target, P_max_ratio
+# 1.2 rtol).
 _MAPS_FINDING = pytest.mark.xfail(
     strict=True,
     raises=AssertionError,
-    reason="finding (issue #12, step maps): the paper-ship heavy fast load's contact force "
+    reason="finding (issue #12, several-loads step rule): the paper-ship heavy fast load's "
+    "contact force "
     "3.3 rtol off at rtol 1e-8, 1.5 rtol at 1e-10",
 )
 
