@@ -360,8 +360,15 @@ def steps_for(cases: CaseArrays, settings: SolverSettings) -> NDArray[np.int64]:
         Lt = cases.Lg - cases.x0 - cases.v0 * t1 * tau
         rho = np.maximum(rho, _rate_bound(cases, m_eff, Lt))
     span = rho * t1  # radians of the fastest rate covered by the contact phase
-    x_rk = (settings.rtol / (_RK_ERROR_CONSTANT * np.maximum(span, 1.0))) ** (1.0 / RK_ORDER)
-    x_int = _x_interp(settings.rtol, 4)
+    # the contact force of a mass, eq. (17), carries the accelerations: an error of the state
+    # relative to its static scale reaches P / (m g0) multiplied by about rho^2 (scale) / g0,
+    # which a heavy, fast load makes large (23 on the paper's hull at m/a = 0.2 and four times
+    # sqrt(L g0)); the mass's target is tightened by that factor where it exceeds 1
+    z_st, th_st = static_equilibrium(cases, cases.m, cases.x0)
+    gain = rho * rho * np.maximum(np.abs(z_st), np.abs(th_st) * cases.L) / cases.g0
+    rtol = settings.rtol / np.where(cases.is_mass, np.maximum(gain, 1.0), 1.0)
+    x_rk = (rtol / (_RK_ERROR_CONSTANT * np.maximum(span, 1.0))) ** (1.0 / RK_ORDER)
+    x_int = _x_interp(rtol, 4)
     x = np.where(cases.is_mass, np.minimum(x_rk, x_int), x_int)
     return np.maximum(settings.min_steps, np.ceil(span / x)).astype(np.int64)
 

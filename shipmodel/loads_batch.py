@@ -1016,12 +1016,21 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
     n_steps = np.zeros(n_cases, np.int64)
     # every step of a case has rho h <= x_step [rad]: C (rho h)^8 rho T <= rtol over the whole
     # run T (rho at the start), and at most _MAX_STEP
-    span = _rate(lc, _mode_at(lc, t_cur, leave, separated), t_cur) * t_run
-    x_rk = (settings.rtol / (_LOADS_ERROR_CONSTANT * np.maximum(span, 1.0))) ** (1.0 / RK_ORDER)
+    rho0 = _rate(lc, _mode_at(lc, t_cur, leave, separated), t_cur)
+    span = rho0 * t_run
+    # the contact forces carry the accelerations: a state error relative to the static scale
+    # reaches P_i / (m_i g0) multiplied by about rho^2 (scale) / g0, large for heavy fast
+    # masses (as for one load, shipmodel.batch.steps_for); the moving pieces' target is
+    # tightened by that factor where it exceeds 1
+    gain = np.maximum(rho0 * rho0 * np.maximum(np.abs(z_st), np.abs(th_st) * lc.L) / lc.g0, 1.0)
+    rtol_m = settings.rtol / gain
+    x_rk = (rtol_m / (_LOADS_ERROR_CONSTANT * np.maximum(span, 1.0))) ** (1.0 / RK_ORDER)
     x_step = np.minimum(x_rk, _MAX_STEP)
     # exact pieces: the septic Hermite interpolation between samples within a tenth of rtol
-    # (at the bound itself the launch cases reached 0.7 rtol at rtol 1e-10)
+    # (at the bound itself the launch cases reached 0.7 rtol at rtol 1e-10); the step maps
+    # take the tighter of that (with the moving pieces' target) and x_step
     x_exact = min((0.1 * settings.rtol / hermite.error_constant(4)) ** 0.125, _MAX_STEP)
+    x_step = np.minimum(x_step, (0.1 * rtol_m / hermite.error_constant(4)) ** 0.125)
     # the whole run's steps, before any is taken: a case beyond the budget fails at once
     planned = np.zeros(n_cases, np.int64)
     t_prev = np.zeros(n_cases)

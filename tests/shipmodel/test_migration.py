@@ -109,12 +109,40 @@ def test_the_oracle_covers_both_solvers(results):
     assert {k.split("/")[0] for k in oracle} == {"single", "loads0", "loads1"}
 
 
+# The one-load step rule now tightens a heavy fast mass's target by its contact force's gain
+# (shipmodel.batch.steps_for): the cases of SINGLES whose step count changed for it (the mass
+# that loses contact, 0.3 a at 3 sqrt(L g0)) moved by the old result's own error, 4 rtol on
+# P_max_ratio and up to 30 rtol on the contact-force series at rtol 1e-8 (measured against
+# DOP853 at rtol 1e-13 in tests/shipmodel/test_step_rule_mixtures.py); every other case is
+# still compared bit for bit.
+_RESTEPPED = 100.0
+
+
+def _restepped(oracle, new, key) -> np.ndarray | None:
+    """The cases of a one-load result whose step count the new rule changed, or None."""
+    if not key.startswith("single/"):
+        return None
+    steps = "/".join(key.split("/")[:2]) + "/metrics/n_steps"
+    return np.asarray(new[steps]) != oracle[steps]
+
+
 @pytest.mark.parametrize("solver", ["single", "loads0", "loads1"])
 def test_the_solvers_reproduce_their_results_before_the_rewrite(results, solver):
     oracle, new = results
     for key in sorted(k for k in oracle if k.startswith(solver + "/")):
         old, got = oracle[key], np.asarray(new[key])
         assert got.shape == old.shape and got.dtype == old.dtype, key
+        moved = _restepped(oracle, new, key)
+        if moved is not None and moved.any():
+            assert moved.sum() <= 1, key  # only the heavy fast case of SINGLES
+            if not key.endswith("/n_steps"):
+                rtol = float(key.split("/")[1])
+                scale = float(np.nanmax(np.abs(old[moved]), initial=0.0)) or 1.0
+                atol = _RESTEPPED * rtol * scale if "tau" not in key else 1e-5
+                np.testing.assert_allclose(
+                    got[moved], old[moved], rtol=0, atol=atol, equal_nan=True, err_msg=key
+                )
+            old, got = old[~moved], got[~moved]
         changed, tol = _rule(key)
         if not changed or (old.dtype.kind in "biu" and tol is not None):
             np.testing.assert_array_equal(got, old, err_msg=key)

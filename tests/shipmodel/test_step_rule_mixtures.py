@@ -293,13 +293,13 @@ def test_one_load_holds_contact_force_metrics_to_10_rtol(one_load, rtol):
 
 
 # Heavy fast single loads, found by a wider random search than the strategies above (m/a 0.15
-# to 0.3 at v0/sqrt(L g0) 1.5 to 3.5): the single-load solver takes its floor of 8 steps
-# (SolverSettings.min_steps) at every rtol from 1e-6 to 1e-10 for the first, and its error is
-# then the same 3e-9 of the weight on P_max_ratio whatever rtol asks (30 rtol at rtol 1e-10).
-# Its step rule estimates the error from the system's rates (about 5 /s here), but the
-# coefficients change on the time scale of the load's passage (Lt^2 m, 2 m v0 Lt): the
-# contact force's derivatives grow about 5 times faster. The several-loads integrator meets
-# the target on the metrics of the same cases (test_heavy_fast_loads_* below).
+# to 0.3 at v0/sqrt(L g0) 1.5 to 3.5). Found failing: the single-load solver took its floor
+# of 8 steps (SolverSettings.min_steps) at every rtol from 1e-6 to 1e-10 for the first, its
+# error then the same 3e-9 of the weight on P_max_ratio whatever rtol asked (30 rtol at rtol
+# 1e-10; 12 rtol at 1e-11 on the paper's ship), and the several-loads step rule left the
+# paper-ship case's contact-force series 3.3 rtol off at rtol 1e-8. Both step rules now
+# tighten a mass's target by the contact force's gain rho^2 (static scale) / g0 (23 on the
+# paper-ship case): measured 0.68 rtol at 1e-11 and 0.12 rtol on the series at 1e-8.
 HEAVY_FAST = {
     # m/a = 0.24 at v0/sqrt(L g0) = 2.66 from x0 = 7.2 ft, on a ship within +-30 % of eq. 22
     "perturbed_ship": (
@@ -317,12 +317,6 @@ HEAVY_FAST = {
 }  # fmt: skip
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="finding (issue #12, one load): the single-load step rule misses the error of heavy "
-    "fast loads; P_max_ratio 30 rtol off at rtol 1e-10, 12 rtol at 1e-11",
-)
 @pytest.mark.parametrize("name", list(HEAVY_FAST))
 def test_one_heavy_fast_load_holds_contact_force_metrics_to_10_rtol(name):
     """As above (the oracle: the single-load solve_reference at rtol 1e-12, whose P_max_ratio
@@ -335,24 +329,7 @@ def test_one_heavy_fast_load_holds_contact_force_metrics_to_10_rtol(name):
         assert err <= FORCE_MULTIPLE * rtol, (k, err / rtol)
 
 
-# A finding on the several-loads step rule (main at 3737191, whatever the kernel: "maps" and
-# "rk" take the same steps and agree): the paper-ship case loses contact at tau 0.546 and
-# takes 13 steps at rtol 1e-8 (77 before 77e8a88); its contact force series is 3.3 rtol off
-# at rtol 1e-8 and 1.5 rtol at 1e-10 (states 0.5 rtol; its metrics within target, P_max_ratio
-# 1.2 rtol).
-_MAPS_FINDING = pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="finding (issue #12, several-loads step rule): the paper-ship heavy fast load's "
-    "contact force "
-    "3.3 rtol off at rtol 1e-8, 1.5 rtol at 1e-10",
-)
-
-
-@pytest.mark.parametrize(
-    "name",
-    [pytest.param(n, marks=_MAPS_FINDING) if n == "paper_ship" else n for n in HEAVY_FAST],
-)
+@pytest.mark.parametrize("name", list(HEAVY_FAST))
 def test_heavy_fast_loads_through_the_several_loads_integrator_hold_every_target(name):
     """The same heavy fast loads through the several-loads integrator (``general=True``),
     whose step rule budgets the whole run: states and forces within rtol, every metric within
