@@ -4,15 +4,16 @@ Every case carries any number of loads (cases with fewer are padded with absent 
 moving mass or force with its own kinematics (:mod:`shipmodel.loads`): constant speed, a
 take-off run, a roll-out that parks, or parked until ``t_start``. The run of each case is cut
 into pieces at its kinematic instants (a start, a stop, a departure over the bow or stern), so
-that the coefficients are smooth inside a piece, and at every loss of contact. Each piece
-gets the cheaper of two kernels: a piece with constant coefficients (no mass moving on the
-deck: every load parked or gone, the free phase, moving forces) is solved exactly (matrix
-exponential and the polynomial particular solution) at samples spaced for the septic Hermite
-interpolation between them; any other piece is integrated with fixed-step DOP853 and its dense
-output (the scipy tableau, applied to all cases of a group at once, elementwise, with the
-coefficients of every stage time computed at once). The pieces of all cases advance in rounds,
-the cases of a round grouped by kernel and step count. Extrema are refined by Hermite
-interpolation with the derivatives of the state and of the contact forces from the equations
+that the coefficients are polynomials in time inside a piece, and at every loss of contact.
+Each piece gets the cheapest exact-enough kernel: a piece with constant coefficients (no mass
+moving on the deck: loads parked or gone, moving forces) is solved exactly (matrix exponential
+and the polynomial particular solution), its decayed rest as one exact step, and the bare
+hull after the last load has gone exactly from that instant (:mod:`shipmodel.solver.free`); a
+piece with moving masses takes the vectorised DOP853 step maps (every step of the piece built
+at once, then a scan); only eq. (16)'s term takes the DOP853 loop with its dense output. The
+pieces of all cases advance in rounds, the cases of a round grouped by kernel and step count.
+The derivatives from the equations at every sample give the septic Hermite interpolant of the
+state, the losses of contact and the refined extrema
 (golden-section search on the dense output with ``theta_term``). Equations, with
 ``Lt_i = Lg - u_i``::
 
