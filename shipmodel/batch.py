@@ -33,6 +33,7 @@ from .model import (
     contact_force_derivatives,
     contact_time,
     damping_entries,
+    free_duration,
     mass_entries,
     natural_frequencies,
     quasi_static_envelope,
@@ -45,6 +46,7 @@ from .solver.free import bare_hull_matrix, free_maxima
 from .solver.kernels import (
     HULL_FIELDS,
     RK_ORDER,
+    contact_force_gain,
     damping_norm,
     ladder,
     matmul_cases,
@@ -360,13 +362,10 @@ def steps_for(cases: CaseArrays, settings: SolverSettings) -> NDArray[np.int64]:
         Lt = cases.Lg - cases.x0 - cases.v0 * t1 * tau
         rho = np.maximum(rho, _rate_bound(cases, m_eff, Lt))
     span = rho * t1  # radians of the fastest rate covered by the contact phase
-    # the contact force of a mass, eq. (17), carries the accelerations: an error of the state
-    # relative to its static scale reaches P / (m g0) multiplied by about rho^2 (scale) / g0,
-    # which a heavy, fast load makes large (23 on the paper's hull at m/a = 0.2 and four times
-    # sqrt(L g0)); the mass's target is tightened by that factor where it exceeds 1
+    # a mass's contact force amplifies the state's error: its target is tightened by that gain
     z_st, th_st = static_equilibrium(cases, cases.m, cases.x0)
-    gain = rho * rho * np.maximum(np.abs(z_st), np.abs(th_st) * cases.L) / cases.g0
-    rtol = settings.rtol / np.where(cases.is_mass, np.maximum(gain, 1.0), 1.0)
+    gain = contact_force_gain(rho, z_st, th_st, cases)
+    rtol = settings.rtol / np.where(cases.is_mass, gain, 1.0)
     x_rk = (rtol / (_RK_ERROR_CONSTANT * np.maximum(span, 1.0))) ** (1.0 / RK_ORDER)
     x_int = _x_interp(rtol, 4)
     x = np.where(cases.is_mass, np.minimum(x_rk, x_int), x_int)
@@ -804,7 +803,7 @@ def _free_metrics(cases: CaseArrays, y_end: Array, t_end: Array, settings: Solve
     from the end of contact (``t_end``, state ``y_end (N, 4)``), sampled at a spacing chosen
     per case from ``rtol`` and refined between samples.
     """
-    window = settings.free_periods * 2.0 * np.pi / natural_frequencies(cases)[0]
+    window = free_duration(cases, settings.free_periods)
     x_int = _x_interp(settings.rtol, 4)
     rate = _rate_bound(cases, 0.0, 0.0)
     n_win = ladder(np.maximum(8, np.ceil(window * rate / x_int)).astype(np.int64))

@@ -50,12 +50,13 @@ from .batch import (
     solve_batch,
 )
 from .loads import DeckLoad, kinematic_instants, stop_times
-from .model import natural_frequencies, stiffness_entries, undamped_frequencies
+from .model import free_duration, stiffness_entries, undamped_frequencies
 from .parameters import ParameterError, ShipParameters
 from .solver.free import HullRows, free_maxima, free_state
 from .solver.kernels import (
     HULL_FIELDS,
     RK_ORDER,
+    contact_force_gain,
     damping_norm,
     ladder,
     scan,
@@ -1001,7 +1002,7 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
     finite = np.where(np.isfinite(instants), instants, 0.0)
     t_last = finite.max(axis=1)
     all_leave = np.where(lc.present, np.isfinite(leave), True).all(axis=1)  # padding aside
-    window = settings.free_periods * 2.0 * np.pi / natural_frequencies(lc)[0]
+    window = free_duration(lc, settings.free_periods)
     t_run = np.where(all_leave, np.maximum(t_last + window, 2.0 * t_last), t_last + window)
     marks = np.sort(np.column_stack([np.where(instants > 0, instants, np.inf), t_run]), axis=1)
     marks = np.where(marks <= t_run[:, None], marks, np.inf)
@@ -1019,12 +1020,9 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
     # run T (rho at the start), and at most _MAX_STEP
     rho0 = _rate(lc, _mode_at(lc, t_cur, leave, separated), t_cur)
     span = rho0 * t_run
-    # the contact forces carry the accelerations: a state error relative to the static scale
-    # reaches P_i / (m_i g0) multiplied by about rho^2 (scale) / g0, large for heavy fast
-    # masses (as for one load, shipmodel.batch.steps_for); the moving pieces' target is
-    # tightened by that factor where it exceeds 1
-    gain = np.maximum(rho0 * rho0 * np.maximum(np.abs(z_st), np.abs(th_st) * lc.L) / lc.g0, 1.0)
-    rtol_m = settings.rtol / gain
+    # the contact forces amplify the state's error: the moving pieces' target is tightened by
+    # that gain, as for one load
+    rtol_m = settings.rtol / contact_force_gain(rho0, z_st, th_st, lc)
     x_rk = (rtol_m / (_LOADS_ERROR_CONSTANT * np.maximum(span, 1.0))) ** (1.0 / RK_ORDER)
     x_step = np.minimum(x_rk, _MAX_STEP)
     # exact pieces: the septic Hermite interpolation between samples within a tenth of rtol
@@ -1458,14 +1456,12 @@ def _general_metrics(lc, rec, info, settings, theta_term):
     t_ref = np.where(all_leave, np.where(lc.present, leave, 0.0).max(axis=1), t_run)
     # the contact phase lasts until the last load is gone (departure or loss of contact)
     t_contact = np.where(all_gone, np.where(lc.present, gone, 0.0).max(axis=1), t_run)
-    window = settings.free_periods * 2.0 * np.pi / natural_frequencies(lc)[0]
+    window = free_duration(lc, settings.free_periods)
     zero = np.zeros(n_cases)
-    free_lo, free_hi = t_contact, np.where(all_gone, t_contact + window, -np.inf)
     all_rec = np.ones(len(rec.t0), bool)
 
     windows = {
         "contact": (zero, t_contact),
-        "free": (free_lo, free_hi),
         "run": (zero, t_run),
         "ref": (zero, t_ref),
     }
@@ -1722,7 +1718,7 @@ def solve_loads_batch(
         res = solve_batch(one, settings, tau_grid)
         for k in METRICS:
             metrics[k][idx] = res.metrics[k]
-        window = settings.free_periods * 2.0 * np.pi / natural_frequencies(one)[0]
+        window = free_duration(one, settings.free_periods)
         t1 = res.metrics["t1"]
         metrics["t_end"][idx] = np.maximum(t1 + window, 2.0 * t1)  # as for several loads
         sep = res.metrics["separated"]

@@ -15,6 +15,7 @@ from ..parameters import COEFFICIENTS
 __all__ = [
     "HULL_FIELDS",
     "RK_ORDER",
+    "contact_force_gain",
     "damping_norm",
     "ladder",
     "matmul_cases",
@@ -115,3 +116,14 @@ def damping_norm(hull, V: tuple) -> Array:
     pitch on one scale by the radius of gyration ``r = sqrt(A / a)``."""
     r = np.sqrt(np.asarray(hull.A) / hull.a)
     return np.maximum(np.abs(V[0]) + np.abs(V[1]) / r, np.abs(V[2]) * r + np.abs(V[3]))
+
+
+def contact_force_gain(rho: Array, z_st: Array, theta_st: Array, hull) -> Array:
+    """How much a mass's contact force (eq. 17) amplifies the state's error [-], at least 1:
+    eq. (17) carries the accelerations, so an error of the state relative to its static scale
+    reaches ``P / (m g0)`` multiplied by about ``rho^2 max(|z_st|, L |theta_st|) / g0``
+    (``rho`` the fastest rate [1/s]); large for a heavy, fast load (23 on the paper's hull at
+    m/a = 0.2 and four times sqrt(L g0), 1.2 for the paper's case). The step rules divide a
+    mass's target by it."""
+    scale = np.maximum(np.abs(z_st), np.abs(theta_st) * np.asarray(hull.L))
+    return np.maximum(rho * rho * scale / np.asarray(hull.g0), 1.0)
