@@ -37,7 +37,7 @@ from functools import partial
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate._ivp import dop853_coefficients as _dop
+from scipy.integrate import DOP853
 
 from . import hermite
 from .batch import (
@@ -94,7 +94,15 @@ DEPARTURES: tuple[str, ...] = ("bow", "stern", "separated", "stays")
 #: Per-load time series (arrays ``(N, n_loads, len(tau))``).
 LOAD_TIMESERIES: tuple[str, ...] = ("u", "P", "P_ratio", "on_deck")
 
-_N_STAGES = _dop.N_STAGES  # 12 stages of the step, 3 more for the dense output
+# the DOP853 tableau (scipy's public class attributes): 12 stages of a step, the 13th the
+# first-same-as-last at the step's end, 3 more for the dense output; _DOP_A (16, 16) and
+# _DOP_C (16,) the extended tableau's rows and nodes
+_N_STAGES = DOP853.n_stages
+_DOP_A = np.zeros((_N_STAGES + 1 + len(DOP853.A_EXTRA), DOP853.A_EXTRA.shape[1]))
+_DOP_A[:_N_STAGES, :_N_STAGES] = DOP853.A
+_DOP_A[_N_STAGES, :_N_STAGES] = DOP853.B
+_DOP_A[_N_STAGES + 1 :] = DOP853.A_EXTRA
+_DOP_C = np.concatenate([DOP853.C, [1.0], DOP853.C_EXTRA])
 _GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
 _GOLDEN_ITERATIONS = 36  # brackets shrink to 3e-8 of a step: the value to ~1e-15 of its scale
 _BISECTIONS = 60
@@ -428,8 +436,9 @@ def _force_derivatives(lc: LoadCases, mode: _Mode, q, kin) -> list[Array]:
 def _rate(lc: LoadCases, mode: _Mode, t: Array) -> Array:
     """The largest rate of the first-order system [1/s] at ``t``: the higher undamped
     frequency plus the scaled norm of ``M^-1 Cd``, as for one load
-    (as ``shipmodel.batch.solve_batch`` does)."""
-    u, ud, udd = _kinematics(lc, mode, t[:, None])
+    (as ``shipmodel.batch.solve_batch`` does). ``t`` is ``(N,)`` or ``(S, N)``, several
+    times of each case at once."""
+    u, ud, udd = _kinematics(lc, mode, t[..., None])
     M, (c12, c22), _, _, _ = _sums(lc, mode, u, ud, udd)
     _, w_hi = undamped_frequencies(M, stiffness_entries(lc))
     v11, v21 = solve2(*M, lc.b, -lc.E)  # M^-1 Cd, column by column
@@ -447,7 +456,7 @@ def _integrate(lc, mode, t0, t1, y0, n: int, theta_term: bool, dense: bool = Tru
     Returns the sample times ``(n + 1, Nb)``, states ``(n + 1, 4, Nb)``, accelerations at
     the samples ``(n + 1, 2, Nb)`` and the dense-output coefficients ``(n, 7, 4, Nb)`` of
     scipy's ``Dop853DenseOutput``."""
-    A, B, C, D = _dop.A, _dop.B, _dop.C, _dop.D
+    A, B, C, D = _DOP_A, DOP853.B, _DOP_C, DOP853.D
     nb = y0.shape[1]
     h = (t1 - t0) / n
     ts = t0[None, :] + h[None, :] * np.arange(n + 1)[:, None]
@@ -456,8 +465,8 @@ def _integrate(lc, mode, t0, t1, y0, n: int, theta_term: bool, dense: bool = Tru
     acc = np.empty((n + 1, 2, nb))
     dense = np.empty((n, 7, 4, nb))
     Y[0] = y0
-    K = np.empty((_dop.N_STAGES_EXTENDED, 4, nb))
-    n_ext = _dop.N_STAGES_EXTENDED
+    n_ext = len(_DOP_C)
+    K = np.empty((n_ext, 4, nb))
     # the coefficients at every stage time of a block of steps, computed at once (they
     # depend on the time only); the stage times as the step loop would form them
     block = max(1, _COEF_BLOCK // (n_ext * nb * max(1, lc.n_loads)))
@@ -609,6 +618,19 @@ def _particular(lc: LoadCases, mode: _Mode, t0: Array):
     return alpha, beta, gamma, a
 
 
+def _distinct_rows(x: Array) -> tuple[Array, NDArray[np.int64]]:
+    """The distinct rows of ``x (R, W)`` and the index of each row's among them (as
+    ``np.unique(x, axis=0, return_inverse=True)``, by one lexicographic sort, ten times
+    faster on a few hundred rows)."""
+    order = np.lexsort(x.T[::-1])
+    xs = x[order]
+    new = np.ones(len(x), bool)
+    new[1:] = (xs[1:] != xs[:-1]).any(axis=1)
+    inv = np.empty(len(x), np.int64)
+    inv[order] = np.cumsum(new) - 1
+    return xs[new], inv
+
+
 def _decay_time(lc: LoadCases, mode: _Mode, t0: Array, y0: Array, scale, eps: float) -> Array:
     """How long [s] after ``t0`` the transient of a constant-coefficient piece from ``y0``
     takes to stay below ``eps`` of the response's scale for good (inf for a hull without
@@ -620,9 +642,13 @@ def _decay_time(lc: LoadCases, mode: _Mode, t0: Array, y0: Array, scale, eps: fl
     zs, ths = np.abs(scale[0]), np.abs(scale[1])
     d = np.stack([1.0 / zs, 1.0 / ths, 1.0 / (rho * zs), 1.0 / (rho * ths)])  # (4, N)
     yh = (y0 - np.stack([alpha[0], alpha[1], beta[0], beta[1]])) * d
-    lam, vec = np.linalg.eig(a.transpose(2, 0, 1))
-    cond = np.linalg.cond(vec * d.T[:, :, None])
-    sigma = -lam.real.max(axis=1)
+    # the eigen-decomposition once per distinct (A, scales): a sweep's parked pieces share few
+    # (LAPACK takes tens of microseconds a matrix, the rest of this function a few)
+    key, inv = _distinct_rows(np.concatenate([a.reshape(16, -1), d]).T)
+    au, du = key[:, :16].reshape(-1, 4, 4), key[:, 16:]
+    lam, vec = np.linalg.eig(au)
+    cond = np.linalg.cond(vec * du[:, :, None])[inv]
+    sigma = -lam.real.max(axis=1)[inv]
     amp = cond * np.sqrt((yh * yh).sum(axis=0))
     with np.errstate(divide="ignore", invalid="ignore"):
         t_d = np.log(np.maximum(amp / eps, 1.0)) / sigma
@@ -689,7 +715,7 @@ def _step_maps(lc: LoadCases, mode: _Mode, ts: Array, h: Array) -> Array:
     vectorised pass (in blocks of steps, bounding the memory), and only the scan
     ``Y[k + 1] = Phi_k Y[k]`` runs step by step. The last row of a map, ``[0, 0, 0, 0, 1]``,
     is not stored."""
-    a_tab, b_tab, c_tab = _dop.A, _dop.B, _dop.C
+    a_tab, b_tab, c_tab = DOP853.A, DOP853.B, DOP853.C
     n_st = len(b_tab)  # the 12 stages of a step (the dense output's three are not needed)
     n, nb = ts.shape[0] - 1, ts.shape[1]
     out = np.empty((n, 4, 5, nb))
@@ -983,7 +1009,7 @@ def _piece_steps(
     piece, and the smaller of the two for the step maps (DOP853 steps, Hermite between)."""
     mode = _mode_at(lc, 0.5 * (tc + tn), leave, separated)
     code = _kernel_codes(lc, mode, theta_term, kernel)
-    rho = np.maximum.reduce([_rate(lc, mode, t) for t in (tc, 0.5 * (tc + tn), tn)])
+    rho = _rate(lc, mode, np.stack([tc, 0.5 * (tc + tn), tn])).max(axis=0)
     x = np.choose(code, [np.full(len(lc), x_exact), np.minimum(x_step, x_exact), x_step])
     return mode, code, ladder(np.ceil(rho * (tn - tc) / x).astype(np.int64))
 
