@@ -728,7 +728,8 @@ def _step_maps(lc: LoadCases, mode: _Mode, ts: Array, h: Array) -> Array:
         k1 = min(n, k0 + block)
         # the stage times as the DOP853 loop forms them, as offsets from the piece's start
         st = ts[None, k0:k1, :] + c_tab[:n_st, None, None] * h[None, None, :]
-        m11, m12, m21, m22, c12, c22, f1, f2 = (_horner(c, st - ts[0]) for c in polys)
+        s = st - ts[0]
+        m11, m12, m21, m22, c12, c22, f1, f2 = (_horner(c, s) for c in polys)
         det = m11 * m22 - m12 * m21
         i11, i12, i21, i22 = m22 / det, -m12 / det, -m21 / det, m11 / det
         rows = (
@@ -750,25 +751,44 @@ def _step_maps(lc: LoadCases, mode: _Mode, ts: Array, h: Array) -> Array:
         )
         shape = (4, 5, k1 - k0, nb)
         ks = np.empty((n_st, *shape))
+        S, tmp = np.empty(shape), np.empty(shape)  # no temporaries of the map's size
         for i in range(n_st):
-            if i == 0:
-                S = np.broadcast_to(eye, shape)
-            else:
-                S = weighted_sum(a_tab[i, :i], ks[:i])
-                S *= h
-                S += eye
             Ki = ks[i]
+            if i == 0:  # S_0 = I: K_0 = A(t_0) itself
+                Ki[0:2] = eye[2:4]
+                for r in (0, 1):
+                    for j, x in enumerate(rows[r]):
+                        Ki[2 + r, j] = x[0]
+                continue
+            _weighted_sum_into(S, tmp, a_tab[i, :i], ks)
+            S *= h
+            for r in range(4):
+                S[r, r] += 1.0
             Ki[0:2] = S[2:4]
             for r in (0, 1):
                 g = [x[i] for x in rows[r]]
                 np.multiply(S[0], g[0], out=Ki[2 + r])
                 for j in (1, 2, 3):
-                    Ki[2 + r] += S[j] * g[j]
+                    np.multiply(S[j], g[j], out=tmp[0])
+                    Ki[2 + r] += tmp[0]
                 Ki[2 + r, 4] += g[4]
-        phi = weighted_sum(b_tab, ks)
+        phi = _weighted_sum_into(S, tmp, b_tab, ks)
         phi *= h
-        phi += eye
+        for r in range(4):
+            phi[r, r] += 1.0
         out[k0:k1] = phi.transpose(2, 0, 1, 3)
+    return out
+
+
+def _weighted_sum_into(out: Array, tmp: Array, weights: Array, stack: Array) -> Array:
+    """:func:`shipmodel.solver.kernels.weighted_sum` of ``stack[:len(weights)]`` into
+    ``out``, with ``tmp`` (the shape of ``out``) for the products: the same terms in the
+    same order, without a temporary per term."""
+    np.multiply(stack[0], weights[0], out=out)
+    for j in range(1, len(weights)):
+        if weights[j] != 0.0:
+            np.multiply(stack[j], weights[j], out=tmp)
+            out += tmp
     return out
 
 
@@ -1183,19 +1203,35 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
                 k, load, t_hit, y_hit = _first_separation_hermite(gl, gm, ts, data)
             # steps kept per case: all, or those up to the one holding the loss of contact
             keep = np.where(k < 0, nk, np.maximum(k, 0))
-            steps = np.arange(int(nk))[:, None]
-            kept = steps < keep[None, :]  # (n, Nb)
-            si, ci = np.nonzero(kept)
-            t_end = ts[si + 1, ci].copy()
-            cut = (k[ci] > 0) & (si == k[ci] - 1)
-            t_end[cut] = t_hit[ci[cut]]
-            if theta_term:
-                extra = dict(coef=dense[si, :, :, ci].transpose(1, 2, 0))
-            else:
+            if (k < 0).all() and not theta_term:  # every step kept: views, no gathers
+                w = nk * len(g)
                 full = _pack(data, ts.shape)
-                extra = dict(start=full[:, si, ci], end=full[:, si + 1, ci], cut=cut)
-            parts.append(
-                dict(
+                part = dict(
+                    start=full[:, :-1].reshape(full.shape[0], w),
+                    end=full[:, 1:].reshape(full.shape[0], w),
+                    cut=np.zeros(w, bool),
+                    case=np.tile(cases, nk),
+                    t0=ts[:-1].ravel(),
+                    h=(ts[1:] - ts[:-1]).ravel(),
+                    t_end=ts[1:].ravel(),
+                    y0=Y[:-1].transpose(1, 0, 2).reshape(4, w),
+                    on=np.tile(gm.on, (nk, 1)),
+                    run=np.tile(gm.run, (nk, 1)),
+                    t_frozen=np.tile(gm.t_frozen, (nk, 1)),
+                )
+            else:
+                steps = np.arange(int(nk))[:, None]
+                kept = steps < keep[None, :]  # (n, Nb)
+                si, ci = np.nonzero(kept)
+                t_end = ts[si + 1, ci].copy()
+                cut = (k[ci] > 0) & (si == k[ci] - 1)
+                t_end[cut] = t_hit[ci[cut]]
+                if theta_term:
+                    extra = dict(coef=dense[si, :, :, ci].transpose(1, 2, 0))
+                else:
+                    full = _pack(data, ts.shape)
+                    extra = dict(start=full[:, si, ci], end=full[:, si + 1, ci], cut=cut)
+                part = dict(
                     **extra,
                     case=cases[ci],
                     t0=ts[si, ci],
@@ -1206,7 +1242,7 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
                     run=gm.run[ci],
                     t_frozen=gm.t_frozen[ci],
                 )
-            )
+            parts.append(part)
             n_steps[cases] += keep
             done = k < 0
             t_cur[cases[done]] = tn[g][done]
@@ -1256,18 +1292,23 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
         for k in parts[0]
     }
     order = np.lexsort((cat["t0"], cat["case"]))
+    # np.take: a gather along an axis, twice as fast as fancy indexing on the (32, R) data
+    srt = {
+        k: np.take(v, order, axis=-1 if k in ("y0", "coef", "start", "end") else 0)
+        for k, v in cat.items()
+    }
     rec = _Records(
-        case=cat["case"][order],
-        t0=cat["t0"][order],
-        h=cat["h"][order],
-        t_end=cat["t_end"][order],
-        y0=cat["y0"][:, order],
-        coef=cat["coef"][:, :, order] if "coef" in cat else None,
-        mode=_Mode(cat["on"][order], cat["run"][order], cat["t_frozen"][order]),
-        first=np.searchsorted(cat["case"][order], np.arange(n_cases + 1)),
-        start=cat["start"][:, order] if "start" in cat else None,
-        end=cat["end"][:, order] if "end" in cat else None,
-        cut=cat["cut"][order] if "cut" in cat else None,
+        case=srt["case"],
+        t0=srt["t0"],
+        h=srt["h"],
+        t_end=srt["t_end"],
+        y0=srt["y0"],
+        coef=srt.get("coef"),
+        mode=_Mode(srt["on"], srt["run"], srt["t_frozen"]),
+        first=np.searchsorted(srt["case"], np.arange(n_cases + 1)),
+        start=srt.get("start"),
+        end=srt.get("end"),
+        cut=srt.get("cut"),
     )
     return rec, dict(
         z_st=z_st,
