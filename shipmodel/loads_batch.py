@@ -375,41 +375,52 @@ def _derivatives(lc: LoadCases, mode: _Mode, t: Array, y: Array):
     lt = lc.Lg[:, None] - u
     mm = np.where(mode.on & lc.is_mass, lc.m, 0.0)
     mw = np.where(mode.on, lc.m, 0.0)
-    zero = np.zeros(t.shape)
     s_u1, s_u2 = _lsum(mm * u1), _lsum(mm * u2)
     M0, (c12, c22), F0, _, _ = _sums(lc, mode, u, u1, u2)
     # derivatives of M (entries 11, 12, 21, 22), with d/dt Lt = -u' and u''' = 0:
-    # (Lt^2)' = -2 Lt u', (Lt^2)'' = 2 u'^2 - 2 Lt u'', (Lt^2)''' = 6 u' u''
+    # (Lt^2)' = -2 Lt u', (Lt^2)'' = 2 u'^2 - 2 Lt u'', (Lt^2)''' = 6 u' u''; None for the
+    # entries that are zero (their terms are left out: the sums are the same)
     dM = [
         None,
-        (zero, -s_u1, -s_u1, _lsum(-2.0 * mm * lt * u1)),
-        (zero, -s_u2, -s_u2, _lsum(mm * (2.0 * u1 * u1 - 2.0 * lt * u2))),
-        (zero, zero, zero, _lsum(6.0 * mm * u1 * u2)),
+        (None, -s_u1, -s_u1, _lsum(-2.0 * mm * lt * u1)),
+        (None, -s_u2, -s_u2, _lsum(mm * (2.0 * u1 * u1 - 2.0 * lt * u2))),
+        (None, None, None, _lsum(6.0 * mm * u1 * u2)),
     ]
     # of Cd: (u' Lt)' = u'' Lt - u'^2, (u' Lt)'' = -3 u' u'', (u' Lt)''' = -3 u''^2
     Cd = [
         (lc.b, c12, -lc.E, c22),
-        (zero, -2.0 * s_u2, zero, _lsum(-2.0 * mm * (u2 * lt - u1 * u1))),
-        (zero, zero, zero, _lsum(6.0 * mm * u1 * u2)),
-        (zero, zero, zero, _lsum(6.0 * mm * u2 * u2)),
+        (None, -2.0 * s_u2, None, _lsum(-2.0 * mm * (u2 * lt - u1 * u1))),
+        (None, None, None, _lsum(6.0 * mm * u1 * u2)),
+        (None, None, None, _lsum(6.0 * mm * u2 * u2)),
     ]
-    F = [F0, (zero, -lc.g0 * _lsum(mw * u1)), (zero, -lc.g0 * _lsum(mw * u2)), (zero, zero)]
+    F = [F0, (None, -lc.g0 * _lsum(mw * u1)), (None, -lc.g0 * _lsum(mw * u2)), (None, None)]
     K = stiffness_entries(lc)
 
+    def dot(a, x, b, y):  # a x + b y, a term left out where its coefficient is None
+        if a is None:
+            return None if b is None else b * y
+        return a * x if b is None else a * x + b * y
+
     def mv(m, v):
-        return m[0] * v[0] + m[1] * v[1], m[2] * v[0] + m[3] * v[1]
+        return dot(m[0], v[0], m[1], v[1]), dot(m[2], v[0], m[3], v[1])
+
+    def sub(r, w, x):  # r - w x (r None: zero)
+        if x is None:
+            return r
+        x = x if w == 1 else w * x
+        return -x if r is None else r - x
 
     binom = [[1], [1, 1], [1, 2, 1], [1, 3, 3, 1]]
     q = [(y[0], y[1]), (y[2], y[3])]
     for k in range(4):
         kq = mv(K, q[k])
-        r1, r2 = F[k][0] - kq[0], F[k][1] - kq[1]
+        r1, r2 = sub(F[k][0], 1, kq[0]), sub(F[k][1], 1, kq[1])
         for j in range(k + 1):
             cq = mv(Cd[j], q[1 + k - j])
-            r1, r2 = r1 - binom[k][j] * cq[0], r2 - binom[k][j] * cq[1]
+            r1, r2 = sub(r1, binom[k][j], cq[0]), sub(r2, binom[k][j], cq[1])
             if j >= 1:
                 mq = mv(dM[j], q[2 + k - j])
-                r1, r2 = r1 - binom[k][j] * mq[0], r2 - binom[k][j] * mq[1]
+                r1, r2 = sub(r1, binom[k][j], mq[0]), sub(r2, binom[k][j], mq[1])
         q.append(solve2(*M0, r1, r2))
     return q, (u1, u2, lt)
 
@@ -760,16 +771,19 @@ def _step_maps(lc: LoadCases, mode: _Mode, ts: Array, h: Array) -> Array:
                     for j, x in enumerate(rows[r]):
                         Ki[2 + r, j] = x[0]
                 continue
-            _weighted_sum_into(S, tmp, a_tab[i, :i], ks)
-            S *= h
-            for r in range(4):
-                S[r, r] += 1.0
-            Ki[0:2] = S[2:4]
+            # S_i by its halves: rows 2-3 straight into K_i's rows 0-1 (their copy), rows 0-1
+            # (whose stage terms are the K_j's rows 0-1) into S
+            for lo, dst in ((2, Ki[0:2]), (0, S[0:2])):
+                _weighted_sum_into(dst, tmp[0:2], a_tab[i, :i], ks[:, lo : lo + 2])
+                dst *= h
+                dst[0, lo] += 1.0
+                dst[1, lo + 1] += 1.0
+            rs = (S[0], S[1], Ki[0], Ki[1])  # the rows of S_i
             for r in (0, 1):
                 g = [x[i] for x in rows[r]]
-                np.multiply(S[0], g[0], out=Ki[2 + r])
+                np.multiply(rs[0], g[0], out=Ki[2 + r])
                 for j in (1, 2, 3):
-                    np.multiply(S[j], g[j], out=tmp[0])
+                    np.multiply(rs[j], g[j], out=tmp[0])
                     Ki[2 + r] += tmp[0]
                 Ki[2 + r, 4] += g[4]
         phi = _weighted_sum_into(S, tmp, b_tab, ks)
