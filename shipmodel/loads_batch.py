@@ -63,6 +63,7 @@ from .solver.kernels import (
     solve2,
     step_exponential,
     weighted_sum,
+    weighted_sum_into,
 )
 from .solver.result import SolveResult
 
@@ -774,7 +775,7 @@ def _step_maps(lc: LoadCases, mode: _Mode, ts: Array, h: Array) -> Array:
             # S_i by its halves: rows 2-3 straight into K_i's rows 0-1 (their copy), rows 0-1
             # (whose stage terms are the K_j's rows 0-1) into S
             for lo, dst in ((2, Ki[0:2]), (0, S[0:2])):
-                _weighted_sum_into(dst, tmp[0:2], a_tab[i, :i], ks[:, lo : lo + 2])
+                weighted_sum_into(dst, tmp[0:2], a_tab[i, :i], ks[:, lo : lo + 2])
                 dst *= h
                 dst[0, lo] += 1.0
                 dst[1, lo + 1] += 1.0
@@ -786,23 +787,11 @@ def _step_maps(lc: LoadCases, mode: _Mode, ts: Array, h: Array) -> Array:
                     np.multiply(rs[j], g[j], out=tmp[0])
                     Ki[2 + r] += tmp[0]
                 Ki[2 + r, 4] += g[4]
-        phi = _weighted_sum_into(S, tmp, b_tab, ks)
+        phi = weighted_sum_into(S, tmp, b_tab, ks)
         phi *= h
         for r in range(4):
             phi[r, r] += 1.0
         out[k0:k1] = phi.transpose(2, 0, 1, 3)
-    return out
-
-
-def _weighted_sum_into(out: Array, tmp: Array, weights: Array, stack: Array) -> Array:
-    """:func:`shipmodel.solver.kernels.weighted_sum` of ``stack[:len(weights)]`` into
-    ``out``, with ``tmp`` (the shape of ``out``) for the products: the same terms in the
-    same order, without a temporary per term."""
-    np.multiply(stack[0], weights[0], out=out)
-    for j in range(1, len(weights)):
-        if weights[j] != 0.0:
-            np.multiply(stack[j], weights[j], out=tmp)
-            out += tmp
     return out
 
 

@@ -23,6 +23,7 @@ __all__ = [
     "solve2",
     "step_exponential",
     "weighted_sum",
+    "weighted_sum_into",
 ]
 
 Array = NDArray[np.float64]
@@ -47,6 +48,18 @@ def weighted_sum(weights: Array, stack: Array) -> Array:
         if weights[j] != 0.0:
             total += stack[j] * weights[j]
     return total
+
+
+def weighted_sum_into(out: Array, tmp: Array, weights: Array, stack: Array) -> Array:
+    """:func:`weighted_sum` of ``stack[:len(weights)]`` written into ``out``, with ``tmp`` (the
+    shape of ``out``) a scratch array for the products: the same terms in the same order, so
+    the same sums bit for bit, without a temporary array per term."""
+    np.multiply(stack[0], weights[0], out=out)
+    for j in range(1, len(weights)):
+        if weights[j] != 0.0:
+            np.multiply(stack[j], weights[j], out=tmp)
+            out += tmp
+    return out
 
 
 def ladder(n: NDArray[np.int64]) -> NDArray[np.int64]:

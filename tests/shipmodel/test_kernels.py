@@ -228,3 +228,59 @@ def test_an_unknown_kernel_is_refused_naming_the_key():
     with pytest.raises(ParameterError) as err:
         _solve(FORCES, "euler", 1e-8)
     assert err.value.key == "kernel"
+
+
+# --- the integration's arithmetic: the same sums bit for bit, a case alike in any batch ---
+
+
+def test_weighted_sum_into_gives_weighted_sums_bit_for_bit():
+    """The step maps' stage sums without temporaries are the tableau sums of
+    ``weighted_sum`` (the same terms, the same order; zero weights skipped), bit for bit,
+    whatever the scratch array held before."""
+    from shipmodel.solver.kernels import weighted_sum, weighted_sum_into
+
+    rng = np.random.default_rng(12)
+    stack = rng.normal(size=(7, 4, 5, 3, 11))
+    weights = np.array([0.3, 0.0, -1.7, 2.5e-3, 0.0, 11.0, -0.4])
+    out, tmp = np.empty(stack.shape[1:]), np.full(stack.shape[1:], np.nan)
+    for n in (1, 2, 5, 7):
+        got = weighted_sum_into(out, tmp, weights[:n], stack)
+        assert got is out
+        assert np.array_equal(got, weighted_sum(weights[:n], stack[:n]))
+
+
+def test_distinct_rows_are_numpys_unique_rows():
+    """The decay bound's de-duplication of its matrices: the distinct rows and each row's
+    index among them, as ``np.unique(..., axis=0, return_inverse=True)``."""
+    from shipmodel.loads_batch import _distinct_rows
+
+    rng = np.random.default_rng(3)
+    base = rng.normal(size=(6, 20))
+    base[2, 5:] = base[1, 5:]  # rows sharing a long prefix
+    x = base[rng.integers(0, 6, 200)]
+    key, inv = _distinct_rows(x)
+    want, want_inv = np.unique(x, axis=0, return_inverse=True)
+    assert np.array_equal(key, want)
+    assert np.array_equal(inv, want_inv.reshape(-1))
+    assert np.array_equal(key[inv], x)
+
+
+def test_a_case_integrates_alike_alone_and_in_a_batch():
+    """Every reduction of the integration is accumulated elementwise in a fixed order, so
+    a case's records (every step's time, state and refinement data) are the same bit for bit
+    whether it is solved alone or among others, in groups of other sizes (issue #12's launch
+    sequence over the interval between starts)."""
+    from shipmodel.loads_batch import _solve_general
+
+    cases = [
+        [DL("mass", 10.0, 2.0, a=20.0, t_start=0.5 + k * iv, h=1.0, driven=True) for k in range(3)]
+        for iv in np.linspace(0.1, 3.0, 12)
+    ]
+    lc = LoadCases.from_cases(SHIP, cases)
+    settings = SolverSettings()
+    rec, _ = _solve_general(lc, settings, False)
+    for i in (0, 4, 11):
+        alone, _ = _solve_general(lc.take([i]), settings, False)
+        rows = slice(rec.first[i], rec.first[i + 1])
+        for name in ("t0", "h", "t_end", "y0", "start", "end"):
+            assert np.array_equal(getattr(rec, name)[..., rows], getattr(alone, name)), name
