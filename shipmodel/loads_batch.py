@@ -733,6 +733,9 @@ def _step_maps(lc: LoadCases, mode: _Mode, ts: Array, h: Array) -> Array:
     out = np.empty((n, 4, 5, nb))
     K = stiffness_entries(lc)
     polys = _coefficient_polynomials(lc, mode, ts[0])
+    for j in (1, 2, 4):  # M12, M21, Cd12 negated (exactly: Horner's sums change sign)
+        polys[j] = [-x for x in polys[j]]
+    nK = [-x for x in K]
     eye = np.zeros((4, 5, 1, 1))
     eye[np.arange(4), np.arange(4)] = 1.0
     block = max(1, _MAP_BLOCK // (nb * n_st * max(1, lc.n_loads)))
@@ -741,26 +744,19 @@ def _step_maps(lc: LoadCases, mode: _Mode, ts: Array, h: Array) -> Array:
         # the stage times as the DOP853 loop forms them, as offsets from the piece's start
         st = ts[None, k0:k1, :] + c_tab[:n_st, None, None] * h[None, None, :]
         s = st - ts[0]
-        m11, m12, m21, m22, c12, c22, f1, f2 = (_horner(c, s) for c in polys)
-        det = m11 * m22 - m12 * m21
-        i11, i12, i21, i22 = m22 / det, -m12 / det, -m21 / det, m11 / det
-        rows = (
-            # (W_r1, W_r2, V_r1, V_r2, w_r) of the rows r = z'', theta'', per stage
-            (
-                -(i11 * K[0] + i12 * K[2]),
-                -(i11 * K[1] + i12 * K[3]),
-                -(i11 * lc.b - i12 * lc.E),
-                -(i11 * c12 + i12 * c22),
-                i11 * f1 + i12 * f2,
-            ),
-            (
-                -(i21 * K[0] + i22 * K[2]),
-                -(i21 * K[1] + i22 * K[3]),
-                -(i21 * lc.b - i22 * lc.E),
-                -(i21 * c12 + i22 * c22),
-                i21 * f1 + i22 * f2,
-            ),
-        )
+        # the negated entries where a minus sign falls on them: negation is exact, so
+        # -(a x + b y) = a (-x) - b y to the bit, one operation fewer an entry
+        m11, nm12, nm21, m22, nc12, c22, f1, f2 = (_horner(c, s) for c in polys)
+        det = m11 * m22 - nm12 * nm21
+        i11, i12, i21, i22 = m22 / det, nm12 / det, nm21 / det, m11 / det
+        # G[:, r] = (W_r1, W_r2, V_r1, V_r2, w_r) of the rows r = z'', theta'', per stage
+        G = np.empty((5, 2, *st.shape))
+        for r, (ia, ib) in enumerate(((i11, i12), (i21, i22))):
+            np.subtract(ia * nK[0], ib * K[2], out=G[0, r])
+            np.subtract(ia * nK[1], ib * K[3], out=G[1, r])
+            np.subtract(ib * lc.E, ia * lc.b, out=G[2, r])
+            np.subtract(ia * nc12, ib * c22, out=G[3, r])
+            np.add(ia * f1, ib * f2, out=G[4, r])
         shape = (4, 5, k1 - k0, nb)
         ks = np.empty((n_st, *shape))
         S, tmp = np.empty(shape), np.empty(shape)  # no temporaries of the map's size
@@ -768,9 +764,7 @@ def _step_maps(lc: LoadCases, mode: _Mode, ts: Array, h: Array) -> Array:
             Ki = ks[i]
             if i == 0:  # S_0 = I: K_0 = A(t_0) itself
                 Ki[0:2] = eye[2:4]
-                for r in (0, 1):
-                    for j, x in enumerate(rows[r]):
-                        Ki[2 + r, j] = x[0]
+                Ki[2:4] = G[:, :, 0].transpose(1, 0, 2, 3)
                 continue
             # S_i by its halves: rows 2-3 straight into K_i's rows 0-1 (their copy), rows 0-1
             # (whose stage terms are the K_j's rows 0-1) into S
@@ -779,14 +773,13 @@ def _step_maps(lc: LoadCases, mode: _Mode, ts: Array, h: Array) -> Array:
                 dst *= h
                 dst[0, lo] += 1.0
                 dst[1, lo + 1] += 1.0
-            rs = (S[0], S[1], Ki[0], Ki[1])  # the rows of S_i
-            for r in (0, 1):
-                g = [x[i] for x in rows[r]]
-                np.multiply(rs[0], g[0], out=Ki[2 + r])
-                for j in (1, 2, 3):
-                    np.multiply(rs[j], g[j], out=tmp[0])
-                    Ki[2 + r] += tmp[0]
-                Ki[2 + r, 4] += g[4]
+            # K_i's rows 2-3, both at once: sum_j (row j of S_i) g_j, then w
+            rs = (S[0], S[1], Ki[0], Ki[1])
+            np.multiply(rs[0][None], G[0, :, i, None], out=Ki[2:4])
+            for j in (1, 2, 3):
+                np.multiply(rs[j][None], G[j, :, i, None], out=tmp[0:2])
+                Ki[2:4] += tmp[0:2]
+            Ki[2:4, 4] += G[4, :, i]
         phi = weighted_sum_into(S, tmp, b_tab, ks)
         phi *= h
         for r in range(4):
