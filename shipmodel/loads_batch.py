@@ -148,7 +148,7 @@ class LoadCases(HullArrays):
 
     def take(self, idx: ArrayLike) -> LoadCases:
         """The cases at ``idx``."""
-        return LoadCases(**{f.name: getattr(self, f.name)[idx] for f in fields(self)})
+        return LoadCases(**{k: getattr(self, k)[idx] for k in _LOAD_CASE_FIELDS})
 
     @classmethod
     def from_cases(
@@ -201,6 +201,19 @@ class LoadCases(HullArrays):
         return replace(out, M_ref=np.asarray(M_ref, float).copy())
 
 
+_LOAD_CASE_FIELDS = tuple(f.name for f in fields(LoadCases))
+
+
+def _take(x, idx: NDArray[np.int64]):
+    """``x.take(idx)`` of :class:`LoadCases` or :class:`_Mode`, or ``x`` itself when ``idx``
+    is every row in order (the integration's rounds and groups often hold every case; the
+    integration never writes into them)."""
+    n = len(x) if isinstance(x, LoadCases) else len(x.on)
+    if idx.shape == (n,) and (n == 0 or bool((np.diff(idx) == 1).all()) and idx[0] == 0):
+        return x
+    return x.take(idx)
+
+
 #: The several-loads solver's results are the one result type (kept under its old name).
 LoadsBatchResult = SolveResult
 
@@ -212,8 +225,10 @@ LoadsBatchResult = SolveResult
 def _lsum(x: Array) -> Array:
     """Sum over the loads (last axis) in a fixed order: absent loads add exact zeros, so a
     case's sums do not depend on how many loads the batch is padded to."""
-    total = x[..., 0].copy()
-    for j in range(1, x.shape[-1]):
+    if x.shape[-1] == 1:
+        return x[..., 0].copy()
+    total = x[..., 0] + x[..., 1]
+    for j in range(2, x.shape[-1]):
         total += x[..., j]
     return total
 
@@ -1080,7 +1095,7 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
         if rows.size:
             tn = marks[rows, j]
             mode, code_j, n = _piece_steps(
-                lc.take(rows),
+                _take(lc, rows),
                 t_prev[rows],
                 tn,
                 leave[rows],
@@ -1106,7 +1121,7 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
         active = np.nonzero(t_cur < t_run)[0]
         if not active.size:
             break
-        sub = lc.take(active)
+        sub = _take(lc, active)
         tc = t_cur[active]
         tn = np.where(marks[active] > tc[:, None], marks[active], np.inf).min(axis=1)
         mode, code, n = _piece_steps(
@@ -1154,8 +1169,8 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
         if ex.size:
             span = tn[ex] - tc[ex]
             t_d = _decay_time(
-                sub.take(ex),
-                mode.take(ex),
+                _take(sub, ex),
+                _take(mode, ex),
                 tc[ex],
                 y_cur[:, active[ex]],
                 (z_st[active[ex]], th_st[active[ex]]),
@@ -1187,7 +1202,7 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
             nk, kc = divmod(int(kk), 3)
             g = np.nonzero(key == kk)[0]
             cases = active[g]
-            gl, gm = sub.take(g), mode.take(g)
+            gl, gm = _take(sub, g), _take(mode, g)
             ts, Y, acc, dense, qk = kernels[kc](
                 gl, gm, tc[g], tn[g], y_cur[:, cases], nk, dense=theta_term
             )
