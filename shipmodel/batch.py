@@ -45,13 +45,13 @@ from .parameters import MovingLoad, ParameterError, ShipParameters
 from .solver.free import bare_hull_matrix, free_maxima
 from .solver.kernels import (
     HULL_FIELDS,
-    RK_ORDER,
     contact_force_gain,
     damping_norm,
     ladder,
     matmul_cases,
     step_exponential,
 )
+from .solver.steps import interp_spacing, rk_spacing
 
 __all__ = [
     "CaseArrays",
@@ -116,12 +116,6 @@ PHASES: tuple[str, ...] = ("contact", "free")
 # with rho the largest rate of the first-order system. C was measured on the paper's ship
 # (tests/shipmodel/test_convergence.py checks the order and that the target is met).
 _RK_ERROR_CONSTANT = 3.0e-6
-
-
-def _x_interp(rtol: float, k: int) -> float:
-    """Largest ``rate * h`` at which Hermite interpolation with ``k`` conditions per end meets
-    ``rtol`` (``k = 4``, septic, for heave, pitch and the contact force)."""
-    return (rtol / hermite.error_constant(k)) ** (1.0 / (2 * k))
 
 
 class SolverError(RuntimeError):
@@ -366,8 +360,8 @@ def steps_for(cases: CaseArrays, settings: SolverSettings) -> NDArray[np.int64]:
     z_st, th_st = static_equilibrium(cases, cases.m, cases.x0)
     gain = contact_force_gain(rho, z_st, th_st, cases)
     rtol = settings.rtol / np.where(cases.is_mass, gain, 1.0)
-    x_rk = (rtol / (_RK_ERROR_CONSTANT * np.maximum(span, 1.0))) ** (1.0 / RK_ORDER)
-    x_int = _x_interp(rtol, 4)
+    x_rk = rk_spacing(rtol, span, _RK_ERROR_CONSTANT)
+    x_int = interp_spacing(rtol)
     x = np.where(cases.is_mass, np.minimum(x_rk, x_int), x_int)
     return np.maximum(settings.min_steps, np.ceil(span / x)).astype(np.int64)
 
@@ -804,7 +798,7 @@ def _free_metrics(cases: CaseArrays, y_end: Array, t_end: Array, settings: Solve
     per case from ``rtol`` and refined between samples.
     """
     window = free_duration(cases, settings.free_periods)
-    x_int = _x_interp(settings.rtol, 4)
+    x_int = interp_spacing(settings.rtol)
     rate = _rate_bound(cases, 0.0, 0.0)
     n_win = ladder(np.maximum(8, np.ceil(window * rate / x_int)).astype(np.int64))
     z_st, th_st = static_equilibrium(cases, cases.m, cases.x0)

@@ -55,7 +55,6 @@ from .parameters import ParameterError, ShipParameters
 from .solver.free import HullRows, free_maxima, free_state
 from .solver.kernels import (
     HULL_FIELDS,
-    RK_ORDER,
     contact_force_gain,
     damping_norm,
     ladder,
@@ -66,6 +65,7 @@ from .solver.kernels import (
     weighted_sum_into,
 )
 from .solver.result import SolveResult
+from .solver.steps import interp_spacing, rk_spacing, step_count
 
 __all__ = [
     "DEPARTURES",
@@ -1032,9 +1032,11 @@ def _piece_steps(
     x_exact: float,
     theta_term: bool,
     kernel: str = "auto",
+    min_steps: int = 1,
 ):
     """The mode of the pieces ``[tc, tn]`` [s], their kernels (:func:`_kernel_codes`), and
-    their step counts (on :func:`ladder`): every step has ``rho h <= x`` [rad], with ``rho``
+    their step counts (:func:`shipmodel.solver.steps.step_count`, at least ``min_steps``):
+    every step has ``rho h <= x`` [rad], with ``rho``
     the largest rate at both ends and the midpoint and ``x`` the integrator's ``x_step`` for
     the DOP853 loop, ``x_exact`` (the Hermite interpolation between samples) for an exact
     piece, and the smaller of the two for the step maps (DOP853 steps, Hermite between)."""
@@ -1042,7 +1044,7 @@ def _piece_steps(
     code = _kernel_codes(lc, mode, theta_term, kernel)
     rho = _rate(lc, mode, np.stack([tc, 0.5 * (tc + tn), tn])).max(axis=0)
     x = np.choose(code, [np.full(len(lc), x_exact), np.minimum(x_step, x_exact), x_step])
-    return mode, code, ladder(np.ceil(rho * (tn - tc) / x).astype(np.int64))
+    return mode, code, step_count(rho * (tn - tc), x, min_steps)
 
 
 def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, kernel: str = "auto"):
@@ -1080,13 +1082,12 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
     # the contact forces amplify the state's error: the moving pieces' target is tightened by
     # that gain, as for one load
     rtol_m = settings.rtol / contact_force_gain(rho0, z_st, th_st, lc)
-    x_rk = (rtol_m / (_LOADS_ERROR_CONSTANT * np.maximum(span, 1.0))) ** (1.0 / RK_ORDER)
-    x_step = np.minimum(x_rk, _MAX_STEP)
+    x_step = np.minimum(rk_spacing(rtol_m, span, _LOADS_ERROR_CONSTANT), _MAX_STEP)
     # exact pieces: the septic Hermite interpolation between samples within a tenth of rtol
     # (at the bound itself the launch cases reached 0.7 rtol at rtol 1e-10); the step maps
     # take the tighter of that (with the moving pieces' target) and x_step
-    x_exact = min((0.1 * settings.rtol / hermite.error_constant(4)) ** 0.125, _MAX_STEP)
-    x_step = np.minimum(x_step, (0.1 * rtol_m / hermite.error_constant(4)) ** 0.125)
+    x_exact = min(interp_spacing(0.1 * settings.rtol), _MAX_STEP)
+    x_step = np.minimum(x_step, interp_spacing(0.1 * rtol_m))
     # the whole run's steps, before any is taken: a case beyond the budget fails at once
     planned = np.zeros(n_cases, np.int64)
     t_prev = np.zeros(n_cases)
@@ -1104,8 +1105,8 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
                 x_exact,
                 theta_term,
                 kernel,
+                settings.min_steps,
             )
-            n = np.maximum(n, ladder(np.full_like(n, settings.min_steps)))
             # the bare hull takes no steps, and a constant piece as many as its transient
             # needs (known once it starts): counted when it is taken, below
             counted = mode.on.any(axis=1) & ((code_j != _EXACT) | theta_term)
@@ -1134,8 +1135,8 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
             x_exact,
             theta_term,
             kernel,
+            settings.min_steps,
         )
-        n = np.maximum(n, ladder(np.full_like(n, settings.min_steps)))
         # every load gone for good: from here the hull is bare, and its free vibration is
         # solved exactly afterwards (shipmodel.solver.free) from the state at that instant
         off = ~mode.on.any(axis=1)
@@ -1183,10 +1184,7 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
                 sel = ex[long]
                 tail_end[sel] = tn[sel]
                 tn[sel] = tc[sel] + t_d[long]
-                n[sel] = np.maximum(
-                    ladder(np.ceil(n[sel] * t_d[long] / span[long]).astype(np.int64)),
-                    ladder(np.full(sel.size, settings.min_steps)),
-                )
+                n[sel] = step_count(n[sel] * t_d[long] / span[long], 1.0, settings.min_steps)
         # the step budget covers the whole run of a case, across its pieces: checked before
         # a piece is integrated, so a case beyond it fails at once, never after a long run
         total = n_steps[active] + n
