@@ -21,6 +21,7 @@ from scipy.integrate import solve_ivp
 
 from .model import damping_entries, free_duration, mass_entries, stiffness_entries
 from .parameters import MODELS, ParameterError, ShipParameters
+from .reference import first_loss_of_contact, step_samples
 
 __all__ = [
     "DeckLoad",
@@ -165,16 +166,23 @@ def system_matrices(
     ship: ShipParameters,
     loads: list[DeckLoad],
     on: list[bool],
-    t: float,
-    theta: float = 0.0,
+    t: ArrayLike,
+    theta: ArrayLike = 0.0,
     theta_term: bool = False,
 ):
-    """``M, Cd, F`` [2x2, 2x2, 2] at ``t`` with the loads flagged ``on`` the deck:
+    """``M, Cd, F`` [2x2, 2x2, 2] at ``t`` [s] with the loads flagged ``on`` the deck:
     ``M = M0 + sum m_i [[1, Lt_i], [Lt_i, Lt_i^2]]``,
     ``Cd = C0 + sum [[0, -2 m_i u_i'], [0, -2 m_i u_i' Lt_i]]`` (masses) and
     ``F = sum m_i g0 [1, Lt_i] + [0, m_i h_i u_i'']`` (the last for driven loads). With
     ``theta_term``, eq. (16)'s ``+ h theta theta''`` in ``P_i`` adds ``-m_i h_i theta`` to the
-    ``theta''`` column of ``M`` (row 1) and ``-m_i h_i theta Lt_i`` (row 2)."""
+    ``theta''`` column of ``M`` (row 1) and ``-m_i h_i theta Lt_i`` (row 2).
+
+    For an array ``t`` (``theta`` [rad] broadcastable to it) the results carry ``t``'s shape
+    in front, ``(..., 2, 2)``, ``(..., 2, 2)``, ``(..., 2)``, the same numbers bit for bit as
+    at each time alone; a scalar ``t`` takes the quicker path of plain floats (the right-hand
+    side of the integration calls it once per stage)."""
+    if np.ndim(t) > 0:
+        return _system_matrices_many(ship, loads, on, t, theta, theta_term)
     M = np.array(mass_entries(ship, 0.0, 0.0), float).reshape(2, 2)
     Cd = np.array(damping_entries(ship, 0.0, 0.0, 0.0), float).reshape(2, 2)
     F = np.zeros(2)
@@ -193,6 +201,37 @@ def system_matrices(
             if theta_term:
                 M[0, 1] -= load.m * load.h * theta
                 M[1, 1] -= load.m * load.h * theta * lt
+    return M, Cd, F
+
+
+def _system_matrices_many(ship, loads, on, t, theta, theta_term):
+    """:func:`system_matrices` at an array of times, the same operations in the same order."""
+    t = np.asarray(t, float)
+    theta = np.broadcast_to(np.asarray(theta, float), t.shape)
+    lead = np.zeros(t.shape + (1, 1))
+    M = np.array(mass_entries(ship, 0.0, 0.0), float).reshape(2, 2) + lead
+    Cd = np.array(damping_entries(ship, 0.0, 0.0, 0.0), float).reshape(2, 2) + lead
+    F = np.zeros(t.shape + (2,))
+    for load, here in zip(loads, on, strict=True):
+        if not here:
+            continue
+        u, ud, udd = kinematics(load, t)
+        lt = ship.Lg - u
+        w = load.m * ship.g0
+        F[..., 0] += w
+        F[..., 1] += w * lt
+        if load.driven:
+            F[..., 1] += load.m * load.h * udd
+        if load.model == "mass":
+            M[..., 0, 0] += load.m
+            M[..., 0, 1] += load.m * lt
+            M[..., 1, 0] += load.m * lt
+            M[..., 1, 1] += load.m * (lt * lt)
+            Cd[..., 0, 1] += -2 * load.m * ud
+            Cd[..., 1, 1] += -2 * load.m * ud * lt
+            if theta_term:
+                M[..., 0, 1] -= load.m * load.h * theta
+                M[..., 1, 1] -= load.m * load.h * theta * lt
     return M, Cd, F
 
 
@@ -232,6 +271,7 @@ def solve_reference_loads(
     theta_term: bool = False,
     samples: int = 2001,
     times: ArrayLike | None = None,
+    dip_samples: int = 8,
 ) -> LoadsResult:
     """Several loads, one case, with ``solve_ivp`` (DOP853): the reference for the extension.
 
@@ -239,7 +279,11 @@ def solve_reference_loads(
     static equilibrium with every load at its start, in segments between the kinematic
     instants (a start, a stop, a departure), with a terminal event where a mass's contact
     force ``P_i = m_i [g0 - z'' + 2 u_i' theta' - theta'' Lt_i]`` (eq. 17 with ``v0 -> u_i'``)
-    reaches zero. The run ends at ``t_end`` [s], by default ``free_periods`` periods of the
+    reaches zero. The events see a sign change between the ends of accepted steps only, so
+    each segment's dense output is also searched for a shallower dip of a ``P_i`` below zero
+    inside a step (``dip_samples`` samples per step,
+    :func:`shipmodel.reference.first_loss_of_contact`); the segment then ends at the dip's
+    first crossing. The run ends at ``t_end`` [s], by default ``free_periods`` periods of the
     slowest mode after the last kinematic instant reached on the deck (a start, a stop or a
     departure; :func:`kinematic_instants`). The series are sampled at ``times`` [s] if given,
     else at ``samples`` points from 0 to ``t_end``.
@@ -269,16 +313,48 @@ def solve_reference_loads(
         M, Cd, F = system_matrices(ship, loads, on, t, y[1], theta_term)
         return np.linalg.solve(M, F - Cd @ y[2:] - K @ y[:2])
 
+    def accel_many(ts, ys, on):
+        """:func:`accel` at the times ``ts`` [s], states ``ys`` (4, n): (2, n)."""
+        M, Cd, F = system_matrices(ship, loads, on, ts, ys[1], theta_term)
+        r = F - np.einsum("nij,jn->ni", Cd, ys[2:]) - (K @ ys[:2]).T
+        return np.linalg.solve(M, r[..., None])[..., 0].T
+
     def force(i, t, y, qdd):
-        """Contact force of load i [lbf] given the accelerations ``qdd`` at (t, y)."""
+        """Contact force of load i [lbf] given the accelerations ``qdd`` at (t, y); ``t`` may
+        be an array of times, ``y`` and ``qdd`` then (4, n) and (2, n)."""
         ld = loads[i]
         if ld.model == "force":
-            return ld.m * ship.g0
-        u, ud, _ = (float(x) for x in kinematics(ld, t))
+            return ld.m * ship.g0 + 0.0 * np.asarray(t)
+        u, ud, _ = kinematics(ld, t)
         p = ld.m * (ship.g0 - qdd[0] + 2 * ud * y[3] - qdd[1] * (ship.Lg - u))
         if theta_term:
             p += ld.m * ld.h * y[1] * qdd[1]
         return p
+
+    def first_dip(sol, on, fired: bool) -> tuple[float, int] | None:
+        """The first loss of contact inside the steps of ``sol`` that its events missed (a
+        shallow dip of some ``P_i`` below zero between the ends of two accepted steps):
+        ``(t, i)`` or None. Before a terminal event only (``fired``)."""
+        ts = step_samples(sol.t, dip_samples)
+        if fired:
+            ts = ts[:-1]  # the last sample is the event's own crossing
+        if ts.size < 2:
+            return None
+        ys = sol.sol(ts)
+        qdd = accel_many(ts, ys, on)
+        found = []
+        for i, ld in enumerate(loads):
+            if not (on[i] and ld.model == "mass"):
+                continue
+
+            def p_i(tt, i=i):
+                yy = sol.sol(tt)
+                return float(force(i, tt, yy, accel(tt, yy, on)))
+
+            t_dip = first_loss_of_contact(p_i, ts, force(i, ts, ys, qdd), open_end=not fired)
+            if t_dip is not None:
+                found.append((t_dip, i))
+        return min(found) if found else None
 
     marks = {0.0, t_end}
     for tri in instants:
@@ -303,6 +379,8 @@ def solve_reference_loads(
                     ev.terminal, ev.direction = True, -1
                     events.append((i, ev))
 
+            t_start = t
+
             def rhs(tt, yy, on=on):
                 return np.concatenate([yy[2:], accel(tt, yy, on)])
 
@@ -318,17 +396,21 @@ def solve_reference_loads(
             )
             if not sol.success:
                 raise RuntimeError(f"solve_ivp failed: {sol.message}")
-            pieces.append((t, sol.t[-1], sol.sol, on))
             y = sol.y[:, -1]
             hit = [
                 (sol.t_events[k][0], i) for k, (i, _) in enumerate(events) if sol.t_events[k].size
             ]
+            dip = first_dip(sol, on, bool(hit)) if events else None
+            if dip is not None and (not hit or dip[0] < min(hit)[0]):
+                hit = [dip]
+                y = sol.sol(dip[0])
             if hit:
                 te, i = min(hit)
                 separated[i], t_sep[i] = True, float(te)
                 t = float(te)
             else:
                 t = tb
+            pieces.append((t_start, t, sol.sol, on))
     ts = np.linspace(0.0, t_end, samples) if times is None else np.asarray(times, float)
     out = np.full((4, ts.size), np.nan)
     P = np.zeros((len(loads), ts.size))

@@ -5,10 +5,17 @@ contact phase and the free vibration are integrated with DOP853 at tight toleran
 contact is a terminal event on ``P`` (eq. 17), and extrema are refined on the dense output with
 Brent's method. It is the oracle of the tests and the baseline of the benchmarks, not the
 production path.
+
+The events of ``solve_ivp`` look for sign changes between the ends of accepted steps only, so a
+shallow dip of ``P`` below zero that begins and ends inside one step goes unseen. After the
+contact phase, :func:`first_loss_of_contact` searches the dense output between the steps'
+ends for such a dip; the contact phase then ends at its first crossing, and the free
+vibration starts there.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,7 +34,9 @@ from .model import (
 )
 from .parameters import MovingLoad, ShipParameters
 
-__all__ = ["ReferenceResult", "solve_reference"]
+EPS = float(np.finfo(float).eps)
+
+__all__ = ["ReferenceResult", "first_loss_of_contact", "solve_reference", "step_samples"]
 
 
 @dataclass
@@ -74,6 +83,76 @@ def _refine_max(fun, t_grid: NDArray, values: NDArray, deriv=None) -> tuple[floa
     return best, t_best
 
 
+def step_samples(t_steps: NDArray, n_sub: int) -> NDArray:
+    """Times [s] that cut each accepted step ``[t_k, t_k+1]`` of ``t_steps`` (``solve_ivp``'s
+    ``sol.t``) into ``n_sub`` equal parts, from ``t_steps[0]`` to ``t_steps[-1]``."""
+    t_steps = np.asarray(t_steps, float)
+    if t_steps.size < 2:
+        return t_steps.copy()
+    frac = np.arange(n_sub) / n_sub
+    inner = t_steps[:-1, None] + np.diff(t_steps)[:, None] * frac
+    return np.r_[inner.ravel(), t_steps[-1]]
+
+
+def first_loss_of_contact(
+    force: Callable[[float], float], t: NDArray, p: NDArray, *, open_end: bool = True
+) -> float | None:
+    """The first instant [s] where a contact force falls below zero, searched between samples.
+
+    ``p`` holds the values of ``force`` (a smooth function of time on the dense output of an
+    integration, such as eq. 17 [lbf]) at the increasing times ``t`` [s].
+
+    - If ``p[0] < 0``, contact is lost at once: ``t[0]`` (a jump at a kinematic instant).
+    - A dip below zero between samples that are not negative shows as a sampled local
+      minimum. Near a minimum ``t*`` the force is close to a parabola of curvature ``c``;
+      with samples ``h`` apart the sample nearest ``t*`` is at most ``c h^2 / 8`` above
+      ``P(t*)``, and its farther neighbour at least ``c h^2 / 2`` above that sample. So a
+      sampled local minimum no higher than the rise to its higher neighbour (four times the
+      bound) may hide a dip: it is polished by bounded Brent (``minimize_scalar``) over the
+      two intervals beside it, and where ``force`` is negative at the polished minimum the
+      crossing before it is located by brentq. An end sample lower than its neighbour is a
+      candidate as well, its bracket the one interval beside it, its rise taken from the
+      first and second differences; the right end only when ``open_end`` (not when it is a
+      crossing found already, the instant of a terminal event).
+    - Else, the first sign change between two samples, located by brentq.
+
+    Returns None when ``force`` does not go below zero. A dip of depth ``d`` lasts about
+    ``2 sqrt(2 d / c)``: a dip narrower than the sample spacing is found through its sampled
+    minimum, so a few samples per accepted step of an integrator resolve dips much shallower
+    than the step.
+    """
+    t, p = np.asarray(t, float), np.asarray(p, float)
+    n = p.size
+    if n == 0:
+        return None
+    if p[0] < 0.0:
+        return float(t[0])
+    neg = np.nonzero(p < 0.0)[0]
+    k = int(neg[0]) if neg.size else n  # p[:k] >= 0
+    brackets = []
+    if n >= 3:
+        j = np.arange(1, n - 1)
+        low = (p[j] <= p[j - 1]) & (p[j] <= p[j + 1]) & (j + 1 < k)
+        low &= p[j] <= np.maximum(p[j - 1], p[j + 1]) - p[j]
+        brackets = [(t[i - 1], t[i + 1]) for i in j[low]]
+        d2 = abs(p[0] - 2 * p[1] + p[2])
+        if k > 1 and p[0] <= p[1] and p[0] <= abs(p[1] - p[0]) + d2:
+            brackets.insert(0, (t[0], t[1]))
+        d2 = abs(p[-1] - 2 * p[-2] + p[-3])
+        if open_end and k == n and p[-1] <= p[-2] and p[-1] <= abs(p[-2] - p[-1]) + d2:
+            brackets.append((t[-2], t[-1]))
+    for lo, hi in brackets:
+        res = minimize_scalar(
+            force, bounds=(lo, hi), method="bounded", options={"xatol": 1e-12 * max(1.0, hi)}
+        )
+        t_min = float(res.x)
+        if force(t_min) < 0.0:
+            return float(brentq(force, lo, t_min, xtol=4 * EPS, rtol=4 * EPS))
+    if k < n:
+        return float(brentq(force, t[k - 1], t[k], xtol=4 * EPS, rtol=4 * EPS))
+    return None
+
+
 def solve_reference(
     ship: ShipParameters,
     load: MovingLoad,
@@ -84,12 +163,16 @@ def solve_reference(
     tau: ArrayLike | None = None,
     method: str = "DOP853",
     samples_per_period: int = 64,
+    dip_samples: int = 8,
 ) -> ReferenceResult:
     """One case with ``solve_ivp``: the same metrics as :func:`shipmodel.batch.solve_batch`.
 
     Integrates eqs. (18)-(19) (mass) or (1)-(2) with ``P = m g0`` (force) in physical time
     [s], with a terminal event where the contact force of eq. (17) [lbf] reaches zero, then the
-    free vibration; times in the result are normalised by ``t1`` [s].
+    free vibration; times in the result are normalised by ``t1`` [s]. The event sees a sign
+    change between the ends of accepted steps only; a shallower dip of ``P`` below zero inside
+    a step is found on the dense output (:func:`first_loss_of_contact`, ``dip_samples`` per
+    step), and the contact phase ends at its first crossing.
 
     Parameters
     ----------
@@ -99,6 +182,8 @@ def solve_reference(
     tau : normalised times at which to return the series, or None
     method : the ``solve_ivp`` method (DOP853 as the oracle; RK45 for the benchmark baseline)
     samples_per_period : density of the dense-output scan for extremum candidates
+    dip_samples : samples of ``P`` per accepted step of the contact phase, searched for a dip
+        below zero between the steps' ends
     """
     load.check_on(ship)
     is_mass = load.model == "mass"
@@ -140,6 +225,18 @@ def solve_reference(
         raise RuntimeError(f"solve_ivp failed in the contact phase: {sol_c.message}")
     separated = bool(is_mass and sol_c.t_events[0].size > 0)
     t_end = float(sol_c.t_events[0][0]) if separated else t1
+    if is_mass:  # a dip of P below zero inside a step, which the event cannot see
+        ts = step_samples(sol_c.t, dip_samples)
+        if separated:
+            ts = ts[:-1]  # the last sample is the event's own crossing
+        t_dip = first_loss_of_contact(
+            lambda s: float(force_at(s, sol_c.sol(s))),
+            ts,
+            force_at(ts, sol_c.sol(ts)),
+            open_end=not separated,
+        )
+        if t_dip is not None and t_dip < t_end:
+            separated, t_end = True, t_dip
     y_end = sol_c.sol(t_end)
 
     def rhs_free(t, y):
