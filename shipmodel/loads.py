@@ -281,7 +281,7 @@ def solve_reference_loads(
     force ``P_i = m_i [g0 - z'' + 2 u_i' theta' - theta'' Lt_i]`` (eq. 17 with ``v0 -> u_i'``)
     reaches zero. The events see a sign change between the ends of accepted steps only, so
     each segment's dense output is also searched for a shallower dip of a ``P_i`` below zero
-    inside a step (``dip_samples`` samples per step,
+    inside a step (``dip_samples`` samples per step, 0 for none: the events alone;
     :func:`shipmodel.reference.first_loss_of_contact`); the segment then ends at the dip's
     first crossing. The run ends at ``t_end`` [s], by default ``free_periods`` periods of the
     slowest mode after the last kinematic instant reached on the deck (a start, a stop or a
@@ -400,7 +400,7 @@ def solve_reference_loads(
             hit = [
                 (sol.t_events[k][0], i) for k, (i, _) in enumerate(events) if sol.t_events[k].size
             ]
-            dip = first_dip(sol, on, bool(hit)) if events else None
+            dip = first_dip(sol, on, bool(hit)) if events and dip_samples > 0 else None
             if dip is not None and (not hit or dip[0] < min(hit)[0]):
                 hit = [dip]
                 y = sol.sol(dip[0])

@@ -183,7 +183,7 @@ def solve_reference(
     method : the ``solve_ivp`` method (DOP853 as the oracle; RK45 for the benchmark baseline)
     samples_per_period : density of the dense-output scan for extremum candidates
     dip_samples : samples of ``P`` per accepted step of the contact phase, searched for a dip
-        below zero between the steps' ends
+        below zero between the steps' ends; 0: no search, the event alone
     """
     load.check_on(ship)
     is_mass = load.model == "mass"
@@ -225,7 +225,7 @@ def solve_reference(
         raise RuntimeError(f"solve_ivp failed in the contact phase: {sol_c.message}")
     separated = bool(is_mass and sol_c.t_events[0].size > 0)
     t_end = float(sol_c.t_events[0][0]) if separated else t1
-    if is_mass:  # a dip of P below zero inside a step, which the event cannot see
+    if is_mass and dip_samples > 0:  # a dip of P below zero inside a step: unseen by the event
         ts = step_samples(sol_c.t, dip_samples)
         if separated:
             ts = ts[:-1]  # the last sample is the event's own crossing

@@ -16,10 +16,15 @@ They stay two independent oracles, and this file holds them to each other:
   scipy.optimize).
 
 Both run DOP853 at rtol 1e-12. They share the hull's coefficient matrices (``mass_entries``
-and friends of ``shipmodel.model``) and nothing else: not the assembly of the load terms, the
-kinematics, the event, the free phase or the extremum search. ``test_several_loads.py`` holds
-their series together for the paper's case; here every metric and the full state, on cases
-that differ in ship, start, speed and model, one of them losing contact.
+and friends of ``shipmodel.model``) and one generic search of a sampled function for its first
+fall below zero (:func:`shipmodel.reference.first_loss_of_contact`, tested on its own against
+functions with known dips, and through both oracles against a brute-force run with short steps
+in ``test_shallow_loss_of_contact.py``), and nothing else: not the assembly of the load terms,
+the kinematics, the contact force, the event, the free phase or the extremum search.
+``test_several_loads.py`` holds their series together for the paper's case; here every metric
+and the full state, on cases that differ in ship, start, speed and model, two of them losing
+contact (``shallow_dip`` by a dip of the contact force below zero inside one integration step,
+which the events alone step over), one keeping it by a small margin (``just_attached``).
 """
 
 from __future__ import annotations
@@ -47,6 +52,9 @@ CASES = {
     "paper_mass": (SHIP, "mass", 10.0, 0.0, 20.0),
     "paper_force": (SHIP, "force", 10.0, 0.0, 20.0),
     "heavy_fast": (SHIP, "mass", 0.3 * SHIP.a, 0.0, 3.0 * V_REF),  # loses contact
+    # P dips to -2.7e-4 m g0 within one step: lost inside a step (test_shallow_loss_of_contact)
+    "shallow_dip": (SHIP, "mass", 0.1 * SHIP.a, 0.0, 1.784 * V_REF),
+    "just_attached": (SHIP, "mass", 0.1 * SHIP.a, 0.0, 1.78 * V_REF),  # P_min = 1.2e-3 m g0
     "slow_midship": (SHIP, "mass", 20.0, 9.0, 0.3 * V_REF),
     "other_ship": (
         perturbed_ship({"a": 1.2, "b": 0.75, "C": 1.25, "d": 0.8, "E": 1.3, "G": 0.9}),
@@ -99,4 +107,5 @@ def test_the_two_oracles_give_the_same_metrics(both):
         assert abs(b[k] - a[k]) <= METRIC_TOL * scale, (name, k, a[k], b[k])
     if a["separated"]:  # the instant of the loss of contact: each oracle's own terminal event
         assert abs(many.load_metrics["t_sep"][0] / a["t1"] - a["tau_sep"]) <= METRIC_TOL
-    assert name != "heavy_fast" or a["separated"]  # the case list holds a loss of contact
+    # the case list holds losses of contact, one of them inside a step, and a near miss
+    assert a["separated"] == (name in ("heavy_fast", "shallow_dip")), name
