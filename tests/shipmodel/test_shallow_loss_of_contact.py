@@ -265,3 +265,19 @@ def test_system_matrices_at_an_array_of_times_equal_each_time_alone_bit_for_bit(
         alone = system_matrices(SHIP, loads, on, float(tk), float(theta[k]), theta_term)
         for got, want in zip(many, alone, strict=True):
             np.testing.assert_array_equal(got[k], want)
+
+
+def test_a_dip_a_thousand_times_shallower_is_found_too():
+    """At ``v0 / sqrt(L g0) = 1.78325`` P dips to only -3.6e-7 m g0 (the minimum with the
+    search off), for about 0.4 ms. Its slope at the crossing, ``sqrt(2 d P'')`` with
+    ``P'' ~ 19 m g0 / s^2``, is 4e-3 m g0 / s, so an error e of P (relative to m g0) moves the
+    crossing by 250 e seconds, 600 e in tau: the two references (e ~ 1e-11) are held to each
+    other within 1e-8 (measured: 3e-11), the batch solver (rtol 1e-8) within 1e-5 (measured:
+    4e-8)."""
+    v0 = 1.78325 * V_REF
+    one = solve_reference(SHIP, MovingLoad("mass", M_DIP, 0.0, v0), rtol=1e-12).metrics
+    many = solve_reference_loads(SHIP, _one(v0), rtol=1e-12)
+    got = solve_batch(CaseArrays.from_cases(SHIP, [MovingLoad("mass", M_DIP, 0.0, v0)])).metrics
+    assert one["separated"] and many.separated[0] and got["separated"][0]
+    assert abs(many.t_sep[0] / one["t1"] - one["tau_sep"]) <= 1e-8
+    assert abs(got["tau_sep"][0] - one["tau_sep"]) <= 1e-5
