@@ -326,6 +326,8 @@ def solve_reference_loads(
         if ld.model == "force":
             return ld.m * ship.g0 + 0.0 * np.asarray(t)
         u, ud, _ = kinematics(ld, t)
+        if np.ndim(t) == 0:
+            u, ud = float(u), float(ud)  # plain floats: quicker in the event's scalar calls
         p = ld.m * (ship.g0 - qdd[0] + 2 * ud * y[3] - qdd[1] * (ship.Lg - u))
         if theta_term:
             p += ld.m * ld.h * y[1] * qdd[1]
