@@ -26,7 +26,14 @@ import numpy as np  # noqa: E402
 
 import shipmodel  # noqa: E402
 from pipeline.paths import PROJECT_ROOT  # noqa: E402
-from shipmodel import CaseArrays, MovingLoad, paper_ship, solve_batch, solve_reference  # noqa: E402
+from shipmodel import (  # noqa: E402
+    DEFAULT_TAU,
+    CaseArrays,
+    MovingLoad,
+    paper_ship,
+    solve_batch,
+    solve_reference,
+)
 from shipmodel.loads import DeckLoad, solve_reference_loads  # noqa: E402
 from shipmodel.loads_batch import LoadCases, solve_loads_batch  # noqa: E402
 
@@ -110,6 +117,19 @@ def bench_solver(n_speeds: int, n_sub: int, repeats: int) -> dict:
         "max_rel_err_batch": _max_rel_err(got, truth),
         "max_rel_err_baseline": baseline_err,
     }
+
+
+def bench_series(n_speeds: int, repeats: int) -> dict:
+    """The one-load solver with its time series: ``solve_batch`` on the speed sweep of
+    :func:`bench_solver` (mass and force) with the default grid ``DEFAULT_TAU`` (401 samples
+    of ``tau`` from 0 to 2), one core; the median over repeats."""
+    ship = paper_ship()
+    v_norm = np.linspace(0.02, 4.0, n_speeds)
+    models = np.repeat(["mass", "force"], n_speeds)
+    v0 = np.tile(v_norm, 2) * np.sqrt(ship.L * ship.g0)
+    cases = CaseArrays.broadcast(ship, models, 0.06 * ship.a, 0.0, v0)
+    t = _median_time(lambda: solve_batch(cases, tau=DEFAULT_TAU), repeats)
+    return {"batch_series_us_per_case": t / len(cases) * 1e6}
 
 
 def bench_runner(repeats: int) -> dict:
@@ -322,7 +342,7 @@ TARGETS = {
     "loads_runner_cases_per_s": (">=", 3000),
 }
 #: The parts of the benchmark, in order (``--only`` picks some).
-PARTS = ("solver", "runner", "large", "1e6", "study", "loads", "loads_runner")
+PARTS = ("solver", "series", "runner", "large", "1e6", "study", "loads", "loads_runner")
 
 
 def main() -> None:
@@ -352,6 +372,7 @@ def main() -> None:
     }
     parts = {
         "solver": lambda: bench_solver(args.speeds, args.subsample, args.repeats),
+        "series": lambda: bench_series(args.speeds, args.repeats),
         "runner": lambda: bench_runner(max(3, args.repeats // 2)),
         "large": lambda: bench_large(args.large),
         "1e6": bench_1e6,

@@ -23,7 +23,6 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import DOP853
 
@@ -42,7 +41,7 @@ from .model import (
     stiffness_entries,
 )
 from .parameters import MovingLoad, ParameterError, ShipParameters
-from .solver.free import bare_hull_matrix, free_maxima
+from .solver.free import bare_hull_matrix, free_maxima, free_response
 from .solver.kernels import (
     HULL_FIELDS,
     contact_force_gain,
@@ -676,7 +675,6 @@ def _solve_group(
     if not is_mass:
         # exact: y = y_h + y_p, with the affine particular solution of the linear forcing and
         # the homogeneous part propagated by the exact step map of the bare hull
-        a0 = _bare_hull_matrix(cc)
         alpha, beta = _affine_particular(cc)
         if step is None:
             step = _force_step_maps(cc, np.full(nb, n))
@@ -778,14 +776,8 @@ def _solve_group(
     out["z_qs_max_norm"], out["theta_qs_absmax_norm"] = quasi_static_envelope(cc, cc.m, cc.x0)
     if tau_grid is None:
         return out, None
-    if is_mass:
-        a0 = _bare_hull_matrix(cc)
-        exact_contact = None
-    else:
-        exact_contact = (a0, Yh, alpha, beta)
-    series = _series(
-        cc, contact, P, (a0, y_end), exact_contact, t1, t_end, n, z_st, th_st, tau_grid
-    )
+    exact_contact = None if is_mass else (yh0, alpha, beta)
+    series = _series(cc, contact, P, y_end, exact_contact, t1, t_end, n, z_st, th_st, tau_grid)
     return out, series
 
 
@@ -807,55 +799,59 @@ def _free_metrics(cases: CaseArrays, y_end: Array, t_end: Array, settings: Solve
     )
 
 
-def _exact_at(a_mat: Array, t_samp: Array, Y: Array, tq: Array) -> Array:
-    """Exact states at the times ``tq (N, Q)`` of a constant-coefficient phase: the matrix
-    exponential from the sample just before (``Y (N, S, d)`` at the uniform times ``t_samp``)."""
-    n_s = t_samp.shape[1]
-    dt = t_samp[:, 1] - t_samp[:, 0]
-    k = np.clip(np.floor((tq - t_samp[:, :1]) / dt[:, None]).astype(np.int64), 0, n_s - 1)
-    rows = np.broadcast_to(np.arange(len(Y))[:, None], tq.shape)
-    delta = tq - t_samp[rows, k]
-    step = scipy.linalg.expm(a_mat[:, None] * delta[..., None, None])
-    return np.add.reduce(step * Y[rows, k][..., None, :], axis=-1)
-
-
-def _series(cc, contact, P, free_exact, exact_contact, t1, t_end, n, z_st, th_st, tau_grid):
+def _series(cc, contact, P, y_end, exact_contact, t1, t_end, n, z_st, th_st, tau_grid):
     """The solution on the ``tau`` grid.
 
-    Phases with constant coefficients (the moving force, the free vibration) are evaluated
-    exactly (matrix exponential from the nearest earlier sample); the moving-mass contact phase
-    by Hermite interpolation of its samples, to the accuracy target.
+    Phases with constant coefficients are evaluated exactly in the modal form of the bare hull
+    (:func:`shipmodel.solver.free.free_response`): the free vibration from the state at the
+    end of contact, the moving force's homogeneous part from ``t = 0`` (plus its affine
+    particular solution). The moving-mass contact phase is the Hermite interpolant of its
+    samples, to the accuracy target. Each phase is evaluated on the grid's columns where some
+    case of the group is in it.
     """
     nb = len(cc)
     tq = t1[:, None] * tau_grid[None, :]
     in_contact = tq <= t_end[:, None]
-    a0, y_end = free_exact
-    step = scipy.linalg.expm(a0[:, None] * np.maximum(tq - t_end[:, None], 0.0)[..., None, None])
-    free_y = np.add.reduce(step * y_end[:, None, None, :], axis=-1)
+    y = np.empty((4, nb, tau_grid.size))
+    p_contact = np.zeros(tq.shape)
+    cols = np.nonzero(~in_contact.all(axis=0))[0]
+    if cols.size:
+        y[:, :, cols] = free_response(cc, y_end.T, t_end, tq[:, cols])
+    cols = np.nonzero(in_contact.any(axis=0))[0]
     if exact_contact is not None:
-        a0c, Yh, alpha, beta = exact_contact
-        tqc = np.minimum(tq, t_end[:, None])
-        contact_y = _exact_at(a0c, contact.t, Yh, tqc) + _affine_state(alpha, beta, tqc)
-        p_contact = np.broadcast_to((cc.m * cc.g0)[:, None], tq.shape)
+        yh0, alpha, beta = exact_contact
+        tqc = np.minimum(tq[:, cols], t_end[:, None])
+        contact_y = free_response(cc, yh0, np.zeros(nb), tqc)
+        for j in range(2):  # the affine particular solution alpha + beta t
+            contact_y[j] += alpha[j][:, None] + beta[j][:, None] * tqc
+            contact_y[2 + j] += beta[j][:, None]
+        p_contact[:] = (cc.m * cc.g0)[:, None]
     else:
-        rows = np.broadcast_to(np.arange(nb)[:, None], tq.shape)
+        tc = tq[:, cols]
+        rows = np.broadcast_to(np.arange(nb)[:, None], tc.shape)
         # uniform steps of t1 / n; the last one is shortened at a separation
         last = np.where(contact.valid.all(axis=1), n - 1, np.argmax(~contact.valid, axis=1) - 2)
-        k = np.clip(np.floor(tau_grid[None, :] * n).astype(np.int64), 0, last[:, None])
+        k = np.clip(np.floor(tau_grid[None, cols] * n).astype(np.int64), 0, last[:, None])
         h = contact.t[rows, k + 1] - contact.t[rows, k]
-        s = np.clip((tq - contact.t[rows, k]) / h, 0.0, 1.0)
-        contact_y = np.stack(
-            [
-                _interp_at(contact, k, s, h, rows, order, comp)
-                for order in (0, 1)
-                for comp in (0, 1)
-            ],
-            axis=-1,
-        )
+        s = np.clip((tc - contact.t[rows, k]) / h, 0.0, 1.0)
+        # the septic Hermite interpolant of z, theta and their rates (derivatives 0..4 at both
+        # ends, each gathered once) and of the contact force
+        ends = [
+            [[d[comp][rows, kk] for d in contact.q[:5]] for comp in (0, 1)] for kk in (k, k + 1)
+        ]
+        contact_y = np.empty((4, *tc.shape))
+        for order in (0, 1):
+            for comp in (0, 1):
+                c = hermite.hermite_coefficients(
+                    h, ends[0][comp][order : order + 4], ends[1][comp][order : order + 4]
+                )
+                contact_y[2 * order + comp] = hermite.poly_eval(c, s)
         c = hermite.hermite_coefficients(h, [p[rows, k] for p in P], [p[rows, k + 1] for p in P])
-        p_contact = hermite.poly_eval(c, s)
-    y = np.where(in_contact[..., None], contact_y, free_y)
-    series = {"t": tq, "z": y[..., 0], "theta": y[..., 1], "zdot": y[..., 2], "thetadot": y[..., 3]}
+        p_contact[:, cols] = hermite.poly_eval(c, s)
+    inside = in_contact[:, cols]
+    for j in range(4):  # a column's rows out of contact keep the free vibration
+        y[j][:, cols] = np.where(inside, contact_y[j], y[j][:, cols])
+    series = {"t": tq, "z": y[0], "theta": y[1], "zdot": y[2], "thetadot": y[3]}
     series["P"] = np.where(in_contact, p_contact, 0.0)
     series["z_norm"] = series["z"] / z_st[:, None]
     series["theta_norm"] = series["theta"] / th_st[:, None]

@@ -18,7 +18,14 @@ from .. import hermite
 from ..model import stiffness_entries
 from .kernels import HULL_FIELDS, matmul_cases, step_exponential
 
-__all__ = ["HullRows", "bare_hull_matrix", "distinct_hulls", "free_maxima", "free_state"]
+__all__ = [
+    "HullRows",
+    "bare_hull_matrix",
+    "distinct_hulls",
+    "free_maxima",
+    "free_response",
+    "free_state",
+]
 
 Array = NDArray[np.float64]
 
@@ -134,28 +141,87 @@ def free_maxima(
     return z_free, th_free
 
 
+#: Largest condition number of a hull's eigenvector matrix for the modal route of
+#: :func:`free_response`; above it (modes close to defective) the matrix exponential is taken.
+_MODAL_COND = 1e6
+
+
+def _modes(hull, y0: Array):
+    """The modal form of every case's free vibration: ``A0 = V diag(lambda) V^-1`` per distinct
+    hull (``np.linalg.eig``, one LAPACK call per hull, vectorised over them), the modal
+    amplitudes ``V^-1 y0`` per case, and whether the case's hull is well conditioned
+    (``cond(V) <`` :data:`_MODAL_COND`).
+
+    Returns ``lam (N, 4)``, ``amp (N, 4, 4)`` and ``ok (N,)``: ``amp[:, i, j]`` is row ``i`` of
+    mode ``j`` times its amplitude and its weight, so that
+    ``y_i(t) = sum_j Re(amp[:, i, j] exp(lam[:, j] t))``. A complex pair counts once, with
+    weight 2, on the member of positive imaginary part (LAPACK returns the members of a pair
+    as exact conjugates); a real mode has weight 1.
+    """
+    n = y0.shape[1]
+    first, hull_of = distinct_hulls(hull, np.arange(n))
+    a0 = np.ascontiguousarray(bare_hull_matrix(HullRows(hull, first)).transpose(2, 0, 1))
+    lam, vec = np.linalg.eig(a0)  # (H, 4), (H, 4, 4)
+    ok = np.linalg.cond(vec) < _MODAL_COND
+    lam, vec = np.asarray(lam, complex), np.asarray(vec, complex)
+    vec_c = vec[hull_of]
+    safe = np.where(ok[hull_of][:, None, None], vec_c, np.eye(4))  # no singular solve
+    coef = np.linalg.solve(safe, y0.T[:, :, None].astype(complex))[:, :, 0]  # (N, 4)
+    lam_c = lam[hull_of]
+    weight = np.where(lam_c.imag > 0, 2.0, np.where(lam_c.imag == 0, 1.0, 0.0))
+    amp = vec_c * (coef * weight)[:, None, :]
+    return lam_c, amp, ok[hull_of]
+
+
+def free_response(hull, y0: Array, t0: Array, t: Array) -> Array:
+    """The state ``(4, N, Q)`` of the bare hull (eqs. 1-2 with ``P = 0``) at the times
+    ``t (N, Q)`` [s] from the state ``y0 (4, N)`` at ``t0 (N,)`` [s], exactly:
+    ``y(t) = exp(A0 (t - t0)) y0`` for ``t >= t0`` (earlier times are taken as ``t0``).
+
+    ``hull`` holds per-case coefficient arrays (:data:`HULL_FIELDS`). Per distinct hull,
+    ``A0 = V diag(lambda) V^-1`` (its four modes: damped oscillations, or decays), so each
+    point costs one real exponential, a cosine and a sine per mode (a complex pair once), in
+    real arithmetic elementwise over the grid: no matrix per point. A hull whose modes are
+    close to defective takes the vectorised matrix exponential
+    (:func:`shipmodel.solver.kernels.step_exponential`) at each of its points instead. Each
+    case's arithmetic is elementwise and in a fixed order, so it does not depend on the cases
+    beside it (a mode absent from every case of the batch adds only zeros).
+    """
+    n, q = t.shape
+    out = np.zeros((4, n, q))
+    if not n or not q:
+        return out
+    dt = np.maximum(t - t0[:, None], 0.0)
+    lam, amp, ok = _modes(hull, y0)
+    for j in range(4):
+        if not np.any(amp[:, :, j] != 0):  # the other member of every case's pair
+            continue
+        e = np.exp(lam[:, j, None].real * dt)
+        im = lam[:, j, None].imag
+        if np.any(im != 0):
+            c, s = e * np.cos(im * dt), e * np.sin(im * dt)
+            for i in range(4):
+                out[i] += amp[:, i, j, None].real * c
+                out[i] -= amp[:, i, j, None].imag * s
+        else:  # every case's mode j real: the same values as c = e, s = 0
+            for i in range(4):
+                out[i] += amp[:, i, j, None].real * e
+    bad = np.nonzero(~ok)[0]
+    if bad.size:
+        a0 = bare_hull_matrix(HullRows(hull, bad))  # (4, 4, B)
+        rows = np.repeat(np.arange(bad.size), q)
+        step = step_exponential(a0[:, :, rows] * dt[bad].ravel())
+        y = y0[:, bad][:, rows]
+        vals = step[:, 0] * y[0] + step[:, 1] * y[1] + step[:, 2] * y[2] + step[:, 3] * y[3]
+        out[:, bad] = vals.reshape(4, bad.size, q)
+    return out
+
+
 def free_state(hull, y0: Array, t0: Array, t: Array) -> Array:
     """The state ``(4, Q)`` of the bare hull at the times ``t (Q,)`` [s] from ``y0 (4, Q)``
-    at ``t0 (Q,)`` (per point; ``hull`` per point too), exactly: ``exp(A0 (t - t0)) y0``.
-
-    Per distinct hull, ``A0 = V diag(lambda) V^-1`` (its four modes, damped oscillations),
-    so each point costs four complex exponentials; a hull whose modes are close to defective
-    (``V`` ill-conditioned, above 1e6) takes the vectorised matrix exponential instead."""
-    out = np.empty((4, t.size))
-    first, hull_of = distinct_hulls(hull, np.arange(t.size))
-    a0 = bare_hull_matrix(HullRows(hull, first))  # (4, 4, H)
-    for j in range(first.size):
-        pts = np.nonzero(hull_of == j)[0]
-        lam, vec = np.linalg.eig(a0[:, :, j])
-        if np.linalg.cond(vec) < 1e6:
-            coef = np.linalg.solve(vec, y0[:, pts].astype(complex))  # (4, P) modal amplitudes
-            growth = np.exp(lam[:, None] * (t[pts] - t0[pts])[None, :])
-            out[:, pts] = (vec @ (coef * growth)).real
-            continue
-        step = step_exponential(a0[:, :, j, None] * (t[pts] - t0[pts]))
-        y = y0[:, pts]
-        out[:, pts] = step[:, 0] * y[0] + step[:, 1] * y[1] + step[:, 2] * y[2] + step[:, 3] * y[3]
-    return out
+    at ``t0 (Q,)`` (per point; ``hull`` per point too), exactly: ``exp(A0 (t - t0)) y0``
+    (:func:`free_response` with one time per point)."""
+    return free_response(hull, y0, t0, t[:, None])[:, :, 0]
 
 
 class HullRows:

@@ -22,7 +22,7 @@ ORACLE = Path(generate.__file__).with_name("solver_oracle.npz")
 # Results whose computation the rewrite changed: key pattern (``{solver}/{rtol}/{kind}/{name}``,
 # ``*`` for any part) -> (tolerance, why). A float tolerance is a multiple of the solver's rtol
 # times the result's scale (its largest magnitude); "time" is 1e-5 of t1; "ulps" 1e-14
-# relative; None: not compared.
+# relative; "rounding" 1e-13 of the result's scale; None: not compared.
 # Every other result is compared bit for bit.
 _EXTREMA = "extrema refined by Hermite interpolation with derivatives from the equations "
 _EXTREMA += "instead of golden-section search on the DOP853 dense output"
@@ -34,6 +34,7 @@ _MAPS = "pieces with moving masses by vectorised DOP853 step maps and septic Her
 _MAPS += "samples, instead of the DOP853 loop with its dense output"
 _ROOTS = "loss of contact by the root of the Hermite interpolant of the contact force "
 _ROOTS += "instead of bisection on the DOP853 dense output; the departures' times to rounding"
+_MODAL = "the exact free vibration evaluated in the bare hull's modal form, not by expm"
 _VALUES = [
     "z_max_norm",
     "z_max_norm_free",
@@ -75,6 +76,14 @@ CHANGED: dict[str, tuple[float | str | None, str]] = {
         for k in ("t_sep", "tau_sep")
     },
     **{f"loads*/*/load_metrics/{k}": (10.0, _ROOTS) for k in ("t_leave", "tau_leave")},
+    # the one-load series of the phases with constant coefficients (the free vibration, the
+    # moving force) in the modal form of the bare hull instead of scipy.linalg.expm at every
+    # sample: the same exact solution, rounded differently (measured: 1.1e-14 of the scale
+    # at most, on thetadot); the moving mass's contact phase and P are unchanged, bit for bit
+    **{
+        f"single/*/series/{k}": ("rounding", _MODAL)
+        for k in ("z", "theta", "zdot", "thetadot", "z_norm", "theta_norm")
+    },
 }
 # the value whose flat stretch makes the time of its extremum arbitrary
 _TIME_OF = {
@@ -152,6 +161,10 @@ def test_the_solvers_reproduce_their_results_before_the_rewrite(results, solver)
         rtol = float(key.split("/")[1])
         if tol == "ulps":  # 1e-14 relative: a few units in the last place
             np.testing.assert_allclose(got, old, rtol=1e-14, equal_nan=True, err_msg=key)
+            continue
+        if tol == "rounding":  # the same exact solution, rounded differently
+            scale = float(np.nanmax(np.abs(old), initial=0.0)) or 1.0
+            np.testing.assert_allclose(got, old, rtol=0, atol=1e-13 * scale, err_msg=key)
             continue
         if tol == "time":
             value = oracle[key.replace(key.split("/")[-1], _TIME_OF[key.split("/")[-1]])]
