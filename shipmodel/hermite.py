@@ -27,6 +27,7 @@ __all__ = [
     "refined_maxima",
     "first_crossing_below",
     "interval_maxima",
+    "interval_maxima_many",
 ]
 
 Array = NDArray[np.float64]
@@ -206,39 +207,90 @@ def interval_maxima(
     value : ``(n_cases,)`` the maximum, NaN for a case without interval
     t_at : ``(n_cases,)`` its time [s], NaN likewise
     """
-    value, t_at = np.full(n_cases, np.nan), np.full(n_cases, np.nan)
-    if not case.size:
-        return value, t_at
-    # the largest end value of each case (the intervals of a case in a row: no sort needed)
-    at_end = end[0] > start[0]
-    v = np.where(at_end, end[0], start[0])
-    tv = np.where(at_end, tb, ta)
-    if case.size > 1 and np.any(case[1:] < case[:-1]):
-        order = np.argsort(case, kind="stable")
-        case, ta, tb, v, tv = case[order], ta[order], tb[order], v[order], tv[order]
-        start, end = [x[order] for x in start], [x[order] for x in end]
-    first = np.r_[0, np.nonzero(case[1:] != case[:-1])[0] + 1]
-    best = np.maximum.reduceat(v, first)
-    top = np.nonzero(v == np.repeat(best, np.diff(np.r_[first, case.size])))[0]
-    top = top[np.r_[True, case[top][1:] != case[top][:-1]]]  # the earliest of ties
-    value[case[top]], t_at[case[top]] = v[top], tv[top]
-    h = tb - ta
-    dd = np.maximum(np.abs(start[2]), np.abs(end[2]))
-    reach = np.maximum(start[0], end[0]) + 0.25 * h**2 * dd
-    r = np.nonzero((start[1] >= 0) & (end[1] < 0) & (h > 0) & (reach >= value[case]))[0]
-    if r.size:
-        hr = h[r]
-        c = hermite_coefficients(hr, [x[r] for x in start], [x[r] for x in end])
-        zeros = np.zeros_like(hr)
+    ends = (start, end)
+    return interval_maxima_many(
+        [(case, ta, tb, lambda side, k, r: ends[side][k] if r is None else ends[side][k][r])],
+        n_cases,
+        len(start),
+    )[0]
+
+
+def interval_maxima_many(
+    quantities: Sequence[tuple], n_cases: int, n_derivs: int = 4
+) -> list[tuple[Array, Array]]:
+    """:func:`interval_maxima` of several quantities in one pass: the candidate intervals of
+    all of them are gathered, so that the Hermite coefficients and the root polishing are
+    formed once.
+
+    Each quantity is ``(case, ta, tb, get)``: its intervals as for :func:`interval_maxima`,
+    and ``get(side, k, r)`` the ``k``-th derivative at the start (``side = 0``) or the end
+    (``side = 1``) of the intervals ``r`` (an index array, or None for all of them),
+    computed elementwise. A quantity
+    is asked for its values and first derivatives on every interval, for its second
+    derivatives only on the intervals whose slope changes sign (the reach bound), and for the
+    rest only on those that pass the bound: the data of the other intervals is never formed.
+    The values are those of :func:`interval_maxima` on each quantity, to the last bit.
+    """
+    out = []
+    found = []  # per quantity: rows of the stacked table, start times, lengths, end data
+    for qi, (case, ta, tb, get) in enumerate(quantities):
+        value, t_at = np.full(n_cases, np.nan), np.full(n_cases, np.nan)
+        out.append((value, t_at))
+        if not case.size:
+            continue
+        pos = None  # the intervals in the order given, or sorted by case (stable)
+        if case.size > 1 and np.any(case[1:] < case[:-1]):
+            pos = np.argsort(case, kind="stable")
+            case, ta, tb = case[pos], ta[pos], tb[pos]
+
+        def at(r, pos=pos):
+            return r if pos is None else pos if r is None else pos[r]
+
+        f0, f1 = get(0, 0, at(None)), get(1, 0, at(None))
+        # the largest end value of each case (the intervals of a case in a row)
+        at_end = f1 > f0
+        v = np.where(at_end, f1, f0)
+        tv = np.where(at_end, tb, ta)
+        first = np.r_[0, np.nonzero(case[1:] != case[:-1])[0] + 1]
+        best = np.maximum.reduceat(v, first)
+        top = np.nonzero(v == np.repeat(best, np.diff(np.r_[first, case.size])))[0]
+        top = top[np.r_[True, case[top][1:] != case[top][:-1]]]  # the earliest of ties
+        value[case[top]], t_at[case[top]] = v[top], tv[top]
+        h = tb - ta
+        d0, d1 = get(0, 1, at(None)), get(1, 1, at(None))
+        r = np.nonzero((d0 >= 0) & (d1 < 0) & (h > 0))[0]
+        if not r.size:
+            continue
+        dd0, dd1 = get(0, 2, at(r)), get(1, 2, at(r))
+        reach = np.maximum(f0[r], f1[r]) + 0.25 * h[r] ** 2 * np.maximum(np.abs(dd0), np.abs(dd1))
+        keep = np.nonzero(reach >= value[case[r]])[0]
+        if not keep.size:
+            continue
+        r = r[keep]
+        start = [f0[r], d0[r], dd0[keep]] + [get(0, k, at(r)) for k in range(3, n_derivs)]
+        end = [f1[r], d1[r], dd1[keep]] + [get(1, k, at(r)) for k in range(3, n_derivs)]
+        found.append((qi * n_cases + case[r], ta[r], h[r], start, end))
+    if found:
+        h = np.concatenate([x[2] for x in found])
+        c = hermite_coefficients(
+            h,
+            [np.concatenate([x[3][j] for x in found]) for j in range(n_derivs)],
+            [np.concatenate([x[4][j] for x in found]) for j in range(n_derivs)],
+        )
+        zeros = np.zeros_like(h)
         s = _root(c, 1, zeros, zeros + 1.0, 1.0)
         val = poly_eval(c, s)
-        cr = case[r]
-        order = np.lexsort((val, cr))  # the best candidate of each case comes last
-        last = np.r_[cr[order][1:] != cr[order][:-1], True]
-        rr, vv, tt = cr[order][last], val[order][last], (ta[r] + s * hr)[order][last]
-        better = vv > value[rr]
-        value[rr[better]], t_at[rr[better]] = vv[better], tt[better]
-    return value, t_at
+        rows = np.concatenate([x[0] for x in found])
+        tt = np.concatenate([x[1] for x in found]) + s * h
+        order = np.lexsort((val, rows))  # the best candidate of each row comes last
+        last = np.r_[rows[order][1:] != rows[order][:-1], True]
+        rr, vv, tt = rows[order][last], val[order][last], tt[order][last]
+        qi, cc = np.divmod(rr, n_cases)
+        for i, (value, t_at) in enumerate(out):
+            sel = qi == i
+            better = sel & (vv > np.take(value, cc, mode="clip"))
+            value[cc[better]], t_at[cc[better]] = vv[better], tt[better]
+    return out
 
 
 def refined_maxima(

@@ -1462,10 +1462,19 @@ def _end_data(lc: LoadCases, rec: _Records, r: NDArray[np.int64], t: Array, leav
     return _sample_data(at.sub, at.mode, t, at.state(t), on_qs)
 
 
+def _row_major(a: Array, block: int = 1024) -> Array:
+    """A C-ordered copy of ``a (W, R)``, copied in blocks of records (a transposed layout
+    copied at once misses the cache at every element: three times slower)."""
+    out = np.empty(a.shape)
+    for lo in range(0, a.shape[1], block):
+        out[:, lo : lo + block] = a[:, lo : lo + block]
+    return out
+
+
 class _Ends:
     """The data of the Hermite refinement (``theta_term`` off) at both ends of every record,
-    computed once; a window ``[lo, hi]`` [s] per case reuses it, recomputing only the ends of
-    the records that the window clips."""
+    computed once; the windows ``[lo, hi]`` [s] per case reuse it, recomputing only the ends
+    of the records that a window clips (those of all windows in one pass)."""
 
     def __init__(self, lc: LoadCases, rec: _Records, leave: Array):
         self._lc, self._rec, self._leave = lc, rec, leave
@@ -1473,51 +1482,94 @@ class _Ends:
             every = np.arange(len(rec.t0))
             self._base = [self._packed(every, rec.t0), self._packed(every, rec.t_end)]
             return
-        self._base = [rec.start, rec.end]
+        # row-major copies: the records store their data record by record, and a quantity
+        # reads one row across all of them
+        self._base = [_row_major(rec.start), _row_major(rec.end)]
         cut = np.nonzero(rec.cut)[0]  # ends at a loss of contact inside the step
         if cut.size:
-            self._base[1] = rec.end.copy()
             self._base[1][:, cut] = self._packed(cut, rec.t_end[cut])
 
     def _packed(self, r: NDArray[np.int64], t: Array) -> Array:
         return _pack(_end_data(self._lc, self._rec, r, t, self._leave), (r.size,))
 
-    def window(self, lo: Array, hi: Array) -> _Window:
+    def windows(self, bounds: dict[str, tuple[Array, Array]]) -> dict[str, _Window]:
+        """The windows ``name -> (lo, hi)`` (per case [s]) as :class:`_Window`."""
         rec = self._rec
-        ta = np.maximum(rec.t0, lo[rec.case])
-        tb = np.minimum(rec.t_end, hi[rec.case])
-        idx = np.nonzero(tb >= ta)[0]
-        sides = []
-        every = idx.size == len(rec.t0)
-        for base, t, t_rec in ((self._base[0], ta, rec.t0), (self._base[1], tb, rec.t_end)):
-            moved = np.nonzero(t[idx] != t_rec[idx])[0]
-            side = base if every and not moved.size else base[:, idx]
-            if moved.size:
-                side[:, moved] = self._packed(idx[moved], t[idx[moved]])
-            sides.append(_unpack(side, self._lc.n_loads))
-        return _Window(idx, rec.case[idx], ta[idx], tb[idx], sides)
+        plans, moved_r, moved_t = {}, [], []
+        for name, (lo, hi) in bounds.items():
+            ta = np.maximum(rec.t0, lo[rec.case])
+            tb = np.minimum(rec.t_end, hi[rec.case])
+            idx = np.nonzero(tb >= ta)[0]
+            ta, tb = ta[idx], tb[idx]
+            moved = [np.nonzero(ta != rec.t0[idx])[0], np.nonzero(tb != rec.t_end[idx])[0]]
+            plans[name] = (idx, ta, tb, moved)
+            moved_r += [idx[moved[0]], idx[moved[1]]]
+            moved_t += [ta[moved[0]], tb[moved[1]]]
+        r_all, t_all = np.concatenate(moved_r), np.concatenate(moved_t)
+        if r_all.size:  # each clipped end (record, time) once
+            order = np.lexsort((t_all, r_all))
+            new = np.r_[True, (np.diff(r_all[order]) != 0) | (np.diff(t_all[order]) != 0)]
+            slot = np.empty(r_all.size, np.int64)
+            slot[order] = np.cumsum(new) - 1
+            data = self._packed(r_all[order][new], t_all[order][new])
+        out, at = {}, 0
+        for name, (idx, ta, tb, moved) in plans.items():
+            patches = []
+            for m in moved:
+                patches.append((m, data[:, slot[at : at + m.size]] if m.size else None))
+                at += m.size
+            every = idx.size == len(rec.t0)
+            out[name] = _Window(idx, rec.case[idx], ta, tb, self._base, patches, every)
+        return out
 
 
-@dataclass
 class _Window:
     """The records ``idx`` of every case inside a window, clipped to ``[ta, tb]`` [s], with
-    the refinement data at both ends (``sides``, as :func:`_end_data`)."""
+    the refinement data (:func:`_pack`'s rows) at both ends: the records' own, except at the
+    ends the window clips (``patches``: per end, the positions and their data)."""
 
-    idx: NDArray[np.int64]
-    case: NDArray[np.int64]
-    ta: Array
-    tb: Array
-    sides: list
+    def __init__(self, idx, case, ta, tb, base: list, patches: list, every: bool) -> None:
+        self.idx, self.case, self.ta, self.tb = idx, case, ta, tb
+        self._base, self._patches, self._every = base, patches, every
+        self._rows: list[dict[int, Array]] = [{}, {}]
+        self._masks: dict[int, tuple] = {}  # id(valid) -> (valid, selection, gathered rows)
 
-    def maximum(self, quantity, n_cases: int, valid=None) -> tuple[Array, Array]:
-        """Largest value per case of ``quantity(side, case)`` over the window's records (or
-        those of ``valid``, a mask over all records), and its time [s]; NaN where a case has
-        none. ``quantity`` returns the value and its first three derivatives at one end."""
-        keep = slice(None) if valid is None else valid[self.idx]
-        ends = [[x[keep] for x in quantity(side, self.case)] for side in self.sides]
-        return hermite.interval_maxima(
-            self.case[keep], self.ta[keep], self.tb[keep], ends[0], ends[1], n_cases
-        )
+    def row(self, side: int, j: int) -> Array:
+        """Row ``j`` of the data at the start (``side = 0``) or end of every record."""
+        got = self._rows[side].get(j)
+        if got is None:
+            pos, data = self._patches[side]
+            base = self._base[side][j]
+            got = base[self.idx] if not self._every else base.copy() if pos.size else base
+            if pos.size:
+                got[pos] = data[j]
+            self._rows[side][j] = got
+        return got
+
+    def quantity(self, row0: int, step: int, sign: float, scale: Array, valid=None) -> tuple:
+        """``sign`` times row ``row0 + step k`` (the ``k``-th derivative) over ``scale`` of the
+        record's case, over the window's records (or those of ``valid``, a mask over all
+        records), as a quantity of :func:`shipmodel.hermite.interval_maxima_many`. The rows of
+        one mask are gathered once for all the quantities that share it."""
+        sel, rows = None, self._rows
+        if valid is not None:
+            key = id(valid)
+            if key not in self._masks:
+                self._masks[key] = (valid, np.nonzero(valid[self.idx])[0], [{}, {}])
+            _, sel, rows = self._masks[key]
+        case = self.case if sel is None else self.case[sel]
+        ta = self.ta if sel is None else self.ta[sel]
+        tb = self.tb if sel is None else self.tb[sel]
+        sc = scale[case]
+
+        def get(side: int, k: int, r: NDArray[np.int64] | None) -> Array:
+            j = row0 + step * k
+            x = rows[side].get(j) if sel is not None else self.row(side, j)
+            if x is None:
+                x = rows[side][j] = self.row(side, j)[sel]
+            return sign * x / sc if r is None else sign * x[r] / sc[r]
+
+        return case, ta, tb, get
 
 
 def _general_metrics(lc, rec, info, settings, theta_term):
@@ -1541,14 +1593,27 @@ def _general_metrics(lc, rec, info, settings, theta_term):
         "run": (zero, t_run),
         "ref": (zero, t_ref),
     }
-    ends = None if theta_term else _Ends(lc, rec, leave)
-    cut: dict[str, _Window] = {}
-
-    def hermite_max(win: str, quantity, valid=None):
-        """Linear equations: Hermite refinement with derivatives from the equations."""
-        if win not in cut:
-            cut[win] = ends.window(*windows[win])
-        return cut[win].maximum(quantity, n_cases, valid)
+    weights = np.where(lc.present, lc.m * lc.g0[:, None], 1.0)  # padding: never valid
+    hm: dict[tuple, tuple[Array, Array]] = {}
+    if not theta_term:
+        # linear equations: Hermite refinement with derivatives from the equations, every
+        # quantity of every window in one pass (rows of _pack: q, P, K^-1 F)
+        win = _Ends(lc, rec, leave).windows(windows)
+        lo_qs = 12 + 4 * n_loads
+        spec = {
+            ("state", 0, 1.0): win["contact"].quantity(0, 2, 1.0, z_st),
+            ("state", 1, 1.0): win["contact"].quantity(1, 2, 1.0, th_st),
+            ("state", 1, -1.0): win["contact"].quantity(1, 2, -1.0, th_st),
+            ("qs", 0, 1.0): win["ref"].quantity(lo_qs, 2, 1.0, z_st),
+            ("qs", 1, 1.0): win["ref"].quantity(lo_qs + 1, 2, 1.0, th_st),
+            ("qs", 1, -1.0): win["ref"].quantity(lo_qs + 1, 2, -1.0, th_st),
+        }
+        for i in range(n_loads):
+            on = rec.mode.on[:, i]
+            for sg in (1.0, -1.0):
+                spec[("force", i, sg)] = win["run"].quantity(12 + i, n_loads, sg, weights[:, i], on)
+        maxima = hermite.interval_maxima_many(list(spec.values()), n_cases)
+        hm = dict(zip(spec, maxima, strict=True))
 
     def state_max(row: int, scale: Array, sign: float, win: str):
         if theta_term:  # eq. (16)'s term: golden-section search on the dense output
@@ -1557,10 +1622,10 @@ def _general_metrics(lc, rec, info, settings, theta_term):
                 return sign * at.state(t, slice(row, row + 1))[0] / scale[at.case]
 
             return _extremum(lc, rec, fn, all_rec, *windows[win], n_cases)
-        return hermite_max(win, lambda e, c: [sign * e[0][k][row] / scale[c] for k in range(4)])
+        return hm[("state", row, sign)]  # the window "contact"
 
     def force_max(i: int, sign: float):
-        weight = np.where(lc.present[:, i], lc.m[:, i] * lc.g0, 1.0)  # padding: never valid
+        weight = weights[:, i]
         valid = rec.mode.on[:, i]
         if theta_term:
 
@@ -1568,9 +1633,7 @@ def _general_metrics(lc, rec, info, settings, theta_term):
                 return sign * at.forces(t, theta_term)[1][:, i] / weight[at.case]
 
             return _extremum(lc, rec, fn, valid, *windows["run"], n_cases)
-        return hermite_max(
-            "run", lambda e, c: [sign * e[1][k][:, i] / weight[c] for k in range(4)], valid
-        )
+        return hm[("force", i, sign)]
 
     def qs_max(row: int, scale: Array, absolute: bool):
         """The quasi-static response along the loads' paths, whether or not they are in
@@ -1586,14 +1649,7 @@ def _general_metrics(lc, rec, info, settings, theta_term):
 
             return _extremum(lc, rec, fn, all_rec, *windows["ref"], n_cases)[0]
         signs = (1.0, -1.0) if absolute else (1.0,)
-        return np.maximum.reduce(
-            [
-                hermite_max(
-                    "ref", lambda e, c, sg=sg: [sg * e[2][k][row] / scale[c] for k in range(4)]
-                )[0]
-                for sg in signs
-            ]
-        )
+        return np.maximum.reduce([hm[("qs", row, sg)][0] for sg in signs])
 
     out: dict[str, NDArray] = {}
     lm: dict[str, NDArray] = {}
