@@ -52,7 +52,7 @@ from .batch import (
 from .loads import DeckLoad, kinematic_instants, stop_times
 from .model import free_duration, stiffness_entries, undamped_frequencies
 from .parameters import ParameterError, ShipParameters
-from .solver.free import HullRows, free_maxima, free_state
+from .solver.free import HullRows, free_maxima, free_response
 from .solver.kernels import (
     HULL_FIELDS,
     contact_force_gain,
@@ -875,14 +875,14 @@ class _At:
         if rec.coef is not None:
             self.coef, self.hermite = rec.coef[:, :, r], None
         else:  # the septic Hermite interpolant of each row from the data at both ends
-            a = _unpack(rec.start[:, r], lc.n_loads)[0]
-            b = _unpack(rec.end[:, r], lc.n_loads)[0]
+            # (q .. q^(4): the first ten rows of _pack's)
+            a, b = rec.start[:10, r], rec.end[:10, r]
             self.coef = None
             self.hermite = [
                 hermite.hermite_coefficients(
                     self.h,
-                    [a[order + j][comp] for j in range(4)],
-                    [b[order + j][comp] for j in range(4)],
+                    [a[2 * (order + j) + comp] for j in range(4)],
+                    [b[2 * (order + j) + comp] for j in range(4)],
                 )
                 for order in (0, 1)
                 for comp in (0, 1)
@@ -1714,24 +1714,44 @@ def _general_metrics(lc, rec, info, settings, theta_term):
 
 def _general_series(lc, rec, info, t_ref, t_contact, tau, theta_term):
     """The solution on ``tau`` (times ``tau t1``), NaN beyond the end of the run; the phase
-    is contact until the last load is gone (``t_contact`` [s])."""
+    is contact until the last load is gone (``t_contact`` [s]).
+
+    Up to the bare hull's free vibration (``t_free``) the state is the records' interpolant
+    and the contact forces follow from the equations at it; after it the state is the exact
+    free vibration (:func:`shipmodel.solver.free.free_response`, per case on the grid's
+    columns where some case is free), without contact forces."""
     n_cases, n_loads, q = len(lc), lc.n_loads, tau.size
     t = t_ref[:, None] * tau[None, :]
     case = np.repeat(np.arange(n_cases), q)
     tf = t.ravel()
     inside = tf <= info["t_run"][case] * (1 + 1e-14)
     t_free = info["t_free"][case]
-    tr = np.minimum(tf, np.minimum(info["t_run"][case], t_free))
-    r = rec.locate(case, tr)
-    y, sub, mode, P = _evaluate(lc, rec, r, tr, theta_term)
-    u, _, _ = _kinematics(sub, mode, tf[:, None])
+    is_free = tf > t_free
+    y = np.empty((4, tf.size))
+    P = np.zeros((tf.size, n_loads))
+    on = np.zeros((tf.size, n_loads), bool)
+    u = np.full((tf.size, n_loads), np.nan)
+    rec_pts = np.nonzero(~is_free)[0]
+    if rec_pts.size:
+        c = case[rec_pts]
+        tr = np.minimum(tf[rec_pts], info["t_run"][c])
+        y[:, rec_pts], sub, mode, P[rec_pts] = _evaluate(lc, rec, rec.locate(c, tr), tr, theta_term)
+        u[rec_pts] = _kinematics(sub, mode, tf[rec_pts, None])[0]
+        on[rec_pts] = mode.on
     # after the last load has gone: the bare hull's free vibration, exactly
-    free = np.nonzero(tf > t_free)[0]
-    if free.size:
-        c = case[free]
-        y[:, free] = free_state(HullRows(lc, c), info["y_free"][:, c], t_free[free], tf[free])
-        P[free] = 0.0
-        mode.on[free] = False
+    grid_free = is_free.reshape(n_cases, q)
+    rows = np.nonzero(grid_free.any(axis=1))[0]
+    if rows.size:
+        cols = np.nonzero(grid_free[rows].any(axis=0))[0]
+        y_f = free_response(
+            HullRows(lc, rows), info["y_free"][:, rows], info["t_free"][rows], t[rows][:, cols]
+        )
+        at = np.full((n_cases, q), -1)
+        at[rows[:, None], cols[None, :]] = np.arange(rows.size * cols.size).reshape(
+            rows.size, cols.size
+        )
+        free = np.nonzero(is_free)[0]
+        y[:, free] = y_f.reshape(4, -1)[:, at.ravel()[free]]
     nan = np.where(inside, 1.0, np.nan)
     series = {"t": t}
     for j, k in enumerate(("z", "theta", "zdot", "thetadot")):
@@ -1744,7 +1764,7 @@ def _general_series(lc, rec, info, t_ref, t_contact, tau, theta_term):
     series["P_norm"] = ptot / (lc.M_ref * lc.g0)[:, None]
     series["P_ratio"] = ptot / weights[:, None]
     series["phase"] = np.where(t <= t_contact[:, None], 0, 1).astype(np.int8)
-    on = (mode.on & inside[:, None]).reshape(n_cases, q, n_loads).transpose(0, 2, 1)
+    on = (on & inside[:, None]).reshape(n_cases, q, n_loads).transpose(0, 2, 1)
     loads = {
         "u": np.where(on, u.reshape(n_cases, q, n_loads).transpose(0, 2, 1), np.nan),
         "P": (P * nan[:, None]).reshape(n_cases, q, n_loads).transpose(0, 2, 1),
