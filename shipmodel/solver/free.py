@@ -144,6 +144,8 @@ def free_maxima(
 #: Largest condition number of a hull's eigenvector matrix for the modal route of
 #: :func:`free_response`; above it (modes close to defective) the matrix exponential is taken.
 _MODAL_COND = 1e6
+#: Points of :func:`free_response` evaluated together (five scratch arrays of this size).
+_BLOCK = 8192
 
 
 def _modes(hull, y0: Array):
@@ -193,19 +195,30 @@ def free_response(hull, y0: Array, t0: Array, t: Array) -> Array:
         return out
     dt = np.maximum(t - t0[:, None], 0.0)
     lam, amp, ok = _modes(hull, y0)
-    for j in range(4):
-        if not np.any(amp[:, :, j] != 0):  # the other member of every case's pair
-            continue
-        e = np.exp(lam[:, j, None].real * dt)
-        im = lam[:, j, None].imag
-        if np.any(im != 0):
-            c, s = e * np.cos(im * dt), e * np.sin(im * dt)
-            for i in range(4):
-                out[i] += amp[:, i, j, None].real * c
-                out[i] -= amp[:, i, j, None].imag * s
-        else:  # every case's mode j real: the same values as c = e, s = 0
-            for i in range(4):
-                out[i] += amp[:, i, j, None].real * e
+    modes = [j for j in range(4) if np.any(amp[:, :, j] != 0)]  # a pair's other member: none
+    # blocks of rows that stay in the cache through a mode's dozen passes
+    per = max(1, _BLOCK // q)
+    tmp = np.empty((5, min(per, n), q))
+    for lo in range(0, n, per):
+        rows = slice(lo, min(lo + per, n))
+        d, o = dt[rows], out[:, rows]
+        x, e, c, s, w = (a[: d.shape[0]] for a in tmp)
+        for j in modes:
+            lr, li = lam[rows, j, None].real, lam[rows, j, None].imag
+            np.multiply(lr, d, out=x)
+            np.exp(x, out=e)
+            if np.any(li != 0):
+                np.multiply(li, d, out=x)
+                np.cos(x, out=c)
+                np.sin(x, out=s)
+                c *= e
+                s *= e
+                for i in range(4):
+                    o[i] += np.multiply(amp[rows, i, j, None].real, c, out=w)
+                    o[i] -= np.multiply(amp[rows, i, j, None].imag, s, out=w)
+            else:  # every case's mode j real: the same values as c = e, s = 0
+                for i in range(4):
+                    o[i] += np.multiply(amp[rows, i, j, None].real, e, out=w)
     bad = np.nonzero(~ok)[0]
     if bad.size:
         a0 = bare_hull_matrix(HullRows(hull, bad))  # (4, 4, B)
