@@ -1462,9 +1462,12 @@ def _end_data(lc: LoadCases, rec: _Records, r: NDArray[np.int64], t: Array, leav
     return _sample_data(at.sub, at.mode, t, at.state(t), on_qs)
 
 
-def _row_major(a: Array, block: int = 1024) -> Array:
-    """A C-ordered copy of ``a (W, R)``, copied in blocks of records (a transposed layout
-    copied at once misses the cache at every element: three times slower)."""
+def _row_major(a: Array, copy: bool, block: int = 1024) -> Array:
+    """``a (W, R)`` C-ordered: itself if it is (and no ``copy`` is asked), else a copy, in
+    blocks of records (a transposed layout copied at once misses the cache at every element:
+    three times slower)."""
+    if a.flags.c_contiguous:
+        return a.copy() if copy else a
     out = np.empty(a.shape)
     for lo in range(0, a.shape[1], block):
         out[:, lo : lo + block] = a[:, lo : lo + block]
@@ -1482,10 +1485,9 @@ class _Ends:
             every = np.arange(len(rec.t0))
             self._base = [self._packed(every, rec.t0), self._packed(every, rec.t_end)]
             return
-        # row-major copies: the records store their data record by record, and a quantity
-        # reads one row across all of them
-        self._base = [_row_major(rec.start), _row_major(rec.end)]
+        # row-major: a quantity reads one row across all the records
         cut = np.nonzero(rec.cut)[0]  # ends at a loss of contact inside the step
+        self._base = [_row_major(rec.start, False), _row_major(rec.end, bool(cut.size))]
         if cut.size:
             self._base[1][:, cut] = self._packed(cut, rec.t_end[cut])
 
