@@ -50,7 +50,7 @@ from .solver.kernels import (
     matmul_cases,
     step_exponential,
 )
-from .solver.steps import interp_spacing, rk_spacing
+from .solver.steps import interp_spacing, rk_spacing, step_count
 
 __all__ = [
     "CaseArrays",
@@ -792,7 +792,7 @@ def _free_metrics(cases: CaseArrays, y_end: Array, t_end: Array, settings: Solve
     window = free_duration(cases, settings.free_periods)
     x_int = interp_spacing(settings.rtol)
     rate = _rate_bound(cases, 0.0, 0.0)
-    n_win = ladder(np.maximum(8, np.ceil(window * rate / x_int)).astype(np.int64))
+    n_win = step_count(window * rate, x_int, 8)
     z_st, th_st = static_equilibrium(cases, cases.m, cases.x0)
     return free_maxima(
         cases, y_end.T, t_end, (z_st, th_st), window, n_win, settings.max_entries

@@ -57,7 +57,6 @@ from .solver.kernels import (
     HULL_FIELDS,
     contact_force_gain,
     damping_norm,
-    ladder,
     scan,
     solve2,
     step_exponential,
@@ -1658,7 +1657,7 @@ def _general_metrics(lc, rec, info, settings, theta_term):
     out["z_max_norm"], tz = state_max(0, z_st, 1.0, "contact")
     # the free vibration after the last load has gone: the bare hull, exactly
     rate = _rate(lc, _Mode(lc.present & False, lc.present & False, 0.0 * lc.m), zero)
-    n_free = ladder(np.maximum(8, np.ceil(window * rate / info["x_exact"])).astype(np.int64))
+    n_free = step_count(window * rate, info["x_exact"], 8)
     t_gone = np.where(all_gone, info["t_gone"], np.inf)  # = t_contact
     out["z_max_norm_free"], out["theta_absmax_norm_free"] = free_maxima(
         lc, info["y_gone"], t_gone, (z_st, th_st), window, n_free, settings.max_entries
