@@ -25,6 +25,11 @@ hydra:
   help:
     app_name: shipstudy    # `shipstudy-run --help`, `shipstudy-report --help`
   output_subdir: null
+  callbacks:
+    # once every job of a multirun is done: remove what an earlier run of the same name left
+    # in its folder that this multirun did not write (job folders, index, a single run's files)
+    stale_jobs:
+      _target_: pipeline.paths.StaleJobs
   job:
     chdir: false
     config:

@@ -12,23 +12,38 @@ name, ``-`` and the first 8 hex digits of the BLAKE2b digest of the result-relev
 ``runner``, ``report`` and ``hydra`` (and, with a study, the top-level ``load``, ``sweep``
 and ``timeseries`` that the study replaces). A job of a Hydra
 multirun lands in ``<name>/<its overrides>`` (:func:`job_subdir`), ``<name>`` defaulting to
-``<base>-multirun``.
+``<base>-multirun``. A run replaces what an earlier run of the same ``name`` left that it
+does not write itself (:func:`stale_outputs`): a multirun, once all its jobs are done
+(:class:`StaleJobs`), the job folders of an earlier multirun that it did not write, the
+index of their reports and a single run's files; a single run, the job folders of an
+earlier multirun.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import shutil
-from collections.abc import Mapping
+import sys
+from collections.abc import Collection, Mapping
+from dataclasses import dataclass
 from importlib.util import find_spec
 from pathlib import Path
 from typing import Any
 
+from hydra.core.utils import JobReturn, JobStatus
+from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
 __all__ = [
     "REPORT_OUTPUTS",
+    "RUN_OUTPUTS",
+    "INDEX_OUTPUTS",
+    "JobFolder",
+    "StaleJobs",
+    "stale_outputs",
+    "remove_outputs",
     "CONFIG_MODULE",
     "CONFIG_PATH",
     "PROJECT_ROOT",
@@ -197,3 +212,138 @@ def remove_report_outputs(folder: Path) -> None:
             shutil.rmtree(path)
         else:
             path.unlink(missing_ok=True)
+
+
+#: What a run writes into its folder (besides its temporary names, ``.run-*`` and ``.*.tmp``).
+RUN_OUTPUTS = (
+    "summary.parquet",
+    "timeseries.parquet",
+    "loads.parquet",
+    "load_timeseries.parquet",
+    "hull_sections.parquet",
+    "hull_frequencies.parquet",
+    "config.yaml",
+    "run.log",
+)
+#: What the report of a multirun writes into the multirun's folder, beside the job folders.
+INDEX_OUTPUTS = ("index.md", "index.html")
+
+
+def _is_job_folder(path: Path) -> bool:
+    """A folder a multirun's job wrote (its ``summary.parquet`` or ``config.yaml``)."""
+    return (
+        path.is_dir()
+        and not path.name.startswith(".")
+        and any((path / name).is_file() for name in ("summary.parquet", "config.yaml"))
+    )
+
+
+def stale_outputs(parent: Path, jobs: Collection[str] | None) -> list[Path]:
+    """What earlier runs of the name left in ``parent`` that a run now replacing them does
+    not write: for a multirun (``jobs``, the subfolders its jobs wrote), the other job
+    folders, the index of an earlier multirun's reports and the files of a single run of the
+    same name; for a single run (``jobs`` None), every job folder of an earlier multirun and
+    its index. Only what shipstudy writes counts: a folder without a ``summary.parquet`` or
+    ``config.yaml``, or a hidden one (``.cache``, ``.locks``), is never part of it."""
+    if not parent.is_dir():
+        return []
+    out = [p for p in sorted(parent.iterdir()) if _is_job_folder(p)]
+    if jobs is not None:
+        out = [p for p in out if p.name not in set(jobs)]
+        out += [parent / n for n in (*RUN_OUTPUTS, *REPORT_OUTPUTS) if (parent / n).exists()]
+    out += [parent / n for n in INDEX_OUTPUTS if (parent / n).exists()]
+    return out
+
+
+def remove_outputs(path: Path) -> None:
+    """Remove one entry of :func:`stale_outputs`: a file, or a job folder's run and report
+    outputs (the folder itself when nothing else is left in it: a file a user put there
+    stays)."""
+    if not path.is_dir():
+        path.unlink(missing_ok=True)
+        return
+    remove_report_outputs(path)
+    for name in RUN_OUTPUTS:
+        (path / name).unlink(missing_ok=True)
+    for tmp in [*path.glob(".run-*"), *path.glob(".*.tmp")]:
+        shutil.rmtree(tmp) if tmp.is_dir() else tmp.unlink(missing_ok=True)
+    if not any(path.iterdir()):
+        path.rmdir()
+
+
+@dataclass(frozen=True)
+class JobFolder:
+    """What a run's Hydra job returns: its study folder ``parent``, its job subfolder ``sub``
+    ("" outside a multirun) and the results folder holding the locks."""
+
+    results: Path
+    parent: Path
+    sub: str
+
+
+class StaleJobs(Callback):
+    """Hydra callback (``hydra.callbacks`` in ``conf/config.yaml``): once every job of a
+    multirun of the run stage has completed, remove from each of its study folders the
+    outputs of earlier runs of the same ``name`` that it did not write
+    (:func:`stale_outputs`), each under the lock a run of that folder takes, and say so on
+    stderr. A multirun that fails or is interrupted stops before this: the earlier results
+    stay as they were. The report's jobs return no :class:`JobFolder`: nothing to do."""
+
+    def __init__(self) -> None:
+        self.jobs: list[JobFolder] = []
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        self.jobs = []
+
+    def on_job_end(self, config: DictConfig, job_return: JobReturn, **kwargs: Any) -> None:
+        if job_return.status == JobStatus.COMPLETED:
+            value = job_return.return_value
+            if isinstance(value, JobFolder) and value.sub:
+                self.jobs.append(value)
+
+    def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        by: dict[Path, list[JobFolder]] = {}
+        for job in self.jobs:
+            by.setdefault(job.parent, []).append(job)
+        for parent, jobs in by.items():
+            replace_stale(jobs[0].results, parent, {j.sub for j in jobs}, hold_parent=True)
+        self.jobs = []
+
+
+def replace_stale(
+    results: Path, parent: Path, jobs: Collection[str] | None, hold_parent: bool = False
+) -> list[Path]:
+    """Remove :func:`stale_outputs` of ``parent`` (``jobs``: the job subfolders a multirun
+    wrote, None for a single run), each job folder under its run's lock and, with
+    ``hold_parent``, the folder's own files under the folder's (what another run is writing
+    is left, and said so); print one line naming what went."""
+    from .run import Busy, _folder_lock  # the run stage's lock (not imported by the report)
+
+    removed: list[Path] = []
+    busy: list[str] = []
+
+    def remove(path: Path, lock: Path | None) -> None:
+        try:
+            with _folder_lock(lock, results) if lock else contextlib.nullcontext():
+                remove_outputs(path)
+        except Busy:
+            busy.append(path.name)
+            return
+        removed.append(path)
+
+    for path in stale_outputs(parent, jobs):
+        remove(path, path if path.is_dir() else (parent if hold_parent else None))
+    what = "multirun" if jobs is not None else "run"
+    if removed:
+        names = ", ".join(p.name for p in removed)
+        print(
+            f"[shipstudy] removed from {parent} what an earlier run of this name left and "
+            f"this {what} did not write: {names}",
+            file=sys.stderr,
+        )
+    if busy:
+        print(
+            f"[shipstudy] left in {parent}, another run is writing them: {', '.join(busy)}",
+            file=sys.stderr,
+        )
+    return removed

@@ -42,7 +42,15 @@ from .config import ConfigError, StudySpec, load_study
 from .entry import check_command_line
 from .expand import expand_cases
 from .hull import HULL_FILES, hull_outputs
-from .paths import CONFIG_PATH, REPORT_OUTPUTS, job_subdir, remove_report_outputs, resolve_name
+from .paths import (
+    CONFIG_PATH,
+    REPORT_OUTPUTS,
+    JobFolder,
+    job_subdir,
+    remove_report_outputs,
+    replace_stale,
+    resolve_name,
+)
 from .solve import Interrupted, Solved, solve_cases, stop_workers
 from .tables import (
     commit,
@@ -324,6 +332,8 @@ def _run_locked(
     staged.clear()
     for path in remove:
         path.unlink(missing_ok=True)
+    if folder == spec.folder:  # a single run replaces the job folders of a multirun
+        replace_stale(spec.results_dir, folder, None)
     wall = time.perf_counter() - start
     n = len(table)
     log.info(
@@ -387,15 +397,18 @@ def _say(line: str) -> None:
 
 
 @hydra.main(version_base="1.3", config_path=CONFIG_PATH, config_name="config")
-def _hydra_main(cfg: DictConfig) -> None:
+def _hydra_main(cfg: DictConfig) -> JobFolder:
     try:
         spec = load_study(resolve_name(cfg))
     except ConfigError as err:
         print(f"shipstudy: invalid configuration: {err}", file=sys.stderr)
         sys.exit(EXIT_CONFIG)
-    code = execute(spec, job_subdir())
+    sub = job_subdir()
+    code = execute(spec, sub)
     if code:
         sys.exit(code)
+    # a multirun's jobs are collected by pipeline.paths.StaleJobs (hydra.callbacks)
+    return JobFolder(spec.results_dir, spec.folder, sub)
 
 
 def main() -> None:

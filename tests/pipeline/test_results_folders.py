@@ -110,3 +110,76 @@ def test_a_report_over_files_of_two_runs_fails(tmp_path):
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("shipstudy: ") and "another run" in lines[0]
+
+
+def _job(parent, name: str) -> None:
+    """A job folder as a run leaves it, with its report."""
+    folder = parent / name
+    (folder / "figures").mkdir(parents=True)
+    for f in ("summary.parquet", "config.yaml", "run.log", "report.md", "figures/fig08.png"):
+        (folder / f).write_text("x")
+
+
+def test_what_a_multirun_or_a_run_replaces_in_its_folder(tmp_path):
+    """stale_outputs: the job folders a multirun did not write, the index of their reports,
+    a single run's files of the same name; never a hidden folder or one shipstudy did not
+    write; remove_outputs keeps a file a user put into a job folder."""
+    from pipeline.paths import remove_outputs, stale_outputs
+
+    parent = tmp_path / "damping"
+    for name in ("ship.b=80", "ship.b=106.7", "ship.b=130"):
+        _job(parent, name)
+    (parent / ".hidden").mkdir()
+    (parent / ".hidden" / "summary.parquet").write_text("x")
+    (parent / "notes").mkdir()  # a user's folder: no summary.parquet, no config.yaml
+    for f in ("index.md", "index.html", "summary.parquet", "run.log"):
+        (parent / f).write_text("x")
+    multirun = {p.name for p in stale_outputs(parent, {"ship.b=80", "ship.b=130"})}
+    assert multirun == {"ship.b=106.7", "index.md", "index.html", "summary.parquet", "run.log"}
+    single = {p.name for p in stale_outputs(parent, None)}
+    assert single == {"ship.b=80", "ship.b=106.7", "ship.b=130", "index.md", "index.html"}
+    assert stale_outputs(tmp_path / "absent", None) == []
+    (parent / "ship.b=80" / "mine.ipynb").write_text("{}")
+    remove_outputs(parent / "ship.b=80")
+    assert [p.name for p in (parent / "ship.b=80").iterdir()] == ["mine.ipynb"]
+    remove_outputs(parent / "ship.b=130")
+    assert not (parent / "ship.b=130").exists()
+
+
+@pytest.mark.slow  # five short runs through the CLI: about 30 s on a loaded machine
+def test_a_second_multirun_of_a_name_leaves_no_job_of_the_first(tmp_path):
+    """The README's multirun run twice with fewer values: the job the second did not write
+    and the index of the first's reports are gone, and it says so; a multirun that stops on
+    a bad job leaves the earlier jobs as they were; a single run of the name replaces them."""
+    common = ["name=damping", "sweep=speed", "sweep.v0_norm.num=6", "runner.progress=false",
+              f"results_dir={tmp_path}"]  # fmt: skip
+    first = run_cli(["-m", *common, "ship.b=80,106.7,130"])
+    assert first.returncode == 0, first.stderr
+    report = run_cli(["-m", *common, "ship.b=80,106.7,130"], module="pipeline.report")
+    assert report.returncode == 0, report.stderr
+    parent = tmp_path / "damping"
+    old = sorted(p.name for p in parent.iterdir() if p.is_dir())
+    assert len(old) == 3 and (parent / "index.html").is_file()
+    second = run_cli(["-m", *common, "ship.b=80,130"])
+    assert second.returncode == 0, second.stderr
+    jobs = sorted(p.name for p in parent.iterdir())
+    assert jobs == [n for n in old if "106.7" not in n], jobs  # no index, no third job
+    gone = [n for n in old if "106.7" in n][0]
+    assert f"this multirun did not write: {gone}, index.md, index.html" in second.stderr
+    for job in jobs:
+        assert pd_b(parent / job) in (80.0, 130.0)
+    # a multirun stopped by an invalid job: the earlier jobs stay, nothing is removed
+    bad = run_cli(["-m", *common, "ship.b=80", "load.m=10,-1"])
+    assert bad.returncode == 2 and "load.m=-1" in bad.stderr
+    assert "did not write" not in bad.stderr
+    assert set(jobs) <= {p.name for p in parent.iterdir()}
+    # a single run of the same name replaces the multirun's jobs
+    single = run_cli(common)
+    assert single.returncode == 0, single.stderr
+    assert {p.name for p in parent.iterdir()} == {"summary.parquet", "config.yaml", "run.log"}
+
+
+def pd_b(folder) -> float:
+    """The one damping coefficient b of a job's summary."""
+    (b,) = set(pq.read_table(folder / "summary.parquet", columns=["b"]).column("b").to_pylist())
+    return b
