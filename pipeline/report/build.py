@@ -150,7 +150,10 @@ def build_report(folder: Path, peak_window: str = "overall", dpi: int = 150) -> 
 def _build(data: StudyData, rep: Report, fig_dir: Path, tab_dir: Path, dpi: int) -> Document:
     figures: list = []
     for family in FAMILIES:
-        if not family.applies(data):
+        if not family.applies(data):  # listed, so that a reader knows what is missing and why
+            names = [spec.name for spec in family.figures]
+            rep.skipped.update(dict.fromkeys(names, family.absent))
+            figures.append(Paragraph(f"- {', '.join(names)}: skipped, {family.absent}"))
             continue
         for spec in family.figures:
             fig, note = spec.draw(data)

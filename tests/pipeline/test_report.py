@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 from matplotlib import image
 
-from pipeline.report import FIGURES, build_report
+from pipeline.report import EXT_FIGURES, FIGURES, build_report
 from pipeline.report.data import summary_digest
 from pipeline.run import run_study
 from tests.pipeline.conftest import run_cli, spec_for
@@ -38,7 +38,11 @@ def paper_report(tmp_path_factory):
 
 def test_every_figure_is_drawn_and_not_blank(paper_report):
     folder, rep = paper_report
-    assert set(rep.figures) == set(FIGURES) and not rep.skipped
+    assert set(rep.figures) == set(FIGURES)
+    # only the several-loads figures are skipped, and the report says why
+    assert rep.skipped == dict.fromkeys(EXT_FIGURES, "no several-loads experiment")
+    md = (folder / "report.md").read_text()
+    assert f"- {', '.join(EXT_FIGURES)}: skipped, no several-loads experiment" in md
     for name in FIGURES:
         png, pdf = folder / "figures" / f"{name}.png", folder / "figures" / f"{name}.pdf"
         assert png.stat().st_size > 10_000 and pdf.stat().st_size > 5_000, name

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pipeline.report import EXT_FIGURES, build_report
+from pipeline.report import EXT_FIGURES, FIGURES, build_report
 from pipeline.run import run_study
 from shipmodel import paper_ship
 from shipmodel.loads import DeckLoad, solve_reference_loads
@@ -152,8 +152,13 @@ def test_the_carrier_series_match_the_reference_solver(carrier):
 def test_the_carrier_report_shows_the_histories_and_the_interval_sweep(carrier):
     folder, _ = carrier
     rep = build_report(folder)
-    # no case of the paper's model: only the several-loads figures, none skipped
-    assert set(rep.figures) == set(EXT_FIGURES) and not rep.skipped
+    # no case of the paper's model: only the several-loads figures; the paper's and the
+    # comparisons are listed as skipped, with why, in the report and on the command line
+    assert set(rep.figures) == set(EXT_FIGURES)
+    assert set(rep.skipped) == set(FIGURES)
+    assert set(rep.skipped.values()) == {
+        "no case of the paper's model (one load at constant speed from t = 0)"
+    }
     for name in EXT_FIGURES:
         assert (folder / "figures" / f"{name}.png").stat().st_size > 10_000, name
     table = rep.tables["several_loads"]
@@ -165,6 +170,7 @@ def test_the_carrier_report_shows_the_histories_and_the_interval_sweep(carrier):
     md = (folder / "report.md").read_text()
     assert "## Several loads (beyond the paper)" in md and "ext_peak_vs_interval" in md
     assert "The paper's conclusions" not in md and "several loads: t1" in md
+    assert "- fig05_heave_history, fig06_pitch_history, fig07_contact_force, " in md
 
 
 def test_a_rerun_of_the_carrier_study_solves_nothing(carrier):

@@ -48,11 +48,13 @@ class FigureSpec:
 
 @dataclass(frozen=True)
 class Family:
-    """A family of figures and the condition under which a study gets it at all."""
+    """A family of figures, the condition under which a study gets it at all, and why a
+    study that does not gets none of them (the report lists them as skipped with it)."""
 
     name: str
     applies: Callable[[StudyData], bool]
     figures: tuple[FigureSpec, ...]
+    absent: str = "the study has no experiment of this kind"
 
 
 def new_figure(ncols: int = 1, nrows: int = 1, width: float = 6.4, height: float = 4.0):

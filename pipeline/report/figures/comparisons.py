@@ -175,6 +175,7 @@ def cmp_amp(data: StudyData) -> Drawn:
 FAMILY = Family(
     name="comparisons",
     applies=lambda data: len(data.summary) > 0,
+    absent="no case of the paper's model (one load at constant speed from t = 0)",
     figures=(
         FigureSpec("cmp_max_pitch_vs_speed", "Maximum |pitch| against speed, mass and force.",
                    cmp_pitch),

@@ -206,6 +206,7 @@ def fig10(data: StudyData) -> Drawn:
 FAMILY = Family(
     name="paper",
     applies=lambda data: len(data.summary) > 0,
+    absent="no case of the paper's model (one load at constant speed from t = 0)",
     figures=(
         FigureSpec("fig05_heave_history", "Heave z/z_st against t/t1; solid: moving mass, "
                    "dashed: moving force; dash-dot: a loss of contact.", fig05),

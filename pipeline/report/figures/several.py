@@ -149,6 +149,7 @@ def ext_mass(data: StudyData) -> Drawn:
 FAMILY = Family(
     name="several loads",
     applies=lambda data: len(data.several) > 0,
+    absent="no several-loads experiment",
     figures=(
         FigureSpec("ext_time_histories", "Several loads: heave, pitch and each load's contact "
                    "force against t/t1 (t1: the last departure, or the end of the run); solid: "
