@@ -9,7 +9,20 @@ import pandas as pd
 from ..analysis import pair_models
 from .data import StudyData
 
-__all__ = ["conclusions"]
+__all__ = ["conclusions", "THRESHOLD_CLAIM"]
+
+#: The paper's claim on speed (its section 4 and conclusions): at some speeds the maxima
+#: exceed the static values, and beyond a threshold speed they are no larger than them.
+THRESHOLD_CLAIM = (
+    "At some speeds the maximum heave exceeds the static value; beyond a threshold speed it "
+    "is no larger than the static value"
+)
+_THRESHOLD_QUANTITY = (
+    "max z/z_st at the critical speed against 1; the threshold speed beyond which max z/z_st "
+    "stays at or below the static heave: the quasi-static envelope (the static heave with the "
+    "load anywhere on its path, the paper's reading) and z/z_st = 1 (with the load at x0, "
+    "where the hull starts, so no maximum is below it)"
+)
 
 
 def conclusions(data: StudyData, crit: pd.DataFrame) -> pd.DataFrame:
@@ -39,7 +52,7 @@ def conclusions(data: StudyData, crit: pd.DataFrame) -> pd.DataFrame:
         add(
             "Moving-force maxima exceed moving-mass maxima",
             "share of swept cases where the force's max heave / max pitch exceeds the mass's",
-            f"heave {fz:.1%}, pitch {ft:.1%} of {len(sw)} speeds",
+            f"heave {fz:.1%}, pitch {ft:.1%} of {len(sw)} (speed, m/M) pairs of the two models",
             fz == 1.0 and ft == 1.0,
         )
     else:
@@ -63,27 +76,9 @@ def conclusions(data: StudyData, crit: pd.DataFrame) -> pd.DataFrame:
         add("The contact force stays below the load's weight", "needs moving-mass cases", "", None)
     cm = crit[crit["model"] == "mass"] if len(crit) else crit
     if len(cm):
-        r = cm.iloc[0]
-        exceeds = r["z_peak_at_v_crit"] > 1.0
-        finite = np.isfinite(r["v_threshold_quasi_static_norm"])
-        add(
-            "At some speeds the dynamic maxima exceed the static values; beyond a threshold "
-            "speed they fall back",
-            "max heave at the critical speed vs the static heave (1); threshold speed against "
-            "the quasi-static envelope",
-            f"peak {r['z_peak_at_v_crit']:.4f} at v_crit = {r['v_crit_norm']:.4f}; threshold "
-            f"{r['v_threshold_quasi_static_norm']:.4f} "
-            f"(static: {r['v_threshold_static_norm']:.4f})",
-            bool(exceeds and finite),
-        )
+        rows.append(_threshold(cm.iloc[0], _first_mass_sweep(data)))
     else:
-        add(
-            "At some speeds the dynamic maxima exceed the static values; beyond a threshold "
-            "speed they fall back",
-            "needs a speed sweep of the moving mass",
-            "",
-            None,
-        )
+        add(THRESHOLD_CLAIM, "needs a speed sweep of the moving mass", "", None)
     multi = (
         cm.groupby(["experiment", "x0"]).filter(lambda g: g["mass_ratio"].nunique() >= 2)
         if len(cm)
@@ -151,3 +146,43 @@ def conclusions(data: StudyData, crit: pd.DataFrame) -> pd.DataFrame:
             None,
         )
     return pd.DataFrame(rows)
+
+
+def _first_mass_sweep(data: StudyData) -> pd.DataFrame:
+    """The rows of the first speed sweep of the moving mass (that of ``crit``'s first row)."""
+    return next(g for keys, g in data.sweeps if keys["model"] == "mass")
+
+
+def _threshold(r: pd.Series, sweep: pd.DataFrame) -> dict:
+    """The threshold claim on the first moving-mass speed sweep (``r``, its row of
+    :func:`pipeline.analysis.critical_speeds`; ``sweep``, its rows): it holds when the peak at
+    the critical speed exceeds 1 and the maximum falls back to the quasi-static envelope
+    before the sweep's end (the value says whether it also falls back to 1); n/a when the sweep does not reach beyond its largest maximum."""
+    v = sweep["v0_norm"].to_numpy()
+    lo, hi = float(v.min()), float(v.max())
+    vc, zc = float(r["v_crit_norm"]), float(r["z_peak_at_v_crit"])
+    qs, st = float(r["v_threshold_quasi_static_norm"]), float(r["v_threshold_static_norm"])
+    peak = f"max z/z_st {zc:.4f} at v_crit = {vc:.4f}"
+    row = {"conclusion": THRESHOLD_CLAIM, "quantity": _THRESHOLD_QUANTITY}
+    if vc >= hi or vc <= lo:
+        where = "end" if vc >= hi else "start"
+        row["value"] = (
+            f"{peak}, the sweep's {where} ({lo:.4g} to {hi:.4g}): no critical speed inside it"
+        )
+        row["verdict"] = "n/a (the sweep does not bracket the critical speed)"
+        return row
+    exceeds = zc > 1.0
+    back = (
+        f"at or below the quasi-static envelope from v0/sqrt(L g0) = {qs:.4f} to the sweep's "
+        f"end ({hi:.4g})"
+        if np.isfinite(qs)
+        else f"still above the quasi-static envelope at the sweep's end ({hi:.4g})"
+    )
+    at_x0 = (
+        f"at or below z/z_st = 1 from {st:.4f}"
+        if np.isfinite(st)
+        else f"never back to z/z_st = 1 up to {hi:.4g}"
+    )
+    row["value"] = f"{peak} ({'above' if exceeds else 'not above'} 1); {back}; {at_x0}"
+    row["verdict"] = "holds" if exceeds and np.isfinite(qs) else "does not hold"
+    return row

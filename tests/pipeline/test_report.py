@@ -14,6 +14,7 @@ import pytest
 from matplotlib import image
 
 from pipeline.report import EXT_FIGURES, FIGURES, build_report
+from pipeline.report.conclusions import THRESHOLD_CLAIM
 from pipeline.report.data import summary_digest
 from pipeline.run import run_study
 from tests.pipeline.conftest import run_cli, spec_for
@@ -147,6 +148,44 @@ def test_conclusions_are_computed_from_the_data(paper_report):
     )
     row = by.loc["Moving-force maxima exceed moving-mass maxima"]
     assert f"heave {share:.1%}" in row["value"]
+
+
+def test_the_threshold_conclusion_says_against_which_static_value(paper_report):
+    """The paper's threshold claim: the row gives the peak at the critical speed and both
+    threshold speeds of critical_speeds.csv, and says in words when the maximum never comes
+    back to z/z_st = 1 (the hull starts there, so it cannot fall below it)."""
+    folder, _ = paper_report
+    crit = pd.read_csv(folder / "tables" / "critical_speeds.csv")
+    first = crit[crit["model"] == "mass"].iloc[0]
+    concl = pd.read_csv(folder / "tables" / "conclusions.csv").set_index("conclusion")
+    row = concl.loc[THRESHOLD_CLAIM]
+    assert "static value" in THRESHOLD_CLAIM and "quasi-static envelope" in row["quantity"]
+    assert f"max z/z_st {first['z_peak_at_v_crit']:.4f} at v_crit = {first['v_crit_norm']:.4f}" in (
+        row["value"]
+    )
+    qs, st = first["v_threshold_quasi_static_norm"], first["v_threshold_static_norm"]
+    assert np.isfinite(qs)
+    assert f"quasi-static envelope from v0/sqrt(L g0) = {qs:.4f}" in row["value"]
+    if np.isfinite(st):
+        assert f"at or below z/z_st = 1 from {st:.4f}" in row["value"]
+    else:  # on the paper's hull the maximum heave stays above 1 to v0/sqrt(L g0) = 4
+        assert "never back to z/z_st = 1 up to 4" in row["value"]
+    assert "nan" not in row["value"]
+    assert row["verdict"] == ("holds" if first["z_peak_at_v_crit"] > 1 else "does not hold")
+
+
+def test_a_sweep_that_ends_before_its_critical_speed_tests_no_threshold(tmp_path):
+    """The README's own study (myconf/study/mine.yaml): five speeds up to 0.5, where the
+    maximum heave is still the largest: the sweep's end, no critical speed; the claim n/a."""
+    spec = spec_for([f"results_dir={tmp_path}", "load=moving_mass", "load.v0=null",
+                     "sweep=speed", "sweep.v0_norm={start:0.1,stop:0.5,num:5}"])  # fmt: skip
+    run_study(spec)
+    rep = build_report(spec.folder)
+    summary = pd.read_parquet(spec.folder / "summary.parquet").sort_values("v0_norm")
+    assert int(np.argmax(_overall(summary).to_numpy())) == len(summary) - 1  # still rising
+    row = rep.tables["conclusions"].set_index("conclusion").loc[THRESHOLD_CLAIM]
+    assert row["verdict"] == "n/a (the sweep does not bracket the critical speed)"
+    assert "the sweep's end (0.1 to 0.5)" in row["value"]
 
 
 def test_a_run_without_the_paper_experiments_skips_figures_with_a_note(tmp_path):
