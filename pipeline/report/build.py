@@ -220,8 +220,8 @@ def _build(data: StudyData, rep: Report, fig_dir: Path, tab_dir: Path, dpi: int)
         )
     # ships from their hull, ship sweeps (pipeline/report/hull.py)
     hull = build_hull_report(data.folder, dpi, data.units, data.peak_window, fig_dir, tab_dir)
-    for title, note, table in hull.sections:
-        doc.add(Heading(title), Paragraph(note), Table(table))
+    for title, note, table, cols in hull.sections:
+        doc.add(Heading(title), Paragraph(note), Table(table, cols))
     figures += [Figure(n, hull.pngs[n], f"figures/{n}.png", hull.captions[n]) for n in hull.pngs]
     rep.figures.update(hull.figures), rep.captions.update(hull.captions)
     tables.update(hull.tables)

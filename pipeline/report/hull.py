@@ -36,6 +36,7 @@ __all__ = [
     "fig_frequencies",
     "fig_sections",
     "fig_ship_sweep",
+    "ship_sweep_headers",
     "ship_sweep_peaks",
     "swept_keys",
 ]
@@ -211,6 +212,23 @@ def _key_unit(key: str, units: str) -> str:
     return u.get(key, "-")
 
 
+_PEAK_UNITS = {"z_peak": "-", "theta_peak": "-", "P_min_ratio": "-", "v0_norm_at_z_peak": "-"}
+
+
+def ship_sweep_headers(peaks: pd.DataFrame, units: str = "US") -> tuple[str, ...]:
+    """The headers of a :func:`ship_sweep_peaks` table as the report shows them: every numeric
+    column with its unit, e.g. ``hull_beam [ft]``, ``z_peak_dim [ft]`` (``model`` as it is)."""
+    out = []
+    for c in peaks.columns:
+        if c == "model":
+            out.append(c)
+        elif c == "z_peak_dim":
+            out.append(f"{c} [{_UNITS[units]['length']}]")
+        else:
+            out.append(f"{c} [{_PEAK_UNITS.get(c) or _key_unit(c, units)}]")
+    return tuple(out)
+
+
 @dataclass
 class HullReport:
     """What :func:`build` made: figure files, PNG bytes, captions, tables, and the report's
@@ -220,8 +238,11 @@ class HullReport:
     pngs: dict[str, bytes] = field(default_factory=dict)
     captions: dict[str, str] = field(default_factory=dict)
     tables: dict[str, pd.DataFrame] = field(default_factory=dict)
-    #: ``(title, note, table)`` of each section, for the document model
-    sections: list[tuple[str, str, pd.DataFrame]] = field(default_factory=list)
+    #: ``(title, note, table, headers)`` of each section, for the document model (headers:
+    #: the columns with their units, or None for the column names)
+    sections: list[tuple[str, str, pd.DataFrame, tuple[str, ...] | None]] = field(
+        default_factory=list
+    )
 
 
 def _save(rep: HullReport, fig: plt.Figure, name: str, caption: str, fig_dir: Path, dpi: int):
@@ -275,15 +296,21 @@ def build(
                 f"{_omega_text(float(row['omega_pitch']))} (rule {row['frequency']}); ratio = "
                 "strip / eq. (22) [-]."
             )
-            rep.sections.append((title, note, table))
+            rep.sections.append((title, note, table, None))  # its own unit column
     for exp, key, peaks in ship_sweep_peaks(summary, peak_window):
         name = f"ship_sweep_{exp}"
         _save(rep, fig_ship_sweep(peaks, key, units), name,
               f"experiment {exp}: peaks against the swept {key}", fig_dir, dpi)  # fmt: skip
         rep.tables[name] = peaks
-    for name, table in rep.tables.items():
-        if name.startswith("ship_sweep_"):
-            rep.sections.append(("Ship sweeps: peaks against the swept key", name, table))
+        note = (
+            f"Experiment {exp}: per model and swept {key}, the largest maxima and the smallest "
+            f"P/(m g0) over its load cases, and the speed of the largest heave "
+            f"(tables/{name}.csv)."
+        )
+        rep.sections.append(
+            ("Ship sweeps: peaks against the swept key", note, peaks,
+             ship_sweep_headers(peaks, units))
+        )  # fmt: skip
     return rep
 
 

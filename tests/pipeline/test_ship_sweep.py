@@ -146,3 +146,22 @@ def test_the_report_draws_the_peaks_against_the_swept_key(tmp_path):
     want = np.fmax(s["z_max_norm"], s["z_max_norm_free"]).groupby([s["model"], s["b"]]).max()
     np.testing.assert_array_equal(peaks["z_peak"].sort_index(), want.sort_index())
     assert "## Ship sweeps: peaks against the swept key" in (res.folder / "report.md").read_text()
+    md = (res.folder / "report.md").read_text()
+    # the report's tables show every numeric column with its unit (README): b in lbf s/ft
+    assert (
+        "| model | b [lbf s/ft] | z_peak [-] | z_peak_dim [ft] | theta_peak [-] | "
+        "P_min_ratio [-] | v0_norm_at_z_peak [-] |" in md
+    )
+    assert "Experiment main: per model and swept b" in md and "\nship_sweep_main\n" not in md
+
+
+def test_the_ship_sweep_headers_carry_the_units_of_the_swept_key():
+    import pandas as pd
+
+    from pipeline.report.hull import ship_sweep_headers
+
+    cols = ["model", "hull_beam", "hull_Cb", "C", "z_peak", "z_peak_dim"]
+    df = pd.DataFrame(columns=cols)
+    assert ship_sweep_headers(df, "SI") == (
+        "model", "hull_beam [m]", "hull_Cb [-]", "C [N m/rad]", "z_peak [-]", "z_peak_dim [m]"
+    )  # fmt: skip
