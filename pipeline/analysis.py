@@ -119,9 +119,10 @@ def critical_speeds(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def pair_models(df: pd.DataFrame) -> pd.DataFrame:
-    """Moving mass and moving force side by side for the same experiment and case inputs:
-    columns suffixed ``_mass`` and ``_force``."""
-    keys = ["experiment", "mass_ratio", "v0_norm", "x0"]
+    """Moving mass and moving force side by side for the same experiment and case inputs, on
+    the same ship (a ship sweep pairs each ship's mass with its own force): columns suffixed
+    ``_mass`` and ``_force``."""
+    keys = ["experiment", "mass_ratio", "v0_norm", "x0", *(c for c in _GROUP[4:] if c in df)]
     mass = df[(df["model"] == "mass") & (df["status"] == "ok")]
     force = df[(df["model"] == "force") & (df["status"] == "ok")]
     return mass.merge(force, on=keys, suffixes=("_mass", "_force"))

@@ -80,10 +80,12 @@ def conclusions(data: StudyData, crit: pd.DataFrame) -> pd.DataFrame:
     else:
         add(THRESHOLD_CLAIM, "needs a speed sweep of the moving mass", "", None)
     multi = (
-        cm.groupby(["experiment", "x0"]).filter(lambda g: g["mass_ratio"].nunique() >= 2)
+        cm.groupby(["experiment", "x0"]).filter(
+            lambda g: g["mass_ratio"].nunique() >= 2 and data.one_ship(g.name[0])
+        )
         if len(cm)
         else cm
-    )
+    )  # on one ship: in a ship sweep m/M changes with the ship, not with the load
     if len(multi):
         exp = multi["experiment"].iloc[0]
         g = multi[multi["experiment"] == exp].sort_values("mass_ratio")
@@ -116,7 +118,7 @@ def conclusions(data: StudyData, crit: pd.DataFrame) -> pd.DataFrame:
             "A larger mass ratio gives larger heave",
             "A larger mass ratio gives a lower critical velocity",
         ):
-            add(claim, "needs speed sweeps at two or more mass ratios", "", None)
+            add(claim, "needs speed sweeps at two or more mass ratios on one ship", "", None)
     if data.series is not None:
         s = data.series[(data.series["model"] == "mass")]
         by = s.groupby("experiment")["mass_ratio"].nunique()

@@ -23,6 +23,9 @@ __all__ = ["MixedRunsError", "StudyData", "PARQUET_FILES", "summary_digest"]
 #: The Parquet files a run writes, summary first.
 PARQUET_FILES = ("summary", "timeseries", "loads", "load_timeseries")
 _SERIES_INFO = ["model", "m", "mass_ratio", "v0", "v0_norm", "x0", "separated", "tau_sep"]
+#: The ship's columns of the summary: rows that differ in them are different ships.
+SHIP_COLUMNS = ("a", "b", "c", "d", "e", "g", "A", "B", "C", "D", "E", "G", "L", "Lg", "g0",
+                "displacement")  # fmt: skip
 
 
 class MixedRunsError(ValueError):
@@ -127,6 +130,14 @@ class StudyData:
         return self.config.get("sweep") or {}
 
     # --- what the experiments contain ---------------------------------------------------
+    def one_ship(self, experiment: str) -> bool:
+        """Whether the experiment's cases of the paper's model are all on one ship (not a
+        ship sweep, where m/M changes with the ship: a mass-ratio figure or claim would
+        compare ships, not loads)."""
+        rows = self.summary[self.summary["experiment"] == experiment]
+        cols = [c for c in SHIP_COLUMNS if c in rows]
+        return len(rows.drop_duplicates(cols)) <= 1
+
     def speed_sweep_experiments(self) -> list[dict]:
         """Per experiment with speed sweeps of the paper's model (>= 5 speeds): its name,
         ``models``, the ``ratios`` swept per model, the ``groups`` of

@@ -165,3 +165,36 @@ def test_the_ship_sweep_headers_carry_the_units_of_the_swept_key():
     assert ship_sweep_headers(df, "SI") == (
         "model", "hull_beam [m]", "hull_Cb [-]", "C [N m/rad]", "z_peak [-]", "z_peak_dim [m]"
     )  # fmt: skip
+
+
+def test_a_ship_sweep_is_no_mass_ratio_sweep_in_the_report(tmp_path):
+    """Sweeping the heave inertia a changes m/M = m/a with the ship, not with the load: the
+    report draws no Fig. 9 and no m/M map of it and tests no mass-ratio claim on it (they
+    would compare ships); it pairs each ship's mass with its own force (the README's
+    `sweep.ship.b` example: one m/M for every ship)."""
+    from pipeline.report import build_report
+
+    a = [150.0, 160.0, 170.0, 180.0, 190.0, 200.0, 210.0, 220.0, 230.0, 240.0]
+    res = run_study(spec_for([f"results_dir={tmp_path}", *SPEEDS, "name=inertia",
+                              f"sweep.ship.a={a}"]))  # fmt: skip
+    assert res.summary["mass_ratio"].nunique() == len(a)  # m/M follows the ship
+    rep = build_report(res.folder)
+    for name in ("fig09_max_heave_mass_ratios", "cmp_max_heave_map"):
+        assert name in rep.skipped and rep.skipped[name].endswith("on one ship"), name
+    concl = rep.tables["conclusions"].set_index("conclusion")["verdict"]
+    assert concl["A larger mass ratio gives a lower critical velocity"].startswith("n/a")
+    # Fig. 8 draws the sweep of one ship: one line for the mass, one for the force
+    from pipeline.report.data import StudyData
+    from pipeline.report.figures.paper import single_ratio_sweeps
+
+    groups, _ = single_ratio_sweeps(StudyData(res.folder))
+    assert sorted(k["model"] for k, _ in groups) == ["force", "mass"]
+    assert {k["a"] for k, _ in groups} == {a[0]}
+    # b leaves m/M alone: the mass is paired with the force of its own ship, 12 speeds each
+    res_b = run_study(spec_for([f"results_dir={tmp_path}", *SPEEDS, "name=damp",
+                                "sweep.ship.b=[80,106.7,130]"]))  # fmt: skip
+    rep_b = build_report(res_b.folder)
+    share = rep_b.tables["conclusions"].set_index("conclusion").loc[
+        "Moving-force maxima exceed moving-mass maxima", "value"
+    ]
+    assert share.endswith("of 36 (speed, m/M) pairs of the two models"), share  # 3 x 12, not 9 x

@@ -62,12 +62,12 @@ def cmp_ratio(data: StudyData) -> Drawn:
 
 def map_grid(data: StudyData):
     """The moving-mass experiment with the most mass ratios that forms a grid of at least
-    :data:`MAP_MIN` ratios x :data:`MAP_MIN` speeds: (experiment, z_peak pivot, separated
+    :data:`MAP_MIN` ratios x :data:`MAP_MIN` speeds on one ship: (experiment, z_peak pivot, separated
     pivot), or None."""
     mass = data.summary[(data.summary["model"] == "mass") & (data.summary["status"] == "ok")]
     best = None
     for exp, g in mass.groupby("experiment", sort=False):
-        if g["x0"].nunique() != 1:
+        if g["x0"].nunique() != 1 or not data.one_ship(exp):
             continue
         nr, nv = g["mass_ratio"].nunique(), g["v0_norm"].nunique()
         if nr >= MAP_MIN and nv >= MAP_MIN and (best is None or nr > best[1]):
@@ -84,7 +84,9 @@ def map_grid(data: StudyData):
 def cmp_map(data: StudyData) -> Drawn:
     found = map_grid(data)
     if found is None:
-        return None, f"no moving-mass grid of at least {MAP_MIN} mass ratios x {MAP_MIN} speeds"
+        return None, (
+            f"no moving-mass grid of at least {MAP_MIN} mass ratios x {MAP_MIN} speeds on one ship"
+        )
     exp, z, sep = found
     fig, axes = new_figure(height=4.4)
     ax = axes[0, 0]

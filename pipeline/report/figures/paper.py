@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from ..data import StudyData, first_case
+from ..data import SHIP_COLUMNS, StudyData, first_case
 from .common import (
     MASS_STYLE,
     RATIO_STYLES,
@@ -95,23 +95,33 @@ def fig07(data: StudyData) -> Drawn:
 
 def single_ratio_sweeps(data: StudyData) -> tuple[list, float | None]:
     """The speed sweeps of Fig. 8: of the experiment that sweeps the fewest mass ratios (both
-    models preferred), every model at its first mass ratio."""
+    models preferred), every model at its first mass ratio, on its first ship (a ship sweep
+    draws its ships in ``ship_sweep_<experiment>``)."""
     exps = data.speed_sweep_experiments()
     if not exps:
         return [], None
     best = min(exps, key=lambda e: (max(len(r) for r in e["ratios"].values()),
                                     -len(e["models"])))  # fmt: skip
-    ratio = best["groups"][0][0]["mass_ratio"]
-    return [(k, g) for k, g in best["groups"] if k["mass_ratio"] == ratio], ratio
+    first = best["groups"][0][0]
+    ratio, ship = first["mass_ratio"], _ship(first)
+    return [
+        (k, g) for k, g in best["groups"] if k["mass_ratio"] == ratio and _ship(k) == ship
+    ], ratio
+
+
+def _ship(keys: dict) -> tuple:
+    """The ship's coefficients among the keys of a speed sweep."""
+    return tuple(keys.get(c) for c in SHIP_COLUMNS)
 
 
 def ratio_sweeps(data: StudyData, model: str = "mass", both: bool = False) -> list:
-    """Speed sweeps of ``model`` at 2 to :data:`MAX_LINES` mass ratios: of the experiment
-    with the most such ratios (``both``: only experiments with both models)."""
+    """Speed sweeps of ``model`` at 2 to :data:`MAX_LINES` mass ratios on one ship: of the
+    experiment with the most such ratios (``both``: only experiments with both models)."""
     cands = [
         e for e in data.speed_sweep_experiments()
         if 2 <= len(e["ratios"].get(model, [])) <= MAX_LINES
         and (not both or {"mass", "force"} <= set(e["models"]))
+        and data.one_ship(e["experiment"])
     ]  # fmt: skip
     if not cands:
         return []
@@ -151,7 +161,10 @@ def fig08(data: StudyData) -> Drawn:
 def fig09(data: StudyData) -> Drawn:
     groups = ratio_sweeps(data, "mass")
     if not groups:
-        return None, f"no speed sweeps of the moving mass at 2 to {MAX_LINES} mass ratios"
+        return (
+            None,
+            f"no speed sweeps of the moving mass at 2 to {MAX_LINES} mass ratios on one ship",
+        )
     fig, axes = new_figure(ncols=2, width=10.0)
     ax1, ax2 = axes[0]
     ratios = sorted({k["mass_ratio"] for k, _ in groups})
