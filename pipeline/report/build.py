@@ -200,8 +200,9 @@ def _build(data: StudyData, rep: Report, fig_dir: Path, tab_dir: Path, dpi: int)
             Heading("Peaks of the time-history case, mass and force"),
         )
         if case:
-            doc.add(Paragraph(case + "."))
-        doc.add(Table(peaks, headers(peaks, data)))
+            doc.add(Paragraph(case + "."), Table(peaks, headers(peaks, data)))
+        else:
+            doc.add(Paragraph("No case of both models (mass and force at the same inputs)."))
     if len(data.several):
         cases, loads = several_cases(data), several_loads(data)
         tables.update(several_loads=loads, several_loads_cases=cases)
@@ -228,6 +229,7 @@ def _build(data: StudyData, rep: Report, fig_dir: Path, tab_dir: Path, dpi: int)
     doc.add(Heading("Figures"), *figures)
     doc.add(Heading("Resolved config"), Code(data.config_yaml, "yaml"))
     for name, df in tables.items():
-        df.to_csv(tab_dir / f"{name}.csv", index=False)
+        if len(df.columns):  # an empty table is said in the report, not written as a blank CSV
+            df.to_csv(tab_dir / f"{name}.csv", index=False)
     rep.tables = tables
     return doc

@@ -186,6 +186,10 @@ def test_a_sweep_that_ends_before_its_critical_speed_tests_no_threshold(tmp_path
     row = rep.tables["conclusions"].set_index("conclusion").loc[THRESHOLD_CLAIM]
     assert row["verdict"] == "n/a (the sweep does not bracket the critical speed)"
     assert "the sweep's end (0.1 to 0.5)" in row["value"]
+    # the moving mass alone: no mass/force peaks to compare, said so, and no blank CSV
+    assert not (spec.folder / "tables" / "paper_case_peaks.csv").exists()
+    assert "No case of both models" in (spec.folder / "report.md").read_text()
+    assert (spec.folder / "tables" / "critical_speeds.csv").stat().st_size > 100
 
 
 def test_a_run_without_the_paper_experiments_skips_figures_with_a_note(tmp_path):
