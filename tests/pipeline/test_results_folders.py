@@ -47,6 +47,29 @@ def test_the_readme_examples_get_one_folder_per_configuration():
     assert compose_cfg(["study=paper"]).name == "paper"  # make study's folder
 
 
+@pytest.mark.slow  # every single-run example of the README, as written: about a minute
+def test_every_readme_run_example_runs_as_written(tmp_path):
+    """Each ``python -m pipeline.run ...`` line of the README, its overrides as written, in
+    process (the command line's own path, :func:`pipeline.run.execute`; the CLI itself is run
+    by the tests of the examples' kinds) into one results_dir, as in a checkout: exit 0,
+    every case ok, each in the folder its name predicts and none in another's (the Dask
+    example on a local cluster, ``runner.address=null``, as the README offers)."""
+    from pipeline.run import execute
+
+    runs = _readme_runs()
+    assert len(runs) >= 14
+    folders = set()
+    for args in runs:
+        args = [a.replace("tcp://scheduler:8786", "null") for a in args]
+        spec = spec_for([*args, f"results_dir={tmp_path}", "runner.progress=false"])
+        assert execute(spec) == 0, args
+        assert spec.folder == tmp_path / compose_cfg(args).name and spec.folder not in folders
+        folders.add(spec.folder)
+        status = pq.read_table(spec.folder / "summary.parquet", columns=["status"]).column(0)
+        assert set(status.to_pylist()) == {"ok"}, args
+    assert len(folders) == len(runs)
+
+
 def test_overrides_that_do_not_change_results_keep_the_folder(tmp_path):
     plain = compose_cfg(["study=paper"]).name
     assert plain == "paper"
