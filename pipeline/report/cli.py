@@ -92,8 +92,11 @@ def _hydra_main(cfg: DictConfig) -> None:
         f"{folder / 'report.html'}",
         file=sys.stderr,
     )
-    for name, note in rep.skipped.items():
-        print(f"[shipstudy]   skipped {name}: {note}", file=sys.stderr)
+    by_note: dict[str, list[str]] = {}
+    for name, note in rep.skipped.items():  # one line per reason (a family shares one)
+        by_note.setdefault(note, []).append(name)
+    for note, names in by_note.items():
+        print(f"[shipstudy]   skipped {', '.join(names)}: {note}", file=sys.stderr)
     if sub:
         _JOBS.append((sub, rep))
         index = write_index(parent, _JOBS)

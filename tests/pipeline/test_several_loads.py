@@ -173,6 +173,21 @@ def test_the_carrier_report_shows_the_histories_and_the_interval_sweep(carrier):
     assert "- fig05_heave_history, fig06_pitch_history, fig07_contact_force, " in md
 
 
+def test_the_carrier_report_command_names_the_skipped_figures_once_per_reason(carrier):
+    """``make report ARGS='study=carrier'``'s command: the figures it cannot draw on one line
+    per reason (the paper's and the comparisons share one), after the count."""
+    folder, _ = carrier
+    proc = run_cli([*SMALL_CARRIER, f"results_dir={folder.parent}"], module="pipeline.report")
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert lines[0].startswith(f"[shipstudy] report: {len(EXT_FIGURES)} figures, "
+                               f"{len(FIGURES)} skipped -> ")  # fmt: skip
+    assert lines[1:] == [
+        f"[shipstudy]   skipped {', '.join(FIGURES)}: no case of the paper's model (one load "
+        "at constant speed from t = 0)"
+    ]
+
+
 def test_a_rerun_of_the_carrier_study_solves_nothing(carrier):
     folder, _ = carrier
     proc = run_cli([*SMALL_CARRIER, f"results_dir={folder.parent}"])
