@@ -286,3 +286,25 @@ def test_the_several_loads_family_draws_the_known_data(several_loads):
                         rtol=RTOL)  # fmt: skip
     for ax in (heave, pitch, force):  # load 0's loss of contact on every panel
         assert 0.3 in _vlines(ax) and 1.0 in _vlines(ax)
+
+
+def test_the_history_names_t1_the_end_of_the_run_when_a_load_stays(several_loads):
+    """t1 is the last departure, or the end of the run when a load stays on the deck (the
+    README's arrested landing): the dotted line at t/t1 = 1 says which."""
+    data = several_loads
+
+    def labels(fig) -> set[str]:
+        return {line.get_label() for line in fig.axes[0].lines}
+
+    fig, _ = several.ext_histories(data)
+    assert "t/t1 = 1 (last departure)" in labels(fig)
+    saved = data.loads
+    data.loads = saved.assign(
+        departure=np.where(saved["load"] == 1, "stays", saved["departure"]), t_leave=np.nan
+    )
+    try:
+        fig, _ = several.ext_histories(data)
+        assert "t/t1 = 1 (end of the run: a load stays)" in labels(fig)
+        assert "t/t1 = 1 (last departure)" not in labels(fig)
+    finally:
+        data.loads = saved

@@ -33,6 +33,7 @@ def ext_histories(data: StudyData) -> Drawn:
     for row, exp in zip(axes, exps, strict=True):
         s = data.several_series[data.several_series["experiment"] == exp]
         seps: dict[float, list[str]] = {}
+        stays = False  # a load parked on the deck to the end: t1 is the end of the run
         for model in dict.fromkeys(s["model"]):
             c = first_case(s, model)
             ls = MASS_STYLE.get(model, ":")
@@ -47,7 +48,9 @@ def ext_histories(data: StudyData) -> Drawn:
                                 color=LOAD_GREYS[int(k) % len(LOAD_GREYS)], lw=1.1,
                                 label=f"load {k}, {model}")  # fmt: skip
             if data.loads is not None:
-                lds = data.loads[(data.loads["case_id"] == case_id) & data.loads["separated"]]
+                own = data.loads[data.loads["case_id"] == case_id]
+                stays |= bool((own["departure"] == "stays").any())
+                lds = own[own["separated"]]
                 for _, ld_row in lds.iterrows():
                     seps.setdefault(round(float(ld_row["tau_sep"]), 6), []).append(
                         f"load {int(ld_row['load'])} ({model})"
@@ -57,7 +60,7 @@ def ext_histories(data: StudyData) -> Drawn:
         ):
             for tau, who in seps.items():
                 mark_separation(ax, tau, ", ".join(who))
-            mark_deck_end(ax, "last departure")
+            mark_deck_end(ax, "end of the run: a load stays" if stays else "last departure")
             ax.set_xlabel("t / t1 [-]")
             ax.set_ylabel(yl)
             ax.legend(fontsize=6, framealpha=0.6)
