@@ -20,7 +20,7 @@ THRESHOLD_CLAIM = (
 _THRESHOLD_QUANTITY = (
     "max z/z_st at the critical speed against 1; the threshold speed beyond which max z/z_st "
     "stays at or below the static heave: the quasi-static envelope (the static heave with the "
-    "load anywhere on its path, the paper's reading) and z/z_st = 1 (with the load at x0, "
+    "load anywhere on its path) and z/z_st = 1 (the static heave with the load at x0, "
     "where the hull starts, so no maximum is below it)"
 )
 
