@@ -103,7 +103,7 @@ class RunResult:
         return pd.read_parquet(self.folder / "summary.parquet")
 
 
-def _setup_logging(folder: Path) -> logging.Handler:
+def _setup_logging(folder: Path, path: Path) -> logging.Handler:
     log.setLevel(logging.INFO)
     log.propagate = False
     if not any(
@@ -115,7 +115,7 @@ def _setup_logging(folder: Path) -> logging.Handler:
         stream._shipstudy = True  # type: ignore[attr-defined]
         log.addHandler(stream)
     folder.mkdir(parents=True, exist_ok=True)
-    fh = logging.FileHandler(folder / "run.log", mode="w")
+    fh = logging.FileHandler(path, mode="w")  # renamed to run.log once the run succeeds
     fh.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
     log.addHandler(fh)
     return fh
@@ -238,17 +238,24 @@ def run_study(spec: StudySpec, job_subdir: str = "") -> RunResult:
     folder = spec.folder / job_subdir if job_subdir else spec.folder
     with _folder_lock(folder, spec.results_dir):
         table, load_table = expand_cases(spec)
-        handler = _setup_logging(folder)
+        # the log is staged like every other file: a run that fails leaves the run.log of
+        # the results it leaves intact (its own lines went to stderr)
+        log_tmp = folder / f".run.log.{uuid.uuid4().hex[:12]}.tmp"
+        handler = _setup_logging(folder, log_tmp)
         scratch = folder / f".run-{uuid.uuid4().hex[:12]}"
         staged: list[tuple[Path, Path]] = []
         try:
-            return _run_locked(spec, folder, table, load_table, scratch, staged, start)
+            result = _run_locked(spec, folder, table, load_table, scratch, staged, start)
+            handler.flush()
+            os.replace(log_tmp, folder / "run.log")  # its handle follows: nothing is lost
+            return result
         finally:
             for tmp, _ in staged:
                 tmp.unlink(missing_ok=True)
             shutil.rmtree(scratch, ignore_errors=True)
             log.removeHandler(handler)
             handler.close()
+            log_tmp.unlink(missing_ok=True)
 
 
 def _run_locked(
@@ -270,6 +277,9 @@ def _run_locked(
     # left by a run killed mid-write (the lock says no other run is writing here)
     for stale in folder.glob(".*.parquet.*.tmp"):
         stale.unlink(missing_ok=True)
+    for stale in folder.glob(".run.log.*.tmp"):
+        if not any(getattr(h, "baseFilename", None) == str(stale) for h in log.handlers):
+            stale.unlink(missing_ok=True)  # another's, killed; not this run's own
     for stale in folder.glob(".run-*"):
         shutil.rmtree(stale, ignore_errors=True)
     # counted in Arrow: pandas' is_unique would hash 10^6 ids as Python strings (90 MB)

@@ -461,8 +461,7 @@ def test_disk_full_leaves_the_previous_results_intact(tmp_path, monkeypatch, cap
     assert execute(spec) == 0
     folder = tmp_path / "full"
     before = _snapshot(folder)
-    before.pop("run.log")
-    assert {"summary.parquet", "timeseries.parquet", "config.yaml"} <= set(before)
+    assert {"summary.parquet", "timeseries.parquet", "config.yaml", "run.log"} <= set(before)
     other = spec_for([f"results_dir={tmp_path}", "name=full", "load.m=12", "runner.n_jobs=1"])
     _disk_full(monkeypatch, target)
     capsys.readouterr()
@@ -471,9 +470,8 @@ def test_disk_full_leaves_the_previous_results_intact(tmp_path, monkeypatch, cap
     assert len(lines) == 1 and lines[0].startswith("shipstudy: disk full"), lines
     assert f"the previous results in {folder} are intact" in lines[0]
     after = _snapshot(folder)
-    after.pop("run.log")
-    assert after == before
-    assert not [p for p in folder.iterdir() if p.name.startswith((".run-", ".summary", ".time"))]
+    assert after == before  # run.log too: the log of the results that are there
+    assert not [p for p in folder.iterdir() if p.name.startswith((".run", ".summary", ".time"))]
 
 
 def test_the_run_leaves_numpy_error_handling_as_it_found_it(tmp_path):
