@@ -9,7 +9,14 @@ from pathlib import Path
 import pytest
 
 from pipeline.config import PROJECT_ROOT
-from pipeline.tables import load_series_schema, loads_schema, summary_schema, timeseries_schema
+from pipeline.tables import (
+    hull_frequencies_schema,
+    hull_sections_schema,
+    load_series_schema,
+    loads_schema,
+    summary_schema,
+    timeseries_schema,
+)
 from tests.pipeline.conftest import run_cli
 
 README = (PROJECT_ROOT / "README.md").read_text()
@@ -22,11 +29,16 @@ def test_setup_section_has_exactly_the_two_commands():
 
 
 def test_every_column_is_documented_with_its_unit():
+    def summary_with_hull(units: str):
+        return summary_schema(units, hull=True)
+
     files = {
-        "summary.parquet": summary_schema,
+        "summary.parquet": summary_with_hull,  # with the columns of a ship from its hull
         "timeseries.parquet": timeseries_schema,
         "loads.parquet": loads_schema,
         "load_timeseries.parquet": load_series_schema,
+        "hull_sections.parquet": hull_sections_schema,
+        "hull_frequencies.parquet": hull_frequencies_schema,
     }
     for name, make in files.items():
         schema = make("US")
