@@ -100,16 +100,19 @@ def threshold_speed(x: np.ndarray, y: np.ndarray, ref: np.ndarray, above: float)
 
 
 def critical_speeds(df: pd.DataFrame) -> pd.DataFrame:
-    """Per speed sweep (experiment, model, mass ratio): critical speed, the peak there, and the
-    threshold speeds against the static heave and the quasi-static envelope."""
+    """Per speed sweep (experiment, model, mass ratio, and the ship's coefficients that vary,
+    in a ship sweep): critical speed, the peak there, and the threshold speeds against the
+    static heave and the quasi-static envelope."""
     rows = []
+    ok = df[df["status"] == "ok"]
+    ship = [c for c in _GROUP[4:] if c in ok and ok[c].nunique() > 1]  # a ship sweep's keys
     for keys, g in speed_sweeps(df):
         v, z = g["v0_norm"].to_numpy(), g["z_peak"].to_numpy()
         vc, zc = refined_argmax(v, z)
         env = g["z_qs_max_norm"].to_numpy()
         rows.append({
             "experiment": keys["experiment"], "model": keys["model"],
-            "mass_ratio": keys["mass_ratio"], "x0": keys["x0"],
+            "mass_ratio": keys["mass_ratio"], "x0": keys["x0"], **{c: keys[c] for c in ship},
             "v_crit_norm": vc, "z_peak_at_v_crit": zc,
             "v_threshold_static_norm": threshold_speed(v, z, 1.0, vc),
             "v_threshold_quasi_static_norm": threshold_speed(v, z, env, vc),

@@ -31,6 +31,7 @@ __all__ = [
     "EQ22",
     "TABLE1",
     "HullReport",
+    "SHIP_UNITS",
     "build",
     "eq22_table",
     "fig_frequencies",
@@ -227,6 +228,10 @@ def ship_sweep_headers(peaks: pd.DataFrame, units: str = "US") -> tuple[str, ...
         else:
             out.append(f"{c} [{_PEAK_UNITS.get(c) or _key_unit(c, units)}]")
     return tuple(out)
+
+
+#: The unit of each ship coefficient column, per unit system (``SHIP_UNITS["b"]("US")``).
+SHIP_UNITS = {k: (lambda units, k=k: _key_unit(k, units)) for k in _SHIP_KEYS}
 
 
 @dataclass

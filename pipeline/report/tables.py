@@ -30,9 +30,13 @@ _PEAK_METRICS = ("z_max_norm", "z_max_norm_free", "theta_absmax_norm", "theta_ab
 
 def headers(df: pd.DataFrame, data: StudyData) -> tuple[str, ...]:
     """Each column name with its unit in brackets (text columns as they are)."""
+    from .hull import SHIP_UNITS
+
     out = []
     for c in df.columns:
         unit = UNIT_OF.get(c)
+        if unit is None and c in SHIP_UNITS:  # a ship sweep's coefficient, e.g. b [lbf s/ft]
+            unit = SHIP_UNITS[c](data.units)
         out.append(c if unit is None else f"{c} [{unit.format(L=data.L, M=data.M)}]")
     return tuple(out)
 

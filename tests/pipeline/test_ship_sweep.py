@@ -198,3 +198,10 @@ def test_a_ship_sweep_is_no_mass_ratio_sweep_in_the_report(tmp_path):
         "Moving-force maxima exceed moving-mass maxima", "value"
     ]
     assert share.endswith("of 36 (speed, m/M) pairs of the two models"), share  # 3 x 12, not 9 x
+    # the critical speeds name the ship of each row (three rows per model, told apart by b)
+    crit = rep_b.tables["critical_speeds"]
+    assert sorted(crit.loc[crit["model"] == "mass", "b"]) == [80.0, 106.7, 130.0]
+    md = (res_b.folder / "report.md").read_text()
+    assert "| x0 [ft] | b [lbf s/ft] | v_crit_norm [-] |" in md
+    plain = run_study(spec_for([f"results_dir={tmp_path}", *SPEEDS, "name=plain"]))
+    assert "b" not in build_report(plain.folder).tables["critical_speeds"]  # one ship: no column
