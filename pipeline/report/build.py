@@ -150,7 +150,10 @@ def build_report(folder: Path, peak_window: str = "overall", dpi: int = 150) -> 
 def _build(data: StudyData, rep: Report, fig_dir: Path, tab_dir: Path, dpi: int) -> Document:
     figures: list = []
     for family in FAMILIES:
-        if not family.applies(data):
+        if not family.applies(data):  # listed, so that a reader knows what is missing and why
+            names = [spec.name for spec in family.figures]
+            rep.skipped.update(dict.fromkeys(names, family.absent))
+            figures.append(Paragraph(f"- {', '.join(names)}: skipped, {family.absent}"))
             continue
         for spec in family.figures:
             fig, note = spec.draw(data)
@@ -197,8 +200,9 @@ def _build(data: StudyData, rep: Report, fig_dir: Path, tab_dir: Path, dpi: int)
             Heading("Peaks of the time-history case, mass and force"),
         )
         if case:
-            doc.add(Paragraph(case + "."))
-        doc.add(Table(peaks, headers(peaks, data)))
+            doc.add(Paragraph(case + "."), Table(peaks, headers(peaks, data)))
+        else:
+            doc.add(Paragraph("No case of both models (mass and force at the same inputs)."))
     if len(data.several):
         cases, loads = several_cases(data), several_loads(data)
         tables.update(several_loads=loads, several_loads_cases=cases)
@@ -217,14 +221,15 @@ def _build(data: StudyData, rep: Report, fig_dir: Path, tab_dir: Path, dpi: int)
         )
     # ships from their hull, ship sweeps (pipeline/report/hull.py)
     hull = build_hull_report(data.folder, dpi, data.units, data.peak_window, fig_dir, tab_dir)
-    for title, note, table in hull.sections:
-        doc.add(Heading(title), Paragraph(note), Table(table))
+    for title, note, table, cols in hull.sections:
+        doc.add(Heading(title), Paragraph(note), Table(table, cols))
     figures += [Figure(n, hull.pngs[n], f"figures/{n}.png", hull.captions[n]) for n in hull.pngs]
     rep.figures.update(hull.figures), rep.captions.update(hull.captions)
     tables.update(hull.tables)
     doc.add(Heading("Figures"), *figures)
     doc.add(Heading("Resolved config"), Code(data.config_yaml, "yaml"))
     for name, df in tables.items():
-        df.to_csv(tab_dir / f"{name}.csv", index=False)
+        if len(df.columns):  # an empty table is said in the report, not written as a blank CSV
+            df.to_csv(tab_dir / f"{name}.csv", index=False)
     rep.tables = tables
     return doc

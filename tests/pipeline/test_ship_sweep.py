@@ -146,3 +146,62 @@ def test_the_report_draws_the_peaks_against_the_swept_key(tmp_path):
     want = np.fmax(s["z_max_norm"], s["z_max_norm_free"]).groupby([s["model"], s["b"]]).max()
     np.testing.assert_array_equal(peaks["z_peak"].sort_index(), want.sort_index())
     assert "## Ship sweeps: peaks against the swept key" in (res.folder / "report.md").read_text()
+    md = (res.folder / "report.md").read_text()
+    # the report's tables show every numeric column with its unit (README): b in lbf s/ft
+    assert (
+        "| model | b [lbf s/ft] | z_peak [-] | z_peak_dim [ft] | theta_peak [-] | "
+        "P_min_ratio [-] | v0_norm_at_z_peak [-] |" in md
+    )
+    assert "Experiment main: per model and swept b" in md and "\nship_sweep_main\n" not in md
+
+
+def test_the_ship_sweep_headers_carry_the_units_of_the_swept_key():
+    import pandas as pd
+
+    from pipeline.report.hull import ship_sweep_headers
+
+    cols = ["model", "hull_beam", "hull_Cb", "C", "z_peak", "z_peak_dim"]
+    df = pd.DataFrame(columns=cols)
+    assert ship_sweep_headers(df, "SI") == (
+        "model", "hull_beam [m]", "hull_Cb [-]", "C [N m/rad]", "z_peak [-]", "z_peak_dim [m]"
+    )  # fmt: skip
+
+
+def test_a_ship_sweep_is_no_mass_ratio_sweep_in_the_report(tmp_path):
+    """Sweeping the heave inertia a changes m/M = m/a with the ship, not with the load: the
+    report draws no Fig. 9 and no m/M map of it and tests no mass-ratio claim on it (they
+    would compare ships); it pairs each ship's mass with its own force (the README's
+    `sweep.ship.b` example: one m/M for every ship)."""
+    from pipeline.report import build_report
+
+    a = [150.0, 160.0, 170.0, 180.0, 190.0, 200.0, 210.0, 220.0, 230.0, 240.0]
+    res = run_study(spec_for([f"results_dir={tmp_path}", *SPEEDS, "name=inertia",
+                              f"sweep.ship.a={a}"]))  # fmt: skip
+    assert res.summary["mass_ratio"].nunique() == len(a)  # m/M follows the ship
+    rep = build_report(res.folder)
+    for name in ("fig09_max_heave_mass_ratios", "cmp_max_heave_map"):
+        assert name in rep.skipped and rep.skipped[name].endswith("on one ship"), name
+    concl = rep.tables["conclusions"].set_index("conclusion")["verdict"]
+    assert concl["A larger mass ratio gives a lower critical velocity"].startswith("n/a")
+    # Fig. 8 draws the sweep of one ship: one line for the mass, one for the force
+    from pipeline.report.data import StudyData
+    from pipeline.report.figures.paper import single_ratio_sweeps
+
+    groups, _ = single_ratio_sweeps(StudyData(res.folder))
+    assert sorted(k["model"] for k, _ in groups) == ["force", "mass"]
+    assert {k["a"] for k, _ in groups} == {a[0]}
+    # b leaves m/M alone: the mass is paired with the force of its own ship, 12 speeds each
+    res_b = run_study(spec_for([f"results_dir={tmp_path}", *SPEEDS, "name=damp",
+                                "sweep.ship.b=[80,106.7,130]"]))  # fmt: skip
+    rep_b = build_report(res_b.folder)
+    share = rep_b.tables["conclusions"].set_index("conclusion").loc[
+        "Moving-force maxima exceed moving-mass maxima", "value"
+    ]
+    assert share.endswith("of 36 (speed, m/M) pairs of the two models"), share  # 3 x 12, not 9 x
+    # the critical speeds name the ship of each row (three rows per model, told apart by b)
+    crit = rep_b.tables["critical_speeds"]
+    assert sorted(crit.loc[crit["model"] == "mass", "b"]) == [80.0, 106.7, 130.0]
+    md = (res_b.folder / "report.md").read_text()
+    assert "| x0 [ft] | b [lbf s/ft] | v_crit_norm [-] |" in md
+    plain = run_study(spec_for([f"results_dir={tmp_path}", *SPEEDS, "name=plain"]))
+    assert "b" not in build_report(plain.folder).tables["critical_speeds"]  # one ship: no column
