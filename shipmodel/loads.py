@@ -116,7 +116,8 @@ def leave_times(x0: ArrayLike, v0: ArrayLike, a: ArrayLike, t_start: ArrayLike, 
     )
     heading = np.where(v0 != 0, np.sign(v0), np.sign(a))
     gap = np.where(heading > 0, L, 0.0) - x0  # distance to the end it heads for [ft]
-    with np.errstate(divide="ignore", invalid="ignore"):
+    # a speed so small that gap / v0 overflows departs at t = inf, which is the limit
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         disc = v0 * v0 + 2.0 * a * gap
         root = np.sqrt(np.maximum(disc, 0.0))
         # the root of a tau^2 / 2 + v0 tau - gap = 0 nearest zero, in the form without
