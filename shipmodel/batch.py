@@ -49,6 +49,7 @@ from .solver.kernels import (
     ladder,
     matmul_cases,
     step_exponential,
+    weighted_sum_into,
 )
 from .solver.steps import interp_spacing, rk_spacing, step_count
 
@@ -413,17 +414,6 @@ def _stage_coefficients(cc: CaseArrays, t1: Array, tau0: Array, h: Array) -> Arr
     return coef
 
 
-def _accumulate(weights: Array, stack: Array, out: Array, tmp: Array) -> Array:
-    """:func:`weighted_sum` into ``out`` (``tmp`` a scratch array of its shape): the same
-    terms in the same order, without temporaries."""
-    np.multiply(stack[0], weights[0], out=out)
-    for j in range(1, len(weights)):
-        if weights[j] != 0.0:
-            np.multiply(stack[j], weights[j], out=tmp)
-            out += tmp
-    return out
-
-
 def _rk_propagators(cc: CaseArrays, tau0: Array, h: Array) -> Array:
     """The DOP853 step maps of the moving-mass contact phase, ``(4, 5, E)``, for E steps:
     ``cc`` holds each step's case (arrays of length E), ``tau0`` its start and ``h`` its
@@ -480,7 +470,7 @@ def _propagate_block(coef: Array, t1: Array, h: Array, out: Array, scratch: tupl
             K[0, 2] = K[1, 3] = t1
             np.multiply(G, t1, out=K[2:4])
             continue
-        _accumulate(a_tab[i, :i], ks, S, tmp)
+        weighted_sum_into(S, tmp, a_tab[i, :i], ks)
         S *= h
         S.reshape(20, nb)[::6] += 1.0  # the diagonal of the 4 x 4 part
         np.multiply(S[2:4], t1, out=K[0:2])
@@ -491,7 +481,7 @@ def _propagate_block(coef: Array, t1: Array, h: Array, out: Array, scratch: tupl
             K[2:4] += tmp[:2]
         K[2:4, 4] += G[:, 4]
         K[2:4] *= t1
-    _accumulate(b_tab, ks, S, tmp)
+    weighted_sum_into(S, tmp, b_tab, ks)
     np.multiply(S, h, out=out)
     for d in range(4):
         out[d, d] += 1.0
