@@ -215,6 +215,22 @@ def interval_maxima(
     )[0]
 
 
+def _best_peaks(rows, t0: Array, h: Array, start: Sequence[Array], end: Sequence[Array]):
+    """The peak of the Hermite interpolant in each candidate interval (a slope from ``>= 0``
+    to ``< 0``; ``rows`` of a stacked table, start times ``t0`` [s], lengths ``h`` [s],
+    ``[f, f', ...]`` at both ends), and the best one of each row: ``(rows, values, times)``
+    with one entry per row that has a candidate."""
+    c = hermite_coefficients(h, start, end)
+    zeros = np.zeros_like(h)
+    # p'(0) may be exactly 0: sign 0 is not "same as +1", so s tends to 0, which is right.
+    s = _root(c, 1, zeros, zeros + 1.0, 1.0)
+    val = poly_eval(c, s)
+    tt = t0 + s * h
+    order = np.lexsort((val, rows))  # the best candidate of each row comes last
+    last = np.r_[rows[order][1:] != rows[order][:-1], True]
+    return rows[order][last], val[order][last], tt[order][last]
+
+
 def interval_maxima_many(
     quantities: Sequence[tuple], n_cases: int, n_derivs: int = 4
 ) -> list[tuple[Array, Array]]:
@@ -271,20 +287,13 @@ def interval_maxima_many(
         end = [f1[r], d1[r], dd1[keep]] + [get(1, k, at(r)) for k in range(3, n_derivs)]
         found.append((qi * n_cases + case[r], ta[r], h[r], start, end))
     if found:
-        h = np.concatenate([x[2] for x in found])
-        c = hermite_coefficients(
-            h,
+        rr, vv, tt = _best_peaks(
+            np.concatenate([x[0] for x in found]),
+            np.concatenate([x[1] for x in found]),
+            np.concatenate([x[2] for x in found]),
             [np.concatenate([x[3][j] for x in found]) for j in range(n_derivs)],
             [np.concatenate([x[4][j] for x in found]) for j in range(n_derivs)],
         )
-        zeros = np.zeros_like(h)
-        s = _root(c, 1, zeros, zeros + 1.0, 1.0)
-        val = poly_eval(c, s)
-        rows = np.concatenate([x[0] for x in found])
-        tt = np.concatenate([x[1] for x in found]) + s * h
-        order = np.lexsort((val, rows))  # the best candidate of each row comes last
-        last = np.r_[rows[order][1:] != rows[order][:-1], True]
-        rr, vv, tt = rows[order][last], val[order][last], tt[order][last]
         qi, cc = np.divmod(rr, n_cases)
         for i, (value, t_at) in enumerate(out):
             sel = qi == i
@@ -330,22 +339,14 @@ def refined_maxima(
         r, k = r[keep], k[keep]
         found.append((i, r, k, h[keep], [x[r, k] for x in derivs], [x[r, k + 1] for x in derivs]))
     if found:
-        h = np.concatenate([x[3] for x in found])
         n_d = len(found[0][4])
-        c = hermite_coefficients(
-            h,
+        rr, vv, tt = _best_peaks(
+            np.concatenate([x[0] * n_cases + x[1] for x in found]),  # rows of the stacked table
+            np.concatenate([t[x[1], x[2]] for x in found]),
+            np.concatenate([x[3] for x in found]),
             [np.concatenate([x[4][j] for x in found]) for j in range(n_d)],
             [np.concatenate([x[5][j] for x in found]) for j in range(n_d)],
         )
-        zeros = np.zeros_like(h)
-        # p'(0) may be exactly 0: sign 0 is not "same as +1", so s tends to 0, which is right.
-        s = _root(c, 1, zeros, zeros + 1.0, 1.0)
-        val = poly_eval(c, s)
-        r = np.concatenate([x[0] * n_cases + x[1] for x in found])  # rows of the stacked table
-        tv = np.concatenate([t[x[1], x[2]] for x in found]) + s * h
-        order = np.lexsort((val, r))  # the best candidate of each row comes last
-        last = np.r_[r[order][1:] != r[order][:-1], True]
-        rr, vv, tt = r[order][last], val[order][last], tv[order][last]
         flat_best, flat_t = best.reshape(-1), t_best.reshape(-1)
         better = vv > flat_best[rr]
         flat_best[rr[better]] = vv[better]
