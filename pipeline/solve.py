@@ -212,9 +212,21 @@ def solve_chunk(
     return {"metrics": out, "series": series, "loads": per_load, "load_series": long_series}
 
 
-def _chunks(n: int, size: int) -> Iterator[slice]:
-    for lo in range(0, n, size):
-        yield slice(lo, min(n, lo + size))
+def _chunks(n: int, size: int, workers: int = 1) -> Iterator[slice]:
+    """Slices of ``range(n)`` of at most ``size``, as many as the fewest multiple of
+    ``workers`` that allows, of equal sizes (within one): the workers then take the same number
+    of chunks of about the same cost, and none waits for a last short or long one (2,400
+    cases in chunks of 512 on 2 workers were 3 chunks against 2)."""
+    if n <= 0:
+        return
+    count = -(-n // max(1, size))
+    count = min(n, -(-count // workers) * workers)
+    base, extra = divmod(n, count)
+    lo = 0
+    for i in range(count):
+        hi = lo + base + (i < extra)
+        yield slice(lo, hi)
+        lo = hi
 
 
 @contextlib.contextmanager
@@ -427,12 +439,12 @@ def chunk_inputs(
 def _tasks(cases: pd.DataFrame, loads: LoadIndex, spec: StudySpec, groups) -> Iterator[tuple]:
     """The chunks to solve, built one at a time (joblib draws them as workers free up), so
     that the inputs of every chunk are never all in memory."""
+    workers = max(1, spec.runner.n_jobs)
     for rows, tau, is_several in groups:
         size = spec.runner.chunk_size
         if is_several:
-            workers = max(1, spec.runner.n_jobs)
-            size = max(1, min(size // 4, -(-len(rows) // workers)))
-        for sl in _chunks(len(rows), size):
+            size = max(1, size // 4)
+        for sl in _chunks(len(rows), size, workers):
             yield (solve_chunk, chunk_inputs(cases, loads, rows[sl], spec.mass_reference), tau)
 
 
