@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 
 import pipeline.solve as solve_mod
-from pipeline.expand import DECK_LOAD_FIELDS, LOAD_TABLE_COLUMNS, expand_cases
+from pipeline.expand import DECK_LOAD_FIELDS, LOAD_TABLE_COLUMNS, expand_cases, loads_json
 from pipeline.run import run_study
 from pipeline.solve import LOAD_INPUTS, METRIC_COLUMNS, LoadIndex, chunk_inputs, solve_chunk
 from shipmodel import CaseArrays, MovingLoad, SolverSettings, free_duration, paper_ship, solve_batch
@@ -92,6 +92,25 @@ def _mixed_cases(tmp_path):
 def _assert_same(a: dict, b: dict, keys) -> None:
     for k in keys:
         np.testing.assert_array_equal(a[k], b[k], err_msg=k)  # bit for bit, NaN == NaN
+
+
+@pytest.mark.parametrize(
+    "loads",
+    [
+        (DeckLoad("mass", 10.0, 2.0, a=20.0, t_start=0.5 + 0.1234567, h=1.0, driven=True),),
+        (DeckLoad("force", 10, 2, v0=3), DeckLoad("mass", 1e-300, 0.0, v0=1e20, a=-0.0)),
+        (DeckLoad("mass", 1 / 3, 7.25e-7, v0=-0.0, a=-1.5e-310, h=123456789.125),),
+        (DeckLoad("mass", 2.0, 1.0, h=True), DeckLoad("force", np.float64(3.0), 1.0)),
+    ],
+    ids=["launch", "ints_and_extremes", "subnormal", "bool_and_numpy_fall_back"],
+)
+def test_the_loads_column_is_what_json_dumps_writes(loads):
+    """The summary's ``loads`` cell, written without ``json.dumps`` for speed, is ``json.dumps``
+    of the fields to the character (ints stay ints, floats round-trip), and a value of another
+    type (a bool, a numpy float) goes through ``json.dumps`` itself."""
+    expected = json.dumps([{k: getattr(ld, k) for k in DECK_LOAD_FIELDS} for ld in loads])
+    assert loads_json(loads) == expected
+    assert [DeckLoad(**d) for d in json.loads(loads_json(loads))] == list(loads)
 
 
 def test_one_chunk_solver_on_a_mixed_chunk(tmp_path):
