@@ -270,12 +270,16 @@ def bench_loads(repeats: int, n_ref: int = 3) -> dict:
 
 def bench_loads_runner(n_interval: int, n_side: int, repeats: int) -> dict:
     """Several loads through the whole run stage (``run_study``, 2 workers, no cache): the
-    launch-sequence interval sweep (3 driven masses), the same with ten times the intervals
-    (``_sequence_large``: the fixed costs of a run spread over more cases) and a carrier
-    launch sweep over the catapult acceleration ``a`` and the aircraft mass ``m``
-    (``n_side^2`` cases, masses). Besides the wall time, the run's own CPU time [s] (the
-    parent process: expansion, chunking, collecting, Parquet; the workers' not included), a
-    figure that a loaded machine disturbs less than the wall time."""
+    launch-sequence interval sweep (3 driven masses) of ``n_interval`` intervals, the same
+    with ten times the intervals (``_sequence_large``) and with ``n_side^2`` intervals
+    (``_sequence_1e4``), and a carrier launch sweep over the catapult acceleration ``a`` and
+    the aircraft mass ``m`` (``n_side^2`` cases, masses). ``loads_runner_cases_per_s`` is the
+    slower of the two sweeps of ``n_side^2`` cases (10^4 by default, the scale of issue #12):
+    throughput; the small sweep's rate is bounded by the run's fixed costs (expansion, the
+    chunks' round trips, the fsynced Parquet files), which it shows. Besides the wall time,
+    the run's own CPU time [s] (the parent process: expansion, chunking, collecting, Parquet;
+    the workers' not included), a figure that a loaded machine disturbs less than the wall
+    time."""
     from pipeline.config import compose_study
     from pipeline.run import run_study
 
@@ -288,6 +292,10 @@ def bench_loads_runner(n_interval: int, n_side: int, repeats: int) -> dict:
         "sequence_large": [
             "load=launch_sequence",
             f"sweep.interval={{start:0.1,stop:3.0,num:{10 * n_interval}}}",
+        ],
+        "sequence_1e4": [
+            "load=launch_sequence",
+            f"sweep.interval={{start:0.1,stop:3.0,num:{n_side * n_side}}}",
         ],
         "carrier": [
             "load=carrier_launch",
@@ -313,9 +321,9 @@ def bench_loads_runner(n_interval: int, n_side: int, repeats: int) -> dict:
         out[f"loads_runner_wall_s_{name}"] = t
         out[f"loads_runner_cases_per_s_{name}"] = spec.n_cases / t
         out[f"loads_runner_parent_cpu_s_{name}"] = statistics.median(cpu[1:])  # not the warm-up
-        if name != "sequence_large":
+        if name in ("sequence_1e4", "carrier"):
             rates.append(spec.n_cases / t)
-    out["loads_runner_cases_per_s"] = min(rates)  # the slower of sequence and carrier
+    out["loads_runner_cases_per_s"] = min(rates)  # the slower of the two 10^4-case sweeps
     return out
 
 
