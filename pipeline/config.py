@@ -385,21 +385,28 @@ def _several_experiment(
     load_sets: list[tuple[DeckLoad, ...]] = []
     values: dict[str, list] = {"model": [], "a": [], "interval": []}
     names = list(axes)
+    # plain containers for the loop over the cases: OmegaConf's node access costs about 40 us
+    # a key, which made a 10^4-case launch sweep (3 loads, 8 keys each) compose in 12 s
+    plain = OmegaConf.to_container(load, resolve=True)
+    plain_entries = [
+        None if e is None else OmegaConf.to_container(e, resolve=True) for e in entries
+    ]
+    with_model = sweep.model is None
     for combo in itertools.product(*(axes[n] for n in names)):
         point = dict(zip(names, combo, strict=True))
         # the load case's own model (or list of them) comes after an entry's; sweep.model first
-        case_model = point.pop("model") if sweep.model is None else None
+        case_model = point.pop("model") if with_model else None
         built = []
-        for k, entry in enumerate(entries):
+        for k, entry in enumerate(plain_entries):
             built.append(
-                _deck_load(k, entry, point, case_model, load, lk, sk, ship, mass_ref, v_ref)
+                _deck_load(k, entry, point, case_model, plain, lk, sk, ship, mass_ref, v_ref)
             )
         load_sets.append(tuple(built))
         mods = {b.model for b in built}
         accs = {b.a for b in built}
         values["model"].append(mods.pop() if len(mods) == 1 else "mixed")
         values["a"].append(accs.pop() if len(accs) == 1 else np.nan)
-        interval = point.get("interval", load.interval)
+        interval = point.get("interval", plain["interval"])
         values["interval"].append(np.nan if interval is None else float(interval))
     return ExperimentSpec(
         name=name,
@@ -456,7 +463,7 @@ def _deck_load(k, entry, point, case_model, load, lk, sk, ship, mass_ref, v_ref)
     _, t0 = pick("t_start", default=0.0)
     _, h = pick("h", default=0.0)
     _, driven = pick("driven", default=False)
-    interval = point.get("interval", load.interval)
+    interval = point.get("interval", load["interval"])
     t_start = float(t0) + (k * float(interval) if interval is not None else 0.0)
     if not 0 <= float(x0) < ship.L:
         raise ConfigError(
