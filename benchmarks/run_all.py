@@ -279,7 +279,8 @@ def bench_loads_runner(n_interval: int, n_side: int, repeats: int) -> dict:
     chunks' round trips, the fsynced Parquet files), which it shows. Besides the wall time,
     the run's own CPU time [s] (the parent process: expansion, chunking, collecting, Parquet;
     the workers' not included), a figure that a loaded machine disturbs less than the wall
-    time."""
+    time; and the time [s] to compose and check the study's config (``compose_study``, before
+    the run stage: every case's loads are built and checked there)."""
     from pipeline.config import compose_study
     from pipeline.run import run_study
 
@@ -315,7 +316,9 @@ def bench_loads_runner(n_interval: int, n_side: int, repeats: int) -> dict:
             cpu.append(time.process_time() - t)
 
         with tempfile.TemporaryDirectory() as tmp:
+            t_compose = time.perf_counter()
             spec = compose_study([f"results_dir={tmp}", f"name=bench_{name}", *args, *common])
+            out[f"loads_runner_compose_s_{name}"] = time.perf_counter() - t_compose
             t = _median_time(lambda spec=spec: run(spec), repeats=repeats)
         out[f"loads_runner_cases_{name}"] = spec.n_cases
         out[f"loads_runner_wall_s_{name}"] = t
