@@ -317,14 +317,14 @@ def replace_stale(
     wrote, None for a single run), each job folder under its run's lock and, with
     ``hold_parent``, the folder's own files under the folder's (what another run is writing
     is left, and said so); print one line naming what went."""
-    from .run import Busy, _folder_lock  # the run stage's lock (not imported by the report)
+    from .run import Busy, folder_lock  # the run stage's lock (not imported by the report)
 
     removed: list[Path] = []
     busy: list[str] = []
 
     def remove(path: Path, lock: Path | None) -> None:
         try:
-            with _folder_lock(lock, results) if lock else contextlib.nullcontext():
+            with folder_lock(lock, results) if lock else contextlib.nullcontext():
                 remove_outputs(path)
         except Busy:
             busy.append(path.name)

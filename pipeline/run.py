@@ -65,6 +65,7 @@ from .tables import (
 
 __all__ = [
     "Busy",
+    "folder_lock",
     "RunResult",
     "run_study",
     "execute",
@@ -143,7 +144,7 @@ class Busy(RuntimeError):
 
 
 @contextlib.contextmanager
-def _folder_lock(folder: Path, results: Path) -> Iterator[None]:
+def folder_lock(folder: Path, results: Path) -> Iterator[None]:
     """Hold ``<results_dir>/.locks/<name>.lock`` (``fcntl.flock``, exclusive; a multirun job's
     ``<name>__<job>.lock``) for the run: a second run of the same folder is refused instead of
     interleaving its writes with the first's. The kernel releases the lock on any exit of the
@@ -236,7 +237,7 @@ def run_study(spec: StudySpec, job_subdir: str = "") -> RunResult:
     """
     start = time.perf_counter()
     folder = spec.folder / job_subdir if job_subdir else spec.folder
-    with _folder_lock(folder, spec.results_dir):
+    with folder_lock(folder, spec.results_dir):
         table, load_table = expand_cases(spec)
         # the log is staged like every other file: a run that fails leaves the run.log of
         # the results it leaves intact (its own lines went to stderr)
