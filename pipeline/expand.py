@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import operator
 from typing import NamedTuple
 
 import numpy as np
@@ -126,12 +127,13 @@ _LOAD_JSON = (
     + ', "driven": %s}'
 )
 _PLAIN_NUMBERS = frozenset((float, int))
+_LOAD_NUMBERS = operator.attrgetter(*DECK_LOAD_FIELDS[1:-1])
 
 
 def _json_load(ld: DeckLoad) -> str | None:
     """:func:`json.dumps` of one load's fields, written directly (thirty times faster), or
     None for a load whose values are not all of the plain types that this writes exactly."""
-    numbers = tuple(getattr(ld, k) for k in DECK_LOAD_FIELDS[1:-1])
+    numbers = _LOAD_NUMBERS(ld)
     if ld.model not in ("mass", "force") or type(ld.driven) is not bool:
         return None
     if not _PLAIN_NUMBERS.issuperset(map(type, numbers)):
