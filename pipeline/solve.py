@@ -443,7 +443,7 @@ def _tasks(cases: pd.DataFrame, loads: LoadIndex, spec: StudySpec, groups) -> It
     for rows, tau, is_several in groups:
         size = spec.runner.chunk_size
         if is_several:
-            size = max(1, size // 4)
+            size = max(1, size // 2)
         for sl in _chunks(len(rows), size, workers):
             yield (solve_chunk, chunk_inputs(cases, loads, rows[sl], spec.mass_reference), tau)
 
@@ -521,8 +521,10 @@ def solve_cases(
     order = order[pc.sort_indices(ids.take(pa.array(order))).to_numpy()]
     w, sev = wants_s[order], several[order]
     # time-series cases in their own chunks (they also return series); several-loads cases
-    # in smaller ones (their solver keeps every step of a case in memory, about 0.1 MB), yet
-    # large enough to amortise the solver's per-step overhead, and one at least per worker
+    # in chunks of half the size (their solver keeps every step of a case in memory, about
+    # 0.13 MB: a worker peaks near 215 MB on 1,000 launch cases), yet large enough to amortise
+    # the solver's per-group overhead (a launch case costs 578 us in a batch of 500, 550 in
+    # one of 1,000, 478 in one of 2,000); as many chunks as a multiple of the workers
     groups = [
         (order[~w & ~sev], None, False),
         (order[w & ~sev], spec.tau, False),
