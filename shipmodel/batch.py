@@ -24,7 +24,6 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import DOP853
 
 from . import hermite
 from .model import (
@@ -41,6 +40,7 @@ from .model import (
     stiffness_entries,
 )
 from .parameters import MovingLoad, ParameterError, ShipParameters
+from .solver.dop853 import N_STAGES, NODES, step_maps_into
 from .solver.free import bare_hull_matrix, free_maxima, free_response
 from .solver.kernels import (
     HULL_FIELDS,
@@ -49,7 +49,6 @@ from .solver.kernels import (
     ladder,
     matmul_cases,
     step_exponential,
-    weighted_sum_into,
 )
 from .solver.steps import interp_spacing, rk_spacing, step_count
 
@@ -386,7 +385,7 @@ def _stage_coefficients(cc: CaseArrays, t1: Array, tau0: Array, h: Array) -> Arr
     not depend on the time computed once (``a + m + 0 Lt`` is ``a + m`` exactly,
     ``-(x + y)`` is ``(-x) - y`` exactly): the same values to the last bit.
     """
-    c_tab = DOP853.C[: len(DOP853.B)]
+    c_tab = NODES
     m = cc.m
     mv = 2.0 * m * cc.v0
     M0 = cc.a + m
@@ -420,23 +419,16 @@ def _rk_propagators(cc: CaseArrays, tau0: Array, h: Array) -> Array:
     length in ``tau``.
 
     The state is ``y = [z, theta, z', theta', 1]`` (velocities in physical time) and the
-    independent variable is ``tau``: ``dy/dtau = t1 A(t) y`` with the augmented matrix
-    ``A = [[0, I, 0], [W, V, w], [0, 0, 0]]``. For a linear system the stages of one step
-    applied to the identity give the step map itself: ``K_i = t1 A_i S_i``,
-    ``S_i = I + h sum_j a_ij K_j`` and ``Phi = I + h sum_i b_i K_i``. The last row of every
-    map is ``[0, 0, 0, 0, 1]`` and is not stored.
-
-    The steps are taken in blocks of :data:`_RK_BLOCK`, through scratch arrays reused from
-    block to block; every entry's arithmetic is elementwise and in a fixed order, so a step's
-    map does not depend on the steps beside it. ``S_0 = I`` makes the first stage
-    ``K_0 = t1 [[0, I, 0], [W, V, w]]`` exactly, and adding ``I`` touches the diagonal only.
+    independent variable is ``tau``: ``dy/dtau = t1 A(t) y``, built by the drivers' one step-map
+    builder (:func:`shipmodel.solver.dop853.step_maps_into`, ``scale = t1``). The steps are
+    taken in blocks of :data:`_RK_BLOCK`, through scratch arrays reused from block to block;
+    a step's map does not depend on the steps beside it.
     """
-    n_stages = len(DOP853.B)
     n_ent = len(cc)
     t1 = contact_time(cc, cc.x0, cc.v0)
     phi = np.empty((4, 5, n_ent))
     size = min(_RK_BLOCK, max(n_ent, 1))
-    scratch = (np.empty(n_stages * 20 * size), np.empty(20 * size), np.empty(20 * size))
+    scratch = (np.empty(N_STAGES * 20 * size), np.empty(20 * size), np.empty(20 * size))
     span = _RK_COEF_BLOCKS * size
     for lo0 in range(0, n_ent, span):
         hi0 = min(lo0 + span, n_ent)
@@ -444,47 +436,14 @@ def _rk_propagators(cc: CaseArrays, tau0: Array, h: Array) -> Array:
         coef = _stage_coefficients(cc.take(part), t1[part], tau0[part], h[part])
         for lo in range(0, hi0 - lo0, size):
             hi = min(lo + size, hi0 - lo0)
-            _propagate_block(
+            step_maps_into(
                 coef[..., lo:hi],
-                t1[lo0 + lo : lo0 + hi],
                 h[lo0 + lo : lo0 + hi],
                 phi[:, :, lo0 + lo : lo0 + hi],
-                scratch,
+                scale=t1[lo0 + lo : lo0 + hi],
+                scratch=scratch,
             )
     return phi
-
-
-def _propagate_block(coef: Array, t1: Array, h: Array, out: Array, scratch: tuple) -> None:
-    """The DOP853 step maps of one block of steps into ``out (4, 5, nb)``, from the stage
-    coefficients ``coef (stages, 2, 5, nb)`` (:func:`_rk_propagators`)."""
-    a_tab, b_tab = DOP853.A, DOP853.B
-    n_stages, nb = len(b_tab), len(t1)
-    # contiguous scratch of this block's length
-    ks = scratch[0][: n_stages * 20 * nb].reshape(n_stages, 4, 5, nb)
-    S, tmp = scratch[1][: 20 * nb].reshape(4, 5, nb), scratch[2][: 20 * nb].reshape(4, 5, nb)
-    for i in range(n_stages):
-        G = coef[i]  # (2, 5, nb)
-        K = ks[i]
-        if i == 0:
-            K[0:2] = 0.0
-            K[0, 2] = K[1, 3] = t1
-            np.multiply(G, t1, out=K[2:4])
-            continue
-        weighted_sum_into(S, tmp, a_tab[i, :i], ks)
-        S *= h
-        S.reshape(20, nb)[::6] += 1.0  # the diagonal of the 4 x 4 part
-        np.multiply(S[2:4], t1, out=K[0:2])
-        # K[2 + r] = sum_j S[j] G[r, j] (+ w_r in the last column), then times t1
-        np.multiply(S[0], G[:, 0, None], out=K[2:4])
-        for j in (1, 2, 3):
-            np.multiply(S[j], G[:, j, None], out=tmp[:2])
-            K[2:4] += tmp[:2]
-        K[2:4, 4] += G[:, 4]
-        K[2:4] *= t1
-    weighted_sum_into(S, tmp, b_tab, ks)
-    np.multiply(S, h, out=out)
-    for d in range(4):
-        out[d, d] += 1.0
 
 
 def _mass_states(cases: CaseArrays, plan: list[tuple[int, Array]]) -> list[list[Array]]:

@@ -52,6 +52,7 @@ from .batch import (
 from .loads import DeckLoad, kinematic_instants, stop_times
 from .model import free_duration, stiffness_entries, undamped_frequencies
 from .parameters import ParameterError, ShipParameters
+from .solver.dop853 import N_STAGES, NODES, step_maps_into
 from .solver.free import HullRows, free_maxima, free_response
 from .solver.kernels import (
     HULL_FIELDS,
@@ -61,7 +62,6 @@ from .solver.kernels import (
     solve2,
     step_exponential,
     weighted_sum,
-    weighted_sum_into,
 )
 from .solver.result import SolveResult
 from .solver.steps import interp_spacing, rk_spacing, step_count
@@ -734,15 +734,12 @@ def _step_maps(lc: LoadCases, mode: _Mode, ts: Array, h: Array) -> Array:
 
     With the augmented state ``y = [z, theta, z', theta', 1]`` the equations are
     ``y' = A(t) y``, ``A = [[0, I, 0], [W, V, w], [0, 0, 0]]`` (``W = -M^-1 K``,
-    ``V = -M^-1 Cd``, ``w = M^-1 F``). For a linear system the stages of a step applied to
-    the identity give the step map itself: ``K_i = A(t_i) S_i``,
-    ``S_i = I + h sum_j a_ij K_j``, ``Phi = I + h sum_i b_i K_i``; the coefficients are
-    polynomials in the time, so every step of every case of the piece is built in one
-    vectorised pass (in blocks of steps, bounding the memory), and only the scan
-    ``Y[k + 1] = Phi_k Y[k]`` runs step by step. The last row of a map, ``[0, 0, 0, 0, 1]``,
-    is not stored."""
-    a_tab, b_tab, c_tab = DOP853.A, DOP853.B, DOP853.C
-    n_st = len(b_tab)  # the 12 stages of a step (the dense output's three are not needed)
+    ``V = -M^-1 Cd``, ``w = M^-1 F``); the maps come from the drivers' one step-map builder
+    (:func:`shipmodel.solver.dop853.step_maps_into`). The coefficients are polynomials in the
+    time, so every step of every case of the piece is built in one vectorised pass (in
+    blocks of steps, bounding the memory), and only the scan ``Y[k + 1] = Phi_k Y[k]`` runs
+    step by step. The last row of a map, ``[0, 0, 0, 0, 1]``, is not stored."""
+    n_st = N_STAGES
     n, nb = ts.shape[0] - 1, ts.shape[1]
     out = np.empty((n, 4, 5, nb))
     K = stiffness_entries(lc)
@@ -750,54 +747,30 @@ def _step_maps(lc: LoadCases, mode: _Mode, ts: Array, h: Array) -> Array:
     for j in (1, 2, 4):  # M12, M21, Cd12 negated (exactly: Horner's sums change sign)
         polys[j] = [-x for x in polys[j]]
     nK = [-x for x in K]
-    eye = np.zeros((4, 5, 1, 1))
-    eye[np.arange(4), np.arange(4)] = 1.0
-    block = max(1, _MAP_BLOCK // (nb * n_st * max(1, lc.n_loads)))
+    block = min(n, max(1, _MAP_BLOCK // (nb * n_st * max(1, lc.n_loads))))
+    size = 20 * block * nb  # the work arrays of the largest block, reused by every block
+    scratch = (np.empty(n_st * size), np.empty(size), np.empty(size))
+    maps = np.empty(size)
     for k0 in range(0, n, block):
         k1 = min(n, k0 + block)
         # the stage times as the DOP853 loop forms them, as offsets from the piece's start
-        st = ts[None, k0:k1, :] + c_tab[:n_st, None, None] * h[None, None, :]
+        st = ts[None, k0:k1, :] + NODES[:, None, None] * h[None, None, :]
         s = st - ts[0]
         # the negated entries where a minus sign falls on them: negation is exact, so
         # -(a x + b y) = a (-x) - b y to the bit, one operation fewer an entry
         m11, nm12, nm21, m22, nc12, c22, f1, f2 = (_horner(c, s) for c in polys)
         det = m11 * m22 - nm12 * nm21
         i11, i12, i21, i22 = m22 / det, nm12 / det, nm21 / det, m11 / det
-        # G[:, r] = (W_r1, W_r2, V_r1, V_r2, w_r) of the rows r = z'', theta'', per stage
-        G = np.empty((5, 2, *st.shape))
+        # coef[:, r] = (W_r1, W_r2, V_r1, V_r2, w_r) of the rows r = z'', theta'', per stage
+        coef = np.empty((n_st, 2, 5, k1 - k0, nb))
         for r, (ia, ib) in enumerate(((i11, i12), (i21, i22))):
-            np.subtract(ia * nK[0], ib * K[2], out=G[0, r])
-            np.subtract(ia * nK[1], ib * K[3], out=G[1, r])
-            np.subtract(ib * lc.E, ia * lc.b, out=G[2, r])
-            np.subtract(ia * nc12, ib * c22, out=G[3, r])
-            np.add(ia * f1, ib * f2, out=G[4, r])
-        shape = (4, 5, k1 - k0, nb)
-        ks = np.empty((n_st, *shape))
-        S, tmp = np.empty(shape), np.empty(shape)  # no temporaries of the map's size
-        for i in range(n_st):
-            Ki = ks[i]
-            if i == 0:  # S_0 = I: K_0 = A(t_0) itself
-                Ki[0:2] = eye[2:4]
-                Ki[2:4] = G[:, :, 0].transpose(1, 0, 2, 3)
-                continue
-            # S_i by its halves: rows 2-3 straight into K_i's rows 0-1 (their copy), rows 0-1
-            # (whose stage terms are the K_j's rows 0-1) into S
-            for lo, dst in ((2, Ki[0:2]), (0, S[0:2])):
-                weighted_sum_into(dst, tmp[0:2], a_tab[i, :i], ks[:, lo : lo + 2])
-                dst *= h
-                dst[0, lo] += 1.0
-                dst[1, lo + 1] += 1.0
-            # K_i's rows 2-3, both at once: sum_j (row j of S_i) g_j, then w
-            rs = (S[0], S[1], Ki[0], Ki[1])
-            np.multiply(rs[0][None], G[0, :, i, None], out=Ki[2:4])
-            for j in (1, 2, 3):
-                np.multiply(rs[j][None], G[j, :, i, None], out=tmp[0:2])
-                Ki[2:4] += tmp[0:2]
-            Ki[2:4, 4] += G[4, :, i]
-        phi = weighted_sum_into(S, tmp, b_tab, ks)
-        phi *= h
-        for r in range(4):
-            phi[r, r] += 1.0
+            np.subtract(ia * nK[0], ib * K[2], out=coef[:, r, 0])
+            np.subtract(ia * nK[1], ib * K[3], out=coef[:, r, 1])
+            np.subtract(ib * lc.E, ia * lc.b, out=coef[:, r, 2])
+            np.subtract(ia * nc12, ib * c22, out=coef[:, r, 3])
+            np.add(ia * f1, ib * f2, out=coef[:, r, 4])
+        phi = maps[: 20 * (k1 - k0) * nb].reshape(4, 5, k1 - k0, nb)
+        step_maps_into(coef, h, phi, scratch=scratch)
         out[k0:k1] = phi.transpose(2, 0, 1, 3)
     return out
 

@@ -1,0 +1,100 @@
+"""The DOP853 step maps of a linear system, the one builder of both drivers.
+
+For a system that is linear in the state, ``y' = s A(x) y`` with the augmented state
+``y = [z, theta, z', theta', 1]`` and ``A = [[0, I, 0], [W, V, w], [0, 0, 0]]`` (``W = -M^-1 K``,
+``V = -M^-1 Cd``, ``w = M^-1 F``, eqs. 1-2 solved for the accelerations), the stages of one
+DOP853 step applied to the identity give the step map itself: ``K_i = s A(x_i) S_i``,
+``S_i = I + h sum_j a_ij K_j`` and ``Phi = I + h sum_i b_i K_i``. ``x`` is the independent
+variable of the driver (the time ``t`` [s] for several loads, with ``s = 1``; the normalised
+time ``tau = t / t1`` for one load, with ``s = t1``), ``h`` the step in it.
+
+A map is ``(4, 5)`` per step: its last row, ``[0, 0, 0, 0, 1]``, is not stored. Every entry's
+arithmetic is elementwise over the steps, in a fixed order (:func:`weighted_sum_into`), so
+that a step's map never depends on the steps built beside it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.integrate import DOP853
+
+from .kernels import weighted_sum_into
+
+__all__ = ["NODES", "N_STAGES", "step_maps_into"]
+
+Array = NDArray[np.float64]
+
+#: The stages of a step (the dense output's three extra ones are not needed for a map).
+N_STAGES: int = len(DOP853.B)
+#: The stages' nodes ``c_i``: stage ``i`` of a step from ``x`` is at ``x + c_i h``.
+NODES: Array = np.asarray(DOP853.C[:N_STAGES], float)
+
+
+def step_maps_into(
+    coef: Array,
+    h: Array,
+    out: Array,
+    scale: Array | None = None,
+    scratch: tuple[Array, Array, Array] | None = None,
+) -> Array:
+    """The DOP853 step maps of a block of steps, written into ``out``.
+
+    Parameters
+    ----------
+    coef : ``(N_STAGES, 2, 5, *E)``, the rows of ``A`` at every stage of every step: for
+        ``r = z'', theta''``, ``[W_r1, W_r2, V_r1, V_r2, w_r]`` [1/s^2 and 1/s in the
+        driver's units], ``E`` the steps' shape
+    h : ``E``, the steps' lengths in the independent variable
+    out : ``(4, 5, *E)``, the maps (the first four rows of the augmented ``Phi``)
+    scale : ``E`` or None, the factor ``s`` of ``y' = s A y`` (None: 1, no product)
+    scratch : flat work arrays of at least ``N_STAGES * out.size``, ``out.size`` and
+        ``out.size`` entries, reused from block to block by a caller that builds many (a fresh
+        large array costs its page faults again); None allocates them
+
+    Returns
+    -------
+    out
+    """
+    a_tab, b_tab = DOP853.A, DOP853.B
+    shape, size = out.shape, out.size
+    if scratch is None:
+        scratch = (np.empty(N_STAGES * size), np.empty(size), np.empty(size))
+    # no temporaries of the maps' size: the stages, S_i and a product, in the scratch
+    ks = scratch[0][: N_STAGES * size].reshape(N_STAGES, *shape)
+    S, tmp = scratch[1][:size].reshape(shape), scratch[2][:size].reshape(shape)
+    for i in range(N_STAGES):
+        G, Ki = coef[i], ks[i]
+        if i == 0:  # S_0 = I: K_0 = s A(x_0) itself
+            Ki[0:2] = 0.0
+            Ki[0, 2] = Ki[1, 3] = 1.0 if scale is None else scale
+            if scale is None:
+                Ki[2:4] = G
+            else:
+                np.multiply(G, scale, out=Ki[2:4])
+            continue
+        # S_i by its halves: rows 2-3 straight into K_i's rows 0-1 (the velocity rows of A
+        # copy them), rows 0-1 (whose stage terms are the K_j's rows 0-1) into S
+        for lo, dst in ((2, Ki[0:2]), (0, S[0:2])):
+            weighted_sum_into(dst, tmp[0:2], a_tab[i, :i], ks[:, lo : lo + 2])
+            dst *= h
+            dst[0, lo] += 1.0
+            dst[1, lo + 1] += 1.0
+        # K_i's rows 2-3, both at once: sum_j (row j of S_i) G_j, then w
+        rs = (S[0], S[1], Ki[0], Ki[1])
+        np.multiply(rs[0][None], G[:, 0, None], out=Ki[2:4])
+        for j in (1, 2, 3):
+            np.multiply(rs[j][None], G[:, j, None], out=tmp[0:2])
+            Ki[2:4] += tmp[0:2]
+        Ki[2:4, 4] += G[:, 4]
+        if scale is not None:
+            Ki *= scale
+    if out.flags.c_contiguous:
+        weighted_sum_into(out, tmp, b_tab, ks)
+        out *= h
+    else:  # a strided view: the sum in the contiguous scratch, then one pass into it
+        weighted_sum_into(S, tmp, b_tab, ks)
+        np.multiply(S, h, out=out)
+    for r in range(4):
+        out[r, r] += 1.0
+    return out
