@@ -1404,10 +1404,12 @@ def _sample_data(lc: LoadCases, mode: _Mode, t: Array, y: Array, on_qs, qk=None)
     are in contact (as the single-load envelope, every position up to the departure)."""
     q, kin = _derivatives(lc, mode, t, y) if qk is None else qk
     P = _force_derivatives(lc, mode, q, kin)
-    mode_qs = _Mode(on_qs, mode.run, mode.t_frozen)
-    u, u1, u2 = _kinematics(lc, mode_qs, t[..., None])
-    _, _, F, _, _ = _sums(lc, mode_qs, u, u1, u2)
+    # the loads' kinematics do not depend on which are on the deck: those of the derivatives;
+    # F as _sums forms it with the loads on_qs
+    u1, u2, lt = kin
     w = np.where(on_qs, lc.m, 0.0)
+    moment = _lsum(np.where(on_qs & lc.driven, lc.m * lc.h * u2, 0.0))
+    F = (lc.g0 * _lsum(w), lc.g0 * _lsum(w * lt) + moment)
     zero = 0.0 * F[0]
     dF = [F, (zero, -lc.g0 * _lsum(w * u1)), (zero, -lc.g0 * _lsum(w * u2))]
     K = stiffness_entries(lc)
