@@ -700,22 +700,53 @@ def _tail_record(lc: LoadCases, mode: _Mode, t0: Array, t1: Array, y0: Array, le
     ts = np.stack([t0, t1])
     on_qs = lc.present & ((0.5 * (t0 + t1))[:, None] < leave)
     data = _sample_data(lc, mode, ts, np.stack([yp0, yp1], axis=1), on_qs)
+    return y1, dict(t0=t0, h=H, t_end=t1, y0=yp0), _pack(data, ts.shape)
+
+
+def _round_samples(lc: LoadCases, mode: _Mode, tc: Array, tn: Array, leave: Array, groups):
+    """The refinement data at the samples of every group of a round (``theta_term`` off), at
+    once: the groups' samples side by side as the columns of one table ``(n + 1, width)``
+    (``n`` the longest group's steps; a shorter group's last sample repeated after its end,
+    which adds no candidate of a loss of contact: its intervals have no length and equal ends),
+    :func:`_sample_data` and :func:`_first_separation_hermite` on it (elementwise, so each
+    column's values are the group's own to the bit), and :func:`_pack`'s rows flat
+    ``(W, (n + 1) width)``, sample ``s`` of column ``c`` at ``s width + c``.
+
+    ``groups`` holds ``(n, g, ..., ts, Y, ...)`` per group, ``g`` its pieces among the round's
+    (``lc``, ``mode``, ``tc``, ``tn`` [s], ``leave`` [s]); returns the flat data, ``width``
+    and :func:`_first_separation_hermite`'s returns per column."""
+    g_all = np.concatenate([x[1] for x in groups])
+    n_max = max(x[0] for x in groups)
+    width = g_all.size
+    ts = np.empty((n_max + 1, width))
+    Y = np.empty((n_max + 1, 4, width))
+    lo = 0
+    for nk, g, _, _, ts_g, Y_g, _, _ in groups:
+        cols = slice(lo, lo + g.size)
+        ts[: nk + 1, cols], Y[: nk + 1, :, cols] = ts_g, Y_g
+        ts[nk + 1 :, cols], Y[nk + 1 :, :, cols] = ts_g[-1], Y_g[-1]
+        lo += g.size
+    gl, gm = _take(lc, g_all), _take(mode, g_all)
+    on_qs = gl.present & ((0.5 * (tc[g_all] + tn[g_all]))[:, None] < leave[g_all])
+    data = _sample_data(gl, gm, ts, Y.transpose(1, 0, 2), on_qs)
+    k, load, t_hit, y_hit = _first_separation_hermite(gl, gm, ts, data)
     full = _pack(data, ts.shape)
-    return y1, dict(t0=t0, h=H, t_end=t1, y0=yp0, start=full[:, 0], end=full[:, 1])
+    return full.reshape(full.shape[0], -1), width, k, load, t_hit, y_hit
 
 
 def _hermite_dense(lc: LoadCases, mode: _Mode, ts: Array, Y: Array, h: Array, dense: bool):
     """The accelerations ``(n + 1, 2, Nb)`` at the samples ``ts (n + 1, Nb)`` of a piece with
-    states ``Y (n + 1, 4, Nb)``; with ``dense``, on each of its ``n`` steps the septic
-    Hermite interpolant of ``q`` and ``q'`` (derivatives from the equations,
-    :func:`_derivatives`) in the dense-output form of :func:`_integrate`, ``(n, 7, 4, Nb)``
-    (else None: the records interpolate from the derivatives themselves); and the
-    derivatives with the kinematics (:func:`_derivatives`'s returns)."""
+    states ``Y (n + 1, 4, Nb)``, on each of its ``n`` steps the septic Hermite interpolant of
+    ``q`` and ``q'`` (derivatives from the equations, :func:`_derivatives`) in the
+    dense-output form of :func:`_integrate`, ``(n, 7, 4, Nb)``, and the derivatives with the
+    kinematics (:func:`_derivatives`'s returns). Without ``dense``, three None: the solver's
+    rounds take the derivatives at the samples of all their groups at once
+    (:func:`_round_samples`) and interpolate from them."""
+    if not dense:
+        return None, None, None
     n, nb = ts.shape[0] - 1, ts.shape[1]
     q, kin = _derivatives(lc, mode, ts, Y.transpose(1, 0, 2))
     acc = np.stack([q[2][0], q[2][1]], axis=1)
-    if not dense:
-        return acc, None, (q, kin)
     out = np.empty((n, 7, 4, nb))
     for row in range(4):
         order, comp = divmod(row, 2)
@@ -1046,6 +1077,10 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
     separated = np.zeros((n_cases, n_loads), bool)
     t_sep = np.full((n_cases, n_loads), np.nan)
     parts: list[dict[str, NDArray]] = []
+    # the refinement data of the samples (_pack's rows), a block per round and per tail; the
+    # records point into them (src0, src1: flat positions of their start and end data)
+    blocks: list[Array] = []
+    n_flat = 0
     n_steps = np.zeros(n_cases, np.int64)
     # every step of a case has rho h <= x_step [rad]: C (rho h)^8 rho T <= rtol over the whole
     # run T (rho at the start), and at most _MAX_STEP
@@ -1168,6 +1203,7 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
             )
         key = 3 * n + code
         kernels = (_exact_piece, _linear_piece, partial(_integrate, theta_term=theta_term))
+        groups = []
         for kk in np.unique(key):
             nk, kc = divmod(int(kk), 3)
             g = np.nonzero(key == kk)[0]
@@ -1176,20 +1212,30 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
             ts, Y, acc, dense, qk = kernels[kc](
                 gl, gm, tc[g], tn[g], y_cur[:, cases], nk, dense=theta_term
             )
+            groups.append((nk, g, gl, gm, ts, Y, acc, dense))
+        if not theta_term:  # the data of the Hermite refinement, once per sample
+            sep_data = _round_samples(sub, mode, tc, tn, leave[active], groups)
+            off, lo = n_flat, 0
+            blocks.append(sep_data[0])
+            n_flat += sep_data[0].shape[1]
+        for nk, g, gl, gm, ts, Y, acc, dense in groups:
+            cases = active[g]
             if theta_term:  # eq. (16)'s term: bisection on the dense output
                 k, load, t_hit = _first_separation(gl, gm, tc[g], Y, acc, ts, dense, theta_term)
-            else:  # the data of the Hermite refinement, once per sample
-                on_qs = gl.present & ((0.5 * (tc[g] + tn[g]))[:, None] < leave[cases])
-                data = _sample_data(gl, gm, ts, Y.transpose(1, 0, 2), on_qs, qk)
-                k, load, t_hit, y_hit = _first_separation_hermite(gl, gm, ts, data)
+            else:  # the round's data and losses of contact at the group's columns
+                full, width, k, load, t_hit, y_hit = sep_data
+                cols = slice(lo, lo + g.size)
+                k, load, t_hit, y_hit = k[cols], load[cols], t_hit[cols], y_hit[:, cols]
+                # the flat position of sample (step s, column c) in the block: s width + c
+                base = off + lo + width * np.arange(nk + 1)[:, None] + np.arange(g.size)
+                lo += g.size
             # steps kept per case: all, or those up to the one holding the loss of contact
             keep = np.where(k < 0, nk, np.maximum(k, 0))
-            if (k < 0).all() and not theta_term:  # every step kept: views, no gathers
+            if (k < 0).all() and not theta_term:  # every step kept: no gathers
                 w = nk * len(g)
-                full = _pack(data, ts.shape)
                 part = dict(
-                    start=full[:, :-1].reshape(full.shape[0], w),
-                    end=full[:, 1:].reshape(full.shape[0], w),
+                    src0=base[:-1].ravel(),
+                    src1=base[1:].ravel(),
                     cut=np.zeros(w, bool),
                     case=np.tile(cases, nk),
                     t0=ts[:-1].ravel(),
@@ -1210,8 +1256,7 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
                 if theta_term:
                     extra = dict(coef=dense[si, :, :, ci].transpose(1, 2, 0))
                 else:
-                    full = _pack(data, ts.shape)
-                    extra = dict(start=full[:, si, ci], end=full[:, si + 1, ci], cut=cut)
+                    extra = dict(src0=base[si, ci], src1=base[si + 1, ci], cut=cut)
                 part = dict(
                     **extra,
                     case=cases[ci],
@@ -1232,13 +1277,18 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
             if tails.size:
                 ct = cases[tails]
                 gt, mt = gl.take(tails), gm.take(tails)
-                y1, rec_t = _tail_record(
+                y1, rec_t, full_t = _tail_record(
                     gt, mt, tn[g][tails], tail_end[g][tails], y_cur[:, ct], leave[ct]
                 )
+                tail_at = n_flat + np.arange(tails.size)  # (W, 2, n) flat: s n + c
+                blocks.append(full_t.reshape(full_t.shape[0], -1))
+                n_flat += blocks[-1].shape[1]
                 parts.append(
                     dict(
                         case=ct,
                         **rec_t,
+                        src0=tail_at,
+                        src1=tail_at + tails.size,
                         cut=np.zeros(tails.size, bool),
                         on=mt.on,
                         run=mt.run,
@@ -1267,17 +1317,21 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
                     y_mid = y_hit[:, sep]
                 y_cur[:, cs] = np.where(at, y_mid, Y[0, :, sep].T)
     cat = {
-        k: np.concatenate(
-            [p[k] for p in parts], axis=-1 if k in ("y0", "coef", "start", "end") else 0
-        )
+        k: np.concatenate([p[k] for p in parts], axis=-1 if k in ("y0", "coef") else 0)
         for k in parts[0]
     }
     order = _record_order(cat["case"], cat["t0"], n_cases)
-    # np.take: a gather along an axis, twice as fast as fancy indexing on the (32, R) data
+    # np.take: a gather along an axis, twice as fast as fancy indexing on the (32, R) data;
+    # the start and end data gathered from the blocks at once, in the records' order
     srt = {
-        k: np.take(v, order, axis=-1 if k in ("y0", "coef", "start", "end") else 0)
+        k: np.take(v, order, axis=-1 if k in ("y0", "coef") else 0)
         for k, v in cat.items()
+        if k not in ("src0", "src1")
     }
+    if blocks:
+        flat = blocks[0] if len(blocks) == 1 else np.concatenate(blocks, axis=1)
+        srt["start"] = np.take(flat, cat["src0"][order], axis=1)
+        srt["end"] = np.take(flat, cat["src1"][order], axis=1)
     rec = _Records(
         case=srt["case"],
         t0=srt["t0"],
