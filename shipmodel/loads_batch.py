@@ -716,16 +716,19 @@ def _round_samples(lc: LoadCases, mode: _Mode, tc: Array, tn: Array, leave: Arra
     (``lc``, ``mode``, ``tc``, ``tn`` [s], ``leave`` [s]); returns the flat data, ``width``
     and :func:`_first_separation_hermite`'s returns per column."""
     g_all = np.concatenate([x[1] for x in groups])
-    n_max = max(x[0] for x in groups)
     width = g_all.size
-    ts = np.empty((n_max + 1, width))
-    Y = np.empty((n_max + 1, 4, width))
-    lo = 0
-    for nk, g, _, _, ts_g, Y_g, _, _ in groups:
-        cols = slice(lo, lo + g.size)
-        ts[: nk + 1, cols], Y[: nk + 1, :, cols] = ts_g, Y_g
-        ts[nk + 1 :, cols], Y[nk + 1 :, :, cols] = ts_g[-1], Y_g[-1]
-        lo += g.size
+    if len(groups) == 1:  # one group: its own samples
+        ts, Y = groups[0][4], groups[0][5]
+    else:
+        n_max = max(x[0] for x in groups)
+        ts = np.empty((n_max + 1, width))
+        Y = np.empty((n_max + 1, 4, width))
+        lo = 0
+        for nk, g, _, _, ts_g, Y_g, _, _ in groups:
+            cols = slice(lo, lo + g.size)
+            ts[: nk + 1, cols], Y[: nk + 1, :, cols] = ts_g, Y_g
+            ts[nk + 1 :, cols], Y[nk + 1 :, :, cols] = ts_g[-1], Y_g[-1]
+            lo += g.size
     gl, gm = _take(lc, g_all), _take(mode, g_all)
     on_qs = gl.present & ((0.5 * (tc[g_all] + tn[g_all]))[:, None] < leave[g_all])
     data = _sample_data(gl, gm, ts, Y.transpose(1, 0, 2), on_qs)
