@@ -850,12 +850,24 @@ class _Records:
     coef: Array | None  # (7, 4, R) of the dense output, or None: Hermite from start and end
     mode: _Mode  # (R, n_loads)
     first: NDArray[np.int64]  # (N + 1,): the records of case i are first[i]:first[i + 1]
-    # the refinement data (:func:`_pack`) at the start and the end of each record, from the
-    # samples of its piece (None when a kernel has none: eq. 16's term), and the records
-    # whose end is a loss of contact inside the step (their end data is not a sample's)
-    start: Array | None = None
-    end: Array | None = None
+    # the refinement data (:func:`_pack`'s rows) at the samples of the pieces, ``(W, S)``
+    # (None when a kernel has none: eq. 16's term), the positions in it of the data at the
+    # start and the end of each record (``src0``, ``src1``), and the records whose end is a
+    # loss of contact inside the step (their end data is not a sample's)
+    data: Array | None = None
+    src0: NDArray[np.int64] | None = None
+    src1: NDArray[np.int64] | None = None
     cut: NDArray[np.bool_] | None = None
+
+    @property
+    def start(self) -> Array | None:
+        """The refinement data at the start of every record ``(W, R)``."""
+        return None if self.data is None else np.take(self.data, self.src0, axis=1)
+
+    @property
+    def end(self) -> Array | None:
+        """The refinement data at the end of every record's step ``(W, R)``."""
+        return None if self.data is None else np.take(self.data, self.src1, axis=1)
 
     def locate(self, case: NDArray[np.int64], t: Array) -> NDArray[np.int64]:
         """The record of each ``(case, t)``: the last one of the case starting before ``t``
@@ -882,7 +894,8 @@ class _At:
             self.coef, self.hermite = rec.coef[:, :, r], None
         else:  # the septic Hermite interpolant of each row from the data at both ends
             # (q .. q^(4): the first ten rows of _pack's)
-            a, b = rec.start[:10, r], rec.end[:10, r]
+            a = np.take(rec.data[:10], rec.src0[r], axis=1)
+            b = np.take(rec.data[:10], rec.src1[r], axis=1)
             self.coef = None
             self.hermite = [
                 hermite.hermite_coefficients(
@@ -1324,17 +1337,12 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
         for k in parts[0]
     }
     order = _record_order(cat["case"], cat["t0"], n_cases)
-    # np.take: a gather along an axis, twice as fast as fancy indexing on the (32, R) data;
-    # the start and end data gathered from the blocks at once, in the records' order
-    srt = {
-        k: np.take(v, order, axis=-1 if k in ("y0", "coef") else 0)
-        for k, v in cat.items()
-        if k not in ("src0", "src1")
-    }
+    # np.take: a gather along an axis, twice as fast as fancy indexing; the refinement data
+    # stays where the rounds put it (the records point into it), its rows are gathered where
+    # they are read
+    srt = {k: np.take(v, order, axis=-1 if k in ("y0", "coef") else 0) for k, v in cat.items()}
     if blocks:
-        flat = blocks[0] if len(blocks) == 1 else np.concatenate(blocks, axis=1)
-        srt["start"] = np.take(flat, cat["src0"][order], axis=1)
-        srt["end"] = np.take(flat, cat["src1"][order], axis=1)
+        srt["data"] = blocks[0] if len(blocks) == 1 else np.concatenate(blocks, axis=1)
     rec = _Records(
         case=srt["case"],
         t0=srt["t0"],
@@ -1344,8 +1352,9 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
         coef=srt.get("coef"),
         mode=_Mode(srt["on"], srt["run"], srt["t_frozen"]),
         first=np.searchsorted(srt["case"], np.arange(n_cases + 1)),
-        start=srt.get("start"),
-        end=srt.get("end"),
+        data=srt.get("data"),
+        src0=srt.get("src0"),
+        src1=srt.get("src1"),
         cut=srt.get("cut"),
     )
     return rec, dict(
@@ -1507,16 +1516,23 @@ def _end_data(lc: LoadCases, rec: _Records, r: NDArray[np.int64], t: Array, leav
     return _sample_data(at.sub, at.mode, t, at.state(t), on_qs)
 
 
-def _row_major(a: Array, copy: bool, block: int = 1024) -> Array:
-    """``a (W, R)`` C-ordered: itself if it is (and no ``copy`` is asked), else a copy, in
-    blocks of records (a transposed layout copied at once misses the cache at every element:
-    three times slower)."""
-    if a.flags.c_contiguous:
-        return a.copy() if copy else a
-    out = np.empty(a.shape)
-    for lo in range(0, a.shape[1], block):
-        out[:, lo : lo + block] = a[:, lo : lo + block]
-    return out
+class _Rows:
+    """Rows ``j`` of the data ``(W, S)`` at the positions ``src`` (``data[j, src]``), each
+    gathered once, on its first use (the metrics read only some of :func:`_pack`'s rows), with
+    ``patch`` (positions, their rows ``(W, P)``) written over them."""
+
+    def __init__(self, data: Array, src: NDArray[np.int64], patch: tuple | None = None):
+        self._data, self._src, self._patch = data, src, patch
+        self._rows: dict[int, Array] = {}
+
+    def __getitem__(self, j: int) -> Array:
+        got = self._rows.get(j)
+        if got is None:
+            got = np.take(self._data[j], self._src)
+            if self._patch is not None:
+                got[self._patch[0]] = self._patch[1][j]
+            self._rows[j] = got
+        return got
 
 
 class _Ends:
@@ -1526,15 +1542,15 @@ class _Ends:
 
     def __init__(self, lc: LoadCases, rec: _Records, leave: Array):
         self._lc, self._rec, self._leave = lc, rec, leave
-        if rec.start is None:  # a kernel without the data at its samples
+        if rec.data is None:  # a kernel without the data at its samples
             every = np.arange(len(rec.t0))
             self._base = [self._packed(every, rec.t0), self._packed(every, rec.t_end)]
             return
-        # row-major: a quantity reads one row across all the records
-        cut = np.nonzero(rec.cut)[0]  # ends at a loss of contact inside the step
-        self._base = [_row_major(rec.start, False), _row_major(rec.end, bool(cut.size))]
-        if cut.size:
-            self._base[1][:, cut] = self._packed(cut, rec.t_end[cut])
+        # the rows of the samples' data at the records' ends, gathered as a quantity reads
+        # them; the ends at a loss of contact inside the step recomputed there
+        cut = np.nonzero(rec.cut)[0]
+        patch = (cut, self._packed(cut, rec.t_end[cut])) if cut.size else None
+        self._base = [_Rows(rec.data, rec.src0), _Rows(rec.data, rec.src1, patch)]
 
     def _packed(self, r: NDArray[np.int64], t: Array) -> Array:
         return _pack(_end_data(self._lc, self._rec, r, t, self._leave), (r.size,))
