@@ -249,15 +249,23 @@ def interval_maxima_many(
     """
     out = []
     found = []  # per quantity: rows of the stacked table, start times, lengths, end data
+    layouts: dict[tuple, tuple] = {}  # the intervals' order and runs, once per interval set
     for qi, (case, ta, tb, get) in enumerate(quantities):
         value, t_at = np.full(n_cases, np.nan), np.full(n_cases, np.nan)
         out.append((value, t_at))
         if not case.size:
             continue
-        pos = None  # the intervals in the order given, or sorted by case (stable)
-        if case.size > 1 and np.any(case[1:] < case[:-1]):
-            pos = np.argsort(case, kind="stable")
-            case, ta, tb = case[pos], ta[pos], tb[pos]
+        key = (id(case), id(ta), id(tb))  # quantities on the same intervals share their layout
+        if key not in layouts:
+            given = (case, ta, tb)  # held: their ids stay theirs while the key is in use
+            pos = None  # the intervals in the order given, or sorted by case (stable)
+            if case.size > 1 and np.any(case[1:] < case[:-1]):
+                pos = np.argsort(case, kind="stable")
+                case, ta, tb = case[pos], ta[pos], tb[pos]
+            first = np.r_[0, np.nonzero(case[1:] != case[:-1])[0] + 1]
+            runs = np.diff(np.r_[first, case.size])
+            layouts[key] = (given, pos, case, ta, tb, first, runs, tb - ta)
+        _, pos, case, ta, tb, first, runs, h = layouts[key]
 
         def at(r, pos=pos):
             return r if pos is None else pos if r is None else pos[r]
@@ -267,12 +275,10 @@ def interval_maxima_many(
         at_end = f1 > f0
         v = np.where(at_end, f1, f0)
         tv = np.where(at_end, tb, ta)
-        first = np.r_[0, np.nonzero(case[1:] != case[:-1])[0] + 1]
         best = np.maximum.reduceat(v, first)
-        top = np.nonzero(v == np.repeat(best, np.diff(np.r_[first, case.size])))[0]
+        top = np.nonzero(v == np.repeat(best, runs))[0]
         top = top[np.r_[True, case[top][1:] != case[top][:-1]]]  # the earliest of ties
         value[case[top]], t_at[case[top]] = v[top], tv[top]
-        h = tb - ta
         d0, d1 = get(0, 1, at(None)), get(1, 1, at(None))
         r = np.nonzero((d0 >= 0) & (d1 < 0) & (h > 0))[0]
         if not r.size:

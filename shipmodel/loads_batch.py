@@ -1595,7 +1595,8 @@ class _Window:
         self.idx, self.case, self.ta, self.tb = idx, case, ta, tb
         self._base, self._patches, self._every = base, patches, every
         self._rows: list[dict[int, Array]] = [{}, {}]
-        self._masks: dict[int, tuple] = {}  # id(valid) -> (valid, selection, gathered rows)
+        self._masks: dict[int, tuple] = {}  # id(valid) -> (valid, selection, rows, ends)
+        self._scaled: dict[tuple, tuple] = {}  # (id(scale), id(valid)) -> scale, rows over it
 
     def row(self, side: int, j: int) -> Array:
         """Row ``j`` of the data at the start (``side = 0``) or end of every record."""
@@ -1615,22 +1616,34 @@ class _Window:
         records), as a quantity of :func:`shipmodel.hermite.interval_maxima_many`. The rows of
         one mask are gathered once for all the quantities that share it."""
         sel, rows = None, self._rows
+        case, ta, tb = self.case, self.ta, self.tb
         if valid is not None:
             key = id(valid)
             if key not in self._masks:
-                self._masks[key] = (valid, np.nonzero(valid[self.idx])[0], [{}, {}])
-            _, sel, rows = self._masks[key]
-        case = self.case if sel is None else self.case[sel]
-        ta = self.ta if sel is None else self.ta[sel]
-        tb = self.tb if sel is None else self.tb[sel]
-        sc = scale[case]
+                sel = np.nonzero(valid[self.idx])[0]
+                ends = (case[sel], ta[sel], tb[sel])
+                self._masks[key] = (valid, sel, [{}, {}], ends)
+            _, sel, rows, (case, ta, tb) = self._masks[key]
+        # the scaled rows over every record of the quantity, once for both signs: 1.0 x is x
+        # and (-x) / s is -(x / s), exactly
+        key = (id(scale), id(valid))
+        if key not in self._scaled:
+            self._scaled[key] = (scale, valid, scale[case], [{}, {}])
+        _, _, sc, scaled = self._scaled[key]
 
         def get(side: int, k: int, r: NDArray[np.int64] | None) -> Array:
             j = row0 + step * k
             x = rows[side].get(j) if sel is not None else self.row(side, j)
             if x is None:
                 x = rows[side][j] = self.row(side, j)[sel]
-            return sign * x / sc if r is None else sign * x[r] / sc[r]
+            if r is not None:
+                return sign * x[r] / sc[r]
+            if sign not in (1.0, -1.0):
+                return sign * x / sc
+            y = scaled[side].get(j)
+            if y is None:
+                y = scaled[side][j] = x / sc
+            return y if sign == 1.0 else -y
 
         return case, ta, tb, get
 
@@ -1672,9 +1685,9 @@ def _general_metrics(lc, rec, info, settings, theta_term):
             ("qs", 1, -1.0): win["ref"].quantity(lo_qs + 1, 2, -1.0, th_st),
         }
         for i in range(n_loads):
-            on = rec.mode.on[:, i]
+            on, w_i = rec.mode.on[:, i], weights[:, i]
             for sg in (1.0, -1.0):
-                spec[("force", i, sg)] = win["run"].quantity(12 + i, n_loads, sg, weights[:, i], on)
+                spec[("force", i, sg)] = win["run"].quantity(12 + i, n_loads, sg, w_i, on)
         maxima = hermite.interval_maxima_many(list(spec.values()), n_cases)
         hm = dict(zip(spec, maxima, strict=True))
 
