@@ -1008,18 +1008,20 @@ def _first_separation_hermite(lc: LoadCases, mode: _Mode, ts: Array, data: list)
     # at the first sample: the load with the most negative force leaves at once
     p0 = np.where(mass_on & (P[0][0] < 0), P[0][0], np.inf)
     at0 = np.isfinite(p0).any(axis=1)
-    tt = ts.T
-    for i in range(lc.n_loads):
-        rows = np.nonzero(mass_on[:, i] & ~at0)[0]
-        if not rows.size:
-            continue
+    # every (case, load) in one search (the rows are independent), then the earliest over the
+    # loads in their order, as a loop over the loads would take them
+    loads, rows = np.nonzero((mass_on & ~at0[:, None]).T)  # load-major
+    if rows.size:
         valid = np.ones((rows.size, ts.shape[0]), bool)
         crossed, tcr, kcr = hermite.first_crossing_below(
-            tt[rows], [P[j][:, rows, i].T for j in range(4)], valid
+            ts.T[rows], [P[j][:, rows, loads].T for j in range(4)], valid
         )
-        better = crossed & (tcr < t_hit[rows])
-        r = rows[better]
-        t_hit[r], load[r], k[r] = tcr[better], i, kcr[better] + 1
+        for i in range(lc.n_loads):
+            of_i = loads == i
+            rows_i, c_i, t_i, k_i = rows[of_i], crossed[of_i], tcr[of_i], kcr[of_i]
+            better = c_i & (t_i < t_hit[rows_i])
+            r = rows_i[better]
+            t_hit[r], load[r], k[r] = t_i[better], i, k_i[better] + 1
     load[at0] = np.argmin(p0[at0], axis=1)
     k[at0], t_hit[at0] = 0, ts[0, at0]
     t_hit[k < 0] = np.nan
