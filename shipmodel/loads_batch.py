@@ -391,7 +391,13 @@ def _derivatives(lc: LoadCases, mode: _Mode, t: Array, y: Array):
     mm = np.where(mode.on & lc.is_mass, lc.m, 0.0)
     mw = np.where(mode.on, lc.m, 0.0)
     s_u1, s_u2 = _lsum(mm * u1), _lsum(mm * u2)
-    M0, (c12, c22), F0, _, _ = _sums(lc, mode, u, u1, u2)
+    # M, Cd and F at t as _sums forms them, with the sums above shared
+    s1 = _lsum(mm * lt)
+    M0 = (lc.a + _lsum(mm), -lc.d + s1, -lc.D + s1, lc.A + _lsum(mm * lt * lt))
+    c12, c22 = -lc.e - 2.0 * s_u1, lc.B - 2.0 * _lsum(mm * u1 * lt)
+    moment = _lsum(np.where(mode.on & lc.driven, lc.m * lc.h * u2, 0.0))
+    F0 = (lc.g0 * _lsum(mw), lc.g0 * _lsum(mw * lt) + moment)
+    s_6 = _lsum(6.0 * mm * u1 * u2)  # in the third derivative of M22 and the second of Cd22
     # derivatives of M (entries 11, 12, 21, 22), with d/dt Lt = -u' and u''' = 0:
     # (Lt^2)' = -2 Lt u', (Lt^2)'' = 2 u'^2 - 2 Lt u'', (Lt^2)''' = 6 u' u''; None for the
     # entries that are zero (their terms are left out: the sums are the same)
@@ -399,13 +405,13 @@ def _derivatives(lc: LoadCases, mode: _Mode, t: Array, y: Array):
         None,
         (None, -s_u1, -s_u1, _lsum(-2.0 * mm * lt * u1)),
         (None, -s_u2, -s_u2, _lsum(mm * (2.0 * u1 * u1 - 2.0 * lt * u2))),
-        (None, None, None, _lsum(6.0 * mm * u1 * u2)),
+        (None, None, None, s_6),
     ]
     # of Cd: (u' Lt)' = u'' Lt - u'^2, (u' Lt)'' = -3 u' u'', (u' Lt)''' = -3 u''^2
     Cd = [
         (lc.b, c12, -lc.E, c22),
         (None, -2.0 * s_u2, None, _lsum(-2.0 * mm * (u2 * lt - u1 * u1))),
-        (None, None, None, _lsum(6.0 * mm * u1 * u2)),
+        (None, None, None, s_6),
         (None, None, None, _lsum(6.0 * mm * u2 * u2)),
     ]
     F = [F0, (None, -lc.g0 * _lsum(mw * u1)), (None, -lc.g0 * _lsum(mw * u2)), (None, None)]
