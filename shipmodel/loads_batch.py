@@ -894,7 +894,9 @@ class _At:
         self.r, self.case = r, rec.case[r]
         self.t0, self.h = rec.t0[r], rec.h[r]
         self.y0 = rec.y0[:, r]
-        self.mode = rec.mode.take(r)
+        self.mode = _Mode(
+            *(np.take(x, r, axis=0) for x in (rec.mode.on, rec.mode.run, rec.mode.t_frozen))
+        )
         self._lc, self._sub = lc, None
         if rec.coef is not None:
             self.coef, self.hermite = rec.coef[:, :, r], None
@@ -917,7 +919,11 @@ class _At:
     def sub(self) -> LoadCases:
         """The cases of the records."""
         if self._sub is None:
-            self._sub = self._lc.take(self.case)
+            # np.take: the same rows, twice as fast as fancy indexing on 1e4 records
+            lc = self._lc
+            self._sub = LoadCases(
+                **{k: np.take(getattr(lc, k), self.case, axis=0) for k in _LOAD_CASE_FIELDS}
+            )
         return self._sub
 
     def state(self, t: Array, rows: slice = slice(None)) -> Array:
