@@ -1,8 +1,18 @@
-"""The record bookkeeping of the several-loads solver against plain numpy routes."""
+"""The rounds and records of the several-loads solver against independent routes: the record
+order against numpy's lexsort, and the batched rounds (the groups of a round evaluated side
+by side, the refinement data packed once per round, rows gathered where they are read)
+against each case solved alone, where every round has one group and no padding."""
 
 import numpy as np
+import pytest
 
-from shipmodel.loads_batch import _record_order
+from shipmodel import paper_ship
+from shipmodel.loads import DeckLoad as DL
+from shipmodel.loads_batch import LoadCases, _record_order, solve_loads_batch
+from tests.shipmodel.test_loads_batch import _random_cases
+
+SHIP = paper_ship()
+TAU = np.linspace(0.0, 2.0, 81)
 
 
 def test_the_record_order_is_the_lexsort_by_case_then_time():
@@ -21,3 +31,35 @@ def test_the_record_order_is_the_lexsort_by_case_then_time():
     np.testing.assert_array_equal(_record_order(case, back, 50), np.lexsort((back, case)))
     big = case * 1000  # beyond 16-bit codes
     np.testing.assert_array_equal(_record_order(big, t0, 50_000), np.lexsort((t0, big)))
+
+
+def _launch_sweep(n: int) -> list[list[DL]]:
+    """The benchmark's launch sequence: three catapult launches at intervals 0.1-3 s."""
+    return [
+        [DL("mass", 10.0, 2.0, a=20.0, t_start=0.5 + k * iv, h=1.0, driven=True) for k in range(3)]
+        for iv in np.linspace(0.1, 3.0, n)
+    ]
+
+
+@pytest.mark.parametrize("sweep", ["launch", "random"])
+def test_a_case_in_a_sweep_is_the_case_alone_bit_for_bit(sweep):
+    """In a sweep a round's pieces fall into groups of several step counts and kernels (the
+    launch sweep: up to five a round, losses of contact in the random mixtures); alone, a
+    case's round is one group. The work is elementwise, so every metric and series of the
+    case must be the same to the bit either way."""
+    cases = _launch_sweep(60) if sweep == "launch" else _random_cases(40, 11)
+    batch = solve_loads_batch(LoadCases.from_cases(SHIP, cases), tau=TAU)
+    assert batch.metrics["general"].all() if sweep == "launch" else batch.metrics["general"].any()
+    if sweep == "random":
+        assert batch.metrics["separated"].any()  # the root search is exercised
+    for i in range(0, len(cases), 7):
+        alone = solve_loads_batch(LoadCases.from_cases(SHIP, [cases[i]]), tau=TAU)
+        n = len(cases[i])
+        for k, v in alone.metrics.items():
+            np.testing.assert_array_equal(batch.metrics[k][i], v[0], err_msg=k)
+        for k, v in alone.load_metrics.items():
+            np.testing.assert_array_equal(batch.load_metrics[k][i, :n], v[0, :n], err_msg=k)
+        for k, v in alone.series.items():
+            np.testing.assert_array_equal(batch.series[k][i], v[0], err_msg=k)
+        for k, v in alone.load_series.items():
+            np.testing.assert_array_equal(batch.load_series[k][i, :n], v[0, :n], err_msg=k)
