@@ -453,15 +453,38 @@ def _force_derivatives(lc: LoadCases, mode: _Mode, q, kin) -> list[Array]:
     u1, u2, lt = kin
     z = [c[0][..., None] for c in q]
     th = [c[1][..., None] for c in q]
-    p = [
-        lc.g0[:, None] - z[2] + 2.0 * u1 * th[1] - th[2] * lt,
-        -z[3] + 2.0 * u2 * th[1] + 3.0 * u1 * th[2] - th[3] * lt,
-        -z[4] + 5.0 * u2 * th[2] + 4.0 * u1 * th[3] - th[4] * lt,
-        -z[5] + 9.0 * u2 * th[3] + 5.0 * u1 * th[4] - th[5] * lt,
+    # P_0 = g0 - z'' + 2 u' theta' - theta'' Lt and its derivatives, each in place in the
+    # order of its terms (a + b is b + a, and m p is p m, exactly)
+    terms = [
+        (lc.g0[:, None] - z[2], [(2.0, u1, th[1])], th[2]),
+        (-z[3], [(2.0, u2, th[1]), (3.0, u1, th[2])], th[3]),
+        (-z[4], [(5.0, u2, th[2]), (4.0, u1, th[3])], th[4]),
+        (-z[5], [(9.0, u2, th[3]), (5.0, u1, th[4])], th[5]),
     ]
     mass = mode.on & lc.is_mass
-    out = [np.where(mass, lc.m * pk, 0.0) for pk in p]
-    out[0] = np.where(mode.on & ~lc.is_mass, lc.m * lc.g0[:, None], out[0])
+    every = bool(mass.all())
+    shape = np.broadcast_shapes(u1.shape, u2.shape, lt.shape, th[0].shape)
+    tmp = np.empty(shape)
+    out = []
+    for head, products, tail in terms:
+        (c, u, x), *more = products
+        p = np.multiply(c, u, out=np.empty(shape))
+        p *= x
+        p += head
+        for c, u, x in more:
+            np.multiply(c, u, out=tmp)
+            tmp *= x
+            p += tmp
+        np.multiply(tail, lt, out=tmp)
+        p -= tmp
+        if every:  # a mass on the deck for every entry: m p itself
+            p *= lc.m
+            out.append(p)
+        else:
+            out.append(np.where(mass, lc.m * p, 0.0))
+    forces = mode.on & ~lc.is_mass
+    if forces.any():
+        out[0] = np.where(forces, lc.m * lc.g0[:, None], out[0])
     return out
 
 
