@@ -1565,7 +1565,7 @@ class _Rows:
     def __getitem__(self, j: int) -> Array:
         got = self._rows.get(j)
         if got is None:
-            got = np.take(self._data[j], self._src)
+            got = self._data[j][self._src]  # a 1-d gather: fancy indexing beats np.take
             if self._patch is not None:
                 got[self._patch[0]] = self._patch[1][j]
             self._rows[j] = got
