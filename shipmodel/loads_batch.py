@@ -608,7 +608,14 @@ def _kernel_codes(lc: LoadCases, mode: _Mode, theta_term: bool, kernel: str):
 
 
 def _exact_piece(
-    lc: LoadCases, mode: _Mode, t0: Array, t1: Array, y0: Array, n: int, dense: bool = True
+    lc: LoadCases,
+    mode: _Mode,
+    t0: Array,
+    t1: Array,
+    y0: Array,
+    n: int,
+    dense: bool = True,
+    particular: tuple | None = None,
 ):
     """A piece with constant coefficients, exactly: the state at ``n + 1`` equal steps from
     ``t0`` to ``t1`` [s] (per case) from ``y0 (4, Nb)``, and on each step the septic Hermite
@@ -619,12 +626,13 @@ def _exact_piece(
     polynomial) has the particular solution ``q_p = alpha + beta s + gamma s^2`` with
     ``K gamma = F2``, ``K beta = F1 - 2 Cd gamma``, ``K alpha = F0 - Cd beta - 2 M gamma``;
     the rest is ``exp(A (t - t0))`` of the first-order system applied to ``y0 - y_p(t0)``,
-    stepped by the exact step map ``exp(A h)``."""
+    stepped by the exact step map ``exp(A h)``. ``particular``: :func:`_particular`'s
+    returns at ``t0`` when the caller has them."""
     nb = y0.shape[1]
     h = (t1 - t0) / n
     ts = t0[None, :] + h[None, :] * np.arange(n + 1)[:, None]
     ts[n] = t1
-    alpha, beta, gamma, a = _particular(lc, mode, t0)
+    alpha, beta, gamma, a = _particular(lc, mode, t0) if particular is None else particular
     step = step_exponential(a * h)
     yh = np.empty((n + 1, 4, nb))
     yh[0] = y0 - np.stack([alpha[0], alpha[1], beta[0], beta[1]])
@@ -691,8 +699,10 @@ def _decay_time(lc: LoadCases, mode: _Mode, t0: Array, y0: Array, scale, eps: fl
     takes to stay below ``eps`` of the response's scale for good (inf for a hull without
     damping): with ``A = V diag(lambda) V^-1``, ``|y_h(t)| <= cond(V) exp(-sigma t) |y_h(0)|``
     in the scaled norm (``z`` by ``z_scale``, ``theta`` by ``theta_scale``, rates by the
-    fastest rate ``rho`` too), ``sigma`` the slowest decay rate."""
-    alpha, beta, _, a = _particular(lc, mode, t0)
+    fastest rate ``rho`` too), ``sigma`` the slowest decay rate. Also returns
+    :func:`_particular`'s returns at ``t0`` (for :func:`_exact_piece`)."""
+    particular = _particular(lc, mode, t0)
+    alpha, beta, _, a = particular
     rho = _rate(lc, mode, t0)
     zs, ths = np.abs(scale[0]), np.abs(scale[1])
     d = np.stack([1.0 / zs, 1.0 / ths, 1.0 / (rho * zs), 1.0 / (rho * ths)])  # (4, N)
@@ -707,7 +717,7 @@ def _decay_time(lc: LoadCases, mode: _Mode, t0: Array, y0: Array, scale, eps: fl
     amp = cond * np.sqrt((yh * yh).sum(axis=0))
     with np.errstate(divide="ignore", invalid="ignore"):
         t_d = np.log(np.maximum(amp / eps, 1.0)) / sigma
-    return np.where((sigma > 0) & np.isfinite(t_d), t_d, np.inf)
+    return np.where((sigma > 0) & np.isfinite(t_d), t_d, np.inf), particular
 
 
 def _tail_record(lc: LoadCases, mode: _Mode, t0: Array, t1: Array, y0: Array, leave: Array):
@@ -1227,9 +1237,10 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
         # below a hundredth of rtol the rest is the particular solution, one exact step
         tail_end = np.full(active.size, np.nan)
         ex = np.nonzero(code == _EXACT)[0] if not theta_term else np.zeros(0, np.int64)
+        pre, pre_at = None, np.full(active.size, -1)  # the exact pieces' _particular
         if ex.size:
             span = tn[ex] - tc[ex]
-            t_d = _decay_time(
+            t_d, pre = _decay_time(
                 _take(sub, ex),
                 _take(mode, ex),
                 tc[ex],
@@ -1237,6 +1248,7 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
                 (z_st[active[ex]], th_st[active[ex]]),
                 0.01 * settings.rtol,
             )
+            pre_at[ex] = np.arange(ex.size)
             t_d = np.maximum(t_d, 8.0 * span / n[ex])  # the transient keeps a few samples
             saved = n[ex] * (1.0 - t_d / span)
             long = np.nonzero((t_d < span) & (saved > 16))[0]
@@ -1262,8 +1274,12 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
             g = np.nonzero(key == kk)[0]
             cases = active[g]
             gl, gm = _take(sub, g), _take(mode, g)
+            extra = {}
+            if kc == _EXACT and pre is not None:  # _decay_time formed its particular solution
+                at_g = pre_at[g]
+                extra = dict(particular=_tree(lambda x, at_g=at_g: x[..., at_g], pre))
             ts, Y, acc, dense, qk = kernels[kc](
-                gl, gm, tc[g], tn[g], y_cur[:, cases], nk, dense=theta_term
+                gl, gm, tc[g], tn[g], y_cur[:, cases], nk, dense=theta_term, **extra
             )
             groups.append((nk, g, gl, gm, ts, Y, acc, dense))
         if not theta_term:  # the data of the Hermite refinement, once per sample
