@@ -61,6 +61,7 @@ from .solver.kernels import (
     scan,
     solve2,
     step_exponential,
+    step_exponential_distinct,
     weighted_sum,
 )
 from .solver.result import SolveResult
@@ -633,7 +634,7 @@ def _exact_piece(
     ts = t0[None, :] + h[None, :] * np.arange(n + 1)[:, None]
     ts[n] = t1
     alpha, beta, gamma, a = _particular(lc, mode, t0) if particular is None else particular
-    step = step_exponential(a * h)
+    step = step_exponential_distinct(a * h)
     yh = np.empty((n + 1, 4, nb))
     yh[0] = y0 - np.stack([alpha[0], alpha[1], beta[0], beta[1]])
     for k in range(n):

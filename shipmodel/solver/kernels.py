@@ -22,6 +22,7 @@ __all__ = [
     "scan",
     "solve2",
     "step_exponential",
+    "step_exponential_distinct",
     "weighted_sum",
     "weighted_sum_into",
 ]
@@ -122,6 +123,25 @@ def step_exponential(a: Array) -> Array:
         sq = np.nonzero(s > j)[0]  # the matrices still to square
         p[:, :, sq] = matmul_cases(p[:, :, sq], p[:, :, sq])
     return p
+
+
+def step_exponential_distinct(a: Array) -> Array:
+    """:func:`step_exponential` of a stack ``a (d, d, N)`` in which matrices repeat (the
+    parked pieces of a sweep share their hull, loads and step): each distinct matrix (equal
+    bytes) once, then gathered back. Each matrix's exponential depends on it alone, so the
+    values are :func:`step_exponential`'s to the bit."""
+    n = a.shape[2]
+    if n < 8:
+        return step_exponential(a)
+    rows = np.ascontiguousarray(a.reshape(-1, n).T)
+    _, first, inv = np.unique(
+        rows.view(np.dtype((np.void, rows.shape[1] * rows.itemsize))).ravel(),
+        return_index=True,
+        return_inverse=True,
+    )
+    if 2 * first.size > n:  # mostly distinct: not worth the gathers
+        return step_exponential(a)
+    return step_exponential(a[:, :, first])[:, :, inv.ravel()]
 
 
 def damping_norm(hull, V: tuple) -> Array:

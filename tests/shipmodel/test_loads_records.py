@@ -9,6 +9,7 @@ import pytest
 from shipmodel import paper_ship
 from shipmodel.loads import DeckLoad as DL
 from shipmodel.loads_batch import LoadCases, _record_order, solve_loads_batch
+from shipmodel.solver.kernels import step_exponential, step_exponential_distinct
 from tests.shipmodel.test_loads_batch import _random_cases
 
 SHIP = paper_ship()
@@ -31,6 +32,21 @@ def test_the_record_order_is_the_lexsort_by_case_then_time():
     np.testing.assert_array_equal(_record_order(case, back, 50), np.lexsort((back, case)))
     big = case * 1000  # beyond 16-bit codes
     np.testing.assert_array_equal(_record_order(big, t0, 50_000), np.lexsort((t0, big)))
+
+
+def test_the_exponential_of_repeated_matrices_is_each_ones_own():
+    # a matrix's exponential depends on it alone: the stack with repeats (a sweep's parked
+    # pieces) against each matrix's own exponential, one by one, bit for bit; a stack of
+    # distinct matrices takes the plain route
+    rng = np.random.default_rng(5)
+    base = rng.normal(scale=0.3, size=(4, 4, 3))
+    pick = rng.integers(0, 3, 40)
+    a = base[:, :, pick]
+    got = step_exponential_distinct(a)
+    for i in range(a.shape[2]):
+        np.testing.assert_array_equal(got[:, :, i], step_exponential(a[:, :, i : i + 1])[:, :, 0])
+    mixed = rng.normal(scale=2.0, size=(4, 4, 20))
+    np.testing.assert_array_equal(step_exponential_distinct(mixed), step_exponential(mixed))
 
 
 def _launch_sweep(n: int) -> list[list[DL]]:
