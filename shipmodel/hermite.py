@@ -264,8 +264,9 @@ def interval_maxima_many(
                 case, ta, tb = case[pos], ta[pos], tb[pos]
             first = np.r_[0, np.nonzero(case[1:] != case[:-1])[0] + 1]
             runs = np.diff(np.r_[first, case.size])
-            layouts[key] = (given, pos, case, ta, tb, first, runs, tb - ta)
-        _, pos, case, ta, tb, first, runs, h = layouts[key]
+            h = tb - ta
+            layouts[key] = (given, pos, case, ta, tb, first, runs, h, h > 0)
+        _, pos, case, ta, tb, first, runs, h, long = layouts[key]
 
         def at(r, pos=pos):
             return r if pos is None else pos if r is None else pos[r]
@@ -274,13 +275,13 @@ def interval_maxima_many(
         # the largest end value of each case (the intervals of a case in a row)
         at_end = f1 > f0
         v = np.where(at_end, f1, f0)
-        tv = np.where(at_end, tb, ta)
         best = np.maximum.reduceat(v, first)
         top = np.nonzero(v == np.repeat(best, runs))[0]
         top = top[np.r_[True, case[top][1:] != case[top][:-1]]]  # the earliest of ties
-        value[case[top]], t_at[case[top]] = v[top], tv[top]
+        value[case[top]] = v[top]
+        t_at[case[top]] = np.where(at_end[top], tb[top], ta[top])
         d0, d1 = get(0, 1, at(None)), get(1, 1, at(None))
-        r = np.nonzero((d0 >= 0) & (d1 < 0) & (h > 0))[0]
+        r = np.nonzero((d0 >= 0) & (d1 < 0) & long)[0]
         if not r.size:
             continue
         dd0, dd1 = get(0, 2, at(r)), get(1, 2, at(r))
