@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 
 __all__ = [
     "hermite_coefficients",
+    "hermite_powers",
     "poly_eval",
     "error_constant",
     "refined_max",
@@ -70,14 +71,25 @@ def error_constant(k: int) -> float:
     return 1.0 / (factorial(2 * k) * 4.0**k)
 
 
-def hermite_coefficients(h: Array, start: Sequence[Array], end: Sequence[Array]) -> list[Array]:
+def hermite_powers(h: Array, k: int) -> list[Array]:
+    """``h^j`` for ``j < k``: :func:`hermite_coefficients`'s powers of the lengths ``h`` [s],
+    formed once for several quantities on the same intervals (a power above 2 costs ten
+    products)."""
+    return [h**j for j in range(k)]
+
+
+def hermite_coefficients(
+    h: Array, start: Sequence[Array], end: Sequence[Array], powers: list[Array] | None = None
+) -> list[Array]:
     """Coefficients ``c_0..c_(2k-1)`` of ``p(s) = sum c_j s^j``, ``s = (t - t0) / h`` in
-    ``[0, 1]``, matching ``f, f', ...`` (derivatives in ``t``) at both ends."""
+    ``[0, 1]``, matching ``f, f', ...`` (derivatives in ``t``) at both ends; ``powers``:
+    :func:`hermite_powers` of ``h`` when the caller has them."""
     k = len(start)
-    c = [start[j] * (h**j / factorial(j)) for j in range(k)]
+    hp = hermite_powers(h, k) if powers is None else powers
+    c = [start[j] * (hp[j] / factorial(j)) for j in range(k)]
     resid = []
     for i in range(k):
-        r = end[i] * h**i
+        r = end[i] * hp[i]
         for j in range(i, k):
             r = r - c[j] * (factorial(j) / factorial(j - i))
         resid.append(r)

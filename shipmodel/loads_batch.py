@@ -791,10 +791,11 @@ def _hermite_dense(lc: LoadCases, mode: _Mode, ts: Array, Y: Array, h: Array, de
     q, kin = _derivatives(lc, mode, ts, Y.transpose(1, 0, 2))
     acc = np.stack([q[2][0], q[2][1]], axis=1)
     out = np.empty((n, 7, 4, nb))
+    powers = hermite.hermite_powers(h, 4)
     for row in range(4):
         order, comp = divmod(row, 2)
         d = [q[order + j][comp] for j in range(4)]
-        c = hermite.hermite_coefficients(h, [x[:-1] for x in d], [x[1:] for x in d])
+        c = hermite.hermite_coefficients(h, [x[:-1] for x in d], [x[1:] for x in d], powers)
         mono = np.stack(c[1:])  # (7, n, Nb)
         for i in range(7):  # term by term: a case's result does not depend on its batch
             out[:, i, row] = weighted_sum(_DENSE_FROM_MONOMIAL[i], mono)
@@ -939,11 +940,13 @@ class _At:
             a = np.take(rec.data[:10], rec.src0[r], axis=1)
             b = np.take(rec.data[:10], rec.src1[r], axis=1)
             self.coef = None
+            powers = hermite.hermite_powers(self.h, 4)
             self.hermite = [
                 hermite.hermite_coefficients(
                     self.h,
                     [a[2 * (order + j) + comp] for j in range(4)],
                     [b[2 * (order + j) + comp] for j in range(4)],
+                    powers,
                 )
                 for order in (0, 1)
                 for comp in (0, 1)
@@ -1079,11 +1082,12 @@ def _first_separation_hermite(lc: LoadCases, mode: _Mode, ts: Array, data: list)
         q = data[0]
         h = ts[ks + 1, inner] - ts[ks, inner]
         s = (t_hit[inner] - ts[ks, inner]) / h
+        powers = hermite.hermite_powers(h, 4)
         for row in range(4):
             order, comp = divmod(row, 2)
             d = [q[order + j][comp] for j in range(4)]
             c = hermite.hermite_coefficients(
-                h, [x[ks, inner] for x in d], [x[ks + 1, inner] for x in d]
+                h, [x[ks, inner] for x in d], [x[ks + 1, inner] for x in d], powers
             )
             y_hit[row, inner] = hermite.poly_eval(c, s)
     return k, load, t_hit, y_hit
