@@ -115,7 +115,7 @@ _BISECTIONS = 60
 _LOADS_ERROR_CONSTANT = 3.0e-7
 _COEF_BLOCK = 400_000  # (stage time, case, load) entries of the coefficients computed at once
 _MAX_STEP = 0.7  # [rad]: beyond it the dense output between samples limits the accuracy
-_MAP_BLOCK = 200_000  # (step, stage, case, load) entries of the step maps built at once
+_ROUND_MAP_BLOCK = 1024  # steps of a round's maps built at once: their stages (2 MB) stay in cache
 
 
 @dataclass(frozen=True)
@@ -802,71 +802,92 @@ def _hermite_dense(lc: LoadCases, mode: _Mode, ts: Array, Y: Array, h: Array, de
     return acc, out, (q, kin)
 
 
-def _step_maps(lc: LoadCases, mode: _Mode, ts: Array, h: Array) -> Array:
-    """The DOP853 step maps ``(n, 4, 5, Nb)`` of a piece whose equations are linear in the
-    state (``theta_term`` off, or no mass with a deck height on the deck), on the steps
-    between the samples ``ts (n + 1, Nb)`` of length ``h (Nb,)`` [s].
-
-    With the augmented state ``y = [z, theta, z', theta', 1]`` the equations are
-    ``y' = A(t) y``, ``A = [[0, I, 0], [W, V, w], [0, 0, 0]]`` (``W = -M^-1 K``,
-    ``V = -M^-1 Cd``, ``w = M^-1 F``); the maps come from the drivers' one step-map builder
-    (:func:`shipmodel.solver.dop853.step_maps_into`). The coefficients are polynomials in the
-    time, so every step of every case of the piece is built in one vectorised pass (in
-    blocks of steps, bounding the memory), and only the scan ``Y[k + 1] = Phi_k Y[k]`` runs
-    step by step. The last row of a map, ``[0, 0, 0, 0, 1]``, is not stored."""
-    n_st = N_STAGES
-    n, nb = ts.shape[0] - 1, ts.shape[1]
-    out = np.empty((n, 4, 5, nb))
-    K = stiffness_entries(lc)
-    polys = _coefficient_polynomials(lc, mode, ts[0])
-    for j in (1, 2, 4):  # M12, M21, Cd12 negated (exactly: Horner's sums change sign)
-        polys[j] = [-x for x in polys[j]]
-    nK = [-x for x in K]
-    block = min(n, max(1, _MAP_BLOCK // (nb * n_st * max(1, lc.n_loads))))
-    size = 20 * block * nb  # the work arrays of the largest block, reused by every block
-    scratch = (np.empty(n_st * size), np.empty(size), np.empty(size))
-    maps = np.empty(size)
-    for k0 in range(0, n, block):
-        k1 = min(n, k0 + block)
-        # the stage times as the DOP853 loop forms them, as offsets from the piece's start
-        st = ts[None, k0:k1, :] + NODES[:, None, None] * h[None, None, :]
-        s = st - ts[0]
-        # the negated entries where a minus sign falls on them: negation is exact, so
-        # -(a x + b y) = a (-x) - b y to the bit, one operation fewer an entry
-        m11, nm12, nm21, m22, nc12, c22, f1, f2 = (_horner(c, s) for c in polys)
-        det = m11 * m22 - nm12 * nm21
-        i11, i12, i21, i22 = m22 / det, nm12 / det, nm21 / det, m11 / det
-        # coef[:, r] = (W_r1, W_r2, V_r1, V_r2, w_r) of the rows r = z'', theta'', per stage
-        coef = np.empty((n_st, 2, 5, k1 - k0, nb))
-        for r, (ia, ib) in enumerate(((i11, i12), (i21, i22))):
-            np.subtract(ia * nK[0], ib * K[2], out=coef[:, r, 0])
-            np.subtract(ia * nK[1], ib * K[3], out=coef[:, r, 1])
-            np.subtract(ib * lc.E, ia * lc.b, out=coef[:, r, 2])
-            np.subtract(ia * nc12, ib * c22, out=coef[:, r, 3])
-            np.add(ia * f1, ib * f2, out=coef[:, r, 4])
-        phi = maps[: 20 * (k1 - k0) * nb].reshape(4, 5, k1 - k0, nb)
-        step_maps_into(coef, h, phi, scratch=scratch)
-        out[k0:k1] = phi.transpose(2, 0, 1, 3)
-    return out
-
-
 def _linear_piece(
     lc: LoadCases, mode: _Mode, t0: Array, t1: Array, y0: Array, n: int, dense: bool = True
 ):
-    """A piece whose equations are linear in the state, by the DOP853 step maps of
-    :func:`_step_maps`: the states at ``n + 1`` equal steps from ``t0`` to ``t1`` [s] (per
-    case) from ``y0 (4, Nb)``, and the septic Hermite interpolant of every step
-    (:func:`_hermite_dense`); same returns as :func:`_integrate`. The states are those of
-    :func:`_integrate` to rounding; the interpolant differs from DOP853's dense output within
-    the accuracy target (the step rule takes the tighter of the two spacings)."""
-    nb = y0.shape[1]
-    h = (t1 - t0) / n
-    ts = t0[None, :] + h[None, :] * np.arange(n + 1)[:, None]
-    ts[n] = t1
-    step = _step_maps(lc, mode, ts, h)
-    Y = scan(step, np.concatenate([y0, np.ones((1, nb))]), n)[:, :4]
-    del step
-    return (ts, Y, *_hermite_dense(lc, mode, ts, Y, h, dense))
+    """A piece whose equations are linear in the state, by the DOP853 step maps: the states
+    at ``n + 1`` equal steps from ``t0`` to ``t1`` [s] (per case) from ``y0 (4, Nb)``, and the
+    septic Hermite interpolant of every step (:func:`_hermite_dense`); same returns as
+    :func:`_integrate`. The states are those of :func:`_integrate` to rounding; the
+    interpolant differs from DOP853's dense output within the accuracy target (the step rule
+    takes the tighter of the two spacings). One group of :func:`_linear_round`."""
+    return _linear_round(lc, mode, t0, t1, y0, [(n, np.arange(len(lc)))], dense)[0]
+
+
+def _linear_round(lc: LoadCases, mode: _Mode, t0: Array, t1: Array, y0: Array, plan, dense: bool):
+    """The linear pieces of every group of a round at once: :func:`_linear_piece` for each
+    ``(n, g)`` of ``plan`` (``g`` the group's pieces among ``lc``, ``mode``, ``t0``, ``t1``
+    [s], ``y0``, ``n`` its equal steps). Returns :func:`_linear_piece`'s tuple per group.
+
+    With the augmented state ``y = [z, theta, z', theta', 1]`` the equations are
+    ``y' = A(t) y``, ``A = [[0, I, 0], [W, V, w], [0, 0, 0]]`` (``W = -M^-1 K``,
+    ``V = -M^-1 Cd``, ``w = M^-1 F``); the DOP853 step maps come from the drivers' one
+    builder (:func:`shipmodel.solver.dop853.step_maps_into`). The coefficients are
+    polynomials in the time inside a piece (:func:`_coefficient_polynomials`), so every step
+    of every case of every group is built in one vectorised pass: the (step, case) entries of
+    the groups side by side on one flat axis, in blocks of :data:`_ROUND_MAP_BLOCK` (their
+    stages stay in cache), each entry's arithmetic elementwise, from its case's coefficients,
+    so that a case's maps do not depend on the cases beside it and the per-pass overhead
+    (about 1 ms of small numpy calls) is paid once per round, not per group. Only the scans
+    ``Y[k + 1] = Phi_k Y[k]`` run step by step, per group. The last row of a map,
+    ``[0, 0, 0, 0, 1]``, is not stored."""
+    n_st = N_STAGES
+    samples, cols, offsets = [], [], [0]
+    at = 0
+    for n, g in plan:
+        h = (t1[g] - t0[g]) / n
+        ts = t0[g][None, :] + h[None, :] * np.arange(n + 1)[:, None]
+        ts[n] = t1[g]
+        samples.append((ts, h))
+        cols.append(np.tile(np.arange(at, at + g.size), n))  # entry (k, c) at k nb + c
+        at += g.size
+        offsets.append(offsets[-1] + n * g.size)
+    g_all = np.concatenate([g for _, g in plan])
+    sub, sm = _take(lc, g_all), _take(mode, g_all)
+    col = np.concatenate(cols)
+    t_k = np.concatenate([ts[:-1].ravel() for ts, _ in samples])  # each step's start
+    t_0 = np.concatenate([np.tile(ts[0], ts.shape[0] - 1) for ts, _ in samples])
+    h_k = np.concatenate([np.tile(h, ts.shape[0] - 1) for ts, h in samples])
+    polys = _coefficient_polynomials(sub, sm, t0[g_all])
+    for j in (1, 2, 4):  # M12, M21, Cd12 negated (exactly: Horner's sums change sign)
+        polys[j] = [-x for x in polys[j]]
+    K = stiffness_entries(sub)
+    nK = [-x for x in K]
+    E, b = np.asarray(sub.E), np.asarray(sub.b)
+    n_e = col.size
+    phi = np.empty((4, 5, n_e))
+    block = min(n_e, _ROUND_MAP_BLOCK)
+    scratch = (np.empty(n_st * 20 * block), np.empty(20 * block), np.empty(20 * block))
+    for lo in range(0, n_e, block):
+        hi = min(n_e, lo + block)
+        c = col[lo:hi]
+        # the stage times as the DOP853 loop forms them, as offsets from the piece's start
+        st = t_k[None, lo:hi] + NODES[:, None] * h_k[None, lo:hi]
+        s = st - t_0[lo:hi]
+        m11, nm12, nm21, m22, nc12, c22, f1, f2 = (
+            _horner([x[c] for x in p], s) for p in polys
+        )
+        det = m11 * m22 - nm12 * nm21
+        i11, i12, i21, i22 = m22 / det, nm12 / det, nm21 / det, m11 / det
+        kk = [x[c] for x in K]
+        nkk = [x[c] for x in nK]
+        coef = np.empty((n_st, 2, 5, hi - lo))
+        for r, (ia, ib) in enumerate(((i11, i12), (i21, i22))):
+            np.subtract(ia * nkk[0], ib * kk[2], out=coef[:, r, 0])
+            np.subtract(ia * nkk[1], ib * kk[3], out=coef[:, r, 1])
+            np.subtract(ib * E[c], ia * b[c], out=coef[:, r, 2])
+            np.subtract(ia * nc12, ib * c22, out=coef[:, r, 3])
+            np.add(ia * f1, ib * f2, out=coef[:, r, 4])
+        step_maps_into(coef, h_k[lo:hi], phi[:, :, lo:hi], scratch=scratch)
+    out = []
+    for p, (n, g) in enumerate(plan):
+        ts, h = samples[p]
+        step = phi[:, :, offsets[p] : offsets[p + 1]].reshape(4, 5, n, g.size)
+        Y = scan(step.transpose(2, 0, 1, 3), np.concatenate([y0[:, g], np.ones((1, g.size))]), n)
+        Y = Y[:, :4]
+        gl, gm = _take(lc, g), _take(mode, g)
+        out.append((ts, Y, *_hermite_dense(gl, gm, ts, Y, h, dense)))
+    return out
 
 
 def _dense_eval(t0: Array, h: Array, y0: Array, coef: Array, t: Array) -> Array:
@@ -1274,7 +1295,13 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
         key = 3 * n + code
         kernels = (_exact_piece, _linear_piece, partial(_integrate, theta_term=theta_term))
         groups = []
-        for kk in np.unique(key):
+        keys = np.unique(key)
+        # the step maps of every linear group of the round in one pass
+        plan = [(int(kk) // 3, np.nonzero(key == kk)[0]) for kk in keys if kk % 3 == _MAPS]
+        linear = iter(
+            _linear_round(sub, mode, tc, tn, y_cur[:, active], plan, theta_term) if plan else ()
+        )
+        for kk in keys:
             nk, kc = divmod(int(kk), 3)
             g = np.nonzero(key == kk)[0]
             cases = active[g]
@@ -1283,9 +1310,12 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
             if kc == _EXACT and pre is not None:  # _decay_time formed its particular solution
                 at_g = pre_at[g]
                 extra = dict(particular=_tree(lambda x, at_g=at_g: x[..., at_g], pre))
-            ts, Y, acc, dense, qk = kernels[kc](
-                gl, gm, tc[g], tn[g], y_cur[:, cases], nk, dense=theta_term, **extra
-            )
+            if kc == _MAPS:
+                ts, Y, acc, dense, qk = next(linear)
+            else:
+                ts, Y, acc, dense, qk = kernels[kc](
+                    gl, gm, tc[g], tn[g], y_cur[:, cases], nk, dense=theta_term, **extra
+                )
             groups.append((nk, g, gl, gm, ts, Y, acc, dense))
         if not theta_term:  # the data of the Hermite refinement, once per sample
             sep_data = _round_samples(sub, mode, tc, tn, leave[active], groups)
