@@ -36,6 +36,12 @@ Array = NDArray[np.float64]
 _BISECTIONS = 16  # brackets the root to 1.5e-5 of the interval, well inside Newton's basin
 _NEWTON = 6  # quadratic convergence from 1.5e-5: 1e-10, then rounding, with margin
 _FACT = [factorial(j) for j in range(9)]
+#: A slope at an interval's end within this many ulps of the quantity over the interval's
+#: length counts as zero in the candidate test of the maxima: a slope that is zero in exact
+#: arithmetic (a load starting from rest, a flat static start) comes out of the equations as
+#: rounding noise of either sign (seen: -2.8e-19 and +1e-15 for a contact force of order 1 on
+#: a 0.12 s step), and a negative one hid the peak inside that interval.
+_FLAT_SLOPE_ULPS = 64.0
 
 
 def _end_inverse(k: int) -> np.ndarray:
@@ -162,8 +168,22 @@ def _root(c: Sequence[Array], order: int, lo: Array, hi: Array, sign_lo: float) 
             np.copyto(lo, s, where=same)
             np.copyto(hi, s, where=~same)
             new = s - f / df
-            s = np.where(np.isfinite(new) & (new > lo) & (new < hi), new, 0.5 * (lo + hi))
+            # a step to the bracket's closed ends is taken: a converged root (p = 0, or a step
+            # below its ulp) is the end it has just become, and refusing it would walk away
+            # from it by halves of the bracket (the fallback's midpoints)
+            s = np.where(np.isfinite(new) & (new >= lo) & (new <= hi), new, 0.5 * (lo + hi))
     return s
+
+
+def _flat_slope(f0: Array, f1: Array, h: Array) -> Array:
+    """The slope below which an end of an interval of length ``h`` with end values ``f0``,
+    ``f1`` counts as flat (:data:`_FLAT_SLOPE_ULPS`); the candidate test of the maxima takes a
+    slope from ``>= -flat`` to ``< flat``: an interval with a flat end holds a peak when the
+    interpolant rises inside it, and the root search on ``p'`` then finds that peak (or the
+    flat end itself, whose value the end values already cover)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        flat = _FLAT_SLOPE_ULPS * np.finfo(float).eps * np.maximum(np.abs(f0), np.abs(f1)) / h
+    return np.where(np.isfinite(flat), flat, 0.0)
 
 
 def _intervals(t: Array, derivs: Sequence[Array], rows: Array, k: Array):
@@ -293,7 +313,8 @@ def interval_maxima_many(
         value[case[top]] = v[top]
         t_at[case[top]] = np.where(at_end[top], tb[top], ta[top])
         d0, d1 = get(0, 1, at(None)), get(1, 1, at(None))
-        r = np.nonzero((d0 >= 0) & (d1 < 0) & long)[0]
+        flat = _flat_slope(f0, f1, h)
+        r = np.nonzero((d0 >= -flat) & (d1 < flat) & long)[0]
         if not r.size:
             continue
         dd0, dd1 = get(0, 2, at(r)), get(1, 2, at(r))
@@ -344,7 +365,8 @@ def refined_maxima(
         best[i], t_best[i] = masked[rows, k_best], t[rows, k_best]
         if n_samp < 2:
             continue
-        cand = (d[:, :-1] >= 0) & (d[:, 1:] < 0)
+        flat = _flat_slope(f[:, :-1], f[:, 1:], np.diff(t, axis=1))
+        cand = (d[:, :-1] >= -flat) & (d[:, 1:] < flat)
         if not all_valid:
             cand &= valid[:, :-1] & valid[:, 1:]
         r, k = np.nonzero(cand)

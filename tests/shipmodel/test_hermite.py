@@ -97,3 +97,49 @@ def test_higher_derivatives_are_asked_only_where_a_peak_may_be():
     assert by_k[2] == [turning, turning]
     assert turning < case.size / 10
     assert len(by_k[3]) == 2 and by_k[3][0] <= turning
+
+
+def _flat_start(noise: float):
+    """``f(t) = 1 + t^2 (1 - t)`` on ``[0, 1]`` (a flat start, ``f'(0) = 0``, then a peak of
+    ``1 + 4/27`` at ``t = 2/3``, then ``f'(1) = -1``), in one interval and on a sampled grid,
+    with the start slope replaced by rounding ``noise``: the septic interpolant of a cubic is
+    the cubic itself, so the peak is known exactly."""
+    f = [1.0, noise, 2.0, -6.0]  # f, f', f'', f''' at t = 0
+    g = [1.0, -1.0, -4.0, -6.0]  # at t = 1
+    return f, g
+
+
+def test_a_peak_after_a_flat_start_is_found_whatever_the_sign_of_the_noise():
+    """A slope that is zero in exact arithmetic comes out of the equations as rounding noise
+    of either sign; a tiny negative one used to fail the slope test ``f'(0) >= 0`` and hide
+    the peak (a contact force's maximum, 1.1 rtol off at rtol 1e-6). The peak is
+    ``1 + 4/27`` at ``t = 2/3`` (to rounding: 1e-15)."""
+    for noise in (0.0, 1e-15, -2.8e-19, -1e-15):
+        f, g = _flat_start(noise)
+        case, ta, tb = np.zeros(1, np.int64), np.zeros(1), np.ones(1)
+        value, t_at = hermite.interval_maxima(
+            case, ta, tb, [np.array([x]) for x in f], [np.array([x]) for x in g], 1
+        )
+        np.testing.assert_allclose(value, 1.0 + 4.0 / 27.0, rtol=1e-15)
+        np.testing.assert_allclose(t_at, 2.0 / 3.0, rtol=1e-15)  # a simple root of p'
+        # the same on a sampled grid (refined_max): samples at 0 and 1
+        t = np.array([[0.0, 1.0]])
+        derivs = [np.array([[a, b]]) for a, b in zip(f, g, strict=True)]
+        value, t_at = hermite.refined_max(t, derivs, np.ones((1, 2), bool))
+        np.testing.assert_allclose(value, 1.0 + 4.0 / 27.0, rtol=1e-15)
+
+
+def test_a_clearly_falling_start_is_not_a_candidate():
+    """The flat-slope margin is rounding-sized: a start slope of -1e-6 (a real fall, with the
+    rise after it still above the start) is outside it, so the interval is left to its end
+    values, as before (the test is about the margin's size, not a new search)."""
+    f, g = _flat_start(-1e-6)
+    asked = []
+
+    def get(side, k, r):
+        asked.append(k)
+        x = (f, g)[side][k]
+        return np.array([x]) if r is None else np.array([x])[r]
+
+    hermite.interval_maxima_many([(np.zeros(1, np.int64), np.zeros(1), np.ones(1), get)], 1)
+    assert max(asked) == 1  # no second derivative asked: not a candidate
