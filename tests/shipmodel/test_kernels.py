@@ -36,9 +36,9 @@ import inspect
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 
-from shipmodel import ParameterError, SolverSettings, paper_ship
+from shipmodel import ParameterError, ShipParameters, SolverSettings, paper_ship
 from shipmodel.loads import DeckLoad as DL
 from shipmodel.loads import solve_reference_loads
 from shipmodel.loads_batch import LoadCases, solve_loads_batch
@@ -204,8 +204,22 @@ def test_random_moving_forces_through_the_step_maps_equal_their_exact_solution(c
         assert not bad, f"rtol {rtol:g}: metrics differ by {bad}"
 
 
+# found by hypothesis: a mass parked at midship that starts from rest (its contact force's
+# slope is zero at the start, rounding noise of either sign), whose peak 7.6e-6 above its
+# weight the refinement missed when the noise was negative (1.1 rtol at rtol 1e-6)
+_FLAT_START = (
+    ShipParameters(
+        a=164.4, b=133.375, c=2588.5, d=-14.27, e=-112.73, g=-1242.5, A=3148.7, B=2105.9,
+        C=48306.24, D=-14.27, E=-112.73, G=-1242.5, L=19.2, Lg=9.6, g0=32.2,
+        displacement=2837.76, units="US",
+    ),
+    [DL("mass", 20.55, 9.6, v0=0.0, a=-5.0, t_start=1.0, h=1.0)],
+)  # fmt: skip
+
+
 @_RANDOM
 @given(mixtures())
+@example(_FLAT_START)
 def test_random_mixtures_through_the_step_maps_and_the_dopri_loop_agree(case):
     """Random mixtures with at least one moving mass: ``"maps"`` against ``"rk"`` within
     rtol at rtol 1e-6, 1e-8, 1e-10."""

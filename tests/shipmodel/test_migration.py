@@ -35,6 +35,8 @@ _MAPS += "samples, instead of the DOP853 loop with its dense output"
 _ROOTS = "loss of contact by the root of the Hermite interpolant of the contact force "
 _ROOTS += "instead of bisection on the DOP853 dense output; the departures' times to rounding"
 _MODAL = "the exact free vibration evaluated in the bare hull's modal form, not by expm"
+_POLISH = "the roots of the Hermite refinement polished to rounding (converged Newton steps "
+_POLISH += "kept), and an end slope within rounding of zero taken as flat in the test for a peak"
 _VALUES = [
     "z_max_norm",
     "z_max_norm_free",
@@ -84,6 +86,14 @@ CHANGED: dict[str, tuple[float | str | None, str]] = {
         f"single/*/series/{k}": ("rounding", _MODAL)
         for k in ("z", "theta", "zdot", "thetadot", "z_norm", "theta_norm")
     },
+    # the root polishing of every refined extremum and crossing takes a converged Newton step
+    # (it refused a step onto the bracket's end it had just set and fell back to midpoints,
+    # leaving roots up to 1e-5 of an interval off: extrema off by up to 2e-11 relative, at
+    # rtol 1e-11 about 2 rtol, crossings' times by 1e-7 of a step); measured here: one
+    # P_max_ratio moved by 2.2e-16, far inside 0.1 rtol of its scale
+    **{f"single/*/metrics/{k}": (0.1, _POLISH) for k in _VALUES},
+    **{f"single/*/metrics/{k}": ("time", _POLISH) for k in ("tau_z_max", "tau_theta_absmax")},
+    "single/*/metrics/tau_P_min": ("time", _POLISH),
 }
 # the value whose flat stretch makes the time of its extremum arbitrary
 _TIME_OF = {
@@ -168,6 +178,8 @@ def test_the_solvers_reproduce_their_results_before_the_rewrite(results, solver)
             continue
         if tol == "time":
             value = oracle[key.replace(key.split("/")[-1], _TIME_OF[key.split("/")[-1]])]
+            if moved is not None and moved.any():  # the cases compared above left out
+                value = value[~moved]
             keep = np.abs(value - 1.0) > 1e-9
             np.testing.assert_allclose(got[keep], old[keep], rtol=0, atol=1e-5, err_msg=key)
             continue
