@@ -157,9 +157,10 @@ def _root(c: Sequence[Array], order: int, lo: Array, hi: Array, sign_lo: float) 
     p, dp = _derivative(c, order), _derivative(c, order + 1)
     for _ in range(_BISECTIONS):
         mid = 0.5 * (lo + hi)
-        same = _same_sign(_horner(p, mid), sign_lo)
-        np.copyto(lo, mid, where=same)
-        np.copyto(hi, mid, where=~same)
+        pm = _horner(p, mid)
+        same, exact = _same_sign(pm, sign_lo), pm == 0.0
+        np.copyto(lo, mid, where=same | exact)  # an exact root closes the bracket on itself
+        np.copyto(hi, mid, where=~same | exact)
     s = 0.5 * (lo + hi)
     with np.errstate(divide="ignore", invalid="ignore"):
         for _ in range(_NEWTON):
@@ -178,9 +179,11 @@ def _root(c: Sequence[Array], order: int, lo: Array, hi: Array, sign_lo: float) 
 def _flat_slope(f0: Array, f1: Array, h: Array) -> Array:
     """The slope below which an end of an interval of length ``h`` with end values ``f0``,
     ``f1`` counts as flat (:data:`_FLAT_SLOPE_ULPS`); the candidate test of the maxima takes a
-    slope from ``>= -flat`` to ``< flat``: an interval with a flat end holds a peak when the
-    interpolant rises inside it, and the root search on ``p'`` then finds that peak (or the
-    flat end itself, whose value the end values already cover)."""
+    slope from ``>= -flat`` to ``< flat`` with at least one end clearly sloped: an interval
+    with one flat end holds a peak when the interpolant rises inside it, and the root search
+    on ``p'`` then finds that peak (or the flat end itself, whose value the end values already
+    cover); an interval flat at both ends (a static stretch) holds none of its own, and
+    searching it would only move the time of a static maximum into the stretch."""
     with np.errstate(divide="ignore", invalid="ignore"):
         flat = _FLAT_SLOPE_ULPS * np.finfo(float).eps * np.maximum(np.abs(f0), np.abs(f1)) / h
     return np.where(np.isfinite(flat), flat, 0.0)
@@ -314,7 +317,8 @@ def interval_maxima_many(
         t_at[case[top]] = np.where(at_end[top], tb[top], ta[top])
         d0, d1 = get(0, 1, at(None)), get(1, 1, at(None))
         flat = _flat_slope(f0, f1, h)
-        r = np.nonzero((d0 >= -flat) & (d1 < flat) & long)[0]
+        sloped = (d0 > flat) | (d1 < -flat)  # a flat stretch holds no peak of its own
+        r = np.nonzero((d0 >= -flat) & (d1 < flat) & sloped & long)[0]
         if not r.size:
             continue
         dd0, dd1 = get(0, 2, at(r)), get(1, 2, at(r))
@@ -366,7 +370,8 @@ def refined_maxima(
         if n_samp < 2:
             continue
         flat = _flat_slope(f[:, :-1], f[:, 1:], np.diff(t, axis=1))
-        cand = (d[:, :-1] >= -flat) & (d[:, 1:] < flat)
+        d0, d1 = d[:, :-1], d[:, 1:]
+        cand = (d0 >= -flat) & (d1 < flat) & ((d0 > flat) | (d1 < -flat))
         if not all_valid:
             cand &= valid[:, :-1] & valid[:, 1:]
         r, k = np.nonzero(cand)

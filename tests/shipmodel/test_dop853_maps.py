@@ -90,3 +90,20 @@ def test_a_steps_map_does_not_depend_on_the_steps_beside_it():
             coef[..., part].copy(), h[part], np.empty((4, 5, part.stop - part.start)), scale[part]
         )
         assert np.array_equal(alone, whole[..., part])
+
+
+def test_a_strided_output_gets_the_same_maps():
+    """The drivers write into strided views of a larger array (the other branch of the
+    builder's last sum): the same maps to the bit as into a contiguous one."""
+    rng = np.random.default_rng(8)
+    n = 30
+    coef = rng.normal(size=(N_STAGES, 2, 5, n))
+    h = rng.uniform(0.01, 0.2, n)
+    scale = rng.uniform(0.5, 2.0, n)
+    whole = step_maps_into(coef, h, np.empty((4, 5, n)), scale)
+    big = np.full((4, 5, 3 * n), np.nan)
+    view = big[:, :, n : 2 * n]
+    assert not view.flags.c_contiguous
+    step_maps_into(coef, h, view, scale)
+    assert np.array_equal(view, whole)
+    assert np.isnan(big[:, :, :n]).all() and np.isnan(big[:, :, 2 * n :]).all()

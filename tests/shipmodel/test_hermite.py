@@ -143,3 +143,25 @@ def test_a_clearly_falling_start_is_not_a_candidate():
 
     hermite.interval_maxima_many([(np.zeros(1, np.int64), np.zeros(1), np.ones(1), get)], 1)
     assert max(asked) == 1  # no second derivative asked: not a candidate
+
+
+def test_a_flat_stretch_is_no_candidate_and_keeps_its_earliest_time():
+    """A quantity that does not change (a parked load's static response: slopes of zero or
+    rounding noise at both ends of every interval) has its maximum at its first sample: no
+    interval of the stretch is searched, so the time is not moved into the stretch."""
+    n = 40
+    case = np.zeros(n, np.int64)
+    ta = np.linspace(0.0, 3.9, n)
+    tb = ta + 0.1
+    rng = np.random.default_rng(2)
+    noise = rng.normal(scale=1e-17, size=(2, n))  # rounding noise on the zero slopes
+    asked = []
+
+    def get(side, k, r):
+        asked.append(k)
+        x = np.ones(n) if k == 0 else (noise[side] if k == 1 else np.zeros(n))
+        return x if r is None else x[r]
+
+    ((value, t_at),) = hermite.interval_maxima_many([(case, ta, tb, get)], 1)
+    assert value[0] == 1.0 and t_at[0] == 0.0
+    assert max(asked) == 1  # no interval's curvature was asked for: none a candidate

@@ -90,8 +90,8 @@ CHANGED: dict[str, tuple[float | str | None, str]] = {
     # (it refused a step onto the bracket's end it had just set and fell back to midpoints,
     # leaving roots up to 1e-5 of an interval off: extrema off by up to 2e-11 relative, at
     # rtol 1e-11 about 2 rtol, crossings' times by 1e-7 of a step); measured here: one
-    # P_max_ratio moved by 2.2e-16, far inside 0.1 rtol of its scale
-    **{f"single/*/metrics/{k}": (0.1, _POLISH) for k in _VALUES},
+    # P_max_ratio moved by 2.2e-16 (compared to rounding: 1e-13 of the scale)
+    **{f"single/*/metrics/{k}": ("rounding", _POLISH) for k in _VALUES},
     **{f"single/*/metrics/{k}": ("time", _POLISH) for k in ("tau_z_max", "tau_theta_absmax")},
     "single/*/metrics/tau_P_min": ("time", _POLISH),
 }
