@@ -743,6 +743,31 @@ def _tail_record(lc: LoadCases, mode: _Mode, t0: Array, t1: Array, y0: Array, le
     return y1, dict(t0=t0, h=H, t_end=t1, y0=yp0), _pack(data, ts.shape)
 
 
+#: The padding a batch of :func:`_round_samples` may add: its table (the longest group's samples
+#: times the batch's columns) at most this multiple of the groups' own samples.
+_PAD_RATIO = 1.5
+
+
+def _sample_batches(sizes: list[tuple[int, int]]) -> list[list[int]]:
+    """The groups of a round (``sizes``: each one's steps ``n`` and pieces) in batches for
+    :func:`_round_samples`, which pads a batch's groups to its longest: groups taken by
+    increasing ``n``, each joining the batch before it while the padded table stays within
+    :data:`_PAD_RATIO` of the batch's own samples. A round's step counts can span a factor of
+    50 (a speed sweep: 16 steps for a slow mass, 725 for a fast heavy one), and one padded
+    table of them all cost 5 times the time and 6 times the memory of the samples."""
+    batches: list[list[int]] = []
+    own = width = 0
+    for i in sorted(range(len(sizes)), key=lambda j: sizes[j][0]):
+        n, w = sizes[i]
+        if batches and (n + 1) * (width + w) <= _PAD_RATIO * (own + (n + 1) * w):
+            batches[-1].append(i)
+            own, width = own + (n + 1) * w, width + w
+        else:
+            batches.append([i])
+            own, width = (n + 1) * w, w
+    return batches
+
+
 def _round_samples(lc: LoadCases, mode: _Mode, tc: Array, tn: Array, leave: Array, groups):
     """The refinement data at the samples of every group of a round (``theta_term`` off), at
     once: the groups' samples side by side as the columns of one table ``(n + 1, width)``
@@ -1317,22 +1342,27 @@ def _solve_general(lc: LoadCases, settings: SolverSettings, theta_term: bool, ke
                     gl, gm, tc[g], tn[g], y_cur[:, cases], nk, dense=theta_term, **extra
                 )
             groups.append((nk, g, gl, gm, ts, Y, acc, dense))
+        seps = {}  # per group: its columns' start in the flat data, the width, separations
         if not theta_term:  # the data of the Hermite refinement, once per sample
-            sep_data = _round_samples(sub, mode, tc, tn, leave[active], groups)
-            off, lo = n_flat, 0
-            blocks.append(sep_data[0])
-            n_flat += sep_data[0].shape[1]
-        for nk, g, gl, gm, ts, Y, acc, dense in groups:
+            for batch in _sample_batches([(x[0], x[1].size) for x in groups]):
+                full, width, k_b, load_b, t_b, y_b = _round_samples(
+                    sub, mode, tc, tn, leave[active], [groups[i] for i in batch]
+                )
+                lo = 0
+                for i in batch:
+                    cols = slice(lo, lo + groups[i][1].size)
+                    seps[i] = (n_flat + lo, width, k_b[cols], load_b[cols], t_b[cols], y_b[:, cols])
+                    lo = cols.stop
+                blocks.append(full)
+                n_flat += full.shape[1]
+        for gi, (nk, g, gl, gm, ts, Y, acc, dense) in enumerate(groups):
             cases = active[g]
             if theta_term:  # eq. (16)'s term: bisection on the dense output
                 k, load, t_hit = _first_separation(gl, gm, tc[g], Y, acc, ts, dense, theta_term)
             else:  # the round's data and losses of contact at the group's columns
-                full, width, k, load, t_hit, y_hit = sep_data
-                cols = slice(lo, lo + g.size)
-                k, load, t_hit, y_hit = k[cols], load[cols], t_hit[cols], y_hit[:, cols]
+                start, width, k, load, t_hit, y_hit = seps[gi]
                 # the flat position of sample (step s, column c) in the block: s width + c
-                base = off + lo + width * np.arange(nk + 1)[:, None] + np.arange(g.size)
-                lo += g.size
+                base = start + width * np.arange(nk + 1)[:, None] + np.arange(g.size)
             # steps kept per case: all, or those up to the one holding the loss of contact
             keep = np.where(k < 0, nk, np.maximum(k, 0))
             if (k < 0).all() and not theta_term:  # every step kept: no gathers

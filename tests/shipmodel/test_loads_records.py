@@ -79,3 +79,27 @@ def test_a_case_in_a_sweep_is_the_case_alone_bit_for_bit(sweep):
             np.testing.assert_array_equal(batch.series[k][i], v[0], err_msg=k)
         for k, v in alone.load_series.items():
             np.testing.assert_array_equal(batch.load_series[k][i, :n], v[0, :n], err_msg=k)
+
+
+def test_the_sample_batches_bound_their_padding():
+    """A round's groups go to the per-sample pass in batches padded to their longest group:
+    every group in exactly one batch, and each batch of several groups within the padding
+    ratio of its own samples (a speed sweep's round spans 16 to 725 steps: one padded table
+    of them all took 5 times the time and 6 times the memory)."""
+    from shipmodel.loads_batch import _PAD_RATIO, _sample_batches
+
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        sizes = [
+            (int(n), int(w))
+            for n, w in zip(rng.integers(1, 800, 12), rng.integers(1, 300, 12), strict=True)
+        ]
+        batches = _sample_batches(sizes)
+        assert sorted(i for b in batches for i in b) == list(range(len(sizes)))
+        for b in batches:
+            own = sum((sizes[i][0] + 1) * sizes[i][1] for i in b)
+            padded = (max(sizes[i][0] for i in b) + 1) * sum(sizes[i][1] for i in b)
+            assert len(b) == 1 or padded <= _PAD_RATIO * own
+    # groups of one step count share one batch; a 16 and a 725 do not
+    assert _sample_batches([(8, 10), (8, 20), (8, 5)]) == [[0, 1, 2]]
+    assert len(_sample_batches([(16, 1000), (725, 10)])) == 2
