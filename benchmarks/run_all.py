@@ -235,7 +235,8 @@ def bench_1e6() -> dict:
 def bench_loads(repeats: int, n_ref: int = 3) -> dict:
     """Several loads: the launch-sequence interval sweep (3 driven loads per case) through
     ``solve_loads_batch``, against the per-case ``solve_ivp`` reference of ``shipmodel.loads``
-    at the same target (rtol 1e-8) for speed and at rtol 1e-12 for the error of the series."""
+    at the same target (rtol 1e-8) for speed and at rtol 1e-12 for the error of the series;
+    and the paper's speed sweep through the same driver (``general=True``), one core."""
     ship = paper_ship()
     intervals = np.linspace(0.1, 3.0, 240)
     cases = [
@@ -248,6 +249,12 @@ def bench_loads(repeats: int, n_ref: int = 3) -> dict:
     lc = LoadCases.from_cases(ship, cases)
     tau = np.linspace(0.0, 2.0, 81)
     t_batch = _median_time(lambda: solve_loads_batch(lc, tau=tau), max(1, repeats // 2))
+    # the paper's speed sweep (2,000 cases, mass and force) through the several-loads driver:
+    # its rounds mix 16 to 725 steps, which the launch sweep's do not
+    v0 = np.linspace(0.02, 4.0, 1000) * np.sqrt(ship.L * ship.g0)
+    sweep = [[DeckLoad(model, 0.06 * ship.a, 0.0, v0=v)] for model in ("mass", "force") for v in v0]
+    lg = LoadCases.from_cases(ship, sweep)
+    t_general = _median_time(lambda: solve_loads_batch(lg, general=True), max(1, repeats // 2))
     res = solve_loads_batch(lc, tau=tau)
     picks = np.unique(np.linspace(0, len(cases) - 1, n_ref).round().astype(int))
     err, t_ref = 0.0, 0.0
@@ -262,6 +269,7 @@ def bench_loads(repeats: int, n_ref: int = 3) -> dict:
         "loads_workload": "launch sequence, 3 driven masses, 240 intervals 0.1..3 s, 81 samples",
         "loads_cases": len(cases),
         "loads_batch_us_per_case": t_batch / len(cases) * 1e6,
+        "loads_general_us_per_case": t_general / len(sweep) * 1e6,
         "loads_reference_us_per_case": t_ref / picks.size * 1e6,
         "loads_speedup_vs_reference": (t_ref / picks.size) / (t_batch / len(cases)),
         "loads_max_rel_err_series": err,

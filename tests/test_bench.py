@@ -27,6 +27,7 @@ FIELDS = (
     "loads_runner_cases_per_s_sequence_1e4",
     "loads_runner_cases_per_s_carrier",
     "loads_runner_compose_s_sequence_1e4",
+    "loads_general_us_per_case",
 )
 
 
