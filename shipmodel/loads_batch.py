@@ -910,8 +910,10 @@ def _linear_round(lc: LoadCases, mode: _Mode, t0: Array, t1: Array, y0: Array, p
         step = phi[:, :, offsets[p] : offsets[p + 1]].reshape(4, 5, n, g.size)
         Y = scan(step.transpose(2, 0, 1, 3), np.concatenate([y0[:, g], np.ones((1, g.size))]), n)
         Y = Y[:, :4]
-        gl, gm = _take(lc, g), _take(mode, g)
-        out.append((ts, Y, *_hermite_dense(gl, gm, ts, Y, h, dense)))
+        if not dense:  # the round takes the derivatives at every group's samples at once
+            out.append((ts, Y, None, None, None))
+            continue
+        out.append((ts, Y, *_hermite_dense(_take(lc, g), _take(mode, g), ts, Y, h, dense)))
     return out
 
 
