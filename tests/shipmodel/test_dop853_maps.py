@@ -78,12 +78,17 @@ def test_constant_coefficients_give_the_exponential_to_the_method_order():
         assert 300.0 < big / small < 900.0
 
 
-def test_a_steps_map_does_not_depend_on_the_steps_beside_it():
-    rng = np.random.default_rng(5)
-    n = 40
+def _random_steps(seed: int, n: int):
+    """Stage rows, step lengths and scales of ``n`` random steps (any values: the builder's
+    arithmetic is what these tests hold, not a system's accuracy)."""
+    rng = np.random.default_rng(seed)
     coef = rng.normal(size=(N_STAGES, 2, 5, n))
-    h = rng.uniform(0.01, 0.2, n)
-    scale = rng.uniform(0.5, 2.0, n)
+    return coef, rng.uniform(0.01, 0.2, n), rng.uniform(0.5, 2.0, n)
+
+
+def test_a_steps_map_does_not_depend_on_the_steps_beside_it():
+    n = 40
+    coef, h, scale = _random_steps(5, n)
     whole = step_maps_into(coef, h, np.empty((4, 5, n)), scale)
     for part in (slice(0, 1), slice(3, 17), slice(39, 40)):
         alone = step_maps_into(
@@ -95,11 +100,8 @@ def test_a_steps_map_does_not_depend_on_the_steps_beside_it():
 def test_a_strided_output_gets_the_same_maps():
     """The drivers write into strided views of a larger array (the other branch of the
     builder's last sum): the same maps to the bit as into a contiguous one."""
-    rng = np.random.default_rng(8)
     n = 30
-    coef = rng.normal(size=(N_STAGES, 2, 5, n))
-    h = rng.uniform(0.01, 0.2, n)
-    scale = rng.uniform(0.5, 2.0, n)
+    coef, h, scale = _random_steps(8, n)
     whole = step_maps_into(coef, h, np.empty((4, 5, n)), scale)
     big = np.full((4, 5, 3 * n), np.nan)
     view = big[:, :, n : 2 * n]
