@@ -29,13 +29,13 @@ from pipeline.paths import PROJECT_ROOT  # noqa: E402
 from shipmodel import (  # noqa: E402
     DEFAULT_TAU,
     CaseArrays,
+    LoadCases,
     MovingLoad,
     paper_ship,
-    solve_batch,
+    solve,
     solve_reference,
 )
 from shipmodel.loads import DeckLoad, solve_reference_loads  # noqa: E402
-from shipmodel.loads_batch import LoadCases, solve_loads_batch  # noqa: E402
 
 COMPARED = ("z_max_norm", "theta_absmax_norm", "P_min_ratio")
 TARGET_ERR = 1e-6
@@ -65,7 +65,7 @@ def bench_solver(n_speeds: int, n_sub: int, repeats: int) -> dict:
     v_norm = np.linspace(0.02, 4.0, n_speeds)
     m = 0.06 * ship.a
     models = np.repeat(["mass", "force"], n_speeds)
-    cases = CaseArrays.broadcast(ship, models, m, 0.0, np.tile(v_norm, 2) * v_ref)
+    cases = CaseArrays.broadcast(ship, models, m, 0.0, np.tile(v_norm, 2) * v_ref).to_load_cases()
     sub_idx = np.unique(np.linspace(0, n_speeds - 1, n_sub).round().astype(int))
     sub = [(model, i) for model in ("mass", "force") for i in sub_idx]
     loads = [MovingLoad(model, m, 0.0, v_norm[i] * v_ref) for model, i in sub]
@@ -89,18 +89,18 @@ def bench_solver(n_speeds: int, n_sub: int, repeats: int) -> dict:
     # both sides timed alternately in this process, after a warm-up: the medians, and the
     # median of the per-repeat ratios (robust to the machine's speed drifting during the run)
     baseline()
-    solve_batch(cases)
+    solve(cases)
     t_bases, t_batches = [], []
     for _ in range(repeats):
         t = time.perf_counter()
         baseline()
         t_bases.append((time.perf_counter() - t) / len(loads))
         t = time.perf_counter()
-        solve_batch(cases)
+        solve(cases)
         t_batches.append((time.perf_counter() - t) / len(cases))
     t_base, t_batch = statistics.median(t_bases), statistics.median(t_batches)
     ratio = statistics.median(b / s for b, s in zip(t_bases, t_batches, strict=True))
-    res = solve_batch(cases)
+    res = solve(cases)
     rows = [i if model == "mass" else n_speeds + i for model, i in sub]
     got = [{k: float(res.metrics[k][r]) for k in COMPARED} for r in rows]
     return {
@@ -120,15 +120,15 @@ def bench_solver(n_speeds: int, n_sub: int, repeats: int) -> dict:
 
 
 def bench_series(n_speeds: int, repeats: int) -> dict:
-    """The one-load solver with its time series: ``solve_batch`` on the speed sweep of
+    """The solver with its time series: ``solve`` on the speed sweep of
     :func:`bench_solver` (mass and force) with the default grid ``DEFAULT_TAU`` (401 samples
     of ``tau`` from 0 to 2), one core; the median over repeats."""
     ship = paper_ship()
     v_norm = np.linspace(0.02, 4.0, n_speeds)
     models = np.repeat(["mass", "force"], n_speeds)
     v0 = np.tile(v_norm, 2) * np.sqrt(ship.L * ship.g0)
-    cases = CaseArrays.broadcast(ship, models, 0.06 * ship.a, 0.0, v0)
-    t = _median_time(lambda: solve_batch(cases, tau=DEFAULT_TAU), repeats)
+    cases = CaseArrays.broadcast(ship, models, 0.06 * ship.a, 0.0, v0).to_load_cases()
+    t = _median_time(lambda: solve(cases, tau=DEFAULT_TAU), repeats)
     return {"batch_series_us_per_case": t / len(cases) * 1e6}
 
 
@@ -234,9 +234,10 @@ def bench_1e6() -> dict:
 
 def bench_loads(repeats: int, n_ref: int = 3) -> dict:
     """Several loads: the launch-sequence interval sweep (3 driven loads per case) through
-    ``solve_loads_batch``, against the per-case ``solve_ivp`` reference of ``shipmodel.loads``
+    ``solve``, against the per-case ``solve_ivp`` reference of ``shipmodel.loads``
     at the same target (rtol 1e-8) for speed and at rtol 1e-12 for the error of the series;
-    and the paper's speed sweep through the same driver (``general=True``), one core."""
+    and the paper's speed sweep with the several-loads calibration (``general=True``), one
+    core."""
     ship = paper_ship()
     intervals = np.linspace(0.1, 3.0, 240)
     cases = [
@@ -248,14 +249,14 @@ def bench_loads(repeats: int, n_ref: int = 3) -> dict:
     ]
     lc = LoadCases.from_cases(ship, cases)
     tau = np.linspace(0.0, 2.0, 81)
-    t_batch = _median_time(lambda: solve_loads_batch(lc, tau=tau), max(1, repeats // 2))
-    # the paper's speed sweep (2,000 cases, mass and force) through the several-loads driver:
-    # its rounds mix 16 to 725 steps, which the launch sweep's do not
+    t_batch = _median_time(lambda: solve(lc, tau=tau), max(1, repeats // 2))
+    # the paper's speed sweep (2,000 cases, mass and force) with the several-loads
+    # calibration: its rounds mix 16 to 725 steps, which the launch sweep's do not
     v0 = np.linspace(0.02, 4.0, 1000) * np.sqrt(ship.L * ship.g0)
     sweep = [[DeckLoad(model, 0.06 * ship.a, 0.0, v0=v)] for model in ("mass", "force") for v in v0]
     lg = LoadCases.from_cases(ship, sweep)
-    t_general = _median_time(lambda: solve_loads_batch(lg, general=True), max(1, repeats // 2))
-    res = solve_loads_batch(lc, tau=tau)
+    t_general = _median_time(lambda: solve(lg, general=True), max(1, repeats // 2))
+    res = solve(lc, tau=tau)
     picks = np.unique(np.linspace(0, len(cases) - 1, n_ref).round().astype(int))
     err, t_ref = 0.0, 0.0
     for i in picks:

@@ -2,10 +2,10 @@
 
 The parent splits the cases that the cache does not hold into chunks of plain arrays (each
 case's ship, and its loads padded to the chunk's most; no JSON), workers run
-:func:`solve_chunk` (:func:`shipmodel.loads_batch.solve_loads_batch`, for cases with any
-number of loads) on a chunk each and return plain arrays (failures as values, with a status
-and a message), and the parent stores every chunk in the cache as it arrives. There is no
-physics here: the solver sets every metric, ``t_end`` included.
+:func:`solve_chunk` (:func:`shipmodel.solve`, for cases with any number of loads) on a chunk
+each and return plain arrays (failures as values, with a status and a message), and the parent
+stores every chunk in the cache as it arrives. There is no physics here: the solver sets every
+metric, ``t_end`` included.
 """
 
 from __future__ import annotations
@@ -26,14 +26,8 @@ import pyarrow as pa
 import pyarrow.compute as pc
 from tqdm import tqdm
 
-from shipmodel import METRICS, PHASES, TIMESERIES, SolverSettings
-from shipmodel.loads_batch import (
-    DEPARTURES,
-    LOAD_METRICS,
-    LOAD_TIMESERIES,
-    LoadCases,
-    solve_loads_batch,
-)
+from shipmodel import METRICS, PHASES, TIMESERIES, LoadCases, SolverSettings, solve
+from shipmodel.solver import DEPARTURES, LOAD_METRICS, LOAD_TIMESERIES
 
 from .cache import ResultCache
 from .config import StudySpec
@@ -68,7 +62,7 @@ LOAD_SERIES_COLUMNS: tuple[str, ...] = ("load", "tau", "t") + LOAD_TIMESERIES
 
 
 #: The per-load inputs of a chunk: ``(N, n_loads)`` arrays, the cases with fewer loads padded
-#: (``present`` False, the rest 0), as the fields of :class:`shipmodel.loads_batch.LoadCases`.
+#: (``present`` False, the rest 0), as the fields of :class:`shipmodel.LoadCases`.
 LOAD_INPUTS: tuple[str, ...] = (
     "is_mass",
     "m",
@@ -150,8 +144,8 @@ def solve_chunk(
     ``inputs`` holds plain arrays only: ``case_id``, the ship's columns and ``M_ref`` per
     case, ``several`` (the case comes from a several-loads experiment: its per-load rows are
     kept, its free-phase maxima may be NaN) and the ``(N, n_loads)`` :data:`LOAD_INPUTS`.
-    :func:`shipmodel.loads_batch.solve_loads_batch` solves them all (a single load at
-    constant speed through the single-load solver, bit for bit) and sets ``t_end``.
+    :func:`shipmodel.solve` solves them all (a single load at constant speed with the
+    paper's calibration) and sets ``t_end``.
 
     A failure of the whole batch falls back to one case at a time, so that only the cases
     that really fail are marked ``failed`` (with the error's message); a case's result does
@@ -164,7 +158,7 @@ def solve_chunk(
     status = np.full(n, "ok", dtype=object)
     message = np.full(n, "", dtype=object)
     try:
-        res = solve_loads_batch(cases, solver, tau)
+        res = solve(cases, solver, tau)
         metrics, lm, series, lseries = res.metrics, res.load_metrics, res.series, res.load_series
     except Exception:  # noqa: BLE001 - isolated below, case by case
         metrics, lm, series, lseries = _empty_results(n, n_loads, tau)
@@ -183,7 +177,7 @@ def solve_chunk(
                     lseries[k][i, :k_i] = one.load_series[k][0, :k_i]
 
         status, message = _one_by_one(
-            n, lambda i: solve_loads_batch(cases.take([i]), solver, tau), store
+            n, lambda i: solve(cases.take([i]), solver, tau), store
         )
     bad = (status == "ok") & ~_metrics_ok(metrics, several)
     status[bad], message[bad] = "failed", "non-finite result"

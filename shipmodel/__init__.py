@@ -6,23 +6,10 @@ corrections to the paper are in docs/model.md.
 
 from importlib import metadata as _metadata
 
-from .batch import (
-    DEFAULT_TAU,
-    METRICS,
-    PHASES,
-    TIMESERIES,
-    BatchResult,
-    CaseArrays,
-    HullArrays,
-    SolverError,
-    SolverSettings,
-    solve_batch,
-    step_exponential,
-    steps_for,
-    validate_loads,
-)
+from .batch import BatchResult, solve_batch
+from .cases import CaseArrays, HullArrays, LoadCases, validate_loads
 from .loads import DeckLoad, solve_reference_loads
-from .loads_batch import LoadCases, LoadsBatchResult, solve_loads_batch
+from .loads_batch import LoadsBatchResult, solve_loads_batch
 from .model import (
     contact_force,
     contact_time,
@@ -37,6 +24,19 @@ from .model import (
 from .paper import paper_load, paper_ship
 from .parameters import COEFFICIENTS, MODELS, MovingLoad, ParameterError, ShipParameters
 from .reference import ReferenceResult, solve_reference
+from .solver import (
+    DEFAULT_TAU,
+    METRICS,
+    PHASES,
+    TIMESERIES,
+    SolverError,
+    SolveResult,
+    SolverSettings,
+    StateBlock,
+    solve,
+)
+from .solver.arith import step_exponential
+from .solver.steps import steps_for
 from .strip import (
     Hull,
     HullHydrodynamics,
@@ -82,6 +82,7 @@ __all__ = [
     "PHASES",
     "ReferenceResult",
     "ShipParameters",
+    "SolveResult",
     "SolverError",
     "SolverSettings",
     "TIMESERIES",
@@ -97,10 +98,12 @@ __all__ = [
     "paper_ship",
     "rescale_load",
     "rescale_ship",
+    "solve",
     "solve_batch",
     "solve_loads_batch",
     "solve_reference",
     "solve_reference_loads",
+    "StateBlock",
     "static_equilibrium",
     "step_exponential",
     "steps_for",

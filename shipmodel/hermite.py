@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 
 __all__ = [
     "hermite_coefficients",
+    "horner",
     "hermite_powers",
     "poly_eval",
     "error_constant",
@@ -39,8 +40,8 @@ _FACT = [factorial(j) for j in range(9)]
 #: A slope at an interval's end within this many ulps of the quantity over the interval's
 #: length counts as zero in the candidate test of the maxima: a slope that is zero in exact
 #: arithmetic (a load starting from rest, a flat static start) comes out of the equations as
-#: rounding noise of either sign (seen: -2.8e-19 and +1e-15 for a contact force of order 1 on
-#: a 0.12 s step), and a negative one hid the peak inside that interval.
+#: rounding noise of either sign, and a negative one must not hide the peak inside that
+#: interval.
 _FLAT_SLOPE_ULPS = 64.0
 
 
@@ -125,10 +126,11 @@ def _derivative(c: Sequence[Array], order: int) -> list[Array]:
     return [c[j] * (_FACT[j] / _FACT[j - order]) for j in range(order, len(c))]
 
 
-def _horner(d: Sequence[Array], s: Array) -> Array:
-    """:func:`poly_eval`'s Horner rule in place, for coefficients and ``s`` of one shape."""
+def horner(d: Sequence[Array], s: Array) -> Array:
+    """``sum_j d[j] s^j`` by Horner's rule, in place (the coefficients broadcast against
+    ``s``: per-case coefficients of many times)."""
     if len(d) == 1:
-        return d[0] * 1.0
+        return np.broadcast_to(d[0], np.broadcast_shapes(np.shape(d[0]), np.shape(s))) * 1.0
     total = d[-1] * s
     total += d[-2]
     for j in range(len(d) - 3, -1, -1):
@@ -157,14 +159,14 @@ def _root(c: Sequence[Array], order: int, lo: Array, hi: Array, sign_lo: float) 
     p, dp = _derivative(c, order), _derivative(c, order + 1)
     for _ in range(_BISECTIONS):
         mid = 0.5 * (lo + hi)
-        pm = _horner(p, mid)
+        pm = horner(p, mid)
         same, exact = _same_sign(pm, sign_lo), pm == 0.0
         np.copyto(lo, mid, where=same | exact)  # an exact root closes the bracket on itself
         np.copyto(hi, mid, where=~same | exact)
     s = 0.5 * (lo + hi)
     with np.errstate(divide="ignore", invalid="ignore"):
         for _ in range(_NEWTON):
-            f, df = _horner(p, s), _horner(dp, s)
+            f, df = horner(p, s), horner(dp, s)
             same = _same_sign(f, sign_lo)
             np.copyto(lo, s, where=same)
             np.copyto(hi, s, where=~same)

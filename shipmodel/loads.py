@@ -1,6 +1,6 @@
 """Several loads on the deck, accelerating or decelerating (docs/model.md, "Several
 loads"; not in the paper). This module holds the load description, its kinematics and a
-per-case reference solver (``solve_ivp``); the batched solver of this model is still to come.
+per-case reference solver (``solve_ivp``); the batched solver is :func:`shipmodel.solve`.
 
 A load ``i`` sits at ``u_i(t)`` from the stern, lever arm ``Lt_i = Lg - u_i``. Either it moves
 from ``t = 0`` with ``x0, v0`` and a constant acceleration ``a`` (a take-off run for ``a > 0``;

@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
-    "Hull",
+    "HullCoefficients",
     "Load",
     "lever_arm",
     "mass_matrix",
@@ -33,13 +33,16 @@ __all__ = [
     "contact_time",
     "natural_frequencies",
     "free_duration",
+    "solve2",
 ]
 
 Array = NDArray[np.float64]
 
 
-class Hull(Protocol):
-    """Anything with the coefficients of eq. (22) as attributes (floats or arrays)."""
+class HullCoefficients(Protocol):
+    """Anything with the coefficients of eq. (22), ``L``, ``Lg`` and ``g0`` as attributes
+    (floats or arrays): a :class:`shipmodel.parameters.ShipParameters`, a batch of cases.
+    (Not :class:`shipmodel.strip.Hull`, the geometry that gives the coefficients.)"""
 
     a: ArrayLike
     b: ArrayLike
@@ -66,7 +69,7 @@ class Load(Protocol):
     v0: ArrayLike
 
 
-def lever_arm(ship: Hull, x0: ArrayLike, v0: ArrayLike, t: ArrayLike) -> Array:
+def lever_arm(ship: HullCoefficients, x0: ArrayLike, v0: ArrayLike, t: ArrayLike) -> Array:
     """Lever arm of the load about G, ``Lt = Lg - x0 - v0 t`` [ft] (text before eq. 18)."""
     return np.asarray(ship.Lg) - np.asarray(x0) - np.asarray(v0) * np.asarray(t)
 
@@ -78,7 +81,7 @@ def _stack(e11: ArrayLike, e12: ArrayLike, e21: ArrayLike, e22: ArrayLike) -> Ar
     return np.stack([np.stack([e11, e12], -1), np.stack([e21, e22], -1)], -2)
 
 
-def mass_entries(ship: Hull, m_eff: ArrayLike, Lt: ArrayLike) -> tuple[Array, ...]:
+def mass_entries(ship: HullCoefficients, m_eff: ArrayLike, Lt: ArrayLike) -> tuple[Array, ...]:
     """Entries of ``M(t)``: ``[[a + m, -d + m Lt], [-D + m Lt, A + m Lt^2]]`` (eqs. 18-19)."""
     m_eff, Lt = np.asarray(m_eff), np.asarray(Lt)
     return (
@@ -90,7 +93,7 @@ def mass_entries(ship: Hull, m_eff: ArrayLike, Lt: ArrayLike) -> tuple[Array, ..
 
 
 def damping_entries(
-    ship: Hull, m_eff: ArrayLike, v0: ArrayLike, Lt: ArrayLike
+    ship: HullCoefficients, m_eff: ArrayLike, v0: ArrayLike, Lt: ArrayLike
 ) -> tuple[Array, ...]:
     """Entries of ``Cd(t)``: ``[[b, -e - 2 m v0], [-E, B - 2 m v0 Lt]]`` (eqs. 18-19)."""
     mv = 2.0 * np.asarray(m_eff) * np.asarray(v0)
@@ -104,12 +107,12 @@ def damping_entries(
     )
 
 
-def stiffness_entries(ship: Hull) -> tuple[Array, ...]:
+def stiffness_entries(ship: HullCoefficients) -> tuple[Array, ...]:
     """Entries of ``K = [[c, -g], [-G, C]]`` (eqs. 1-2)."""
     return (np.asarray(ship.c), -np.asarray(ship.g), -np.asarray(ship.G), np.asarray(ship.C))
 
 
-def mass_matrix(ship: Hull, m_eff: ArrayLike, Lt: ArrayLike) -> Array:
+def mass_matrix(ship: HullCoefficients, m_eff: ArrayLike, Lt: ArrayLike) -> Array:
     """``M(t)`` [slug, slug ft; slug ft, slug ft^2] for the load mass ``m_eff`` at lever arm ``Lt``.
 
     ``m_eff = m`` gives the moving mass (eqs. 18-19); ``m_eff = 0`` the bare hull (eqs. 1-2).
@@ -117,7 +120,7 @@ def mass_matrix(ship: Hull, m_eff: ArrayLike, Lt: ArrayLike) -> Array:
     return _stack(*mass_entries(ship, m_eff, Lt))
 
 
-def damping_matrix(ship: Hull, m_eff: ArrayLike, v0: ArrayLike, Lt: ArrayLike) -> Array:
+def damping_matrix(ship: HullCoefficients, m_eff: ArrayLike, v0: ArrayLike, Lt: ArrayLike) -> Array:
     """``Cd(t)`` [lbf s/ft, lbf s; lbf s, lbf s ft] (eqs. 18-19; ``m_eff = 0``: eqs. 1-2).
 
     The pitch entry ``B - 2 m v0 Lt`` is negative while the load is far enough aft of G: the
@@ -126,19 +129,19 @@ def damping_matrix(ship: Hull, m_eff: ArrayLike, v0: ArrayLike, Lt: ArrayLike) -
     return _stack(*damping_entries(ship, m_eff, v0, Lt))
 
 
-def stiffness_matrix(ship: Hull) -> Array:
+def stiffness_matrix(ship: HullCoefficients) -> Array:
     """``K`` [lbf/ft, lbf/rad; lbf, lbf ft/rad] (eqs. 1-2)."""
     return _stack(*stiffness_entries(ship))
 
 
-def load_vector(ship: Hull, m: ArrayLike, Lt: ArrayLike) -> Array:
+def load_vector(ship: HullCoefficients, m: ArrayLike, Lt: ArrayLike) -> Array:
     """``F(t) = m g0 [1, Lt]`` [lbf, lbf ft]: the weight and its moment about G (eqs. 18-19)."""
     w = np.asarray(m) * np.asarray(ship.g0)
     f1, f2 = np.broadcast_arrays(w + 0.0 * np.asarray(Lt), w * np.asarray(Lt))
     return np.stack([f1, f2], -1)
 
 
-def static_equilibrium(ship: Hull, m: ArrayLike, x0: ArrayLike) -> tuple[Array, Array]:
+def static_equilibrium(ship: HullCoefficients, m: ArrayLike, x0: ArrayLike) -> tuple[Array, Array]:
     """Initial heave and pitch with the load standing at ``x0`` (eqs. 20-21, corrected).
 
     Solves ``K q_st = m g0 [1, Lg - x0]``. The paper prints ``A`` in the static pitch equation;
@@ -163,7 +166,9 @@ def static_equilibrium(ship: Hull, m: ArrayLike, x0: ArrayLike) -> tuple[Array, 
     return np.asarray(z_st, dtype=float), np.asarray(theta_st, dtype=float)
 
 
-def quasi_static_envelope(ship: Hull, m: ArrayLike, x0: ArrayLike) -> tuple[Array, Array]:
+def quasi_static_envelope(
+    ship: HullCoefficients, m: ArrayLike, x0: ArrayLike
+) -> tuple[Array, Array]:
     """The largest static response over the load's path, normalised: ``max z_qs / z_st`` and
     ``max |theta_qs / theta_st|`` for the load standing anywhere in ``[x0, L]``.
 
@@ -176,13 +181,14 @@ def quasi_static_envelope(ship: Hull, m: ArrayLike, x0: ArrayLike) -> tuple[Arra
     return np.maximum(1.0, z1 / z0), np.maximum(1.0, np.abs(th1 / th0))
 
 
-def _solve2(m11, m12, m21, m22, r1, r2):
+def solve2(m11, m12, m21, m22, r1, r2):
+    """``M^-1 r`` for 2x2 matrices ``M`` given by their entries (Cramer's rule, elementwise)."""
     det = m11 * m22 - m12 * m21
     return (m22 * r1 - m12 * r2) / det, (m11 * r2 - m21 * r1) / det
 
 
 def accelerations(
-    ship: Hull,
+    ship: HullCoefficients,
     m_eff: ArrayLike,
     m: ArrayLike,
     v0: ArrayLike,
@@ -201,11 +207,11 @@ def accelerations(
     w = np.asarray(m) * ship.g0
     r1 = w - Cd[0] * zd - Cd[1] * thd - K[0] * z - K[1] * th
     r2 = w * Lt - Cd[2] * zd - Cd[3] * thd - K[2] * z - K[3] * th
-    return _solve2(*M, r1, r2)
+    return solve2(*M, r1, r2)
 
 
 def state_derivatives(
-    ship: Hull,
+    ship: HullCoefficients,
     m_eff: ArrayLike,
     m: ArrayLike,
     v0: ArrayLike,
@@ -240,18 +246,18 @@ def state_derivatives(
     dm22 = -2.0 * m_eff * v0 * Lt
     dcd22 = 2.0 * m_eff * v0 * v0  # Cd' (22); the other entries are zero
     ddm22 = 2.0 * m_eff * v0 * v0  # M'' (22)
-    z3, th3 = _solve2(
+    z3, th3 = solve2(
         *M,
         -(Cd[0] * z2 + (dm12 + Cd[1]) * th2) - (K[0] * zd + K[1] * thd),
         -w * v0 - ((dm12 + Cd[2]) * z2 + (dm22 + Cd[3]) * th2) - (K[2] * zd + (dcd22 + K[3]) * thd),
     )
-    z4, th4 = _solve2(
+    z4, th4 = solve2(
         *M,
         -(Cd[0] * z3 + (2 * dm12 + Cd[1]) * th3) - (K[0] * z2 + K[1] * th2),
         -((2 * dm12 + Cd[2]) * z3 + (2 * dm22 + Cd[3]) * th3)
         - (K[2] * z2 + (ddm22 + 2 * dcd22 + K[3]) * th2),
     )
-    z5, th5 = _solve2(
+    z5, th5 = solve2(
         *M,
         -(Cd[0] * z4 + (3 * dm12 + Cd[1]) * th4) - (K[0] * z3 + K[1] * th3),
         -((3 * dm12 + Cd[2]) * z4 + (3 * dm22 + Cd[3]) * th4)
@@ -301,14 +307,14 @@ def contact_force_derivatives(
     )
 
 
-def contact_time(ship: Hull, x0: ArrayLike, v0: ArrayLike) -> Array:
+def contact_time(ship: HullCoefficients, x0: ArrayLike, v0: ArrayLike) -> Array:
     """Time the load takes to reach the bow, ``t1 = (L - x0) / v0`` [s] (section 3, with
     ``u = x0 + v0 t`` of eq. 23's assumptions)."""
     return (np.asarray(ship.L) - np.asarray(x0)) / np.asarray(v0)
 
 
 def natural_frequencies(
-    ship: Hull, m_eff: ArrayLike = 0.0, Lt: ArrayLike = 0.0
+    ship: HullCoefficients, m_eff: ArrayLike = 0.0, Lt: ArrayLike = 0.0
 ) -> tuple[Array, Array]:
     """Undamped natural frequencies ``(omega_low, omega_high)`` [rad/s] of ``M q'' + K q = 0``
     (eqs. 1-2 or 18-19 without damping and forcing).
@@ -323,15 +329,15 @@ def undamped_frequencies(M: tuple, K: tuple) -> tuple[Array, Array]:
     """``(omega_low, omega_high)`` [rad/s] of ``M q'' + K q = 0`` from the entries
     ``(11, 12, 21, 22)`` of ``M`` and ``K``: the eigenvalues of the 2x2 matrix ``M^-1 K`` in
     closed form, their moduli should a coupling make them complex."""
-    p11, p21 = _solve2(*M, K[0], K[2])  # M^-1 K, column by column
-    p12, p22 = _solve2(*M, K[1], K[3])
+    p11, p21 = solve2(*M, K[0], K[2])  # M^-1 K, column by column
+    p12, p22 = solve2(*M, K[1], K[3])
     half_tr = 0.5 * (p11 + p22)
     disc = np.sqrt((half_tr * half_tr - (p11 * p22 - p12 * p21)).astype(complex))
     lam1, lam2 = np.abs(half_tr - disc), np.abs(half_tr + disc)
     return np.sqrt(np.minimum(lam1, lam2)), np.sqrt(np.maximum(lam1, lam2))
 
 
-def free_duration(ship: Hull, free_periods: float) -> Array:
+def free_duration(ship: HullCoefficients, free_periods: float) -> Array:
     """Length of the free-vibration window [s]: ``free_periods`` periods of the slowest
     undamped mode of the unloaded hull (eqs. 1-2 with ``P = 0``)."""
     w_low, _ = natural_frequencies(ship)

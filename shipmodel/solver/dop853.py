@@ -1,16 +1,18 @@
-"""The DOP853 step maps of a linear system, the one builder of both drivers.
+"""The DOP853 step maps of a linear system, for a state of any size.
 
 For a system that is linear in the state, ``y' = s A(x) y`` with the augmented state
-``y = [z, theta, z', theta', 1]`` and ``A = [[0, I, 0], [W, V, w], [0, 0, 0]]`` (``W = -M^-1 K``,
-``V = -M^-1 Cd``, ``w = M^-1 F``, eqs. 1-2 solved for the accelerations), the stages of one
-DOP853 step applied to the identity give the step map itself: ``K_i = s A(x_i) S_i``,
-``S_i = I + h sum_j a_ij K_j`` and ``Phi = I + h sum_i b_i K_i``. ``x`` is the independent
-variable of the driver (the time ``t`` [s] for several loads, with ``s = 1``; the normalised
-time ``tau = t / t1`` for one load, with ``s = t1``), ``h`` the step in it.
+``y = [z, theta, z', theta', x, 1]`` (``x`` the blocks' states) and
+``A = [[0, I, 0, 0], [W, V, X, w], [Xq, Xv, Ax, fx], [0, 0, 0, 0]]`` (``W = -M^-1 K``,
+``V = -M^-1 Cd``, ``X = -M^-1 Cx``, ``w = M^-1 F``, eqs. 1-2 solved for the accelerations;
+the blocks' rows after them), the stages of one DOP853 step applied to the identity give the
+step map itself: ``K_i = s A(x_i) S_i``, ``S_i = I + h sum_j a_ij K_j`` and
+``Phi = I + h sum_i b_i K_i``. ``x`` is the independent variable (the time [s], ``s = 1``),
+``h`` the step in it.
 
-A map is ``(4, 5)`` per step: its last row, ``[0, 0, 0, 0, 1]``, is not stored. Every entry's
-arithmetic is elementwise over the steps, in a fixed order (:func:`weighted_sum_into`), so
-that a step's map never depends on the steps built beside it.
+A map is ``(d, d + 1)`` per step (``d = 4 + nx``): its last row, ``[0, ..., 0, 1]``, is not
+stored. Every entry's arithmetic is elementwise over the steps, in a fixed order
+(:func:`shipmodel.solver.arith.weighted_sum_into`), so that a step's map never depends on the
+steps built beside it; without blocks it is the 4 x 5 map of the paper's model.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate import DOP853
 
-from .kernels import weighted_sum_into
+from .arith import weighted_sum_into
 
 __all__ = ["NODES", "N_STAGES", "step_maps_into"]
 
@@ -42,11 +44,12 @@ def step_maps_into(
 
     Parameters
     ----------
-    coef : ``(N_STAGES, 2, 5, *E)``, the rows of ``A`` at every stage of every step: for
-        ``r = z'', theta''``, ``[W_r1, W_r2, V_r1, V_r2, w_r]`` [1/s^2 and 1/s in the
-        driver's units], ``E`` the steps' shape
+    coef : ``(N_STAGES, d - 2, d + 1, *E)``, the rows of ``A`` below the first two at every
+        stage of every step (for ``z''``, ``theta''`` and each block state: its coefficients
+        on ``z, theta, z', theta', x`` and the constant) [1/s^2, 1/s in the variable's
+        units], ``E`` the steps' shape
     h : ``E``, the steps' lengths in the independent variable
-    out : ``(4, 5, *E)``, the maps (the first four rows of the augmented ``Phi``)
+    out : ``(d, d + 1, *E)``, the maps (the first ``d`` rows of the augmented ``Phi``)
     scale : ``E`` or None, the factor ``s`` of ``y' = s A y`` (None: 1, no product)
     scratch : flat work arrays of at least ``N_STAGES * out.size``, ``out.size`` and
         ``out.size`` entries, reused from block to block by a caller that builds many (a fresh
@@ -58,6 +61,7 @@ def step_maps_into(
     """
     a_tab, b_tab = DOP853.A, DOP853.B
     shape, size = out.shape, out.size
+    d = shape[0]
     if scratch is None:
         scratch = (np.empty(N_STAGES * size), np.empty(size), np.empty(size))
     # no temporaries of the maps' size: the stages, S_i and a product, in the scratch
@@ -69,24 +73,30 @@ def step_maps_into(
             Ki[0:2] = 0.0
             Ki[0, 2] = Ki[1, 3] = 1.0 if scale is None else scale
             if scale is None:
-                Ki[2:4] = G
+                Ki[2:] = G
             else:
-                np.multiply(G, scale, out=Ki[2:4])
+                np.multiply(G, scale, out=Ki[2:])
             continue
-        # S_i by its halves: rows 2-3 straight into K_i's rows 0-1 (the velocity rows of A
-        # copy them), rows 0-1 (whose stage terms are the K_j's rows 0-1) into S
+        # S_i by parts: rows 2-3 straight into K_i's rows 0-1 (the velocity rows of A copy
+        # them), rows 0-1 (whose stage terms are the K_j's rows 0-1) and the blocks' rows
+        # into S
         for lo, dst in ((2, Ki[0:2]), (0, S[0:2])):
             weighted_sum_into(dst, tmp[0:2], a_tab[i, :i], ks[:, lo : lo + 2])
             dst *= h
             dst[0, lo] += 1.0
             dst[1, lo + 1] += 1.0
-        # K_i's rows 2-3, both at once: sum_j (row j of S_i) G_j, then w
-        rs = (S[0], S[1], Ki[0], Ki[1])
-        np.multiply(rs[0][None], G[:, 0, None], out=Ki[2:4])
-        for j in (1, 2, 3):
-            np.multiply(rs[j][None], G[:, j, None], out=tmp[0:2])
-            Ki[2:4] += tmp[0:2]
-        Ki[2:4, 4] += G[:, 4]
+        if d > 4:
+            weighted_sum_into(S[4:], tmp[4:], a_tab[i, :i], ks[:, 4:])
+            S[4:] *= h
+            for r in range(4, d):
+                S[r, r] += 1.0
+        # K_i's rows 2 to d - 1 at once: sum_j (row j of S_i) G_j, then the constant
+        rs = (S[0], S[1], Ki[0], Ki[1], *S[4:])
+        np.multiply(rs[0][None], G[:, 0, None], out=Ki[2:])
+        for j in range(1, d):
+            np.multiply(rs[j][None], G[:, j, None], out=tmp[2:])
+            Ki[2:] += tmp[2:]
+        Ki[2:, d] += G[:, d]
         if scale is not None:
             Ki *= scale
     if out.flags.c_contiguous:
@@ -95,6 +105,6 @@ def step_maps_into(
     else:  # a strided view: the sum in the contiguous scratch, then one pass into it
         weighted_sum_into(S, tmp, b_tab, ks)
         np.multiply(S, h, out=out)
-    for r in range(4):
+    for r in range(d):
         out[r, r] += 1.0
     return out

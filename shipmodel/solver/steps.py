@@ -1,32 +1,68 @@
-"""The step rule of both drivers: how many fixed steps a stretch of a run takes.
+"""The step rule: how many fixed steps a piece of a run takes, and its two calibrations.
 
-A stretch of duration ``T`` [s] whose fastest rate is ``rho`` [1/s] (an estimate of the
-largest rate of the first-order system, see the drivers) covers ``rho T`` radians of it. Its
-steps of length ``h`` must meet two targets:
+A piece of duration ``T`` [s] whose fastest rate is ``rho`` [1/s] (the higher undamped
+frequency plus the norm of ``M^-1 Cd``, :func:`shipmodel.solver.equations.rate`) covers
+``rho T`` radians of it. Its steps of length ``h`` must meet two targets:
 
-- the fixed-step DOP853 of the moving-mass pieces: its global error ``C (rho h)^8 rho T``
-  stays below ``rtol`` (:func:`rk_spacing`; ``C`` is calibrated per driver against a
-  tight-tolerance reference, because the drivers measure ``rho`` and ``T`` differently);
+- the fixed-step DOP853 of the moving pieces: its global error ``C (rho h)^8 rho T`` stays
+  below ``rtol`` (:func:`rk_spacing`, ``C`` calibrated against a tight-tolerance reference);
 - the septic Hermite interpolation between samples (every extremum, loss of contact and
-  series value between samples comes from it): its error ``C4 (rho h)^8`` with
-  ``C4 = 1 / (8! 4^4)`` stays below its target (:func:`interp_spacing`).
+  series value between samples of a moving piece comes from it): its error ``C4 (rho h)^8``
+  with ``C4 = 1 / (8! 4^4)`` stays below its target (:func:`interp_spacing`).
 
-A mass's contact force amplifies the state's error (:func:`contact_force_gain`): both drivers
-divide a mass's target by that gain. The step count is the stretch's radians over the tighter
+A mass's contact force amplifies the state's error (:func:`contact_force_gain`): a mass's
+target is divided by that gain. The step count is the piece's radians over its kernel's
 spacing, at least ``min_steps``, rounded up on :func:`ladder` (:func:`step_count`).
+
+Two calibrations (:class:`Calibration`), each measured against DOP853 at tight tolerance:
+
+- the paper's model (one load at constant speed from ``t = 0``): ``C = 3e-6``, ``rho`` the
+  largest at ``tau`` = 0, 0.5 and 1 of the contact phase, ``T`` that phase (:func:`steps_for`),
+  the interpolation at ``rtol``;
+- every other case: ``C = 3e-7``, ``rho`` at ``t = 0`` and ``T`` the whole run for the
+  integrator's spacing, at most 0.7 rad a step, the interpolation at a tenth of ``rtol``
+  (at the bound itself the launch cases reached 0.7 rtol at rtol 1e-10).
+
+Their answers differ within the target; keeping each is what keeps each case's answers.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import hermite
-from .kernels import RK_ORDER, contact_force_gain, ladder
+from .arith import RK_ORDER, contact_force_gain, ladder
+from .equations import Mode, rate, static_state
 
-__all__ = ["contact_force_gain", "interp_spacing", "rk_spacing", "step_count"]
+__all__ = [
+    "Calibration",
+    "GENERAL",
+    "PAPER",
+    "contact_force_gain",
+    "interp_spacing",
+    "rk_spacing",
+    "step_count",
+    "steps_for",
+]
 
 Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """A step rule's constants: ``C`` of the integrator's error, the largest ``rho h``
+    [rad] of a step, and the interpolation's target as a fraction of ``rtol``."""
+
+    error_constant: float
+    max_step: float
+    interp_fraction: float
+
+
+PAPER = Calibration(error_constant=3.0e-6, max_step=np.inf, interp_fraction=1.0)
+GENERAL = Calibration(error_constant=3.0e-7, max_step=0.7, interp_fraction=0.1)
 
 
 def rk_spacing(rtol: ArrayLike, span: ArrayLike, error_constant: float) -> Array:
@@ -47,3 +83,33 @@ def step_count(span: ArrayLike, x: ArrayLike, min_steps: int) -> NDArray[np.int6
     ``min_steps``, rounded up on :func:`ladder`."""
     n = np.ceil(np.asarray(span) / x).astype(np.int64)
     return ladder(np.maximum(n, min_steps))
+
+
+def steps_for(cases, settings) -> NDArray[np.int64]:
+    """Steps of the contact phase (``0 <= t <= t1`` [s]) of the paper's model per case, from
+    the accuracy target (:data:`PAPER`), before the ladder: ``cases`` of one load each
+    (:class:`shipmodel.cases.LoadCases`, or the deprecated
+    :class:`shipmodel.cases.CaseArrays`).
+
+    Moving mass: the fixed-step DOP853 error ``C (rho h)^8 rho t1`` must stay below ``rtol``
+    (``rho`` the largest rate at ``tau`` = 0, 0.5 and 1), so a case that spans many natural
+    periods (a slow one) takes proportionally more steps. Both models: the septic Hermite
+    interpolation between samples must also meet ``rtol``.
+    """
+    lc = cases.to_load_cases() if hasattr(cases, "to_load_cases") else cases
+    rows = np.arange(len(lc))
+    j = np.argmax(lc.present, axis=1)
+    mass = lc.is_mass[rows, j]
+    t1 = (lc.L - lc.x0[rows, j]) / lc.v0[rows, j]
+    mode = Mode(lc.present, lc.present, np.zeros(lc.m.shape))
+    rho = np.zeros(len(lc))
+    for tau in (0.0, 0.5, 1.0):
+        rho = np.maximum(rho, rate(lc, mode, t1 * tau))
+    span = rho * t1  # radians of the fastest rate covered by the contact phase
+    y_st = static_state(lc)
+    gain = contact_force_gain(rho, y_st[0], y_st[1], lc)
+    rtol = settings.rtol / np.where(mass, gain, 1.0)
+    x_rk = rk_spacing(rtol, span, PAPER.error_constant)
+    x_int = interp_spacing(rtol)
+    x = np.where(mass, np.minimum(x_rk, x_int), x_int)
+    return np.maximum(settings.min_steps, np.ceil(span / x)).astype(np.int64)

@@ -251,7 +251,7 @@ def test_weighted_sum_into_gives_weighted_sums_bit_for_bit():
     """The step maps' stage sums without temporaries are the tableau sums of
     ``weighted_sum`` (the same terms, the same order; zero weights skipped), bit for bit,
     whatever the scratch array held before."""
-    from shipmodel.solver.kernels import weighted_sum, weighted_sum_into
+    from shipmodel.solver.arith import weighted_sum, weighted_sum_into
 
     rng = np.random.default_rng(12)
     stack = rng.normal(size=(7, 4, 5, 3, 11))
@@ -266,13 +266,13 @@ def test_weighted_sum_into_gives_weighted_sums_bit_for_bit():
 def test_distinct_rows_are_numpys_unique_rows():
     """The decay bound's de-duplication of its matrices: the distinct rows and each row's
     index among them, as ``np.unique(..., axis=0, return_inverse=True)``."""
-    from shipmodel.loads_batch import _distinct_rows
+    from shipmodel.solver.arith import distinct_rows
 
     rng = np.random.default_rng(3)
     base = rng.normal(size=(6, 20))
     base[2, 5:] = base[1, 5:]  # rows sharing a long prefix
     x = base[rng.integers(0, 6, 200)]
-    key, inv = _distinct_rows(x)
+    key, inv = distinct_rows(x)
     want, want_inv = np.unique(x, axis=0, return_inverse=True)
     assert np.array_equal(key, want)
     assert np.array_equal(inv, want_inv.reshape(-1))
@@ -284,7 +284,7 @@ def test_a_case_integrates_alike_alone_and_in_a_batch():
     a case's records (every step's time, state and refinement data) are the same bit for bit
     whether it is solved alone or among others, in groups of other sizes (issue #12's launch
     sequence over the interval between starts)."""
-    from shipmodel.loads_batch import _solve_general
+    from shipmodel.solver.driver import solve_records
 
     cases = [
         [DL("mass", 10.0, 2.0, a=20.0, t_start=0.5 + k * iv, h=1.0, driven=True) for k in range(3)]
@@ -292,9 +292,12 @@ def test_a_case_integrates_alike_alone_and_in_a_batch():
     ]
     lc = LoadCases.from_cases(SHIP, cases)
     settings = SolverSettings()
-    rec, _ = _solve_general(lc, settings, False)
+    rec, _, _ = solve_records(lc, settings)
     for i in (0, 4, 11):
-        alone, _ = _solve_general(lc.take([i]), settings, False)
+        alone, _, _ = solve_records(lc.take([i]), settings)
         rows = slice(rec.first[i], rec.first[i + 1])
-        for name in ("t0", "h", "t_end", "y0", "start", "end"):
+        for name in ("t0", "h", "t_end", "y0"):
             assert np.array_equal(getattr(rec, name)[..., rows], getattr(alone, name)), name
+        for src in ("src0", "src1"):  # the refinement data at both ends of every step
+            mine = np.take(rec.data, getattr(rec, src)[rows], axis=1)
+            assert np.array_equal(mine, np.take(alone.data, getattr(alone, src), axis=1)), src

@@ -8,8 +8,9 @@ import pytest
 
 from shipmodel import paper_ship
 from shipmodel.loads import DeckLoad as DL
-from shipmodel.loads_batch import LoadCases, _record_order, solve_loads_batch
-from shipmodel.solver.kernels import step_exponential, step_exponential_distinct
+from shipmodel.loads_batch import LoadCases, solve_loads_batch
+from shipmodel.solver.arith import step_exponential, step_exponential_distinct
+from shipmodel.solver.refine import record_order
 from tests.shipmodel.test_loads_batch import _random_cases
 
 SHIP = paper_ship()
@@ -26,12 +27,12 @@ def test_the_record_order_is_the_lexsort_by_case_then_time():
     for c in range(50):
         rows = np.nonzero(case == c)[0]
         t0[rows] = np.sort(rng.integers(0, 40, rows.size)) * 0.25  # with ties
-    np.testing.assert_array_equal(_record_order(case, t0, 50), np.lexsort((t0, case)))
+    np.testing.assert_array_equal(record_order(case, t0, 50), np.lexsort((t0, case)))
     back = t0.copy()
     back[np.nonzero(case == 7)[0][-1]] = -1.0  # out of time order: the fallback
-    np.testing.assert_array_equal(_record_order(case, back, 50), np.lexsort((back, case)))
+    np.testing.assert_array_equal(record_order(case, back, 50), np.lexsort((back, case)))
     big = case * 1000  # beyond 16-bit codes
-    np.testing.assert_array_equal(_record_order(big, t0, 50_000), np.lexsort((t0, big)))
+    np.testing.assert_array_equal(record_order(big, t0, 50_000), np.lexsort((t0, big)))
 
 
 def test_the_exponential_of_repeated_matrices_is_each_ones_own():
@@ -86,7 +87,8 @@ def test_the_sample_batches_bound_their_padding():
     every group in exactly one batch, and each batch of several groups within the padding
     ratio of its own samples (a speed sweep's round spans 16 to 725 steps: one padded table
     of them all took 5 times the time and 6 times the memory)."""
-    from shipmodel.loads_batch import _PAD_RATIO, _sample_batches
+    from shipmodel.solver.driver import PAD_RATIO as _PAD_RATIO
+    from shipmodel.solver.driver import _sample_batches
 
     rng = np.random.default_rng(7)
     for _ in range(50):

@@ -24,11 +24,42 @@ RUNS = ("single", "general", "loads0", "loads1", "maps", "rk")
 #: Results whose arithmetic the rewrite changed: key pattern (``{run}/{rtol}/{kind}/{name}``,
 #: ``*`` for any part, ``x*`` for any part starting with ``x``) -> (tolerance, why). ``"ulps"``:
 #: within 1e-12 of the array's scale (its largest magnitude): the same algorithm, rounded
-#: differently; ``"time"``: a time of an extremum within 1e-6 of its time scale (a value
-#: rounded differently by ``d`` moves a peak's time by about ``sqrt(2 d / |f''|)``, so values
-#: within 1e-12 put their times within about 1e-6); a float: a multiple of the run's rtol
-#: times the array's scale, for a result whose algorithm changed (the reason says how).
-CHANGED: dict[str, tuple[float | str, str]] = {}
+#: differently; ``"steps"``: a step count, equal except for the cases that lose contact; a
+#: float: a multiple of the run's rtol times the array's scale, for a result whose algorithm
+#: changed (the reason says how, and what was measured).
+_PAPER = (
+    "the paper's model through the one driver: the same step rule, samples and refinement, "
+    "the arithmetic in physical time (t, not tau) with the static state by Cramer's rule, the "
+    "derivatives by Leibniz's rule and the quasi-static envelope refined on the records "
+    "instead of in closed form (measured: 6.5e-14 of the scale at most, on tau_P_min)"
+)
+_COUNT = (
+    "one count of the steps for every case: those taken up to the loss of contact and on "
+    "the bare hull until the load's departure, not the contact phase planned"
+)
+_SERIES = (
+    "the paper's model's contact force from the equations at the interpolated state, as for "
+    "every case, instead of the septic Hermite interpolant of its samples, and the step of a "
+    "loss of contact interpolated on its whole step (measured: 0.19 rtol at rtol 1e-8, 0.78 "
+    "at 1e-11, on P)"
+)
+_EXACT = (
+    "the pieces with constant coefficients evaluated exactly (the modal form of their matrix) "
+    "instead of by the septic Hermite interpolant of their samples (measured: 4e-3 rtol)"
+)
+_KINDS = ("series", "load_series")
+CHANGED: dict[str, tuple[float | str, str]] = {
+    "single/*/metrics/n_steps": ("steps", _COUNT),
+    "single/*/metrics/*": ("ulps", _PAPER),
+    "single/*/series/*": (1.0, _SERIES),
+    # the random mixtures hold cases of the paper's model
+    "loads0/*/metrics/*": ("ulps", _PAPER),
+    "loads0/*/load_metrics/*": ("ulps", _PAPER),
+    "loads0/*/load_series/P": ("padding", _SERIES + "; " + _EXACT + "; and the padding loads "
+                               "of the paper's cases 0, as every case's, not NaN"),  # fmt: skip
+    **{f"loads0/*/{kind}/*": (1.0, _SERIES + "; " + _EXACT) for kind in _KINDS},
+    **{f"{run}/*/{kind}/*": (0.01, _EXACT) for run in ("general", "rk") for kind in _KINDS},
+}
 
 
 def _rule(key: str) -> tuple[float | str, str] | None:
@@ -43,14 +74,19 @@ def _rule(key: str) -> tuple[float | str, str] | None:
     return None
 
 
-def _close(got: np.ndarray, old: np.ndarray, tol: float | str, rtol: float, key: str) -> None:
-    if old.dtype.kind in "biu":  # flags, codes and counts: equal, or a stated change
+def _close(got, old, tol: float | str, rtol: float, key: str, oracle: dict) -> None:
+    if tol == "steps":  # the cases that lose contact count their steps anew
+        sep = oracle[key.replace("/n_steps", "/separated")]
+        np.testing.assert_array_equal(got[~sep], old[~sep], err_msg=key)
+        return
+    if old.dtype.kind in "biu":  # flags and codes: equal
         np.testing.assert_array_equal(got, old, err_msg=key)
         return
+    if tol == "padding":  # NaN may have become 0; the rest as the series
+        old = np.where(np.isnan(old) & (got == 0.0), 0.0, old)
+        tol = 1.0
     scale = float(np.nanmax(np.abs(old), initial=0.0)) or 1.0
-    atol = {"ulps": 1e-12 * scale, "time": 1e-6 * scale}.get(tol)
-    if atol is None:
-        atol = float(tol) * rtol * scale
+    atol = 1e-12 * scale if tol == "ulps" else float(tol) * rtol * scale
     np.testing.assert_allclose(got, old, rtol=0, atol=atol, equal_nan=True, err_msg=key)
 
 
@@ -77,4 +113,4 @@ def test_the_solver_reproduces_the_results_before_the_rewrite(results, run):
         if rule is None:
             np.testing.assert_array_equal(got, old, err_msg=key)
         else:
-            _close(got, old, rule[0], float(key.split("/")[1]), key)
+            _close(got, old, rule[0], float(key.split("/")[1]), key, oracle)

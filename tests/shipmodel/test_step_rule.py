@@ -1,8 +1,8 @@
 """The shared step rule (:mod:`shipmodel.solver.steps`) against its definitions.
 
-Both drivers count their steps with it; the counts themselves are held by the migration
-harness (``test_migration.py``, bit for bit against the code before the rule was shared) and
-its accuracy by ``test_step_rule_mixtures.py`` and ``test_convergence.py``. Here the three
+The solver counts its steps with it; the counts themselves are held by the migration harness
+(``test_migration.py``, against the code before the one driver) and its accuracy by
+``test_step_rule_mixtures.py`` and ``test_loads_batch.py``. Here the three
 functions are checked against what they promise, each from its definition:
 
 - ``rk_spacing``: the error model ``C x^8 max(span, 1)`` equals ``rtol`` at the returned

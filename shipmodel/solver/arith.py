@@ -1,4 +1,4 @@
-"""The arithmetic shared by the solvers, vectorised over cases (case axis last).
+"""The arithmetic of the solver, vectorised over cases (case axis last).
 
 Every reduction here is accumulated in a fixed order, element by element, so that a case's
 result never depends on the cases solved beside it (a BLAS or einsum kernel may round
@@ -10,13 +10,13 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ..parameters import COEFFICIENTS
+from ..model import solve2
 
 __all__ = [
-    "HULL_FIELDS",
     "RK_ORDER",
     "contact_force_gain",
     "damping_norm",
+    "distinct_rows",
     "ladder",
     "matmul_cases",
     "scan",
@@ -29,16 +29,20 @@ __all__ = [
 
 Array = NDArray[np.float64]
 
-#: The fields that make a hull (its coefficients, length, centre of gravity, gravity).
-HULL_FIELDS: tuple[str, ...] = COEFFICIENTS + ("L", "Lg", "g0")
 #: The order of the Dormand-Prince tableau (DOP853) of the step maps.
 RK_ORDER = 8
 
 
-def solve2(m11, m12, m21, m22, r1, r2):
-    """``M^-1 r`` for 2x2 matrices ``M`` given by their entries (Cramer's rule, elementwise)."""
-    det = m11 * m22 - m12 * m21
-    return (m22 * r1 - m12 * r2) / det, (m11 * r2 - m21 * r1) / det
+def distinct_rows(x: Array) -> tuple[Array, NDArray[np.int64]]:
+    """The distinct rows of ``x (R, W)`` and the index of each row's among them (as
+    ``np.unique(x, axis=0, return_inverse=True)``, by one lexicographic sort)."""
+    order = np.lexsort(x.T[::-1])
+    xs = x[order]
+    new = np.ones(len(x), bool)
+    new[1:] = (xs[1:] != xs[:-1]).any(axis=1)
+    inv = np.empty(len(x), np.int64)
+    inv[order] = np.cumsum(new) - 1
+    return xs[new], inv
 
 
 def weighted_sum(weights: Array, stack: Array) -> Array:
@@ -67,8 +71,8 @@ def ladder(n: NDArray[np.int64]) -> NDArray[np.int64]:
     """Round step counts up to a geometric ladder (ratio sqrt(2)), so that a batch holds a few
     groups of equal step count, each integrated as one rectangular array.
 
-    The ratio trades extra steps (17 % on average) against per-group overhead: on the paper's
-    4000-case sweep, sqrt(2) took 16 % fewer instructions than 2^(1/4) (callgrind)."""
+    The ratio trades extra steps (17 % on average) against per-group overhead
+    (docs/model.md, "Numerical methods")."""
     level = np.ceil(2.0 * np.log2(np.maximum(n, 1)) - 1e-9)
     return np.maximum(n, np.ceil(2.0 ** (level / 2.0))).astype(np.int64)
 

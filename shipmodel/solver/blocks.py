@@ -1,0 +1,166 @@
+"""The extension seam of the state: blocks of extra first-order states a case's physics declares
+(docs/model.md, "The state and its blocks").
+
+The solver's state is ``y = (q, q', x)``: ``q = (z, theta)``, its rates, and ``x``, the states
+of the case's blocks side by side (none for the paper's model). Inside a piece the equations
+are, with every coefficient a polynomial in ``s = t - t0`` (the piece's start ``t0``)::
+
+    M q'' + (Cd + dCd) q' + (K + dK) q + Cx x = F + dF         (the hull, eqs. 1-2 and loads)
+    x' = Ax x + Xq q + Xv q' + fx                               (the blocks)
+
+``M``, ``Cd``, ``K``, ``F`` are the hull's and the loads' (:mod:`shipmodel.solver.equations`);
+a block adds ``dCd``, ``dK``, ``dF`` (the hull's side of its coupling) and declares ``Cx``,
+``Ax``, ``Xq``, ``Xv``, ``fx``. A block never adds inertia: a load's mass that moves with the
+deck is a load row, the hull's is in its coefficients. The system stays linear in the state,
+so every kernel (:mod:`shipmodel.solver.kernels`) takes it: the matrix exponential and the
+polynomial particular solution of a constant piece, the DOP853 step maps of a time-dependent
+one, the DOP853 loop; the derivatives at the samples, which feed the septic Hermite
+refinement, follow by Leibniz's rule on the polynomials.
+
+A block is a :class:`StateBlock`: its per-case parameters, ``take``, and the methods below.
+The arrays of :class:`Terms` have the powers of ``s`` first and the case axis last.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["TERM_NAMES", "StateBlock", "Terms", "block_terms", "poly_at"]
+
+Array = NDArray[np.float64]
+
+
+@dataclass
+class Terms:
+    """The coefficients of the blocks in a piece, polynomials in ``s`` [s]: ``Cx (p, 2, nx, N)``
+    [lbf/x, lbf ft/x], ``Ax (p, nx, nx, N)`` [1/s], ``Xq``, ``Xv (p, nx, 2, N)``, ``fx (p, nx,
+    N)``, and the hull's side, each None when zero: ``dK``, ``dCd (p, 2, 2, N)``, ``dF (p, 2,
+    N)`` (units of ``K``, ``Cd``, ``F``)."""
+
+    Cx: Array
+    Ax: Array
+    Xq: Array
+    Xv: Array
+    fx: Array
+    dK: Array | None = None
+    dCd: Array | None = None
+    dF: Array | None = None
+
+    def take(self, idx) -> Terms:
+        return Terms(*(None if a is None else np.take(a, idx, axis=-1) for a in self._all()))
+
+    def at(self, s: Array, order: int = 0) -> dict[str, Array | None]:
+        """Every term's ``order``-th derivative at ``s`` (:func:`poly_at`), by name."""
+        return {
+            k: None if a is None else poly_at(a, s, order)
+            for k, a in zip(TERM_NAMES, self._all(), strict=True)
+        }
+
+    def _all(self) -> tuple:
+        return (self.Cx, self.Ax, self.Xq, self.Xv, self.fx, self.dK, self.dCd, self.dF)
+
+
+#: The names of :class:`Terms`' fields, in order.
+TERM_NAMES = ("Cx", "Ax", "Xq", "Xv", "fx", "dK", "dCd", "dF")
+
+
+class StateBlock:
+    """Extra states of a case's physics (this base class: the interface; a block subclasses
+    it). ``size``: its states per case, the same for every case of a batch (the solver groups
+    cases by their blocks' sizes; a block may pad its states with decoupled ones)."""
+
+    size: int = 0
+    #: the names of :meth:`quantities`, the same for every mode
+    quantity_names: tuple[str, ...] = ()
+
+    def take(self, idx) -> StateBlock:
+        """The block of the cases ``idx`` (an index array)."""
+        raise NotImplementedError
+
+    def initial(self, lc, q0: Array) -> Array:
+        """The block's states ``(size, N)`` at ``t = 0``, the hull at rest in ``q0 (2, N)``."""
+        raise NotImplementedError
+
+    def static_load(self, lc) -> Array | None:
+        """What the block adds to the right-hand side of the static equilibrium
+        ``K q_st = F(0)``, ``(2, N)`` [lbf, lbf ft], or None (nothing)."""
+        return None
+
+    def terms(self, lc, mode, t0: Array) -> Terms:
+        """Its coefficients in the pieces that start at ``t0 (N,)`` [s] in ``mode``."""
+        raise NotImplementedError
+
+    def rate(self, lc, mode, t: Array) -> Array:
+        """The fastest rate of its states [1/s] at ``t`` (``(N,)`` or ``(S, N)``), for the
+        step rule."""
+        raise NotImplementedError
+
+    def quantities(self, lc, mode, q: list, x: list, kin) -> dict[str, list[Array]]:
+        """Per-case quantities the block reports, each as ``[f, f', f'', f''']`` from the
+        derivatives ``q = [(z, theta), (z', theta'), ...]`` and ``x = [x, x', ...]`` (each
+        ``(size, ...)``) at the samples: the solver adds ``{name}_max``, ``{name}_min`` over
+        the contact phase to the metrics (refined between samples) and ``name`` to the series.
+        With eq. (16)'s term only the value is asked for (``q`` and ``x`` hold the state
+        alone)."""
+        return {}
+
+
+def poly_at(c: Array, s: Array, order: int = 0) -> Array:
+    """The ``order``-th derivative in ``s`` of ``sum_j c[j] s^j`` (Horner): ``c (p, *rows,
+    N)`` and ``s (*S, N)`` give ``(*rows, *S, N)``."""
+    ns = np.ndim(s)
+    c = c.reshape(c.shape[:-1] + (1,) * max(ns - 1, 0) + c.shape[-1:])
+    p = c.shape[0]
+    shape = np.broadcast_shapes(c.shape[1:], np.shape(s))
+    if order >= p:
+        return np.zeros(shape)
+    k = np.arange(order, p)
+    w = np.ones(p - order)
+    for i in range(order):
+        w *= k - i
+    d = c[order:] * w.reshape((-1,) + (1,) * (c.ndim - 1))
+    total = np.broadcast_to(d[-1], shape).copy()
+    for j in range(p - order - 2, -1, -1):
+        total = total * s + d[j]
+    return total
+
+
+def block_terms(lc, mode, t0: Array) -> Terms | None:
+    """The terms of every block of the cases, their states side by side (``Ax`` block
+    diagonal), or None without blocks."""
+    if not lc.blocks:
+        return None
+    parts = [b.terms(lc, mode, t0) for b in lc.blocks]
+    if len(parts) == 1:
+        return parts[0]
+    n = len(t0)
+    nx = sum(b.size for b in lc.blocks)
+    deg = max(t.Ax.shape[0] for t in parts)
+    for t in parts:
+        deg = max([deg] + [a.shape[0] for a in t._all() if a is not None])
+    out = Terms(
+        Cx=np.zeros((deg, 2, nx, n)),
+        Ax=np.zeros((deg, nx, nx, n)),
+        Xq=np.zeros((deg, nx, 2, n)),
+        Xv=np.zeros((deg, nx, 2, n)),
+        fx=np.zeros((deg, nx, n)),
+    )
+    lo = 0
+    for b, t in zip(lc.blocks, parts, strict=True):
+        hi = lo + b.size
+        out.Cx[: t.Cx.shape[0], :, lo:hi] = t.Cx
+        out.Ax[: t.Ax.shape[0], lo:hi, lo:hi] = t.Ax
+        out.Xq[: t.Xq.shape[0], lo:hi] = t.Xq
+        out.Xv[: t.Xv.shape[0], lo:hi] = t.Xv
+        out.fx[: t.fx.shape[0], lo:hi] = t.fx
+        for name in ("dK", "dCd", "dF"):
+            a = getattr(t, name)
+            if a is not None:
+                if getattr(out, name) is None:
+                    setattr(out, name, np.zeros((deg, *a.shape[1:])))
+                getattr(out, name)[: a.shape[0]] += a
+        lo = hi
+    return out

@@ -1,0 +1,121 @@
+"""The ``maps`` kernel: pieces linear in the state with time-dependent coefficients."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...hermite import horner
+from ...model import stiffness_entries
+from ..dop853 import N_STAGES, NODES, step_maps_into
+from ..equations import coefficient_polynomials, take
+from . import PieceKernel, Round, Run, Samples, hermite_dense
+
+#: Steps whose maps are built at once: their stages (about 2 kB a step) stay in the cache.
+_BLOCK = 1024
+#: Blocks whose stage coefficients are formed together (fewer, longer numpy passes).
+_COEF_BLOCKS = 8
+
+
+class MapsKernel(PieceKernel):
+    """The DOP853 step maps (:func:`shipmodel.solver.dop853.step_maps_into`) of every step of
+    every group of a round in one vectorised pass, then a scan ``Y[k + 1] = Phi_k Y[k]`` per
+    group. The coefficients are polynomials in the time inside a piece
+    (:func:`shipmodel.solver.equations.coefficient_polynomials`, the blocks' terms), so the
+    (step, case) entries of the groups lie side by side on one flat axis, in blocks of
+    :data:`_BLOCK`, each entry's arithmetic elementwise from its case's coefficients: a case's
+    maps do not depend on the cases beside it, and numpy's per-pass overhead is paid once a
+    round. Its steps meet both the integrator's and the interpolation's spacing."""
+
+    name = "maps"
+
+    def spacing(self, x_rk, x_int):
+        return np.minimum(x_rk, x_int)
+
+    def solve(self, rd: Round, plan) -> list[Samples]:
+        run = Run(rd, plan)
+        active, n_max = run.active, int(run.n[0])
+        # entry (k, c): step k of the run's column c, step-major over the leading runs
+        step_at = np.concatenate([[0], np.cumsum(active)])
+        col = np.arange(step_at[-1]) - np.repeat(step_at[:-1], active)
+        k_of = np.repeat(np.arange(n_max), active)
+        t_k, t_0, h_k = run.ts[k_of, col], run.ts[0, col], run.h[col]
+        sub, sm = take(rd.lc, run.g), take(rd.mode, run.g)
+        terms = None if rd.terms is None else rd.terms.take(run.g)
+        polys = coefficient_polynomials(sub, sm, rd.t0[run.g])
+        for j in (1, 2, 4):  # M12, M21, Cd12 negated (exactly: Horner's sums change sign)
+            polys[j] = [-x for x in polys[j]]
+        d = rd.y0.shape[0]
+        n_e = col.size
+        phi = np.empty((d, d + 1, n_e))
+        block = min(n_e, _BLOCK)
+        size = d * (d + 1) * block
+        scratch = (np.empty(N_STAGES * size), np.empty(size), np.empty(size))
+        span = _COEF_BLOCKS * block
+        for lo0 in range(0, n_e, span):
+            hi0 = min(n_e, lo0 + span)
+            # the stage times as the DOP853 loop forms them, as offsets from the piece's start
+            st = t_k[None, lo0:hi0] + NODES[:, None] * h_k[None, lo0:hi0]
+            coef = _stage_rows(sub, polys, terms, col[lo0:hi0], st - t_0[lo0:hi0], d)
+            for lo in range(lo0, hi0, block):
+                hi = min(hi0, lo + block)
+                part = coef[..., lo - lo0 : hi - lo0]
+                step_maps_into(part, h_k[lo:hi], phi[:, :, lo:hi], scratch=scratch)
+        # the scan, every group at once: sample k + 1 of the active[k] leading columns
+        width = run.g.size
+        state_at = np.concatenate([[0], width + step_at])
+        Y = np.empty((d + 1, state_at[-1]))
+        Y[:d, :width], Y[d] = rd.y0[:, run.g], 1.0
+        for k in range(n_max):
+            a, lo, hi = int(active[k]), state_at[k], state_at[k + 1]
+            step = phi[:, :, step_at[k] : step_at[k] + a]
+            np.add.reduce(step * Y[:, lo : lo + a], axis=1, out=Y[:d, hi : hi + a])
+        out = []
+        for p, (n, g) in enumerate(plan):
+            at = state_at[: n + 1][:, None] + run.start[p] + np.arange(g.size)[None, :]
+            ts = run.ts[: n + 1, run.start[p] : run.start[p] + g.size]
+            smp = Samples(ts, np.ascontiguousarray(Y[:d, at].transpose(1, 0, 2)))
+            out.append(hermite_dense(rd, g, smp, run.h[run.start[p] : run.start[p] + g.size])
+                       if rd.dense else smp)  # fmt: skip
+        return out
+
+
+def _stage_rows(lc, polys, terms, c, s, d: int):
+    """The rows of ``A`` below the first two (:func:`step_maps_into`'s ``coef``) at the
+    stage offsets ``s (N_STAGES, E)`` [s] of the entries whose cases are ``c``."""
+    m11, nm12, nm21, m22, nc12, c22, f1, f2 = (horner([x[c] for x in p], s) for p in polys)
+    det = m11 * m22 - nm12 * nm21
+    i11, i12, i21, i22 = m22 / det, nm12 / det, nm21 / det, m11 / det
+    K = [np.asarray(x)[c] for x in stiffness_entries(lc)]
+    E, b = np.asarray(lc.E)[c], np.asarray(lc.b)[c]
+    coef = np.empty((N_STAGES, d - 2, d + 1, c.size))
+    for r, (ia, ib) in enumerate(((i11, i12), (i21, i22))):
+        np.subtract(ia * -K[0], ib * K[2], out=coef[:, r, 0])
+        np.subtract(ia * -K[1], ib * K[3], out=coef[:, r, 1])
+        np.subtract(ib * E, ia * b, out=coef[:, r, 2])
+        np.subtract(ia * nc12, ib * c22, out=coef[:, r, 3])
+        np.add(ia * f1, ib * f2, out=coef[:, r, d])
+    if terms is not None:
+        _block_rows(terms.take(c), s, (i11, i12, i21, i22), coef, d)
+    return coef
+
+
+def _block_rows(terms, s, inv, coef, d: int) -> None:
+    """The blocks' part of the stage rows: ``-M^-1 (dK, dCd, Cx)`` and ``M^-1 dF`` added to
+    the acceleration rows, and the blocks' own rows ``[Xq, Xv, Ax, fx]``."""
+    at = terms.at(s)
+    i11, i12, i21, i22 = inv
+    for r, (ia, ib) in enumerate(((i11, i12), (i21, i22))):
+        for name, lo in (("dK", 0), ("dCd", 2)):
+            if at[name] is not None:
+                for j in range(2):
+                    coef[:, r, lo + j] -= ia * at[name][0, j] + ib * at[name][1, j]
+        for j in range(d - 4):
+            coef[:, r, 4 + j] = -(ia * at["Cx"][0, j] + ib * at["Cx"][1, j])
+        if at["dF"] is not None:
+            coef[:, r, d] += ia * at["dF"][0] + ib * at["dF"][1]
+    xr = slice(2, d - 2)
+    coef[:, xr, 0:2] = np.moveaxis(at["Xq"], 2, 0)
+    coef[:, xr, 2:4] = np.moveaxis(at["Xv"], 2, 0)
+    coef[:, xr, 4:d] = np.moveaxis(at["Ax"], 2, 0)
+    coef[:, xr, d] = np.moveaxis(at["fx"], 1, 0)
+
