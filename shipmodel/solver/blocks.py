@@ -98,6 +98,19 @@ class StateBlock:
         step rule."""
         raise NotImplementedError
 
+    def instants(self, lc) -> Array | None:
+        """The block's own instants ``(N, k)`` [s] that cut the run into pieces (a touch-down,
+        a release; inf for none), or None."""
+        return None
+
+    def transition(self, lc, t: Array, status: NDArray[np.int8], y: Array):
+        """The loads' status ``(N, n_loads)`` and the state ``(d, N)`` at the start of a
+        piece at ``t`` [s] (``lc``: the cases running), changed where the block's physics
+        says so (a load landing at its instant with its states' initial values; the codes
+        :data:`shipmodel.solver.equations.ON_DECK` and ``LEFT``, or the block's own, which
+        keep a load off the deck); returns them (the same arrays when nothing changes)."""
+        return status, y
+
     def quantities(self, lc, mode, q: list, x: list, kin) -> dict[str, list[Array]]:
         """Per-case quantities the block reports, each as ``[f, f', f'', f''']`` from the
         derivatives ``q = [(z, theta), (z', theta'), ...]`` and ``x = [x, x', ...]`` (each

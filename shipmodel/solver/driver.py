@@ -19,6 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..parameters import ParameterError
 from .arith import ladder
+from .blocks import StateBlock
 from .equations import LEFT, Mode, static_state, take
 from .kernels import KERNELS, OPTIONS, Round, Samples
 from .metrics import case_metrics
@@ -106,6 +107,8 @@ def run(lc, plan: Plan, settings, theta_term: bool, kernel: str, lay: Layout, fi
         active = np.nonzero(st.t_cur < plan.t_run)[0]
         if not active.size:
             break
+        if _transitions(lc, st, active):
+            first = None  # a status changed: the first round's pieces are planned anew
         args = (lc, plan, st, active, settings, theta_term, kernel, first)
         rd, code, n, tail_end = _next_round(*args)
         first = None
@@ -113,6 +116,20 @@ def run(lc, plan: Plan, settings, theta_term: bool, kernel: str, lay: Layout, fi
             continue
         _solve_round(lc, rd, code, n, tail_end, st, lay)
     return _records(st, len(lc)), st
+
+
+def _transitions(lc, st: RunState, active) -> bool:
+    """The blocks' transitions (:meth:`shipmodel.solver.blocks.StateBlock.transition`) at the
+    start of the active cases' pieces; whether any status changed."""
+    changed = False
+    for b in lc.blocks:
+        if type(b).transition is StateBlock.transition:
+            continue
+        status, y = b.transition(take(lc, active), st.t_cur[active], st.status[active],
+                                 st.y_cur[:, active])  # fmt: skip
+        changed |= bool((status != st.status[active]).any())
+        st.status[active], st.y_cur[:, active] = status, y
+    return changed
 
 
 def _next_round(lc, plan: Plan, st: RunState, active, settings, theta_term, kernel, first):

@@ -166,6 +166,8 @@ def _rows(a: Array | None, r: int, v) -> Array | None:
     arrays), summed over the columns in order; None when ``a`` is None."""
     if a is None:
         return None
+    if not a.shape[1]:  # a block without states of its own
+        return 0.0
     total = a[r, 0] * v[0]
     for c in range(1, a.shape[1]):
         total = total + a[r, c] * v[c]
@@ -341,6 +343,8 @@ def _block_leibniz(tb: list[dict], k: int, q: list, xs: list, r1, r2):
 
 def _state_leibniz(tb: list[dict], k: int, q: list, xs: list) -> Array:
     """``x^(k+1)`` from the derivatives up to ``q^(k+1)``, ``x^(k)``."""
+    if not xs[0].shape[0]:
+        return xs[0]
     rows = []
     for i in range(xs[0].shape[0]):
         total = 0.0

@@ -88,6 +88,8 @@ def plan_run(lc, settings, theta_term: bool, paper, n_paper, y_st: Array) -> Pla
     # only the instants reached on the deck: a stop beyond a departure is none
     instants = np.concatenate([start, stop, leave], axis=1)
     instants = np.where(np.concatenate([lc.present] * 3, axis=1), instants, np.inf)
+    extra = [b.instants(lc) for b in lc.blocks]
+    instants = np.concatenate([instants] + [x for x in extra if x is not None], axis=1)
     finite = np.where(np.isfinite(instants), instants, 0.0)
     t_last = finite.max(axis=1)
     all_leave = np.where(lc.present, np.isfinite(leave), True).all(axis=1)  # padding aside

@@ -202,3 +202,99 @@ def test_a_two_way_filter_under_a_moving_mass_matches_the_reference(kernel, thet
     for row, name, scale in ((0, "z", q0[0]), (1, "theta", q0[1]), (4, "x_filter", q0[0])):
         got = res.series[name][0][: t.size]
         np.testing.assert_allclose(got, ref[row], rtol=0, atol=rtol * abs(scale), err_msg=name)
+
+
+class ResetFilter(Filter):
+    """The one-way filter, with ``x := z`` at ``t_reset`` [s] (an instant of the block)."""
+
+    def __init__(self, n: int, delta: float, t_reset: float) -> None:
+        super().__init__(n, delta)
+        self.t_reset = np.full(n, t_reset)
+
+    def take(self, idx):
+        out = super().take(idx)
+        out.t_reset = np.take(self.t_reset, idx)
+        return out
+
+    def instants(self, lc):
+        return self.t_reset[:, None]
+
+    def transition(self, lc, t, status, y):
+        at = t == self.t_reset  # a piece starts at the mark itself
+        y = y.copy()
+        y[4] = np.where(at, y[0], y[4])
+        return status, y
+
+
+class Landing(StateBlock):
+    """A load off the deck (status 2) until ``t_land`` [s], and out of the static
+    equilibrium; no states of its own (``size = 0``)."""
+
+    size = 0
+
+    def __init__(self, load: int, t_land: float) -> None:
+        self.load, self.t_land = load, t_land
+
+    def take(self, idx):
+        return self
+
+    def initial(self, lc, q0):
+        return np.zeros((0, len(lc)))
+
+    def static_load(self, lc):
+        i, m = self.load, lc.m[:, self.load]
+        return -np.stack([m * lc.g0, m * lc.g0 * (lc.Lg - lc.x0[:, i])])
+
+    def instants(self, lc):
+        return np.full((len(lc), 1), self.t_land)
+
+    def terms(self, lc, mode, t0):
+        z = np.zeros((1, 0, 0, len(t0)))
+        return Terms(Cx=np.zeros((1, 2, 0, len(t0))), Ax=z, Xq=np.zeros((1, 0, 2, len(t0))),
+                     Xv=np.zeros((1, 0, 2, len(t0))), fx=np.zeros((1, 0, len(t0))))  # fmt: skip
+
+    def rate(self, lc, mode, t):
+        return np.zeros(np.shape(t))
+
+    def transition(self, lc, t, status, y):
+        status = status.copy()
+        now = status[:, self.load]
+        status[:, self.load] = np.where(t < self.t_land, 2, np.where(now == 2, 0, now))
+        return status, y
+
+
+def test_a_blocks_instant_cuts_the_run_and_resets_its_state():
+    """A reset of the filter at its own instant: ``x - z = delta exp(-t / T)`` before it, 0
+    after it, within rtol of the static heave (the instant is a mark: the piece ends there)."""
+    rtol, loads = 1e-8, CASES["launch"]
+    bare = _solve([loads], None, "auto", rtol)
+    delta, t_reset = 0.2 * float(bare.metrics["z_st"][0]), 0.9
+    res = _solve([loads], ResetFilter(1, delta, t_reset), "auto", rtol)
+    s = res.series
+    inside = np.isfinite(s["z"][0])
+    t = s["t"][0][inside]
+    want = s["z"][0][inside] + np.where(t < t_reset, delta * np.exp(-t / T_FILTER), 0.0)
+    scale = abs(float(bare.metrics["z_st"][0]))
+    np.testing.assert_allclose(s["x_filter"][0][inside], want, rtol=0, atol=rtol * scale)
+
+
+def test_a_load_that_lands_later_is_off_the_deck_until_then():
+    """A block keeps a mass off the deck (and out of the static equilibrium) until ``t_land``
+    [s], beside a parked one: before it the hull rests in the equilibrium with the parked one
+    alone (a constant piece from its particular solution: to rounding), the landing load's
+    contact force is 0 and it is not on the deck; after it the load weighs on the hull, which
+    settles to the equilibrium with both (the damping of eq. 22, 40 periods of free window)."""
+    loads, t_land = [DeckLoad("mass", 10.0, 3.0), DeckLoad("mass", 25.0, 9.0)], 2.0
+    lc = LoadCases.from_cases(SHIP, [loads], blocks=(Landing(1, t_land),))
+    res = solve(lc, SolverSettings(free_periods=40.0), np.linspace(0.0, 1.0, 201))
+    k = np.array(stiffness_entries(SHIP), float).reshape(2, 2)
+    g0 = SHIP.g0
+    q_off = np.linalg.solve(k, [10.0 * g0, 10.0 * g0 * (SHIP.Lg - 3.0)])
+    q_on = q_off + np.linalg.solve(k, [25.0 * g0, 25.0 * g0 * (SHIP.Lg - 9.0)])
+    t, ls = res.series["t"][0], res.load_series
+    before = t < t_land
+    assert not ls["on_deck"][0, 1][before].any() and ls["on_deck"][0, 1][~before].all()
+    np.testing.assert_array_equal(ls["P"][0, 1][before], 0.0)
+    np.testing.assert_allclose(res.metrics["z_st"][0], q_off[0], rtol=1e-12)
+    np.testing.assert_allclose(res.series["z"][0][before], q_off[0], rtol=1e-12)
+    np.testing.assert_allclose(res.series["z"][0][-1], q_on[0], rtol=1e-4)
