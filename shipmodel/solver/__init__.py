@@ -18,19 +18,7 @@ from .result import (
 from .settings import SolverError, SolverSettings
 
 __all__ = [
-    "DEFAULT_TAU",
-    "DEPARTURES",
-    "KERNELS",
-    "LOAD_METRICS",
-    "LOAD_TIMESERIES",
-    "METRICS",
-    "OPTIONS",
-    "PHASES",
-    "SolveResult",
-    "SolverError",
-    "SolverSettings",
-    "StateBlock",
-    "TIMESERIES",
-    "Terms",
-    "solve",
+    "DEFAULT_TAU", "DEPARTURES", "KERNELS", "LOAD_METRICS", "LOAD_TIMESERIES", "METRICS",
+    "OPTIONS", "PHASES", "SolveResult", "SolverError", "SolverSettings", "StateBlock",
+    "TIMESERIES", "Terms", "solve"
 ]

@@ -13,18 +13,9 @@ from numpy.typing import NDArray
 from ..model import solve2
 
 __all__ = [
-    "RK_ORDER",
-    "contact_force_gain",
-    "damping_norm",
-    "distinct_rows",
-    "ladder",
-    "matmul_cases",
-    "scan",
-    "solve2",
-    "step_exponential",
-    "step_exponential_distinct",
-    "weighted_sum",
-    "weighted_sum_into",
+    "RK_ORDER", "contact_force_gain", "damping_norm", "distinct_rows", "ladder", "matmul_cases",
+    "scan", "solve2", "step_exponential", "step_exponential_distinct", "weighted_sum",
+    "weighted_sum_into"
 ]
 
 Array = NDArray[np.float64]

@@ -1,24 +1,13 @@
-"""The extension seam of the state: blocks of extra first-order states a case's physics declares
-(docs/model.md, "The state and its blocks").
-
-The solver's state is ``y = (q, q', x)``: ``q = (z, theta)``, its rates, and ``x``, the states
-of the case's blocks side by side (none for the paper's model). Inside a piece the equations
-are, with every coefficient a polynomial in ``s = t - t0`` (the piece's start ``t0``)::
+"""The extension seam of the state (docs/model.md, "The state and its blocks"): blocks of extra
+first-order states ``x`` that a case's physics declares, the state being ``y = (q, q', x)``.
+Inside a piece, with every coefficient a polynomial in ``s = t - t0``::
 
     M q'' + (Cd + dCd) q' + (K + dK) q + Cx x = F + dF         (the hull, eqs. 1-2 and loads)
     x' = Ax x + Xq q + Xv q' + fx                               (the blocks)
 
-``M``, ``Cd``, ``K``, ``F`` are the hull's and the loads' (:mod:`shipmodel.solver.equations`);
-a block adds ``dCd``, ``dK``, ``dF`` (the hull's side of its coupling) and declares ``Cx``,
-``Ax``, ``Xq``, ``Xv``, ``fx``. A block never adds inertia: a load's mass that moves with the
-deck is a load row, the hull's is in its coefficients. The system stays linear in the state,
-so every kernel (:mod:`shipmodel.solver.kernels`) takes it: the matrix exponential and the
-polynomial particular solution of a constant piece, the DOP853 step maps of a time-dependent
-one, the DOP853 loop; the derivatives at the samples, which feed the septic Hermite
-refinement, follow by Leibniz's rule on the polynomials.
-
-A block is a :class:`StateBlock`: its per-case parameters, ``take``, and the methods below.
-The arrays of :class:`Terms` have the powers of ``s`` first and the case axis last.
+A block adds ``dCd``, ``dK``, ``dF`` (the hull's side of its coupling) and declares ``Cx``,
+``Ax``, ``Xq``, ``Xv``, ``fx`` (:class:`Terms`, the powers of ``s`` first and the case axis
+last); it adds no inertia. The system stays linear in the state, so every kernel takes it.
 """
 
 from __future__ import annotations

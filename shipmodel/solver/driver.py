@@ -1,12 +1,7 @@
-"""The one driver: every case's run cut into pieces (:mod:`shipmodel.solver.pieces`), the
-pieces of all cases advanced in rounds, grouped by kernel and step count, each group solved by
-its kernel (:mod:`shipmodel.solver.kernels`), the losses of contact located and the pieces cut
-there, the records of every step stitched (:mod:`shipmodel.solver.refine`).
-
-Each round takes the next piece of every case still running: from its current time to its
-next mark (a kinematic instant or the end of the run), or to a loss of contact found inside
-it. A case whose loads have all gone and passed their departures leaves the rounds: its free
-vibration is exact from that instant (:mod:`shipmodel.solver.free`). Every operation is
+"""The one driver: the pieces of all cases (:mod:`shipmodel.solver.pieces`) advanced in
+rounds, grouped by kernel and step count, each group solved by its kernel
+(:mod:`shipmodel.solver.kernels`), the losses of contact located and the pieces cut there, the
+records of every step stitched (:mod:`shipmodel.solver.refine`). Every operation is
 elementwise over the cases, so a case's numbers are those it gets alone.
 """
 
@@ -244,15 +239,11 @@ def _sample_batches(sizes: list[tuple[int, int]]) -> list[list[int]]:
 
 
 def _round_data(rd: Round, groups: list, st: RunState, lay: Layout) -> dict:
-    """The refinement data at the samples of every group of the round (eq. 16's term off),
-    batch by batch: the groups' samples side by side as the columns of one table ``(n + 1,
-    width)`` (``n`` the batch's longest; a shorter group's last sample repeated after its
-    end, which adds no candidate of a loss of contact: its intervals have no length and equal
-    ends), :func:`shipmodel.solver.refine.sample_data` and the losses of contact on it
-    (elementwise, so each column's values are the group's own to the bit). The table's rows
-    flat, ``(W, (n + 1) width)`` (sample ``s`` of column ``c`` at ``s width + c``), join the
-    run's data. Returns per group its columns' start in the data, the width and its losses
-    of contact."""
+    """The refinement data at the samples of every group of the round and their losses of
+    contact, batch by batch: the groups' samples side by side as the columns of one table
+    ``(n + 1, width)`` (a shorter group's last sample repeated: intervals of no length, no
+    candidate), its rows flat (sample ``s`` of column ``c`` at ``s width + c``) joining the
+    run's data. Returns per group its columns' start in the data, the width, its losses."""
     seps = {}
     for batch in _sample_batches([(x[0], x[1].size) for x in groups]):
         part = [groups[i] for i in batch]

@@ -9,6 +9,8 @@ vibration after the last load has gone is exact (:func:`shipmodel.solver.free.fr
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -211,51 +213,43 @@ def _dense_maxima(lc, rec, info, lay: Layout, windows, weights) -> dict:
     """:func:`_hermite_maxima` with eq. (16)'s term: golden-section search on the dense
     output (the blocks' quantities from the state's values)."""
     z_st, th_st, leave = info["z_st"], info["theta_st"], info["leave"]
-    n_cases, every = len(lc), np.ones(len(rec.t0), bool)
-    out = {}
+    every = np.ones(len(rec.t0), bool)
 
-    def state(row, scale, sign):
-        return lambda at, t: sign * at.state(t, slice(row, row + 1))[0] / scale[at.case]
+    def ext(fn, window, valid=every):
+        return extremum(lc, rec, lay, fn, valid, *windows[window], len(lc))
 
-    for key, fn in (
-        (("state", 0, 1.0), state(0, z_st, 1.0)),
-        (("state", 1, 1.0), state(1, th_st, 1.0)),
-        (("state", 1, -1.0), state(1, th_st, -1.0)),
-    ):
-        out[key] = extremum(lc, rec, lay, fn, every, *windows["contact"], n_cases)
+    def state(at, t, row, scale, sg):
+        return sg * at.state(t, slice(row, row + 1))[0] / scale[at.case]
+
+    def qs(at: At, t, row, scale, absolute):
+        on = at.sub.present & ((at.t0 + 0.5 * at.h)[:, None] < leave[at.case])
+        u, u1, u2 = kinematics(at.sub, Mode(on, at.mode.run, at.mode.t_frozen), t[:, None])
+        v = quasi_static(at.sub, on, (u1, u2, at.sub.Lg[:, None] - u), 0.0 * t)[0][row]
+        return np.abs(v / scale[at.case]) if absolute else v / scale[at.case]
+
+    def quantity(at: At, t, name, sg):
+        y, got = at.state(t), {}
+        for b in lc.blocks:
+            got.update(b.quantities(at.sub, at.mode, [y[0:2], y[2:4]], [y[4:]], None))
+        return sg * got[name][0]
+
+    out = {
+        ("state", 0, 1.0): ext(partial(state, row=0, scale=z_st, sg=1.0), "contact"),
+        ("state", 1, 1.0): ext(partial(state, row=1, scale=th_st, sg=1.0), "contact"),
+        ("state", 1, -1.0): ext(partial(state, row=1, scale=th_st, sg=-1.0), "contact"),
+        ("qs", 0): ext(partial(qs, row=0, scale=z_st, absolute=False), "ref"),
+        ("qs", 1): ext(partial(qs, row=1, scale=th_st, absolute=True), "ref"),
+    }
     for i in range(lc.n_loads):
         for sg in (1.0, -1.0):
 
             def force(at: At, t, i=i, sg=sg):
                 return sg * at.forces(t, True)[1][:, i] / weights[at.case, i]
 
-            out[("force", i, sg)] = extremum(
-                lc, rec, lay, force, rec.mode.on[:, i], *windows["run"], n_cases
-            )
-    for row, scale, absolute in ((0, z_st, False), (1, th_st, True)):
-
-        def qs(at: At, t, row=row, scale=scale, absolute=absolute):
-            on = at.sub.present & ((at.t0 + 0.5 * at.h)[:, None] < leave[at.case])
-            mode = Mode(on, at.mode.run, at.mode.t_frozen)
-            u, u1, u2 = kinematics(at.sub, mode, t[:, None])
-            kin = (u1, u2, at.sub.Lg[:, None] - u)
-            v = quasi_static(at.sub, on, kin, 0.0 * t)[0][row] / scale[at.case]
-            return np.abs(v) if absolute else v
-
-        out[("qs", row)] = extremum(lc, rec, lay, qs, every, *windows["ref"], n_cases)
+            out[("force", i, sg)] = ext(force, "run", rec.mode.on[:, i])
     for name in lay.quantities:
         for sg in (1.0, -1.0):
-
-            def quantity(at: At, t, name=name, sg=sg):
-                y = at.state(t)
-                got = {}
-                for b in lc.blocks:
-                    got.update(b.quantities(at.sub, at.mode, [(y[0], y[1]), (y[2], y[3])],
-                                            [y[4:]], None))  # fmt: skip
-                return sg * got[name][0]
-
-            out[(name, 0, sg)] = extremum(lc, rec, lay, quantity, every, *windows["contact"],
-                                          n_cases)  # fmt: skip
+            out[(name, 0, sg)] = ext(partial(quantity, name=name, sg=sg), "contact")
     return out
 
 

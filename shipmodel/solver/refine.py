@@ -1,13 +1,7 @@
-"""The solution between samples: the records of every step, the refinement data at the
-samples (derivatives from the equations), the evaluation of a record at any time, the roots
-of the contact forces (losses of contact) and the extrema (docs/model.md, "Refinement between
-samples").
-
-Pieces solved by a kernel with ``hermite`` (``exact``, ``maps``) carry at every sample the
-derivatives of the state from the equations, the contact forces with three derivatives, the
-quasi-static response and the blocks' quantities (:class:`Layout`'s rows): the septic Hermite
-interpolant of each gives its roots and extrema between samples. Pieces of the ``rk`` kernel
-carry their dense output: bisection and golden-section search on it.
+"""The solution between samples (docs/model.md, "Refinement between samples"): the records of
+every step, the refinement data at the samples (derivatives from the equations: the septic
+Hermite interpolant of each quantity between them), a record's state at any time, the losses
+of contact, and, for the ``rk`` kernel's dense output, bisection and golden-section search.
 """
 
 from __future__ import annotations

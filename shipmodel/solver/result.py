@@ -9,66 +9,27 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
-    "DEFAULT_TAU",
-    "DEPARTURES",
-    "LOAD_METRICS",
-    "LOAD_TIMESERIES",
-    "METRICS",
-    "PHASES",
-    "SolveResult",
-    "TIMESERIES",
-    "empty_result",
+    "DEFAULT_TAU", "DEPARTURES", "LOAD_METRICS", "LOAD_TIMESERIES", "METRICS", "PHASES",
+    "SolveResult", "TIMESERIES", "empty_result"
 ]
 
 #: Per-case metrics, in output order; :func:`shipmodel.solver.solve` adds ``t_end`` (the end
 #: of the run [s]) and ``general`` (a case other than the paper's model, or one solved with
 #: the several-loads calibration).
 METRICS: tuple[str, ...] = (
-    "z_st",
-    "theta_st",
-    "t1",
-    "v0_norm",
-    "mass_ratio",
-    "z_max_norm",
-    "z_max_norm_free",
-    "theta_max_norm",
-    "theta_min_norm",
-    "theta_absmax_norm",
-    "theta_absmax_norm_free",
-    "P_min_ratio",
-    "P_max_ratio",
-    "separated",
-    "tau_sep",
-    "tau_z_max",
-    "tau_theta_absmax",
-    "tau_P_min",
-    "z_qs_max_norm",
-    "theta_qs_absmax_norm",
-    "n_steps",
+    "z_st", "theta_st", "t1", "v0_norm", "mass_ratio", "z_max_norm", "z_max_norm_free",
+    "theta_max_norm", "theta_min_norm", "theta_absmax_norm", "theta_absmax_norm_free",
+    "P_min_ratio", "P_max_ratio", "separated", "tau_sep", "tau_z_max", "tau_theta_absmax",
+    "tau_P_min", "z_qs_max_norm", "theta_qs_absmax_norm", "n_steps"
 )
 #: Time-series columns (besides ``tau`` and ``phase``).
 TIMESERIES: tuple[str, ...] = (
-    "t",
-    "z",
-    "theta",
-    "zdot",
-    "thetadot",
-    "P",
-    "z_norm",
-    "theta_norm",
-    "P_norm",
-    "P_ratio",
+    "t", "z", "theta", "zdot", "thetadot", "P", "z_norm", "theta_norm", "P_norm", "P_ratio"
 )
 #: Per-load metrics (arrays ``(N, n_loads)``).
 LOAD_METRICS: tuple[str, ...] = (
-    "P_min_ratio",
-    "P_max_ratio",
-    "separated",
-    "tau_sep",
-    "t_sep",
-    "t_leave",
-    "tau_leave",
-    "departure",
+    "P_min_ratio", "P_max_ratio", "separated", "tau_sep", "t_sep", "t_leave", "tau_leave",
+    "departure"
 )
 #: Per-load time series (arrays ``(N, n_loads, len(tau))``).
 LOAD_TIMESERIES: tuple[str, ...] = ("u", "P", "P_ratio", "on_deck")

@@ -1,29 +1,12 @@
-"""The step rule: how many fixed steps a piece of a run takes, and its two calibrations.
-
-A piece of duration ``T`` [s] whose fastest rate is ``rho`` [1/s] (the higher undamped
-frequency plus the norm of ``M^-1 Cd``, :func:`shipmodel.solver.equations.rate`) covers
-``rho T`` radians of it. Its steps of length ``h`` must meet two targets:
-
-- the fixed-step DOP853 of the moving pieces: its global error ``C (rho h)^8 rho T`` stays
-  below ``rtol`` (:func:`rk_spacing`, ``C`` calibrated against a tight-tolerance reference);
-- the septic Hermite interpolation between samples (every extremum, loss of contact and
-  series value between samples of a moving piece comes from it): its error ``C4 (rho h)^8``
-  with ``C4 = 1 / (8! 4^4)`` stays below its target (:func:`interp_spacing`).
-
-A mass's contact force amplifies the state's error (:func:`contact_force_gain`): a mass's
-target is divided by that gain. The step count is the piece's radians over its kernel's
-spacing, at least ``min_steps``, rounded up on :func:`ladder` (:func:`step_count`).
-
-Two calibrations (:class:`Calibration`), each measured against DOP853 at tight tolerance:
-
-- the paper's model (one load at constant speed from ``t = 0``): ``C = 3e-6``, ``rho`` the
-  largest at ``tau`` = 0, 0.5 and 1 of the contact phase, ``T`` that phase (:func:`steps_for`),
-  the interpolation at ``rtol``;
-- every other case: ``C = 3e-7``, ``rho`` at ``t = 0`` and ``T`` the whole run for the
-  integrator's spacing, at most 0.7 rad a step, the interpolation at a tenth of ``rtol``
-  (at the bound itself the launch cases reached 0.7 rtol at rtol 1e-10).
-
-Their answers differ within the target; keeping each is what keeps each case's answers.
+"""The step rule: how many fixed steps a piece of ``rho T`` radians takes (``rho`` [1/s] its
+fastest rate, :func:`shipmodel.solver.equations.rate`), and its two calibrations
+(docs/model.md, "Numerical methods"). The steps meet two targets: the fixed-step DOP853's
+global error ``C (rho h)^8 rho T`` below ``rtol`` (:func:`rk_spacing`) and the septic Hermite
+interpolation's ``C4 (rho h)^8``, ``C4 = 1 / (8! 4^4)``, below its target
+(:func:`interp_spacing`); a mass's target divided by its contact force's gain
+(:func:`contact_force_gain`); the count rounded up on :func:`ladder` (:func:`step_count`).
+The paper's model keeps the calibration measured on it (:data:`PAPER`, :func:`steps_for`),
+every other case takes :data:`GENERAL`: changing either would change its answers.
 """
 
 from __future__ import annotations
@@ -38,14 +21,8 @@ from .arith import RK_ORDER, contact_force_gain, ladder
 from .equations import Mode, rate, static_state
 
 __all__ = [
-    "Calibration",
-    "GENERAL",
-    "PAPER",
-    "contact_force_gain",
-    "interp_spacing",
-    "rk_spacing",
-    "step_count",
-    "steps_for",
+    "Calibration", "GENERAL", "PAPER", "contact_force_gain", "interp_spacing", "rk_spacing",
+    "step_count", "steps_for"
 ]
 
 Array = NDArray[np.float64]

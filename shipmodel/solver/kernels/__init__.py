@@ -1,21 +1,11 @@
 """The table of piece kernels (docs/model.md, "Numerical methods"), in the manner of
-``scipy.integrate.solve_ivp``'s ``METHODS``: each solves a group of pieces of equal step count
-to their sampled states.
-
-A kernel is a :class:`PieceKernel`: ``spacing`` gives the largest ``rho h`` [rad] of its steps
-from the step rule's two targets (the integrator's and the interpolation's), and ``solve``
-takes a :class:`Round` (the pieces of a round: their cases, mode, ends, initial states and the
-blocks' terms) and its groups ``(n, g)`` (``g`` the group's pieces among the round's, ``n``
-their equal steps), and returns one :class:`Samples` per group. A kernel whose ``hermite`` is
-true leaves the refinement to the driver: the derivatives at its samples come from the
-equations, once per round, and give the septic Hermite interpolant between them; one whose
-``hermite`` is false (``rk``) returns its own dense output.
-
-- ``exact``: constant coefficients (loads parked or gone, forces only, free vibration): the
-  matrix exponential with the polynomial particular solution;
-- ``maps``: linear in the state, time-dependent (moving masses): the vectorised DOP853 step
-  maps and a scan;
-- ``rk``: the DOP853 loop with its dense output, for eq. (16)'s ``h theta theta''`` term.
+``scipy.integrate.solve_ivp``'s methods: each a :class:`PieceKernel` that gives the largest
+``rho h`` [rad] of its steps (``spacing``, from the integrator's and the interpolation's) and
+solves the groups ``(n, g)`` of a :class:`Round` to their samples (``solve``): ``exact``
+(constant coefficients: the matrix exponential and the polynomial particular solution),
+``maps`` (linear, time-dependent: the vectorised DOP853 step maps and a scan) and ``rk`` (the
+DOP853 loop with its dense output, for eq. 16's term). A kernel with ``hermite`` leaves the
+refinement to the driver (derivatives from the equations at its samples).
 """
 
 from __future__ import annotations
