@@ -23,23 +23,21 @@ Array = NDArray[np.float64]
 def _exact_state(lc, rec: Records, r, t: Array) -> Array:
     """The state ``(d, Q)`` at the times ``t`` in the records ``r`` of constant pieces:
     ``y_p(t) + exp(A (t - t0)) (y(t0) - y_p(t0))`` from the start ``t0`` of each one's piece,
-    its times side by side (:func:`shipmodel.solver.free.free_response` per piece)."""
-    pid, inv = np.unique(rec.piece[r], return_inverse=True)
-    first = np.zeros(pid.size, np.int64)
-    first[inv[::-1]] = np.arange(r.size)[::-1]  # a record of each piece
+    its times side by side (:func:`shipmodel.solver.free.free_response` per piece; the points
+    come by case and time, so a piece's are a run of them)."""
+    pid = rec.piece[r]
+    new = np.r_[True, pid[1:] != pid[:-1]]
+    run = np.cumsum(new) - 1
+    first = np.nonzero(new)[0]  # a record of each piece
+    slot = np.arange(r.size) - first[run]
     rf = r[first]
-    sub, mode, t0 = lc.take(rec.case[rf]), rec.mode.take(rf), rec.piece_t0[pid]
+    sub, mode, t0 = lc.take(rec.case[rf]), rec.mode.take(rf), rec.piece_t0[pid[first]]
     (p0, p1, p2), a = first_order(sub, mode, t0, block_terms(sub, mode, t0))
-    order = np.argsort(inv, kind="stable")
-    counts = np.bincount(inv, minlength=pid.size)
-    slot = np.arange(r.size) - np.repeat(np.cumsum(counts) - counts, counts)
-    grid = np.repeat(t0[:, None], counts.max(), axis=1)
-    grid[inv[order], slot] = t[order]
-    y = free_response(a, rec.piece_y0[:, pid] - p0, t0, grid)
-    out = np.empty((a.shape[0], r.size))
-    out[:, order] = y[:, inv[order], slot]
-    s = t - t0[inv]
-    return out + (p0[:, inv] + p1[:, inv] * s + p2[:, inv] * s * s)
+    grid = np.repeat(t0[:, None], int(slot.max()) + 1, axis=1)
+    grid[run, slot] = t
+    y = free_response(a, rec.piece_y0[:, pid[first]] - p0, t0, grid)[:, run, slot]
+    s = t - t0[run]
+    return y + (p0[:, run] + p1[:, run] * s + p2[:, run] * s * s)
 
 
 def _hermite_rows(rec: Records, r, t: Array, rows: list[list[int]]) -> list[Array]:
