@@ -100,6 +100,14 @@ class StateBlock:
         keep a load off the deck); returns them (the same arrays when nothing changes)."""
         return status, y
 
+    def contact(self, lc, mode, q: list, x: list, kin, P: list[Array]) -> list[Array]:
+        """Each load's contact force ``P_i`` [lbf] and its derivatives ``P (..., n_loads)``
+        as the block changes them (a sprung load's wheel: its gear's force on the unsprung
+        mass's), from the derivatives ``q``, ``x`` (as for :meth:`quantities`; ``kin`` the
+        loads' ``u'``, ``u''``, ``Lt``): the force whose root is the loss of contact and whose
+        extremes are ``P_min_ratio``, ``P_max_ratio``. Unchanged by default."""
+        return P
+
     def quantities(self, lc, mode, q: list, x: list, kin) -> dict[str, list[Array]]:
         """Per-case quantities the block reports, each as ``[f, f', f'', f''']`` from the
         derivatives ``q = [(z, theta), (z', theta'), ...]`` and ``x = [x, x', ...]`` (each

@@ -232,7 +232,11 @@ def contact_forces(lc, mode: Mode, y, zdd, thdd, kin, theta_term: bool) -> Array
     if theta_term:
         p = p + lc.m * lc.h * (y[1] * thdd)[..., None]
     p = np.where(lc.is_mass, p, lc.m * lc.g0[:, None])
-    return np.where(mode.on, p, 0.0)
+    p = np.where(mode.on, p, 0.0)
+    for b in lc.blocks:  # the blocks' share of the contact forces
+        q = [(y[0], y[1]), (y[2], y[3]), (zdd, thdd)]
+        p = b.contact(lc, mode, q, [y[4:]], kin, [p])[0]
+    return p
 
 
 def _dot(a, x, b, y):  # a x + b y, a term left out where its coefficient is None
@@ -357,7 +361,7 @@ def _state_leibniz(tb: list[dict], k: int, q: list, xs: list) -> Array:
     return np.stack(rows)
 
 
-def force_derivatives(lc, mode: Mode, q, kin) -> list[Array]:
+def force_derivatives(lc, mode: Mode, q, kin, xs=None) -> list[Array]:
     """``P_i`` [lbf] and its first three time derivatives for every load, each
     ``(R, n_loads)``, from ``q^(k)`` of :func:`derivatives`: eq. (17) with ``v0 -> u_i'``
     differentiated with ``u_i''' = 0``; ``m g0`` (and zeros) for a force; zeros off the deck."""
@@ -396,6 +400,8 @@ def force_derivatives(lc, mode: Mode, q, kin) -> list[Array]:
     forces = mode.on & ~lc.is_mass
     if forces.any():
         out[0] = np.where(forces, lc.m * lc.g0[:, None], out[0])
+    for b in lc.blocks:  # the blocks' share of the contact forces
+        out = b.contact(lc, mode, q, xs, kin, out)
     return out
 
 

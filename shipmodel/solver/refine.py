@@ -60,7 +60,7 @@ def sample_data(lc, mode: Mode, t: Array, y: Array, on_qs, terms=None, t0=None) 
     deck, along their paths whether or not they are in contact (as the single-load envelope,
     every position up to the departure), the blocks' ``x .. x^(4)`` and their quantities."""
     q, kin, xs = derivatives(lc, mode, t, y, terms, t0)
-    P = force_derivatives(lc, mode, q, kin)
+    P = force_derivatives(lc, mode, q, kin, xs)
     qs = quasi_static(lc, on_qs, kin, 0.0 * q[0][0])
     quants = {}
     for b in lc.blocks:

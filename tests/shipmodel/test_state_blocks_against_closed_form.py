@@ -298,3 +298,50 @@ def test_a_load_that_lands_later_is_off_the_deck_until_then():
     np.testing.assert_allclose(res.metrics["z_st"][0], q_off[0], rtol=1e-12)
     np.testing.assert_allclose(res.series["z"][0][before], q_off[0], rtol=1e-12)
     np.testing.assert_allclose(res.series["z"][0][-1], q_on[0], rtol=1e-4)
+
+
+class HeavierContact(Landing):
+    """A block that adds ``extra`` [lbf] to each mass's contact force on the deck (its
+    derivatives unchanged), and nothing else."""
+
+    def __init__(self, extra: float) -> None:
+        self.extra = extra
+
+    def static_load(self, lc):
+        return None
+
+    def instants(self, lc):
+        return None
+
+    def transition(self, lc, t, status, y):
+        return status, y
+
+    def contact(self, lc, mode, q, x, kin, P):
+        return [np.where(mode.on & lc.is_mass, P[0] + self.extra, P[0]), *P[1:]]
+
+
+def test_a_blocks_share_of_the_contact_force_moves_its_metrics_and_series():
+    """The contact force a block adds reaches the series, the refined extremes of every load
+    and the loss of contact: with ``extra = c`` the ratios move by ``c / (m g0)`` (the same
+    peaks: the derivatives are the same), and with ``-0.9 m g0`` the launched mass leaves the
+    deck where its force without the block first falls to ``0.9 m g0`` (bracketed by a fine
+    series of the run without it)."""
+    loads = CASES["launch"] + [DeckLoad("mass", 25.0, 9.0)]
+    settings, tau = SolverSettings(rtol=1e-8), np.linspace(0.0, 1.0, 51)
+    bare = solve(LoadCases.from_cases(SHIP, [loads]), settings, tau)
+    extra = 0.05 * 10.0 * SHIP.g0
+    res = solve(LoadCases.from_cases(SHIP, [loads], blocks=(HeavierContact(extra),)), settings, tau)
+    w = np.array([10.0, 25.0]) * SHIP.g0
+    for k in ("P_max_ratio", "P_min_ratio"):
+        np.testing.assert_allclose(res.load_metrics[k][0], bare.load_metrics[k][0] + extra / w,
+                                   rtol=1e-12, err_msg=k)  # fmt: skip
+    on = bare.load_series["on_deck"][0]
+    np.testing.assert_allclose(res.load_series["P"][0][on], bare.load_series["P"][0][on] + extra,
+                               rtol=1e-12)  # fmt: skip
+    cut = solve(LoadCases.from_cases(SHIP, [loads], blocks=(HeavierContact(-0.9 * w[0]),)),
+                settings)  # fmt: skip
+    assert cut.load_metrics["separated"][0].tolist() == [True, False]  # the parked one: 0.64 w
+    fine = solve(LoadCases.from_cases(SHIP, [loads]), settings, np.linspace(0.0, 1.0, 4001))
+    t, ratio = fine.series["t"][0], fine.load_series["P_ratio"][0, 0]
+    i = int(np.argmax(ratio < 0.9))
+    assert i > 0 and t[i - 1] <= cut.load_metrics["t_sep"][0, 0] <= t[i]
