@@ -293,15 +293,14 @@ def _record_group(rd: Round, g, nk: int, smp: Samples, k, t_hit, base, code, st)
         t0=ts[si, ci],
         h=ts[si + 1, ci] - ts[si, ci],
         t_end=t_end,
-        y0=Y[si, :, ci].T,
         edge=(si == 0) | (si == keep[ci] - 1),
         on=gm.on[ci],
         run=gm.run[ci],
         t_frozen=gm.t_frozen[ci],
         kernel=np.full(si.size, code[g[0]], np.int8),
     )
-    if base is None:
-        part["coef"] = smp.dense[si, :, :, ci].transpose(1, 2, 0)
+    if base is None:  # the dense output: from the state at each step's start
+        part.update(y0=Y[si, :, ci].T, coef=smp.dense[si, :, :, ci].transpose(1, 2, 0))
     else:
         part.update(src0=base[si, ci], src1=base[si + 1, ci], cut=cut)
     st.parts.append(part)
@@ -349,7 +348,6 @@ def _tail_records(lc, rd: Round, gt, t_end, st: RunState, lay: Layout) -> None:
             t0=t0,
             h=t_end - t0,
             t_end=t_end,
-            y0=yp[0],
             src0=tail_at,
             src1=tail_at + gt.size,
             cut=np.zeros(gt.size, bool),
@@ -383,7 +381,8 @@ def _records(st: RunState, n_cases: int) -> Records:
     del blocks
     first = np.searchsorted(srt["case"], np.arange(n_cases + 1))
     return Records(
-        **{k: srt.pop(k) for k in ("case", "t0", "h", "t_end", "y0", "kernel", "edge", "piece")},
+        **{k: srt.pop(k) for k in ("case", "t0", "h", "t_end", "kernel", "edge", "piece")},
+        y0=srt.get("y0"),
         piece_t0=np.concatenate([p[0] for p in st.pieces]),
         piece_y0=np.concatenate([p[1] for p in st.pieces], axis=1),
         mode=Mode(srt.pop("on"), srt.pop("run"), srt.pop("t_frozen")),

@@ -93,21 +93,20 @@ class Records:
     """Every accepted step of every case, sorted by case and time: the solution anywhere.
 
     ``case``, ``t0`` [s], ``h`` [s], ``t_end`` (the end of validity: ``t0 + h``, or a loss of
-    contact inside the step) [s], ``y0 (d, R)`` (the state at ``t0``), ``kernel`` (its code
-    in :data:`shipmodel.solver.pieces.KERNEL_CODES`), ``edge`` (the first or last record
-    of its piece), ``piece`` (its piece: ``piece_t0`` [s] its start and ``piece_y0 (d, P)``
-    the state there), ``mode`` ``(R, n_loads)``, ``first``
-    ``(N + 1,)`` (the records of case ``i`` are ``first[i]:first[i + 1]``), ``coef`` ``(7, d,
-    R)`` the dense output (with eq. 16's term) or None, and the refinement data: ``data (W,
-    S)`` at the samples of the pieces (None with eq. 16's term), the positions in it of each
-    record's start and end (``src0``, ``src1``) and ``cut``: the records whose end is a loss
-    of contact inside the step (their end data is not a sample's)."""
+    contact inside the step) [s], ``kernel`` (its code in
+    :data:`shipmodel.solver.pieces.KERNEL_CODES`), ``edge`` (the first or last record of its
+    piece), ``piece`` (its piece: ``piece_t0`` [s] its start, ``piece_y0 (d, P)`` the state
+    there), ``mode`` ``(R, n_loads)``, ``first`` ``(N + 1,)`` (the records of case ``i`` are
+    ``first[i]:first[i + 1]``); with eq. (16)'s term the dense output ``coef (7, d, R)`` from
+    ``y0 (d, R)``, the state at ``t0``; else the refinement data ``data (W, S)`` at the samples
+    of the pieces, the positions in it of each record's start and end (``src0``, ``src1``) and
+    ``cut``: the records whose end is a loss of contact inside the step (their end data is not
+    a sample's)."""
 
     case: NDArray[np.int64]
     t0: Array
     h: Array
     t_end: Array
-    y0: Array
     kernel: NDArray[np.int8]
     edge: NDArray[np.bool_]
     piece: NDArray[np.int64]
@@ -115,6 +114,7 @@ class Records:
     piece_y0: Array
     mode: Mode
     first: NDArray[np.int64]
+    y0: Array | None = None
     coef: Array | None = None
     data: Array | None = None
     src0: NDArray[np.int64] | None = None
@@ -169,13 +169,12 @@ class At:
     def __init__(self, lc, rec: Records, r: NDArray[np.int64], lay: Layout) -> None:
         self.r, self.case = r, rec.case[r]
         self.t0, self.h = rec.t0[r], rec.h[r]
-        self.y0 = rec.y0[:, r]
         self.mode = rec.mode.take(r)
         self._lc, self._sub = lc, None
         if rec.coef is not None:
-            self.coef, self.hermite = rec.coef[:, :, r], None
+            self.coef, self.hermite, self.y0 = rec.coef[:, :, r], None, rec.y0[:, r]
             return
-        d = rec.y0.shape[0]
+        d = rec.piece_y0.shape[0]
         rows = [lay.state_rows(i) for i in range(d)]
         flat = sorted({j for rr in rows for j in rr})
         a = {j: np.take(rec.data[j], rec.src0[r]) for j in flat}

@@ -61,7 +61,7 @@ def _record_points(lc, rec: Records, case, t: Array, tu: Array, theta_term: bool
     n_loads)`` and the blocks' quantities at the records' times ``t`` [s], and the loads'
     positions ``u`` at ``tu`` [s]."""
     r = rec.locate(case, t)
-    d = rec.y0.shape[0]
+    d = rec.piece_y0.shape[0]
     mode, sub, t0 = rec.mode.take(r), lc.take(case), rec.t0[r]
     if theta_term:  # the dense output
         y = At(lc, rec, r, lay).state(t)

@@ -296,7 +296,7 @@ def test_a_case_integrates_alike_alone_and_in_a_batch():
     for i in (0, 4, 11):
         alone, _, _ = solve_records(lc.take([i]), settings)
         rows = slice(rec.first[i], rec.first[i + 1])
-        for name in ("t0", "h", "t_end", "y0"):
+        for name in ("t0", "h", "t_end"):
             assert np.array_equal(getattr(rec, name)[..., rows], getattr(alone, name)), name
         for src in ("src0", "src1"):  # the refinement data at both ends of every step
             mine = np.take(rec.data, getattr(rec, src)[rows], axis=1)
