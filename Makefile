@@ -15,10 +15,10 @@ help: ## list the targets
 $(STAMP): pyproject.toml setup.py
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet -e '.[dev,bem]'
 	touch $(STAMP)
 
-install: $(STAMP) ## create .venv and install -e .[dev] (skipped when up to date)
+install: $(STAMP) ## create .venv and install -e .[dev,bem] (skipped when up to date)
 
 lint: install ## ruff check
 	$(BIN)/ruff check .

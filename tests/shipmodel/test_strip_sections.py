@@ -26,7 +26,7 @@ from numpy.testing import assert_allclose
 from scipy import special
 
 from shipmodel import ParameterError, lewis_coefficients, lewis_contour, section_coefficients
-from shipmodel import strip as strip_module
+from shipmodel.hydro import strip as strip_module  # the implementation (shipmodel.strip re-exports)
 
 RHO, G0 = 1025.0, 9.81
 
