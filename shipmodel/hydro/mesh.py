@@ -46,10 +46,10 @@ __all__ = [
 ]
 
 #: Default resolution of :func:`hull_mesh`: panels on the hull (both sides, without the lid).
-#: Converged on the Table 1 and Wigley hulls: against meshes of twice as many panels the heave
-#: and pitch added mass and damping agree within 2 % over ``w sqrt(L/g0)`` in [1, 6]
-#: (``tests/shipmodel/test_bem_convergence.py``; the README gives the figures).
-DEFAULT_PANELS = 1200
+#: Converged on the Table 1 and Wigley hulls: against meshes of three times as many panels the
+#: heave and pitch added mass and damping agree within 2 % over ``w sqrt(L/g0)`` in [1, 6]
+#: (``tests/shipmodel/test_bem_convergence.py`` says how; the README gives the figures).
+DEFAULT_PANELS = 1600
 #: Clustering of the panels around the girth towards the waterline: fractions of the girth
 #: ``(1 - s) u + s sin(pi u / 2)`` for equally spaced ``u`` (0: equal panels).
 _GIRTH_STRETCH = 0.5

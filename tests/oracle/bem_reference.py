@@ -1,5 +1,5 @@
 """Write the panel code's mesh-convergence reference: the Table 1 and Wigley hulls on meshes of
-four times the default panel count (half the panel size), at the frequencies of
+4800 hull panels (three times the default count), at the frequencies of
 ``tests/shipmodel/test_bem_convergence.py``.
 
     .venv/bin/python -m tests.oracle.bem_reference
@@ -24,9 +24,9 @@ from shipmodel.hydro import DEFAULT_PANELS, Hull, hydrodynamics
 from shipmodel.hydro.bem import capytaine
 
 OUT = Path(__file__).with_name("bem_reference.json")
-#: Non-dimensional frequencies w sqrt(L / g0) of each hull's reference, and the panel factor.
+#: Non-dimensional frequencies w sqrt(L / g0) of each hull's reference, and its panel count.
 FREQUENCIES = {"table1": [1.0, 2.0, 3.0, 4.0, 5.0, 6.0], "wigley": [2.0, 3.0, 5.0]}
-FACTOR = 4
+PANELS = 4800
 
 
 def hulls() -> dict[str, Hull]:
@@ -42,7 +42,7 @@ def compute() -> dict[str, object]:
     for name, hull in hulls().items():
         nd = np.asarray(FREQUENCIES[name])
         omega = nd / math.sqrt(hull.L / hull.g0)
-        hd = hydrodynamics(hull, omega, method="bem", panels=FACTOR * DEFAULT_PANELS, n_jobs=2)
+        hd = hydrodynamics(hull, omega, method="bem", panels=PANELS, n_jobs=2)
         out[name] = {
             "w_sqrt_L_g": nd.tolist(),
             "omega": omega.tolist(),
@@ -57,7 +57,7 @@ def main() -> None:
     commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
                             check=False).stdout.strip()  # fmt: skip
     data = {"commit": commit, "capytaine": str(capytaine().__version__),
-            "panels_factor": FACTOR, "default_panels": DEFAULT_PANELS, **compute()}  # fmt: skip
+            "requested_panels": PANELS, "default_panels": DEFAULT_PANELS, **compute()}  # fmt: skip
     OUT.write_text(json.dumps(data, indent=1) + "\n")
     print(f"wrote {OUT}")
 
