@@ -20,6 +20,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from shipmodel import ParameterError, SolverSettings
 
+from .bem_store import DiskStore
 from .errors import ConfigError
 from .experiments import AXES, LOAD_AXES, is_several, one_load_experiment, several_experiment
 from .layout import PROJECT_ROOT
@@ -52,11 +53,14 @@ compose = compose_named
 
 
 def compose_study(
-    overrides: list[str] | tuple[str, ...] = (), mapper: Mapper = serial
+    overrides: list[str] | tuple[str, ...] = (),
+    mapper: Mapper = serial,
+    store: DiskStore | None = None,
 ) -> StudySpec:
     """:func:`pipeline.naming.compose_named` then :func:`load_study`: the study the command
-    line would run (``mapper``: how hulls are computed, :data:`pipeline.ships.Mapper`)."""
-    return load_study(compose_named(overrides), mapper=mapper)
+    line would run (``mapper``: how hulls are computed, :data:`pipeline.ships.Mapper`;
+    ``store``: the panel code's solutions)."""
+    return load_study(compose_named(overrides), mapper=mapper, store=store)
 
 
 class _Node(NamedTuple):
@@ -187,13 +191,17 @@ def _name(cfg: DictConfig) -> str:
 
 
 def load_study(
-    cfg: DictConfig, project_root: Path | None = None, mapper: Mapper = serial
+    cfg: DictConfig,
+    project_root: Path | None = None,
+    mapper: Mapper = serial,
+    store: DiskStore | None = None,
 ) -> StudySpec:
     """Check the composed config and convert it to a :class:`StudySpec`: the one place where
     values are range-checked (types and enumerations are checked at composition, against
     :mod:`pipeline.schema`). A relative ``results_dir`` is taken relative to ``project_root``,
     by default :func:`pipeline.layout.base_dir`; ``mapper`` computes the hulls of a ship
-    given by its hull (:data:`pipeline.ships.Mapper`, default here, one after another).
+    given by its hull (:data:`pipeline.ships.Mapper`, default here, one after another), and
+    ``store`` keeps the panel code's solutions (:class:`pipeline.bem_store.DiskStore`).
 
     Raises
     ------
@@ -205,7 +213,7 @@ def load_study(
     if extra is not None:
         key, value, allowed = extra
         raise ConfigError(key, value, f"not a key of the schema; expected one of {allowed}")
-    ships = Ships(OmegaConf.to_container(cfg.ship, resolve=True), mapper)
+    ships = Ships(OmegaConf.to_container(cfg.ship, resolve=True), mapper, store)
     base = ships.point({}, "sweep")
     solver, tau = _solver(cfg.solver)
     runner = _runner(cfg.runner)

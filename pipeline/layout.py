@@ -47,7 +47,11 @@ def base_dir() -> Path:
 
 
 #: The hull tables' file names, beside ``summary.parquet`` (ships given by their hull).
-HULL_FILES: tuple[str, str] = ("hull_sections.parquet", "hull_frequencies.parquet")
+HULL_FILES: tuple[str, str, str] = (
+    "hull_sections.parquet",
+    "hull_frequencies.parquet",
+    "hull_coefficients.parquet",
+)
 #: What a run writes into its folder (besides its temporary names, ``.run-*`` and ``.*.tmp``).
 RUN_OUTPUTS: tuple[str, ...] = (
     "summary.parquet",

@@ -35,6 +35,7 @@ from omegaconf import DictConfig
 import shipmodel
 
 from . import schema  # noqa: F401  (registers the structured-config schema)
+from .bem_store import DiskStore
 from .cache import solver_fingerprint
 from .compose import check_command_line
 from .config import load_study
@@ -44,7 +45,7 @@ from .fsio import Busy, commit, folder_lock, remove_report_outputs, stage_table,
 from .housekeeping import JobFolder, replace_stale
 from .hull import hull_outputs
 from .layout import CONFIG_PATH, HULL_FILES, PROJECT_ROOT, REPORT_OUTPUTS
-from .naming import job_subdir, resolve_name
+from .naming import job_subdir, resolve_name, results_dir
 from .runner import Interrupted, Solved, hull_pool, solve_cases, stop_workers
 from .spec import StudySpec
 from .tables import load_series_schema, loads_schema, summary_schema, timeseries_schema
@@ -62,6 +63,7 @@ __all__ = [
     "EXIT_FAILED_CASES",
     "EXIT_BUSY",
     "EXIT_WRITE",
+    "bem_store",
     "git_commit",
     "hull_pool",
 ]
@@ -86,6 +88,12 @@ class RunResult:
     def summary(self) -> pd.DataFrame:
         """``summary.parquet`` of the run, as a DataFrame."""
         return pd.read_parquet(self.folder / "summary.parquet")
+
+
+def bem_store(results: Path, cache: bool) -> DiskStore | None:
+    """The panel code's store of a run: ``<results_dir>/.cache/bem`` (None with
+    ``runner.cache=false``: every hull solved again)."""
+    return DiskStore(results / ".cache" / "bem") if cache else None
 
 
 def _setup_logging(folder: Path, path: Path) -> logging.Handler:
@@ -289,7 +297,9 @@ def _run_locked(
         stage("load_timeseries.parquet", load_ts, load_series_schema(units))
     else:
         remove.append(folder / "load_timeseries.parquet")
-    hull = hull_outputs(spec)  # ships from their hull: sections, a(w) ... E(w)
+    # ships from their hull: sections, a(w) ... E(w) (the panel code's through its store)
+    hull = hull_outputs(spec, bem_store(spec.results_dir, spec.runner.cache),
+                        hull_pool(spec.runner.n_jobs))  # fmt: skip
     for name, df, arrow_schema in hull:
         stage(name, df, arrow_schema)
     if not hull:
@@ -375,7 +385,9 @@ def _say(line: str) -> None:
 @hydra.main(version_base="1.3", config_path=CONFIG_PATH, config_name="config")
 def _hydra_main(cfg: DictConfig) -> JobFolder:
     try:
-        spec = load_study(resolve_name(cfg), mapper=hull_pool(max(1, int(cfg.runner.n_jobs))))
+        cfg = resolve_name(cfg)
+        store = bem_store(results_dir(cfg), bool(cfg.runner.cache))
+        spec = load_study(cfg, mapper=hull_pool(max(1, int(cfg.runner.n_jobs))), store=store)
     except ConfigError as err:
         print(f"shipstudy: invalid configuration: {err}", file=sys.stderr)
         sys.exit(EXIT_CONFIG)

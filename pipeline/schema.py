@@ -28,6 +28,7 @@ from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
 __all__ = [
     "Backend",
     "Config",
+    "HullMethod",
     "MassReference",
     "Model",
     "PeakWindow",
@@ -77,6 +78,26 @@ class Units(StrEnum):
     SI = "SI"
 
 
+class HullMethod(StrEnum):
+    """How a hull's hydrodynamic coefficients are computed: ``strip`` (eq. 3, strip theory of
+    Lewis sections) or ``bem`` (a 3-D panel code, Capytaine: the optional extra ``bem``)."""
+
+    strip = "strip"
+    bem = "bem"
+
+
+@dataclass
+class HullBemConf:
+    """The panel code's options (``ship.hull.bem``): the mesh of a hull built from its
+    stations, ``panels`` (hull panels, both sides, without the lid; null: the default, 1600)
+    or ``panel_size`` [length] (not both), and ``lid`` (a lid on the waterplane against
+    irregular frequencies). A hull given by its mesh (``form: mesh``) keeps its panels."""
+
+    panels: int | None = None
+    panel_size: float | None = None
+    lid: bool = True
+
+
 @dataclass
 class HullTableConf:
     """An explicit table of sections (``ship.hull.form: table``): per station its position
@@ -95,7 +116,9 @@ class HullConf:
 
     ``form``: ``box``, ``wigley`` or ``parametric`` (stations generated from the main
     dimensions ``L, beam, draft`` [length] and, parametric, ``Cb, Cwp`` [-], ``LCB`` and
-    ``LCF`` [length from the stern]), or ``table`` (``table``'s stations and ``L``).
+    ``LCF`` [length from the stern]), ``table`` (``table``'s stations and ``L``), or ``mesh``
+    (a mesh file ``mesh`` of the immersed hull, and ``L``; panel code only).
+    ``method``: ``strip`` (eq. 3) or ``bem`` (the panel code, options ``bem``).
     ``n``: stations of a form. ``Lg`` [length] (null: above the centre of buoyancy), ``k_yy``
     [length] (null: 0.25 L), ``rho_w`` [mass/length^3], ``g0`` [length/s^2] (null: sea water
     and standard gravity in the ship's units), ``KG`` [length] (null: eq. 3's waterplane
@@ -118,6 +141,9 @@ class HullConf:
     g0: float | None = None
     KG: float | None = None
     frequency: Any = "natural"
+    method: HullMethod = HullMethod.strip
+    mesh: str | None = None
+    bem: HullBemConf = field(default_factory=HullBemConf)
 
 
 @dataclass

@@ -20,13 +20,14 @@ import numpy as np
 
 from shipmodel import COEFFICIENTS, ParameterError, ShipParameters
 
+from .bem_store import DiskStore
 from .errors import ConfigError, ship_config_error
-from .hull_config import hull_points_or_errors
+from .hull_config import HydroRun, hull_points_or_errors, keep_solutions
 from .schema import SweepHullConf
 from .spec import ShipPoint
 from .values import axis
 
-__all__ = ["HULL_AXES", "MAX_HULLS", "Mapper", "SHIP_AXES", "Ships", "serial"]
+__all__ = ["HULL_AXES", "MAX_BEM_HULLS", "MAX_HULLS", "Mapper", "SHIP_AXES", "Ships", "serial"]
 
 #: Ship sweep axes (``sweep.ship.<key>``) of a ship given by its coefficients; they are the
 #: outermost axes of the cartesian product, in this order.
@@ -35,6 +36,9 @@ SHIP_AXES: tuple[str, ...] = COEFFICIENTS + ("L", "Lg", "g0", "displacement")
 HULL_AXES: tuple[str, ...] = tuple(f.name for f in fields(SweepHullConf))
 #: At most this many hulls per experiment's ship sweep (strip theory costs about a second each).
 MAX_HULLS = 1000
+#: At most this many hulls per experiment's ship sweep by the panel code (``method: bem``; a
+#: minute or so each on two cores at the default mesh).
+MAX_BEM_HULLS = 100
 
 #: How the hulls not computed yet are computed: ``mapper(fn, jobs)`` returns ``fn``'s results
 #: for ``jobs`` in their order, where ``fn`` maps a list of jobs to a list of results (one per
@@ -75,21 +79,34 @@ class Ships:
     """Builds the ships of a study, once per distinct ``ship`` node (a hull's strip integrals
     are computed once, however many experiments and cases use it).
 
+    Hulls solved by the panel code (``ship.hull.method: bem``): one hull here, its frequencies
+    spread by the mapper; several, one per worker of the mapper, each worker reading the store
+    and handing what it solved back to be saved here (workers write no files).
+
     Parameters
     ----------
     raw : the ``ship`` node as plain containers (checked here)
     mapper : how hulls not computed yet are computed (:data:`Mapper`; default :func:`serial`)
+    store : where the panel code keeps its solutions (None: in memory, per hull)
     """
 
-    def __init__(self, raw: dict[str, Any], mapper: Mapper = serial) -> None:
+    def __init__(
+        self, raw: dict[str, Any], mapper: Mapper = serial, store: DiskStore | None = None
+    ) -> None:
         _check_ship_node(raw)
         self.raw = raw
         self.mapper = mapper
+        self.store = store
         self.memo: dict[str, ShipPoint] = {}
 
     @property
     def from_hull(self) -> bool:
         return self.raw.get("hull") is not None
+
+    @property
+    def bem(self) -> bool:
+        """Whether the hulls are solved by the panel code."""
+        return self.from_hull and str(self.raw["hull"].get("method")) == "bem"
 
     def _raw(self, values: dict[str, float]) -> tuple[dict[str, Any], str]:
         """The ``ship`` node with ``values`` set, and its memo key."""
@@ -114,7 +131,16 @@ class Ships:
                 todo[key] = (raw, values, sk)
         if not todo:
             return
-        results = self.mapper(hull_points_or_errors, list(todo.values()))
+        if self.bem and len(todo) == 1:  # here, its frequencies over the mapper's workers
+            hydro = HydroRun(store=self.store, mapper=self.mapper)
+            results = hull_points_or_errors([(*job, hydro) for job in todo.values()])
+        elif self.bem:  # a hull per worker, its solutions saved here
+            hydro = HydroRun(store=self.store, record=True)
+            results = self.mapper(hull_points_or_errors, [(*j, hydro) for j in todo.values()])
+            results = [keep_solutions(r, self.store) if isinstance(r, ShipPoint) else r
+                       for r in results]  # fmt: skip
+        else:
+            results = self.mapper(hull_points_or_errors, [(*j, None) for j in todo.values()])
         for key, result in zip(todo, results, strict=True):
             if isinstance(result, ShipPoint):
                 self.memo[key] = result
@@ -171,6 +197,13 @@ class Ships:
         """Every ship of the cartesian product of ``axes`` (first axis outermost); at most
         :data:`MAX_HULLS` hulls."""
         n = int(np.prod([len(v) for v in axes.values()])) if axes else 1
+        if self.bem and n > MAX_BEM_HULLS:
+            raise ConfigError(
+                f"{sk}.ship.hull",
+                {k: len(v) for k, v in axes.items()},
+                f"{n} hulls: at most {MAX_BEM_HULLS} per experiment by the panel code (each "
+                "costs about a minute)",
+            )
         if self.from_hull and n > MAX_HULLS:
             raise ConfigError(
                 f"{sk}.ship.hull",

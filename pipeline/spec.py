@@ -38,13 +38,18 @@ class ShipPoint:
 
     ``values`` maps each swept key, as written under ``ship`` (``"b"``, ``"hull.beam"``), to
     its value at this point; empty when the ship is not swept. A ship given by its hull also
-    holds the hull (``hull``) and what strip theory returned for it (``strip``)."""
+    holds the hull (``hull``) and what strip theory returned for it (``strip``; None for a
+    hull given by its mesh), and, solved by the panel code, what that returned (``bem``: its
+    coefficients are ``ship``'s) and, computed in a worker, the solutions for the parent to keep
+    (``solutions``, store key -> entry)."""
 
     ship: ShipParameters
     values: dict[str, float] = field(default_factory=dict)
-    hull: Any = None  # shipmodel.strip.Hull
+    hull: Any = None  # shipmodel.strip.Hull or shipmodel.hydro.MeshHull
     strip: Any = None  # shipmodel.strip.StripCoefficients
     hull_config: dict[str, Any] = field(default_factory=dict)  # the ship.hull node used
+    bem: Any = None  # shipmodel.hydro.PanelCoefficients
+    solutions: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ __all__ = [
     "timeseries_schema",
     "loads_schema",
     "load_series_schema",
+    "hull_coefficients_schema",
     "hull_sections_schema",
     "hull_frequencies_schema",
     "HULL_SUMMARY_COLUMNS",
@@ -165,7 +166,7 @@ _LOAD_SERIES = [
 
 _HULL_SUMMARY = [
     ("hull_id", pa.string(), "-", "content hash of the hull's config node (joins hull_sections.parquet and hull_frequencies.parquet)"),
-    ("hull_form", pa.string(), "-", "how the stations were made: table, box, wigley or parametric"),
+    ("hull_form", pa.string(), "-", "how the stations were made: table, box, wigley or parametric; mesh: a mesh file"),
     ("hull_L", pa.float64(), "length", "ship.hull.L: hull length"),
     ("hull_beam", pa.float64(), "length", "ship.hull.beam: the form's beam (NaN for a table)"),
     ("hull_draft", pa.float64(), "length", "ship.hull.draft: the form's draft (NaN for a table)"),
@@ -176,14 +177,18 @@ _HULL_SUMMARY = [
     ("hull_k_yy", pa.float64(), "length", "pitch radius of gyration of the hull about G used (ship.hull.k_yy, default 0.25 L)"),
     ("hull_rho_w", pa.float64(), "density", "water density used (ship.hull.rho_w)"),
     ("hull_KG", pa.float64(), "length", "ship.hull.KG: G above the keel (NaN: eq. 3's waterplane pitch stiffness only)"),
-    ("hull_n_stations", pa.int64(), "-", "number of stations of the strip integrals"),
-    ("hull_volume", pa.float64(), "volume", "displaced volume nabla by the station quadrature"),
-    ("hull_lcb", pa.float64(), "length", "centre of buoyancy from the stern by the station quadrature"),
+    ("hull_n_stations", pa.int64(), "-", "number of stations of the strip integrals (0: a hull given by its mesh)"),
+    ("hull_volume", pa.float64(), "volume", "displaced volume nabla by the station quadrature (a mesh: the mesh's volume)"),
+    ("hull_lcb", pa.float64(), "length", "centre of buoyancy from the stern by the station quadrature (a mesh: the mesh's)"),
     ("hull_Lg_from_lcb", pa.bool_(), "-", "Lg was taken as the centre of buoyancy (ship.hull.Lg null)"),
     ("frequency", pa.string(), "-", "frequency rule of the coefficients: natural, given or inf"),
     ("omega_heave", pa.float64(), "rad/s", "frequency of the heave row's coefficients a, b, d, e (inf: the high-frequency limit)"),
     ("omega_pitch", pa.float64(), "rad/s", "frequency of the pitch row's coefficients A, B, D, E"),
-    ("strip_iterations", pa.int64(), "-", "fixed-point iterations of the natural frequencies (0 unless frequency=natural)"),
+    ("strip_iterations", pa.int64(), "-", "fixed-point iterations of the natural frequencies (0 unless frequency=natural), of the method that computed the coefficients (the panel code: its solves per row)"),
+    ("hull_method", pa.string(), "-", "ship.hull.method: what computed a, b, d, e, A, B, D, E: strip (eq. 3) or bem (the 3-D panel code)"),
+    ("hull_panels", pa.int64(), "-", "panels of the panel code's mesh of the hull, both sides, without the lid (0 for strip theory)"),
+    ("hull_lid_panels", pa.int64(), "-", "panels of the panel code's lid on the waterplane (0: none)"),
+    ("hull_mesh", pa.string(), "-", "ship.hull.mesh: the mesh file of a hull given by its mesh (empty otherwise)"),
 ]  # fmt: skip
 #: The summary's columns of a ship given by its hull (``summary_schema(units, hull=True)``).
 HULL_SUMMARY_COLUMNS: tuple[str, ...] = tuple(r[0] for r in _HULL_SUMMARY)
@@ -205,12 +210,16 @@ _HULL_SECTIONS = [
     ("omega_pitch", pa.float64(), "rad/s", "frequency of the pitch row's coefficients"),
 ]  # fmt: skip
 _HULL_FREQ_DOCS = dict(
-    a="hull mass plus heave added mass, int m' dx' + rho_w nabla (eq. 3)",
-    b="heave damping, int N' dx'", d="heave-pitch inertia coupling, int m' x' dx'",
-    e="heave-pitch damping coupling, int N' x' dx'",
-    A="pitch inertia, int m' x'^2 dx' + k_yy^2 rho_w nabla", B="pitch damping, int N' x'^2 dx'",
-    D="pitch-heave inertia coupling (= d)", E="pitch-heave damping coupling (= e)",
+    a="hull mass plus heave added mass (strip: int m' dx' + rho_w nabla, eq. 3; bem: A33 + rho_w nabla)",
+    b="heave damping (strip: int N' dx'; bem: B33)",
+    d="heave-pitch inertia coupling (strip: int m' x' dx'; bem: -A35)",
+    e="heave-pitch damping coupling (strip: int N' x' dx'; bem: -B35)",
+    A="pitch inertia (strip: int m' x'^2 dx' + k_yy^2 rho_w nabla; bem: A55 + k_yy^2 rho_w nabla)",
+    B="pitch damping (strip: int N' x'^2 dx'; bem: B55)",
+    D="pitch-heave inertia coupling (strip: = d; bem: -A53)",
+    E="pitch-heave damping coupling (strip: = e; bem: -B53)",
 )  # fmt: skip
+_METHOD = ("method", pa.string(), "-", "what computed the row: strip (strip theory, eq. 3) or bem (the 3-D panel code)")
 
 
 def _unit(kind: str, units: str) -> str:
@@ -284,7 +293,25 @@ def hull_frequencies_schema(units: str) -> pa.Schema:
     ]
     rows = [
         ("hull_id", pa.string(), "-", "the hull (joins summary.hull_id)"),
-        ("omega", pa.float64(), "rad/s", "frequency of the grid"),
+        ("omega", pa.float64(), "rad/s", "frequency of the grid (inf: the panel code's infinite-frequency limit)"),
     ]
-    tail = [r for r in _HULL_SECTIONS if r[0] in _OMEGAS]
+    tail = [r for r in _HULL_SECTIONS if r[0] in _OMEGAS] + [_METHOD]
     return pa.schema(list(_schema(rows, units, [])) + coeffs + list(_schema(tail, units, [])))
+
+
+def hull_coefficients_schema(units: str) -> pa.Schema:
+    """Schema of ``hull_coefficients.parquet``: one row per hull and method, the twelve
+    coefficients at the method's frequency rule."""
+    coeffs = [
+        pa.field(k, pa.float64(), metadata={"unit": _SHIP_UNITS[units][k], "description": _SHIP_DOCS[k]})
+        for k in "abcdegABCDEG"
+    ]
+    head = [("hull_id", pa.string(), "-", "the hull (joins summary.hull_id)"), _METHOD]
+    tail = [
+        ("frequency", pa.string(), "-", "frequency rule: natural, given or inf"),
+        *(r for r in _HULL_SECTIONS if r[0] in _OMEGAS),
+        ("iterations", pa.int64(), "-", "fixed-point iterations (strip) or solves per row (bem) of the natural frequencies"),
+        ("panels", pa.int64(), "-", "panels of the panel code's mesh, both sides, without the lid (0 for strip theory)"),
+        ("lid_panels", pa.int64(), "-", "panels of the panel code's lid (0: none, or strip theory)"),
+    ]
+    return pa.schema(list(_schema(head, units, [])) + coeffs + list(_schema(tail, units, [])))

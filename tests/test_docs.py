@@ -10,6 +10,7 @@ import pytest
 
 from pipeline.config import PROJECT_ROOT
 from pipeline.tables import (
+    hull_coefficients_schema,
     hull_frequencies_schema,
     hull_sections_schema,
     load_series_schema,
@@ -39,6 +40,7 @@ def test_every_column_is_documented_with_its_unit():
         "load_timeseries.parquet": load_series_schema,
         "hull_sections.parquet": hull_sections_schema,
         "hull_frequencies.parquet": hull_frequencies_schema,
+        "hull_coefficients.parquet": hull_coefficients_schema,
     }
     for name, make in files.items():
         schema = make("US")

@@ -26,6 +26,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from ..analysis import with_peaks  # noqa: E402
+from .hull_methods import METHOD_LABELS, fig_method_coefficient, methods_table  # noqa: E402
 
 __all__ = [
     "EQ22",
@@ -94,7 +95,7 @@ def fig_frequencies(freqs: pd.DataFrame, units: str = "US") -> plt.Figure:
     """The hull's a(w), b(w), A(w), B(w) of eq. (3), with the frequencies used marked (heave
     row: a, b at omega_heave; pitch row: A, B at omega_pitch)."""
     u = _UNITS[units]
-    f = freqs.sort_values("omega")
+    f = freqs[np.isfinite(freqs["omega"])].sort_values("omega")
     wz, wt = float(f["omega_heave"].iloc[0]), float(f["omega_pitch"].iloc[0])
     fig, axes = plt.subplots(2, 2, figsize=(7.5, 5.5), sharex=True)
     for ax, k, w in zip(axes.ravel(), ("a", "b", "A", "B"), (wz, wz, wt, wt), strict=True):
@@ -262,6 +263,40 @@ def _save(rep: HullReport, fig: plt.Figure, name: str, caption: str, fig_dir: Pa
     rep.captions[name] = caption
 
 
+_METHOD_FIGURES = {"a": "hull_methods_heave_inertia", "b": "hull_methods_heave_damping",
+                   "A": "hull_methods_pitch_inertia", "B": "hull_methods_pitch_damping"}  # fmt: skip
+
+
+def _eq22_section(rep: HullReport, row: pd.Series, units: str, coeffs: pd.DataFrame | None,
+                  own: str) -> None:  # fmt: skip
+    """The eq. (22) table of the study's own hull: strip theory's column, and the panel code's
+    when it solved the hull (``hull_coefficients.parquet``)."""
+    mine = coeffs[coeffs["hull_id"] == own] if coeffs is not None else None
+    both = mine is not None and set(mine["method"]) >= {"bem"}
+    if both:
+        table = methods_table(EQ22, mine, _UNITS["US"]).rename(columns={"ratio_strip": "ratio"})
+    else:
+        table = eq22_table(row, units)
+    rep.tables["eq22_vs_strip"] = table
+    dims = "Table 1's dimensions" if is_table1(row, units) else "this hull's dimensions (not Table 1's)"
+    if both:
+        title = f"Eq. (22) against strip theory and the panel code from {dims}"
+        used = mine.set_index("method")
+        note = "; ".join(
+            f"{METHOD_LABELS[m]}: heave row {_omega_text(float(used.loc[m, 'omega_heave']))}, "
+            f"pitch row {_omega_text(float(used.loc[m, 'omega_pitch']))}"
+            for m in ("strip", "bem") if m in used.index
+        ) + f" (rule {row['frequency']}); ratio = strip / eq. (22), ratio_bem = bem / eq. (22) [-]."
+    else:
+        title = f"Eq. (22) against strip theory from {dims}"
+        note = (
+            f"Frequencies: heave row {_omega_text(float(row['omega_heave']))}, pitch row "
+            f"{_omega_text(float(row['omega_pitch']))} (rule {row['frequency']}); ratio = "
+            "strip / eq. (22) [-]."
+        )
+    rep.sections.append((title, note, table, None))  # its own unit column
+
+
 def build(
     summary: pd.DataFrame,
     sections: pd.DataFrame | None,
@@ -270,38 +305,40 @@ def build(
     dpi: int = 150,
     units: str = "US",
     peak_window: str = "overall",
+    coeffs: pd.DataFrame | None = None,
 ) -> HullReport:
-    """The hull figures (``hull_sections``, ``hull_frequencies``), the eq. (22) table and, per
-    experiment with a ship sweep, ``ship_sweep_<experiment>`` figures and tables; writes the
-    figures (PNG and PDF) into ``fig_dir``. Returns what it drew."""
+    """The hull figures (``hull_sections``, ``hull_frequencies``; for a hull solved by both
+    methods ``hull_methods_heave_inertia``, ``..._heave_damping``, ``hull_methods_pitch_inertia``,
+    ``..._pitch_damping``), the eq. (22) table (with the panel code's column from ``coeffs``,
+    ``hull_coefficients.parquet``) and, per experiment with a ship sweep,
+    ``ship_sweep_<experiment>`` figures and tables; writes the figures (PNG and PDF) into
+    ``fig_dir``. Returns what it drew."""
     rep = HullReport()
     fig_dir.mkdir(parents=True, exist_ok=True)
     if freqs is not None and len(freqs):
         own = str(freqs["hull_id"].iloc[0])  # the study's own hull has the frequency grid
-        _save(rep, fig_frequencies(freqs, units), "hull_frequencies",
-              "a, b, A, B of eq. (3) against frequency, the study's own hull; dots: the "
+        rows = summary[summary["hull_id"] == own] if "hull_id" in summary else summary[:0]
+        method = str(rows["hull_method"].iloc[0]) if "hull_method" in rows and len(rows) else (
+            "strip")  # fmt: skip
+        by = dict(tuple(freqs.groupby("method"))) if "method" in freqs else {"strip": freqs}
+        name = METHOD_LABELS.get(method, method)
+        _save(rep, fig_frequencies(by.get(method, freqs), units), "hull_frequencies",
+              f"a, b, A, B against frequency by {name}, the study's own hull; dots: the "
               "frequencies the coefficients were taken at", fig_dir, dpi)  # fmt: skip
-        if sections is not None and len(sections):
+        if len(by) > 1 and len(rows):
+            r = rows.iloc[0]
+            for key, fig_name in _METHOD_FIGURES.items():
+                _save(rep, fig_method_coefficient(freqs, key, units, float(r["L"]),
+                                                  float(r["g0"])),
+                      fig_name, f"{key}(w) of the study's own hull by strip theory and by the "
+                      "panel code; dots: each method's frequencies used; dotted "
+                      "horizontal lines: the panel code's w = inf", fig_dir, dpi)  # fmt: skip
+        if sections is not None and len(sections) and (sections["hull_id"] == own).any():
             _save(rep, fig_sections(sections[sections["hull_id"] == own], units),
                   "hull_sections", "m'(x'), N'(x') and B1(x') along the study's own hull",
                   fig_dir, dpi)  # fmt: skip
-        rows = summary[summary["hull_id"] == own] if "hull_id" in summary else summary[:0]
         if len(rows) and units == "US":
-            row = rows.iloc[0]
-            table = eq22_table(row, units)
-            rep.tables["eq22_vs_strip"] = table
-            dims = (
-                "Table 1's dimensions"
-                if is_table1(row, units)
-                else "this hull's dimensions (not Table 1's)"
-            )
-            title = f"Eq. (22) against strip theory from {dims}"
-            note = (
-                f"Frequencies: heave row {_omega_text(float(row['omega_heave']))}, pitch row "
-                f"{_omega_text(float(row['omega_pitch']))} (rule {row['frequency']}); ratio = "
-                "strip / eq. (22) [-]."
-            )
-            rep.sections.append((title, note, table, None))  # its own unit column
+            _eq22_section(rep, rows.iloc[0], units, coeffs, own)
     for exp, key, peaks in ship_sweep_peaks(summary, peak_window):
         name = f"ship_sweep_{exp}"
         _save(rep, fig_ship_sweep(peaks, key, units), name,
@@ -331,6 +368,7 @@ def build_folder(
     ``folder/figures``; tables as CSV into ``tab_dir``, default ``folder/tables``)."""
     summary = pd.read_parquet(folder / "summary.parquet")
     sec, frq = folder / "hull_sections.parquet", folder / "hull_frequencies.parquet"
+    coe = folder / "hull_coefficients.parquet"
     rep = build(
         summary,
         pd.read_parquet(sec) if sec.exists() else None,
@@ -339,6 +377,7 @@ def build_folder(
         dpi,
         units,
         peak_window,
+        pd.read_parquet(coe) if coe.exists() else None,
     )
     tab_dir = tab_dir or folder / "tables"
     tab_dir.mkdir(exist_ok=True)

@@ -36,7 +36,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import importlib
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar, Protocol
 
@@ -53,6 +53,7 @@ __all__ = [
     "BemUnavailable",
     "EXTRA",
     "HydroStore",
+    "Mapper",
     "MemoryStore",
     "mesh_hull",
     "PanelCoefficients",
@@ -61,6 +62,7 @@ __all__ = [
     "panel_mesh",
     "paper_signs",
     "radiation_matrices",
+    "solve_frequencies",
 ]
 
 #: The optional extra that installs the panel code.
@@ -238,6 +240,24 @@ def _solve_chunk(
     return added, damping
 
 
+#: How frequencies may be spread over processes: ``mapper(fn, jobs) -> results`` (see
+#: :func:`radiation_matrices`).
+Mapper = Callable[[Callable[[list[Any]], list[Any]], Sequence[Any]], list[Any]]
+
+
+def solve_frequencies(
+    jobs: list[tuple[PanelMesh, float, float, float]],
+) -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
+    """Capytaine's ``(added, damping)`` ``(2, 2)`` matrices of each job ``(mesh, omega, rho,
+    g0)``, in order (the jobs of one mesh solved in turn with one solver): what a
+    :data:`Mapper` spreads over processes."""
+    out: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
+    for mesh, w, rho, g0 in jobs:
+        a, b = _solve_chunk(mesh, [w], rho, g0)
+        out.append((a[0], b[0]))
+    return out
+
+
 def _key(mesh: PanelMesh, rho: float, g0: float) -> str:
     """The store key of a mesh solved in water ``rho``, gravity ``g0``, by this capytaine."""
     cpt = capytaine()
@@ -254,6 +274,7 @@ def radiation_matrices(
     g0: float,
     n_jobs: int = 1,
     store: HydroStore | None = None,
+    mapper: Mapper | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
     """Capytaine's added mass and damping matrices of the mesh's heave and pitch at each
     frequency, from the store where solved before, else solved (and saved).
@@ -266,6 +287,10 @@ def radiation_matrices(
     g0 : gravity [length/s^2]
     n_jobs : worker processes for the frequencies not in the store (1: in this process)
     store : where solutions are kept (``None``: none)
+    mapper : how the frequencies not in the store are spread instead of ``n_jobs``:
+        ``mapper(fn, jobs)`` returns ``fn``'s results for ``jobs`` in their order, ``fn``
+        mapping a list of jobs to a list of results and callable on any partition of them in
+        any process (:func:`solve_frequencies`; the pipeline passes its worker pool)
 
     Returns
     -------
@@ -290,18 +315,24 @@ def radiation_matrices(
             known[float(w)] = (np.asarray(a), np.asarray(b))
     todo = sorted({float(w) for w in flat} - set(known))
     if todo:
-        workers = min(int(n_jobs), len(todo))
-        if workers == 1:
-            chunks = [_solve_chunk(mesh, todo, rho, g0)]
+        if mapper is not None:
+            jobs = [(mesh, w, rho, g0) for w in todo]
+            pairs = mapper(solve_frequencies, jobs)
+            a_new = np.stack([p[0] for p in pairs])
+            b_new = np.stack([p[1] for p in pairs])
         else:
-            parts = [todo[j::workers] for j in range(workers)]
-            with joblib.parallel_config(backend="loky", inner_max_num_threads=1):
-                chunks = joblib.Parallel(n_jobs=workers)(
-                    joblib.delayed(_solve_chunk)(mesh, p, rho, g0) for p in parts
-                )
-            todo = [w for p in parts for w in p]
-        a_new = np.concatenate([c[0] for c in chunks])
-        b_new = np.concatenate([c[1] for c in chunks])
+            workers = min(int(n_jobs), len(todo))
+            if workers == 1:
+                chunks = [_solve_chunk(mesh, todo, rho, g0)]
+            else:
+                parts = [todo[j::workers] for j in range(workers)]
+                with joblib.parallel_config(backend="loky", inner_max_num_threads=1):
+                    chunks = joblib.Parallel(n_jobs=workers)(
+                        joblib.delayed(_solve_chunk)(mesh, p, rho, g0) for p in parts
+                    )
+                todo = [w for p in parts for w in p]
+            a_new = np.concatenate([c[0] for c in chunks])
+            b_new = np.concatenate([c[1] for c in chunks])
         for w, a, b in zip(todo, a_new, b_new, strict=True):
             known[w] = (a, b)
         if store is not None:
@@ -326,6 +357,7 @@ def bem_hydrodynamics(
     n_jobs: int = 1,
     store: HydroStore | None = None,
     mesh: PanelMesh | None = None,
+    mapper: Mapper | None = None,
 ) -> HullHydrodynamics:
     """The hull's ``a, b, d, e, A, B, D, E`` at each frequency by the panel code.
 
@@ -343,6 +375,7 @@ def bem_hydrodynamics(
     n_jobs : worker processes for the frequencies (joblib, loky)
     store : where solutions are kept between calls (:class:`HydroStore`)
     mesh : a mesh already built by :func:`panel_mesh` (its options then are not used)
+    mapper : spreads the frequencies instead of ``n_jobs`` (:func:`radiation_matrices`)
 
     Returns
     -------
@@ -353,7 +386,7 @@ def bem_hydrodynamics(
                                                   lid=lid)  # fmt: skip
     om = np.asarray(omegas, dtype=float)
     added, damping, _ = radiation_matrices(pm, om, rho=float(hull.rho_w), g0=float(hull.g0),
-                                           n_jobs=n_jobs, store=store)  # fmt: skip
+                                           n_jobs=n_jobs, store=store, mapper=mapper)  # fmt: skip
     return paper_signs(hull, pm, om, added, damping)
 
 

@@ -33,7 +33,7 @@ __all__ = ["METHODS", "coefficients", "hydrodynamics", "stiffness"]
 #: The methods of :func:`hydrodynamics` and :func:`coefficients`.
 METHODS = ("strip", "bem")
 #: Options the panel code takes (:func:`shipmodel.hydro.bem.bem_hydrodynamics`).
-BEM_OPTIONS = ("panels", "panel_size", "lid", "n_jobs", "store", "mesh")
+BEM_OPTIONS = ("panels", "panel_size", "lid", "n_jobs", "store", "mesh", "mapper")
 #: Relative change of the natural-frequency fixed point at which the panel code stops, and
 #: its most solves per row.
 BEM_TOL, BEM_MAX_ITER = 1e-10, 60
@@ -77,7 +77,9 @@ def hydrodynamics(
     **options : the panel code's: ``panels`` or ``panel_size`` (the mesh's resolution),
         ``lid`` (default ``True``), ``n_jobs`` (worker processes, default 1), ``store`` (a
         :class:`~shipmodel.hydro.bem.HydroStore` keeping solutions between calls), ``mesh``
-        (a prebuilt :class:`~shipmodel.hydro.mesh.PanelMesh`); strip theory takes none
+        (a prebuilt :class:`~shipmodel.hydro.mesh.PanelMesh`), ``mapper`` (spreads the
+        frequencies over processes instead of ``n_jobs``,
+        :func:`~shipmodel.hydro.bem.radiation_matrices`); strip theory takes none
 
     Returns
     -------
@@ -210,13 +212,15 @@ def coefficients(
             opts.pop(k, None)
     store = opts.pop("store", None) or _bem.MemoryStore()
     n_jobs = opts.pop("n_jobs", 1)
+    mapper = opts.pop("mapper", None)
     solved = 0
 
     def solve(ws: list[float]) -> HullHydrodynamics:
         nonlocal solved
         om = np.asarray(ws, dtype=float)
         added, damping, n = _bem.radiation_matrices(
-            mesh, om, rho=float(hull.rho_w), g0=float(hull.g0), n_jobs=n_jobs, store=store
+            mesh, om, rho=float(hull.rho_w), g0=float(hull.g0), n_jobs=n_jobs, store=store,
+            mapper=mapper,
         )  # type: ignore[arg-type]
         solved += n
         return _bem.paper_signs(hull, mesh, om, added, damping)

@@ -581,13 +581,16 @@ class MeshHull:
             raise ParameterError("mesh", self.name, "faces refer to vertices that do not exist")
         size = float(np.max(np.ptp(v, axis=0)))
         tol = 1e-6 * size
+        if float(np.min(v[:, 2])) > -tol:
+            raise ParameterError(
+                "mesh", self.name, "not immersed: nothing below the waterplane z = 0 (the axes "
+                "are capytaine's: z up, the waterplane at z = 0)",
+            )  # fmt: skip
         if float(np.max(v[:, 2])) > tol:
             raise ParameterError(
                 "mesh", self.name, f"not immersed: it reaches z = {np.max(v[:, 2]):.6g} above "
                 "the waterplane z = 0 (give the immersed part, or a mesh the reader clips)",
             )  # fmt: skip
-        if float(np.min(v[:, 2])) > -tol:
-            raise ParameterError("mesh", self.name, "not immersed: nothing below z = 0")
         v[np.abs(v[:, 2]) <= tol, 2] = 0.0
         v, f = _clean(v, f)
         if self.symmetric:

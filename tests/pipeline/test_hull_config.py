@@ -196,8 +196,10 @@ def test_the_readme_documents_every_hull_column_with_its_unit():
 def _readme_make_lines() -> list[str]:
     readme = (PROJECT_ROOT / "README.md").read_text()
     return [
-        ln.strip() for ln in readme.splitlines() if ln.startswith("make run ARGS=") and "hull" in ln
-    ]
+        ln.strip()
+        for ln in readme.splitlines()
+        if ln.startswith("make run ARGS=") and "hull" in ln and "bem" not in ln
+    ]  # the panel code's example: tests/pipeline/test_hull_bem.py
 
 
 @pytest.mark.slow

@@ -7,9 +7,9 @@ same frequencies (``w sqrt(L/g0)`` from 1 to 6 for Table 1; 2, 3, 5 for the Wigl
 holds it to the reference within 2 %: ``a`` and ``A`` (hull plus added inertia) pointwise, the
 added parts ``a - rho_w nabla`` and ``A - k_yy^2 rho_w nabla`` and the damping ``b``, ``B``
 relative to each one's largest value over the frequencies (the damping falls to a few per
-cent of its peak at the high end, where its relative error grows), and the couplings ``d, e, D, E`` relative
-to ``sqrt(A33 A55)`` and ``sqrt(B33 B55)``. This is the one slow test of the panel code (about
-a minute on two loaded cores).
+cent of its peak at the high end, where its relative error grows), and the couplings
+``d, e, D, E`` relative to ``sqrt(A33 A55)`` and ``sqrt(B33 B55)``. This is the one slow
+test of the panel code (about a minute on two loaded cores).
 """
 
 from __future__ import annotations
