@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import statistics
@@ -25,6 +26,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 import shipmodel  # noqa: E402
+from pipeline.bem_store import DiskStore  # noqa: E402
 from pipeline.layout import PROJECT_ROOT  # noqa: E402
 from shipmodel import (  # noqa: E402
     DEFAULT_TAU,
@@ -34,6 +36,7 @@ from shipmodel import (  # noqa: E402
     solve_batch,
     solve_reference,
 )
+from shipmodel.hydro import BemUnavailable, Hull, hydrodynamics, panel_mesh  # noqa: E402
 from shipmodel.loads import DeckLoad, solve_reference_loads  # noqa: E402
 from shipmodel.loads_batch import LoadCases, solve_loads_batch  # noqa: E402
 
@@ -338,6 +341,29 @@ def bench_loads_runner(n_interval: int, n_side: int, repeats: int) -> dict:
     return out
 
 
+def bench_bem() -> dict:
+    """The panel code on the Table 1 hull at the default mesh: the 30 frequencies of its grid
+    and ``inf`` on two workers, from an empty store, then again from the store (the cached
+    rerun); skipped (no fields) without the optional extra ``bem``."""
+    hull = Hull.table1()
+    mesh = panel_mesh(hull)
+    omega = np.append(np.geomspace(0.8, mesh.max_frequency(hull.g0), 30), math.inf)
+    with tempfile.TemporaryDirectory() as tmp:
+        store = DiskStore(Path(tmp) / "bem")
+        try:
+            t = time.perf_counter()
+            hydrodynamics(hull, omega, method="bem", mesh=mesh, n_jobs=2, store=store)
+        except BemUnavailable as err:
+            print(f"bem: skipped ({err})")
+            return {}
+        wall = time.perf_counter() - t
+        t = time.perf_counter()
+        hydrodynamics(hull, omega, method="bem", store=store)
+        cached = time.perf_counter() - t
+    return {"bem_table1_31_frequencies_s": wall, "bem_table1_cached_s": cached,
+            "bem_table1_panels": mesh.panels, "bem_table1_lid_panels": mesh.lid_panels}  # fmt: skip
+
+
 def bench_study() -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         common = [f"results_dir={tmp}", "study=paper", "runner.progress=false"]
@@ -359,9 +385,11 @@ TARGETS = {
     "loads_max_rel_err_series": ("<=", 1e-6),
     "loads_batch_us_per_case": ("<=", 500),
     "loads_runner_cases_per_s": (">=", 3000),
+    "bem_table1_31_frequencies_s": ("<=", 60),
+    "bem_table1_cached_s": ("<=", 1),
 }
 #: The parts of the benchmark, in order (``--only`` picks some).
-PARTS = ("solver", "series", "runner", "large", "1e6", "study", "loads", "loads_runner")
+PARTS = ("solver", "series", "runner", "large", "1e6", "study", "loads", "loads_runner", "bem")
 
 
 def main() -> None:
@@ -398,6 +426,7 @@ def main() -> None:
         "study": bench_study,
         "loads": lambda: bench_loads(args.repeats),
         "loads_runner": lambda: bench_loads_runner(240, args.loads_side, max(1, args.repeats // 2)),
+        "bem": bench_bem,
     }
     for name in PARTS:
         if name in args.only:

@@ -9,19 +9,22 @@ added parts ``a - rho_w nabla`` and ``A - k_yy^2 rho_w nabla`` and the damping `
 relative to each one's largest value over the frequencies (the damping falls to a few per
 cent of its peak at the high end, where its relative error grows), and the couplings
 ``d, e, D, E`` relative to ``sqrt(A33 A55)`` and ``sqrt(B33 B55)``. This is the one slow
-test of the panel code (about a minute on two loaded cores).
+test of the panel code (about a minute on two loaded cores). It also holds the README's table
+of strip theory against the panel code at ``w sqrt(L/g0) = 2, 3, 5`` to what it computes.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from shipmodel.hydro import DEFAULT_PANELS, hydrodynamics
+from shipmodel.strip import added_mass_damping
 
 pytest.importorskip("capytaine", reason="the optional extra 'bem' (Capytaine) is not installed")
 
@@ -54,3 +57,26 @@ def test_the_default_mesh_agrees_with_three_times_the_panels_within_two_percent(
         for k, scale in (("d", s_m), ("D", s_m), ("e", s_b), ("E", s_b)):
             dev = np.abs(getattr(got, k) - ref[k]) / np.max(scale)
             assert np.all(dev <= 0.02), (name, k, dev)
+        _readme_table_is(name, hull, got)
+
+
+def _readme_table_is(name, hull, got) -> None:
+    """The README's table "When strip theory is good enough" is what the two methods compute
+    at the default mesh (a snapshot printed to 3-4 significant digits: rtol 2e-3, a ratio to
+    its 2 digits)."""
+    readme = (Path(__file__).parents[2] / "README.md").read_text()
+    table = readme.split("When strip theory is good enough.", 1)[1].split("\n\n", 2)[1]
+    label = {"table1": "Table 1", "wigley": "Wigley"}[name]
+    strip = added_mass_damping(hull, got.omega)
+    mass, inertia = hull.rho_w * hull.volume, hull.k_yy**2 * hull.rho_w * hull.volume
+    for nd in (2.0, 3.0, 5.0):
+        i = int(np.flatnonzero(np.isclose(got.omega * math.sqrt(hull.L / hull.g0), nd))[0])
+        row = re.search(rf"^\| {label} \| {nd:g} \| (.*) \|$", table, re.M)
+        assert row, (label, nd)
+        cells = [c.strip() for c in row.group(1).split("|")]
+        for cell, k, own in zip(cells, "abAB", (mass, 0.0, inertia, 0.0), strict=True):
+            s_, b_, r_ = (float(v) for v in re.match(r"([-\d.]+) / ([-\d.]+) \(([-\d.]+)\)",
+                                                     cell).groups())  # fmt: skip
+            want_s, want_b = float(getattr(strip, k)[i] - own), float(getattr(got, k)[i] - own)
+            np.testing.assert_allclose((s_, b_), (want_s, want_b), rtol=2e-3, err_msg=(label, k))
+            np.testing.assert_allclose(r_, want_s / want_b, atol=0.006, err_msg=(label, k))
