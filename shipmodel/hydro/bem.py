@@ -252,9 +252,17 @@ def solve_frequencies(
     g0)``, in order (the jobs of one mesh solved in turn with one solver): what a
     :data:`Mapper` spreads over processes."""
     out: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
-    for mesh, w, rho, g0 in jobs:
-        a, b = _solve_chunk(mesh, [w], rho, g0)
-        out.append((a[0], b[0]))
+    start = 0
+    while start < len(jobs):  # a run of jobs of one mesh and water: one body, one solver
+        mesh, _, rho, g0 = jobs[start]
+        key = (mesh.digest(), rho, g0)
+        stop = start + 1
+        while stop < len(jobs) and (jobs[stop][0] is mesh or (jobs[stop][0].digest(),
+                                    jobs[stop][2], jobs[stop][3]) == key):  # fmt: skip
+            stop += 1
+        a, b = _solve_chunk(mesh, [job[1] for job in jobs[start:stop]], rho, g0)
+        out.extend(zip(a, b, strict=True))
+        start = stop
     return out
 
 

@@ -45,7 +45,8 @@ def test_a_bem_run_carries_the_panel_codes_coefficients_and_a_rerun_solves_nothi
     tmp_path, monkeypatch
 ):
     store = DiskStore(tmp_path / "results" / ".cache" / "bem")
-    over = [f"results_dir={tmp_path / 'results'}", *BEM, *SMALL, "name=bem"]
+    # one worker: here (the sweep below takes the workers' path)
+    over = [f"results_dir={tmp_path / 'results'}", *BEM, *SMALL, "name=bem", "runner.n_jobs=1"]
     spec = spec_for(over, store=store)
     res = run_study(spec)
     # the oracle: shipmodel.hydro on the same hull, its own store
