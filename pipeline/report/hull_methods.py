@@ -38,8 +38,8 @@ def fig_method_coefficient(freqs: pd.DataFrame, key: str, units: str = "US",
                            L: float | None = None, g0: float | None = None) -> plt.Figure:  # fmt: skip
     """``key`` (``a``, ``b``, ``A`` or ``B``) against frequency by each method of ``freqs``
     (the rows of one hull), each method's frequency of the row marked (a dot and a dotted
-    line), its value at ``omega = inf`` as a thin horizontal line; with ``L`` and ``g0`` a
-    second axis in ``w sqrt(L / g0)`` [-]."""
+    line), its value at ``omega = inf`` as a thin horizontal line (``a``, ``A``: the damping
+    is 0 there); with ``L`` and ``g0`` a second axis in ``w sqrt(L / g0)`` [-]."""
     row = METHOD_COEFFICIENTS[key]
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     for method in ("strip", "bem"):
@@ -50,7 +50,7 @@ def fig_method_coefficient(freqs: pd.DataFrame, key: str, units: str = "US",
         fin = f[np.isfinite(f["omega"])]
         ax.plot(fin["omega"], fin[key], color=color, ls=ls, lw=1.2, label=METHOD_LABELS[method])
         inf = f[~np.isfinite(f["omega"])]
-        if len(inf):
+        if len(inf) and key in ("a", "A"):  # (no damping at w = inf)
             ax.axhline(float(inf[key].iloc[0]), color=color, ls=":", lw=0.8,
                        label=f"{METHOD_LABELS[method]}, w = inf")  # fmt: skip
         w = float(f[f"omega_{row}"].iloc[0])
