@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, fields, replace
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .loads import DeckLoad
+from .loads import DeckLoad, require_rigid
 from .parameters import COEFFICIENTS, MovingLoad, ParameterError, ShipParameters
 
 __all__ = ["HULL_FIELDS", "CaseArrays", "HullArrays", "LoadCases", "validate_loads"]
@@ -115,6 +115,7 @@ class LoadCases(HullArrays):
             if not loads:
                 raise ParameterError("loads", [], "a case needs at least one load")
             for j, ld in enumerate(loads):
+                require_rigid(ld)
                 if not ld.x0 < ship.L:
                     raise ParameterError(
                         "x0", ld.x0, f"the start must be on the deck, x0 < L = {ship.L}"
