@@ -18,9 +18,17 @@ import pipeline.solve as solve_mod
 from pipeline.expand import DECK_LOAD_FIELDS, LOAD_TABLE_COLUMNS, expand_cases, loads_json
 from pipeline.run import run_study
 from pipeline.solve import LOAD_INPUTS, METRIC_COLUMNS, LoadIndex, chunk_inputs, solve_chunk
-from shipmodel import CaseArrays, MovingLoad, SolverSettings, free_duration, paper_ship, solve_batch
+from shipmodel import (
+    CaseArrays,
+    LoadCases,
+    MovingLoad,
+    SolverSettings,
+    free_duration,
+    paper_ship,
+    solve,
+    solve_batch,
+)
 from shipmodel.loads import DeckLoad
-from shipmodel.loads_batch import LoadCases, solve_loads_batch
 from tests.pipeline.conftest import spec_for
 
 
@@ -116,7 +124,7 @@ def test_the_loads_column_is_what_json_dumps_writes(loads):
 def test_one_chunk_solver_on_a_mixed_chunk(tmp_path):
     """One-load and several-loads cases in one chunk give, bit for bit, what each kind gives
     in a chunk of its own and what shipmodel gives called directly: solve_batch for the
-    paper's two cases, solve_loads_batch on LoadCases.from_cases for the others (the chunk
+    paper's two cases, shipmodel.solve on LoadCases.from_cases for the others (the chunk
     pads the one-load cases to three loads, the single launch too)."""
     cases, loads, sets = _mixed_cases(tmp_path)
     index = LoadIndex(cases, loads)
@@ -151,7 +159,7 @@ def test_one_chunk_solver_on_a_mixed_chunk(tmp_path):
     ships = CaseArrays.from_cases(ship, [MovingLoad("mass", 10.0, 0.0, 20.0)] * 2)
     t_end = np.maximum(t1 + free_duration(ships, settings.free_periods), 2.0 * t1)
     np.testing.assert_array_equal(one["metrics"]["t_end"], t_end)  # the README's definition
-    res = solve_loads_batch(LoadCases.from_cases(ship, sets[2:]), settings, tau)
+    res = solve(LoadCases.from_cases(ship, sets[2:]), settings, tau)
     _assert_same(many["metrics"], res.metrics, METRIC_COLUMNS)
     ci, li = np.nonzero(LoadCases.from_cases(ship, sets[2:]).present)
     np.testing.assert_array_equal(

@@ -2,7 +2,7 @@
 against the reference (issue #12: "the kernels against each other where they overlap (a
 moving force through the step maps equals its exact solution)").
 
-``solve_loads_batch(..., kernel=...)`` picks the kernel of every piece of a run: ``"auto"``
+``shipmodel.solve(..., kernel=...)`` picks the kernel of every piece of a run: ``"auto"``
 (the default: the exact matrix exponential for constant coefficients, the vectorised step
 maps for moving masses, the DOP853 loop only for eq. 16's term), ``"maps"`` (the step maps
 even on constant pieces) and ``"rk"`` (the DOP853 loop with dense output for every piece with
@@ -26,30 +26,20 @@ against exact on the forces 0.0003, 0.007, 0.004 rtol (series) and 0.0002, 0.005
 (metrics); maps against the loop on the masses about the same (from their constant pieces);
 auto against the loop 2e-5 rtol at most (the step maps are the loop's DOP853 steps, to
 rounding); no failure in 80 random draws.
-
-Until ``solve_loads_batch`` takes ``kernel`` these tests are skipped.
 """
 
 from __future__ import annotations
-
-import inspect
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, example, given, settings
 
-from shipmodel import ParameterError, ShipParameters, SolverSettings, paper_ship
+from shipmodel import LoadCases, ParameterError, ShipParameters, SolverSettings, paper_ship, solve
 from shipmodel.loads import DeckLoad as DL
 from shipmodel.loads import solve_reference_loads
-from shipmodel.loads_batch import LoadCases, solve_loads_batch
 from tests.shipmodel.test_loads_batch import PATHS
 from tests.shipmodel.test_step_rule_mixtures import CASE_METRICS, _metric_scale
 from tests.strategies import mixtures
-
-pytestmark = pytest.mark.skipif(
-    "kernel" not in inspect.signature(solve_loads_batch).parameters,
-    reason="solve_loads_batch takes no kernel yet (issue #12: the step-map kernel)",
-)
 
 SHIP = paper_ship()
 TAU = np.linspace(0.0, 2.0, 121)
@@ -77,10 +67,8 @@ GROUPS = {"forces": FORCES, "masses": MASSES}
 
 def _solve(cases: dict, kernel: str, rtol: float, theta_term: bool = False):
     lc = LoadCases.from_cases(SHIP, list(cases.values()))
-    return solve_loads_batch(
-        lc, SolverSettings(rtol=rtol), tau=TAU, general=True, kernel=kernel,
-        theta_term=theta_term,
-    )  # fmt: skip
+    solver = SolverSettings(rtol=rtol, theta_term=theta_term)
+    return solve(lc, solver, tau=TAU, general=True, kernel=kernel)
 
 
 def _series_error(a, b, i: int, loads: list, g0: float) -> float:
@@ -196,8 +184,8 @@ def test_random_moving_forces_through_the_step_maps_equal_their_exact_solution(c
     lc = LoadCases.from_cases(ship, [loads])
     for rtol in RTOLS:
         kw = dict(tau=TAU, general=True)
-        a = solve_loads_batch(lc, SolverSettings(rtol=rtol), kernel="maps", **kw)
-        b = solve_loads_batch(lc, SolverSettings(rtol=rtol), kernel="auto", **kw)
+        a = solve(lc, SolverSettings(rtol=rtol), kernel="maps", **kw)
+        b = solve(lc, SolverSettings(rtol=rtol), kernel="auto", **kw)
         e = _series_error(a, b, 0, loads, ship.g0)
         assert e <= AGREE * rtol, f"rtol {rtol:g}: series differ by {e / rtol:.3g} rtol"
         bad = {k: v for k, v in _metric_errors(a, b, 0, len(loads)).items() if not v <= rtol}
@@ -228,8 +216,8 @@ def test_random_mixtures_through_the_step_maps_and_the_dopri_loop_agree(case):
     lc = LoadCases.from_cases(ship, [loads])
     for rtol in RTOLS:
         kw = dict(tau=TAU, general=True)
-        a = solve_loads_batch(lc, SolverSettings(rtol=rtol), kernel="maps", **kw)
-        b = solve_loads_batch(lc, SolverSettings(rtol=rtol), kernel="rk", **kw)
+        a = solve(lc, SolverSettings(rtol=rtol), kernel="maps", **kw)
+        b = solve(lc, SolverSettings(rtol=rtol), kernel="rk", **kw)
         p_min = b.load_metrics["P_min_ratio"][0, : len(loads)]
         assume(not np.any((p_min > 0) & (p_min < 1e-4)))  # a graze: separation is a coin toss
         e = _series_error(a, b, 0, loads, ship.g0)

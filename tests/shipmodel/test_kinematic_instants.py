@@ -15,10 +15,9 @@ import time
 import numpy as np
 import pytest
 
-from shipmodel import SolverError, SolverSettings, paper_ship
+from shipmodel import LoadCases, SolverError, SolverSettings, paper_ship, solve
 from shipmodel import loads as loads_module
 from shipmodel.loads import DeckLoad, solve_reference_loads
-from shipmodel.loads_batch import LoadCases, solve_loads_batch
 
 SHIP = paper_ship()
 FREE_PERIODS = SolverSettings().free_periods
@@ -64,7 +63,7 @@ def test_a_braking_load_that_leaves_ends_the_run_after_its_departure(x0, v0, a):
         assert t_leave == pytest.approx(1.754, abs=5e-4)  # the issue's figure
     expected = max(t_leave + FREE_PERIODS * slowest_period(), 2.0 * t_leave)
     load = DeckLoad("mass", 10.0, x0, v0=v0, a=a)
-    res = solve_loads_batch(LoadCases.from_cases(SHIP, [[load]]), tau=np.linspace(0, 2, 21))
+    res = solve(LoadCases.from_cases(SHIP, [[load]]), tau=np.linspace(0, 2, 21))
     # rel 1e-12: the root and the eigenvalues by two routes, each to a few ulps
     assert res.metrics["t_end"][0] == pytest.approx(expected, rel=1e-12)
     start, stop, leave = loads_module.kinematic_instants(x0, v0, a, 0.0, SHIP.L)
@@ -82,7 +81,7 @@ def test_a_load_that_stops_on_the_deck_keeps_its_stop():
     x0, v0, a = 0.5, 25.0, -30.0
     start, stop, leave = loads_module.kinematic_instants(x0, v0, a, 0.0, SHIP.L)
     assert leave == np.inf and stop == pytest.approx(v0 / -a, rel=1e-15)
-    res = solve_loads_batch(LoadCases.from_cases(SHIP, [[DeckLoad("mass", 10.0, x0, v0, a)]]))
+    res = solve(LoadCases.from_cases(SHIP, [[DeckLoad("mass", 10.0, x0, v0, a)]]))
     t_end = v0 / -a + FREE_PERIODS * slowest_period()
     assert res.metrics["t_end"][0] == pytest.approx(t_end, rel=1e-12)
     assert res.metrics["t1"][0] == res.metrics["t_end"][0]  # it stays: t1 = t_end
@@ -96,7 +95,7 @@ def test_a_very_gentle_braking_load_that_leaves_costs_a_constant_speed_load():
     def run(a: float):
         cases = LoadCases.from_cases(SHIP, [[DeckLoad("mass", 10.0, 0.8, 14.0, a)]])
         t0 = time.perf_counter()
-        res = solve_loads_batch(cases, settings, general=True)
+        res = solve(cases, settings, general=True)
         return res, time.perf_counter() - t0
 
     gentle, t_gentle = run(-0.001)
@@ -116,9 +115,9 @@ def test_a_case_beyond_the_step_budget_fails_at_once():
     settings = SolverSettings(max_steps=10_000)
     t0 = time.perf_counter()
     with pytest.raises(SolverError, match=r"case 1 needs \d+ steps over its run.*max_steps=10000"):
-        solve_loads_batch(LoadCases.from_cases(SHIP, [fine, slow]), settings)
+        solve(LoadCases.from_cases(SHIP, [fine, slow]), settings)
     assert time.perf_counter() - t0 < 5.0
-    ok = solve_loads_batch(LoadCases.from_cases(SHIP, [fine]), settings)
+    ok = solve(LoadCases.from_cases(SHIP, [fine]), settings)
     assert np.isfinite(ok.metrics["z_max_norm"][0])
 
 
@@ -127,10 +126,10 @@ def test_the_budget_counts_every_piece_of_a_run():
     every piece are summed."""
     load = [DeckLoad("mass", 10.0, 1.0, a=0.05, t_start=0.5)]
     cases = LoadCases.from_cases(SHIP, [load])
-    n = int(solve_loads_batch(cases).metrics["n_steps"][0])
+    n = int(solve(cases).metrics["n_steps"][0])
     with pytest.raises(SolverError, match="max_steps"):
-        solve_loads_batch(cases, SolverSettings(max_steps=n - 1))
-    assert solve_loads_batch(cases, SolverSettings(max_steps=n)).metrics["n_steps"][0] == n
+        solve(cases, SolverSettings(max_steps=n - 1))
+    assert solve(cases, SolverSettings(max_steps=n)).metrics["n_steps"][0] == n
 
 
 def test_a_driven_force_takes_the_tangential_push_too():
@@ -146,7 +145,7 @@ def test_a_driven_force_takes_the_tangential_push_too():
         np.testing.assert_allclose(f_d - f_r, [0.0, 10.0 * 2.0 * 6.0], rtol=1e-14)
     # and in the batch: a driven force's pitch differs from a rolling one's
     base = dict(m=10.0, x0=2.0, a=20.0, t_start=0.5, h=1.0)
-    res = solve_loads_batch(
+    res = solve(
         LoadCases.from_cases(SHIP, [[DeckLoad("force", driven=d, **base)] for d in (True, False)])
     )
     assert res.metrics["theta_max_norm"][0] != res.metrics["theta_max_norm"][1]
@@ -168,7 +167,7 @@ def test_a_load_parked_for_an_hour_takes_the_steps_of_its_transient_only():
 
     settings = SolverSettings(max_steps=5_000)
     short, long = (
-        solve_loads_batch(LoadCases.from_cases(SHIP, [sequence(iv)]), settings)
+        solve(LoadCases.from_cases(SHIP, [sequence(iv)]), settings)
         for iv in (300.0, 3000.0)
     )
     assert long.metrics["n_steps"][0] <= short.metrics["n_steps"][0] + 100

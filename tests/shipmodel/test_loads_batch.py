@@ -12,10 +12,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from shipmodel import METRICS, CaseArrays, SolverSettings, paper_ship, solve_batch
+from shipmodel import METRICS, CaseArrays, LoadCases, SolverSettings, paper_ship, solve, solve_batch
 from shipmodel.loads import DeckLoad as DL
 from shipmodel.loads import solve_reference_loads
-from shipmodel.loads_batch import DEPARTURES, LoadCases, solve_loads_batch
+from shipmodel.solver import DEPARTURES
 
 SHIP = paper_ship()
 TAU = np.linspace(0.0, 2.0, 161)
@@ -56,7 +56,7 @@ def test_one_constant_speed_load_gives_the_single_load_metrics_bit_for_bit():
     """The same cases through the single-load solver and the several-loads entry point, here
     padded to three loads by a companion case: identical metrics and series."""
     cases = _single_cases([PATHS["sequence"]])
-    many = solve_loads_batch(cases, tau=TAU)
+    many = solve(cases, tau=TAU)
     one = solve_batch(CaseArrays.from_cases(SHIP, [_moving(c) for c in SINGLES]), tau=TAU)
     n = len(SINGLES)
     assert not many.metrics["general"][:n].any() and many.metrics["general"][n]
@@ -80,8 +80,8 @@ def test_the_general_integrator_reproduces_the_single_load_solver():
     """Forced through the several-loads integrator, the paper's model agrees with the
     single-load solver to the accuracy target on every metric (two independent routes)."""
     cases = _single_cases()
-    gen = solve_loads_batch(cases, general=True)
-    one = solve_loads_batch(cases)
+    gen = solve(cases, general=True)
+    one = solve(cases)
     for k in METRICS:
         if k in ("n_steps", "v0_norm"):
             continue  # steps are counted differently; v0_norm is the single load's only
@@ -99,8 +99,10 @@ def test_every_path_against_the_reference_solver(theta_term):
     """Series, contact forces, losses of contact and departures of each kind of case against
     DOP853 at rtol 1e-12, per case: within 1e-8 of their scales."""
     names = list(PATHS)
-    res = solve_loads_batch(
-        LoadCases.from_cases(SHIP, list(PATHS.values())), tau=TAU, theta_term=theta_term
+    res = solve(
+        LoadCases.from_cases(SHIP, list(PATHS.values())),
+        SolverSettings(theta_term=theta_term),
+        tau=TAU,
     )
     seen = set()
     for i, name in enumerate(names):
@@ -141,7 +143,7 @@ def test_the_refined_extrema_match_a_dense_reference():
     """z_max_norm, the pitch extremes and each load's P_min/P_max against the extremes of a
     dense (20001-sample) reference series: within the sampling error, 1e-6."""
     loads = PATHS["sequence"]
-    res = solve_loads_batch(LoadCases.from_cases(SHIP, [loads]))
+    res = solve(LoadCases.from_cases(SHIP, [loads]))
     t_c = res.metrics["t1"][0]
     # the contact forces jump where a catapult starts (sample both sides) and end where a load
     # departs (sample that instant, which counts as contact)
@@ -165,7 +167,7 @@ def test_two_half_loads_at_one_place_and_speed_are_one_load():
     for kw in (dict(v0=15.0), dict(a=20.0, t_start=0.4, h=1.5, driven=True)):
         one = [DL("mass", 12.0, 2.0, **kw)]
         two = [DL("mass", 6.0, 2.0, **kw)] * 2
-        res = solve_loads_batch(LoadCases.from_cases(SHIP, [one, two]), tau=TAU, general=True)
+        res = solve(LoadCases.from_cases(SHIP, [one, two]), tau=TAU, general=True)
         for k in METRICS:
             if k == "n_steps":
                 continue
@@ -187,7 +189,7 @@ def test_two_half_loads_at_one_place_and_speed_are_one_load():
 def test_a_parked_load_is_a_static_added_mass():
     """A load at rest that nothing pushes never moves: the hull stays in the static
     equilibrium of the loaded hull, and the load's contact force is its weight."""
-    res = solve_loads_batch(LoadCases.from_cases(SHIP, [[DL("mass", 25.0, 6.0)]]), tau=TAU)
+    res = solve(LoadCases.from_cases(SHIP, [[DL("mass", 25.0, 6.0)]]), tau=TAU)
     m = res.metrics
     for k in ("z_max_norm", "theta_max_norm", "theta_min_norm", "P_min_ratio", "P_max_ratio"):
         assert m[k][0] == pytest.approx(1.0, abs=1e-10), k
@@ -203,7 +205,7 @@ def test_a_landing_roll_out_settles_to_the_static_equilibrium_where_it_parks():
     static equilibrium of the hull loaded there (the damping of eq. 22)."""
     load = DL("mass", 10.0, 0.5, v0=20.0, a=-25.0)
     settings = SolverSettings(free_periods=40.0)
-    res = solve_loads_batch(
+    res = solve(
         LoadCases.from_cases(SHIP, [[load]]), settings, tau=np.linspace(0, 1, 401)
     )
     x_park = 0.5 + 20.0**2 / (2 * 25.0)
@@ -230,7 +232,7 @@ def test_the_tangential_push_on_a_locked_hull_is_m_h_a():
     )
     m, h, a = 10.0, 2.0, 12.0
     loads = [[DL("mass", m, 1.0, a=a, h=h, driven=d)] for d in (True, False)]
-    res = solve_loads_batch(LoadCases.from_cases(stiff, loads), tau=np.linspace(0, 1, 101))
+    res = solve(LoadCases.from_cases(stiff, loads), tau=np.linspace(0, 1, 101))
     det = stiff.c * stiff.C - stiff.g * stiff.G
     # K = [[c, -g], [-G, C]], so K^-1 [0, M] = [g M, c M] / (c C - g G)
     dz, dth = stiff.g * m * h * a / det, stiff.c * m * h * a / det
@@ -248,9 +250,9 @@ def test_a_case_does_not_depend_on_its_batch(name):
     instant) must not depend on the padding either."""
     # slow: a gentle take-off run that leaves the bow after 7.5 s, longer than the 5.0 s window
     case = PATHS.get(name, [DL("mass", 10.0, 1.0, v0=2.0, a=0.1)])
-    alone = solve_loads_batch(LoadCases.from_cases(SHIP, [case]), tau=TAU)
+    alone = solve(LoadCases.from_cases(SHIP, [case]), tau=TAU)
     others = list(PATHS.values())[::-1]
-    together = solve_loads_batch(LoadCases.from_cases(SHIP, others + [case]), tau=TAU)
+    together = solve(LoadCases.from_cases(SHIP, others + [case]), tau=TAU)
     i = len(others)
     assert together.metrics["general"][i]
     if name == "slow":
@@ -270,7 +272,7 @@ def test_every_path_meets_each_accuracy_target():
     cases = LoadCases.from_cases(SHIP, list(PATHS.values()))
     refs = {}
     for rtol in (1e-6, 1e-8, 1e-10):
-        res = solve_loads_batch(cases, SolverSettings(rtol=rtol), tau=tau)
+        res = solve(cases, SolverSettings(rtol=rtol), tau=tau)
         for i, (name, loads) in enumerate(PATHS.items()):
             t = tau * res.metrics["t1"][i]
             t = t[t <= res.metrics["t_end"][i]]
@@ -319,7 +321,7 @@ def test_random_cases_against_the_reference_solver(seed):
     and contact forces within 1e-7 of their scales, the same losses of contact."""
     cases = _random_cases(10, seed)
     tau = np.linspace(0.0, 2.0, 61)
-    res = solve_loads_batch(LoadCases.from_cases(SHIP, cases), tau=tau)
+    res = solve(LoadCases.from_cases(SHIP, cases), tau=tau)
     for i, loads in enumerate(cases):
         t = tau * res.metrics["t1"][i]
         t = t[t <= res.metrics["t_end"][i]]
@@ -344,8 +346,8 @@ def test_normalised_results_do_not_depend_on_the_unit_system():
         return replace(ld, m=ld.m * SLUG, x0=ld.x0 * FT, v0=ld.v0 * FT, a=ld.a * FT, h=ld.h * FT)
 
     cases = [PATHS["sequence"], PATHS["mixed"], PATHS["separation"]]
-    us = solve_loads_batch(LoadCases.from_cases(SHIP, cases))
-    metric = solve_loads_batch(
+    us = solve(LoadCases.from_cases(SHIP, cases))
+    metric = solve(
         LoadCases.from_cases(to_si(SHIP), [[si(x) for x in c] for c in cases])
     )
     for k in ("z_max_norm", "z_max_norm_free", "theta_absmax_norm", "P_min_ratio",

@@ -8,9 +8,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from shipmodel import SolverSettings, paper_ship
+from shipmodel import LoadCases, SolverSettings, paper_ship
 from shipmodel.loads import DeckLoad as DL
-from shipmodel.loads_batch import LoadCases
 from shipmodel.model import contact_force_derivatives, state_derivatives
 from shipmodel.solver.driver import solve_records
 from shipmodel.solver.equations import Mode, derivatives, force_derivatives, mode_at

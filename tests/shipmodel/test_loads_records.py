@@ -6,9 +6,8 @@ against each case solved alone, where every round has one group and no padding."
 import numpy as np
 import pytest
 
-from shipmodel import paper_ship
+from shipmodel import LoadCases, paper_ship, solve
 from shipmodel.loads import DeckLoad as DL
-from shipmodel.loads_batch import LoadCases, solve_loads_batch
 from shipmodel.solver.arith import step_exponential, step_exponential_distinct
 from shipmodel.solver.refine import record_order
 from tests.shipmodel.test_loads_batch import _random_cases
@@ -65,12 +64,12 @@ def test_a_case_in_a_sweep_is_the_case_alone_bit_for_bit(sweep):
     case's round is one group. The work is elementwise, so every metric and series of the
     case must be the same to the bit either way."""
     cases = _launch_sweep(60) if sweep == "launch" else _random_cases(40, 11)
-    batch = solve_loads_batch(LoadCases.from_cases(SHIP, cases), tau=TAU)
+    batch = solve(LoadCases.from_cases(SHIP, cases), tau=TAU)
     assert batch.metrics["general"].all() if sweep == "launch" else batch.metrics["general"].any()
     if sweep == "random":
         assert batch.metrics["separated"].any()  # the root search is exercised
     for i in range(0, len(cases), 7):
-        alone = solve_loads_batch(LoadCases.from_cases(SHIP, [cases[i]]), tau=TAU)
+        alone = solve(LoadCases.from_cases(SHIP, [cases[i]]), tau=TAU)
         n = len(cases[i])
         for k, v in alone.metrics.items():
             np.testing.assert_array_equal(batch.metrics[k][i], v[0], err_msg=k)

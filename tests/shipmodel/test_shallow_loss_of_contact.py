@@ -29,7 +29,15 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from shipmodel import CaseArrays, MovingLoad, paper_ship, solve_batch, solve_reference
+from shipmodel import (
+    CaseArrays,
+    LoadCases,
+    MovingLoad,
+    paper_ship,
+    solve,
+    solve_batch,
+    solve_reference,
+)
 from shipmodel.loads import (
     DeckLoad,
     kinematic_instants,
@@ -37,7 +45,6 @@ from shipmodel.loads import (
     solve_reference_loads,
     system_matrices,
 )
-from shipmodel.loads_batch import LoadCases, solve_loads_batch
 from shipmodel.model import stiffness_entries
 from shipmodel.reference import first_loss_of_contact
 
@@ -219,7 +226,7 @@ def test_the_several_loads_reference_separates_where_the_brute_force_and_the_bat
     assert ref.separated[0] and not any(ref.separated[1:])
     t1 = (SHIP.L - loads[0].x0) / v0  # the first load's passage [s]: the time scale
     assert abs(ref.t_sep[0] - brute[name]) <= TAU_TOL_REF * t1
-    res = solve_loads_batch(LoadCases.from_cases(SHIP, [loads]))
+    res = solve(LoadCases.from_cases(SHIP, [loads]))
     assert res.load_metrics["separated"][0, 0]
     assert abs(res.load_metrics["t_sep"][0, 0] - ref.t_sep[0]) <= TAU_TOL_BATCH * t1
     # after the crossing the load is off the deck: no contact force in the series
@@ -240,7 +247,7 @@ def test_a_little_slower_both_references_keep_contact(brute):
     for loads in (_one(V_ATTACHED), _two(V_ATTACHED_TWO)):
         many = solve_reference_loads(SHIP, loads, rtol=1e-12)
         assert not any(many.separated)
-        res = solve_loads_batch(LoadCases.from_cases(SHIP, [loads]))
+        res = solve(LoadCases.from_cases(SHIP, [loads]))
         assert not res.load_metrics["separated"][0].any()
         assert res.load_metrics["P_min_ratio"][0, 0] > MARGIN
 

@@ -9,9 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from shipmodel import ParameterError, paper_ship
+from shipmodel import LoadCases, ParameterError, paper_ship
 from shipmodel.loads import DeckLoad, Gear, Touchdown, kinematics, solve_reference_loads
-from shipmodel.loads_batch import LoadCases
 from shipmodel.reference_sprung import solve_reference_sprung
 
 SHIP = paper_ship()

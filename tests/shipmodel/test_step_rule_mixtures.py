@@ -35,14 +35,15 @@ from hypothesis import HealthCheck, assume, given, settings
 
 from shipmodel import (
     CaseArrays,
+    LoadCases,
     MovingLoad,
     SolverSettings,
     paper_ship,
+    solve,
     solve_batch,
     solve_reference,
 )
 from shipmodel.loads import DeckLoad
-from shipmodel.loads_batch import LoadCases, solve_loads_batch
 from tests.shipmodel.reference_metrics import reference_metrics
 from tests.shipmodel.test_loads_batch import PATHS
 from tests.strategies import V_REF, mixtures, random_cases
@@ -104,11 +105,11 @@ class Measured:
 
 
 def measure(ship, loads: list[DeckLoad], general: bool = False) -> Measured:
-    """Solve one case by :func:`solve_loads_batch` at every rtol (``general``: through the
+    """Solve one case by :func:`shipmodel.solve` at every rtol (``general``: through the
     several-loads integrator even if it is one constant-speed load) and by the oracle once."""
     cases = LoadCases.from_cases(ship, [loads])
     res = {
-        r: solve_loads_batch(cases, SolverSettings(rtol=r), tau=TAU, general=general)
+        r: solve(cases, SolverSettings(rtol=r), tau=TAU, general=general)
         for r in ALL_RTOLS
     }
     m0 = res[ALL_RTOLS[0]].metrics
