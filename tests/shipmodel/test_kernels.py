@@ -2,7 +2,7 @@
 against the reference (issue #12: "the kernels against each other where they overlap (a
 moving force through the step maps equals its exact solution)").
 
-``solve_loads_batch(..., kernel=...)`` picks the kernel of every piece of a run: ``"auto"``
+``shipmodel.solve(..., kernel=...)`` picks the kernel of every piece of a run: ``"auto"``
 (the default: the exact matrix exponential for constant coefficients, the vectorised step
 maps for moving masses, the DOP853 loop only for eq. 16's term), ``"maps"`` (the step maps
 even on constant pieces) and ``"rk"`` (the DOP853 loop with dense output for every piece with
@@ -26,30 +26,20 @@ against exact on the forces 0.0003, 0.007, 0.004 rtol (series) and 0.0002, 0.005
 (metrics); maps against the loop on the masses about the same (from their constant pieces);
 auto against the loop 2e-5 rtol at most (the step maps are the loop's DOP853 steps, to
 rounding); no failure in 80 random draws.
-
-Until ``solve_loads_batch`` takes ``kernel`` these tests are skipped.
 """
 
 from __future__ import annotations
-
-import inspect
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, example, given, settings
 
-from shipmodel import ParameterError, ShipParameters, SolverSettings, paper_ship
+from shipmodel import LoadCases, ParameterError, ShipParameters, SolverSettings, paper_ship, solve
 from shipmodel.loads import DeckLoad as DL
 from shipmodel.loads import solve_reference_loads
-from shipmodel.loads_batch import LoadCases, solve_loads_batch
 from tests.shipmodel.test_loads_batch import PATHS
 from tests.shipmodel.test_step_rule_mixtures import CASE_METRICS, _metric_scale
 from tests.strategies import mixtures
-
-pytestmark = pytest.mark.skipif(
-    "kernel" not in inspect.signature(solve_loads_batch).parameters,
-    reason="solve_loads_batch takes no kernel yet (issue #12: the step-map kernel)",
-)
 
 SHIP = paper_ship()
 TAU = np.linspace(0.0, 2.0, 121)
@@ -77,10 +67,8 @@ GROUPS = {"forces": FORCES, "masses": MASSES}
 
 def _solve(cases: dict, kernel: str, rtol: float, theta_term: bool = False):
     lc = LoadCases.from_cases(SHIP, list(cases.values()))
-    return solve_loads_batch(
-        lc, SolverSettings(rtol=rtol), tau=TAU, general=True, kernel=kernel,
-        theta_term=theta_term,
-    )  # fmt: skip
+    solver = SolverSettings(rtol=rtol, theta_term=theta_term)
+    return solve(lc, solver, tau=TAU, general=True, kernel=kernel)
 
 
 def _series_error(a, b, i: int, loads: list, g0: float) -> float:
@@ -196,8 +184,8 @@ def test_random_moving_forces_through_the_step_maps_equal_their_exact_solution(c
     lc = LoadCases.from_cases(ship, [loads])
     for rtol in RTOLS:
         kw = dict(tau=TAU, general=True)
-        a = solve_loads_batch(lc, SolverSettings(rtol=rtol), kernel="maps", **kw)
-        b = solve_loads_batch(lc, SolverSettings(rtol=rtol), kernel="auto", **kw)
+        a = solve(lc, SolverSettings(rtol=rtol), kernel="maps", **kw)
+        b = solve(lc, SolverSettings(rtol=rtol), kernel="auto", **kw)
         e = _series_error(a, b, 0, loads, ship.g0)
         assert e <= AGREE * rtol, f"rtol {rtol:g}: series differ by {e / rtol:.3g} rtol"
         bad = {k: v for k, v in _metric_errors(a, b, 0, len(loads)).items() if not v <= rtol}
@@ -228,8 +216,8 @@ def test_random_mixtures_through_the_step_maps_and_the_dopri_loop_agree(case):
     lc = LoadCases.from_cases(ship, [loads])
     for rtol in RTOLS:
         kw = dict(tau=TAU, general=True)
-        a = solve_loads_batch(lc, SolverSettings(rtol=rtol), kernel="maps", **kw)
-        b = solve_loads_batch(lc, SolverSettings(rtol=rtol), kernel="rk", **kw)
+        a = solve(lc, SolverSettings(rtol=rtol), kernel="maps", **kw)
+        b = solve(lc, SolverSettings(rtol=rtol), kernel="rk", **kw)
         p_min = b.load_metrics["P_min_ratio"][0, : len(loads)]
         assume(not np.any((p_min > 0) & (p_min < 1e-4)))  # a graze: separation is a coin toss
         e = _series_error(a, b, 0, loads, ship.g0)
@@ -251,7 +239,7 @@ def test_weighted_sum_into_gives_weighted_sums_bit_for_bit():
     """The step maps' stage sums without temporaries are the tableau sums of
     ``weighted_sum`` (the same terms, the same order; zero weights skipped), bit for bit,
     whatever the scratch array held before."""
-    from shipmodel.solver.kernels import weighted_sum, weighted_sum_into
+    from shipmodel.solver.arith import weighted_sum, weighted_sum_into
 
     rng = np.random.default_rng(12)
     stack = rng.normal(size=(7, 4, 5, 3, 11))
@@ -266,13 +254,13 @@ def test_weighted_sum_into_gives_weighted_sums_bit_for_bit():
 def test_distinct_rows_are_numpys_unique_rows():
     """The decay bound's de-duplication of its matrices: the distinct rows and each row's
     index among them, as ``np.unique(..., axis=0, return_inverse=True)``."""
-    from shipmodel.loads_batch import _distinct_rows
+    from shipmodel.solver.arith import distinct_rows
 
     rng = np.random.default_rng(3)
     base = rng.normal(size=(6, 20))
     base[2, 5:] = base[1, 5:]  # rows sharing a long prefix
     x = base[rng.integers(0, 6, 200)]
-    key, inv = _distinct_rows(x)
+    key, inv = distinct_rows(x)
     want, want_inv = np.unique(x, axis=0, return_inverse=True)
     assert np.array_equal(key, want)
     assert np.array_equal(inv, want_inv.reshape(-1))
@@ -284,7 +272,7 @@ def test_a_case_integrates_alike_alone_and_in_a_batch():
     a case's records (every step's time, state and refinement data) are the same bit for bit
     whether it is solved alone or among others, in groups of other sizes (issue #12's launch
     sequence over the interval between starts)."""
-    from shipmodel.loads_batch import _solve_general
+    from shipmodel.solver.driver import solve_records
 
     cases = [
         [DL("mass", 10.0, 2.0, a=20.0, t_start=0.5 + k * iv, h=1.0, driven=True) for k in range(3)]
@@ -292,9 +280,12 @@ def test_a_case_integrates_alike_alone_and_in_a_batch():
     ]
     lc = LoadCases.from_cases(SHIP, cases)
     settings = SolverSettings()
-    rec, _ = _solve_general(lc, settings, False)
+    rec, _, _ = solve_records(lc, settings)
     for i in (0, 4, 11):
-        alone, _ = _solve_general(lc.take([i]), settings, False)
+        alone, _, _ = solve_records(lc.take([i]), settings)
         rows = slice(rec.first[i], rec.first[i + 1])
-        for name in ("t0", "h", "t_end", "y0", "start", "end"):
+        for name in ("t0", "h", "t_end"):
             assert np.array_equal(getattr(rec, name)[..., rows], getattr(alone, name)), name
+        for src in ("src0", "src1"):  # the refinement data at both ends of every step
+            mine = np.take(rec.data, getattr(rec, src)[rows], axis=1)
+            assert np.array_equal(mine, np.take(alone.data, getattr(alone, src), axis=1)), src
