@@ -37,7 +37,7 @@ run: install ## run the pipeline with any overrides: make run ARGS='sweep=speed 
 report: install ## build the report of a run: make report ARGS='study=paper'
 	$(BIN)/python -m pipeline.report $(ARGS)
 
-bench: install ## benchmarks: batch solver vs solve_ivp, runner throughput, memory; writes results/bench/bench.json
+bench: install ## benchmarks: the solver vs solve_ivp, runner throughput, memory; writes results/bench/bench.json
 	$(BIN)/python -m benchmarks.run_all $(ARGS)
 
 clean: ## remove caches (keeps .venv and results)

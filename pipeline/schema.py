@@ -307,7 +307,7 @@ class SolverConf:
     rtol : accuracy target relative to the static response [-]
     free_periods : free-vibration window after contact, in periods of the slowest mode [-]
     min_steps : fewest contact-phase steps per case [-]
-    max_entries : (case, step) pairs integrated at once; bounds memory (about 2 kB each) [-]
+    max_entries : (case, step) pairs evaluated at once by the free phase's maxima (memory) [-]
     max_steps : a case needing more steps (a crawling load) is recorded as failed [-]
     tau_start, tau_stop, tau_num : the sampling of the time series [-]
     theta_term : eq. (16)'s ``h theta theta''`` term in the contact forces of several loads

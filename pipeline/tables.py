@@ -109,7 +109,7 @@ _SUMMARY = [
     ("tau_P_min", pa.float64(), "-", "t / t1 where P_min_ratio is reached"),
     ("z_qs_max_norm", pa.float64(), "-", "quasi-static envelope: max over load positions in [x0, L] of z_static/z_st"),
     ("theta_qs_absmax_norm", pa.float64(), "-", "quasi-static envelope: max over load positions of |theta_static/theta_st|"),
-    ("n_steps", pa.int64(), "-", "contact-phase steps (samples) of the batch solver (several loads: the steps of the run while a load is on the deck; the bare hull's free vibration after the last one is exact and takes none, and the decayed rest of a parked piece counts one)"),
+    ("n_steps", pa.int64(), "-", "steps the solver took, one count for every case: those of the run until the last load leaves the hull (a load that loses contact counts its steps up to that instant, then the bare hull's up to its departure time); the free vibration after the last departure is exact and takes none, and the decayed rest of a parked piece counts one"),
     ("status", pa.string(), "-", "ok, or failed (the metrics are then NaN)"),
     ("message", pa.string(), "-", "why a case failed; empty when ok"),
 ]  # fmt: skip

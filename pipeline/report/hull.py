@@ -280,13 +280,18 @@ def _eq22_section(rep: HullReport, row: pd.Series, units: str, coeffs: pd.DataFr
     rep.tables["eq22_vs_strip"] = table
     dims = "Table 1's dimensions" if is_table1(row, units) else "this hull's dimensions (not Table 1's)"
     if both:
-        title = f"Eq. (22) against strip theory and the panel code from {dims}"
         used = mine.set_index("method")
+        names = " and ".join(
+            t for m, t in (("strip", "strip theory"), ("bem", "the panel code")) if m in used.index
+        )
+        title = f"Eq. (22) against {names} from {dims}"
         note = "; ".join(
             f"{METHOD_LABELS[m]}: heave row {_omega_text(float(used.loc[m, 'omega_heave']))}, "
             f"pitch row {_omega_text(float(used.loc[m, 'omega_pitch']))}"
             for m in ("strip", "bem") if m in used.index
-        ) + f" (rule {row['frequency']}); ratio = strip / eq. (22), ratio_bem = bem / eq. (22) [-]."
+        ) + f" (rule {row['frequency']}); " + (
+            "ratio = strip / eq. (22), " if "strip" in used.index else ""
+        ) + "ratio_bem = bem / eq. (22) [-]."
     else:
         title = f"Eq. (22) against strip theory from {dims}"
         note = (

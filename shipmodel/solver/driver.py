@@ -457,8 +457,10 @@ def solve(
     if kernel not in OPTIONS:
         raise ParameterError("kernel", kernel, f"expected one of {', '.join(OPTIONS)}")
     tau_grid = None if tau is None else np.asarray(tau, float).ravel()
-    if tau_grid is not None and (tau_grid.size == 0 or tau_grid.min() < 0):
-        raise ParameterError("tau", tau, "expected a non-empty grid of tau >= 0")
+    if tau_grid is not None and (
+        tau_grid.size == 0 or not np.isfinite(tau_grid).all() or tau_grid.min() < 0
+    ):
+        raise ParameterError("tau", tau, "expected a non-empty grid of finite tau >= 0")
     n_cases, n_loads = len(cases), cases.n_loads
     if not n_cases:
         return empty_result(0, n_loads, tau_grid)

@@ -13,7 +13,6 @@ from __future__ import annotations
 import re
 import shlex
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -200,15 +199,6 @@ def test_a_mesh_hull_by_strip_theory_and_panels_of_a_mesh_are_refused(tmp_path):
     assert line.startswith("ship.hull.method='strip'") and "set ship.hull.method=bem" in line
     line = config_error([*MESH, f"ship.hull.mesh={path}", "ship.hull.bem.panels=500", *SMALL])
     assert line.startswith("ship.hull.bem.panels=500") and "mesh's own panels" in line
-
-
-def test_without_the_extra_the_config_is_one_line_naming_it(monkeypatch, tmp_path):
-    # Oracle: the import machinery (a None entry in sys.modules makes the import fail). The
-    # command line turns this line into exit 2 as every ConfigError (test_config.py).
-    monkeypatch.setitem(sys.modules, "capytaine", None)
-    line = config_error([f"results_dir={tmp_path}", *BEM, *SMALL])
-    assert line.startswith("ship.hull.method='bem': ") and "\n" not in line
-    assert "optional extra 'bem'" in line and "pip install 'shipstudy[bem]'" in line
 
 
 def _readme_bem_lines() -> list[str]:

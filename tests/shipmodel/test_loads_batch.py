@@ -1,8 +1,9 @@
-"""The batched solver for several loads (docs/model.md, "Several loads").
+"""The one driver on several loads (docs/model.md, "Several loads").
 
-Oracles: the single-load batch solver (the reduction, bit for bit and to rtol), the per-case
-DOP853 reference of :mod:`shipmodel.loads` at rtol 1e-12, the static equilibrium of the loaded
-hull, and the hand-derived moment ``m h a`` of a driven load on a locked (very stiff) hull.
+Oracles: invariances of the one driver (a case alone and padded by a companion case with more
+loads, bit for bit; its two step calibrations, to rtol), the per-case DOP853 reference of
+:mod:`shipmodel.loads` at rtol 1e-12, the static equilibrium of the loaded hull, and the
+hand-derived moment ``m h a`` of a driven load on a locked (very stiff) hull.
 """
 
 from __future__ import annotations
@@ -52,9 +53,10 @@ def _single_cases(extra: list[list[DL]] | None = None) -> LoadCases:
     return LoadCases.from_cases(SHIP, [[DL(*c)] for c in SINGLES] + (extra or []))
 
 
-def test_one_constant_speed_load_gives_the_single_load_metrics_bit_for_bit():
-    """The same cases through the single-load solver and the several-loads entry point, here
-    padded to three loads by a companion case: identical metrics and series."""
+def test_padding_a_one_load_case_to_three_loads_changes_nothing():
+    """Padding invariance: the same one-load cases solved alone (through the deprecated
+    ``solve_batch``, which calls :func:`shipmodel.solve`) and in a batch padded to three loads
+    by a companion case: identical metrics and series."""
     cases = _single_cases([PATHS["sequence"]])
     many = solve(cases, tau=TAU)
     one = solve_batch(CaseArrays.from_cases(SHIP, [_moving(c) for c in SINGLES]), tau=TAU)
@@ -76,9 +78,10 @@ def _moving(c):
     return MovingLoad(*c)
 
 
-def test_the_general_integrator_reproduces_the_single_load_solver():
-    """Forced through the several-loads integrator, the paper's model agrees with the
-    single-load solver to the accuracy target on every metric (two independent routes)."""
+def test_the_several_loads_calibration_agrees_with_the_paper_models_own():
+    """The paper's model with the several-loads step calibration (``general=True``) and with
+    its own: two step rules of one driver agree to the accuracy target on every metric (a
+    consistency check of the calibrations; the independent oracle is the reference)."""
     cases = _single_cases()
     gen = solve(cases, general=True)
     one = solve(cases)

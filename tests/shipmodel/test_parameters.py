@@ -14,8 +14,11 @@ from shipmodel import (
     ParameterError,
     SolverSettings,
     paper_ship,
+    solve,
     validate_loads,
 )
+from shipmodel.cases import LoadCases
+from shipmodel.loads import DeckLoad
 
 SHIP = paper_ship()
 
@@ -102,3 +105,11 @@ def test_unknown_mass_reference():
 def test_reference_masses():
     assert SHIP.reference_mass() == SHIP.a
     np.testing.assert_allclose(SHIP.reference_mass("displacement"), 2837.76 / 32.2, rtol=1e-15)
+
+
+@pytest.mark.parametrize("tau", [[], [0.0, -0.5], [0.0, np.nan], [0.0, np.inf]])
+def test_a_bad_time_series_grid_names_tau(tau):
+    cases = LoadCases.from_cases(SHIP, [[DeckLoad(m=10.0, x0=0.0, v0=20.0, model="mass")]])
+    with pytest.raises(ParameterError, match="tau") as err:
+        solve(cases, tau=tau)
+    assert "finite tau >= 0" in str(err.value)
