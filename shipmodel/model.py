@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
-    "HullCoefficients",
+    "ShipLike",
     "Load",
     "lever_arm",
     "mass_matrix",
@@ -39,10 +39,11 @@ __all__ = [
 Array = NDArray[np.float64]
 
 
-class HullCoefficients(Protocol):
+class ShipLike(Protocol):
     """Anything with the coefficients of eq. (22), ``L``, ``Lg`` and ``g0`` as attributes
     (floats or arrays): a :class:`shipmodel.parameters.ShipParameters`, a batch of cases.
-    (Not :class:`shipmodel.strip.Hull`, the geometry that gives the coefficients.)"""
+    (Not :class:`shipmodel.hydro.Hull`, the geometry that gives the coefficients, nor
+    :class:`shipmodel.hydro.HullCoefficients`, the coefficients it gives.)"""
 
     a: ArrayLike
     b: ArrayLike
@@ -69,7 +70,7 @@ class Load(Protocol):
     v0: ArrayLike
 
 
-def lever_arm(ship: HullCoefficients, x0: ArrayLike, v0: ArrayLike, t: ArrayLike) -> Array:
+def lever_arm(ship: ShipLike, x0: ArrayLike, v0: ArrayLike, t: ArrayLike) -> Array:
     """Lever arm of the load about G, ``Lt = Lg - x0 - v0 t`` [ft] (text before eq. 18)."""
     return np.asarray(ship.Lg) - np.asarray(x0) - np.asarray(v0) * np.asarray(t)
 
@@ -81,7 +82,7 @@ def _stack(e11: ArrayLike, e12: ArrayLike, e21: ArrayLike, e22: ArrayLike) -> Ar
     return np.stack([np.stack([e11, e12], -1), np.stack([e21, e22], -1)], -2)
 
 
-def mass_entries(ship: HullCoefficients, m_eff: ArrayLike, Lt: ArrayLike) -> tuple[Array, ...]:
+def mass_entries(ship: ShipLike, m_eff: ArrayLike, Lt: ArrayLike) -> tuple[Array, ...]:
     """Entries of ``M(t)``: ``[[a + m, -d + m Lt], [-D + m Lt, A + m Lt^2]]`` (eqs. 18-19)."""
     m_eff, Lt = np.asarray(m_eff), np.asarray(Lt)
     return (
@@ -93,7 +94,7 @@ def mass_entries(ship: HullCoefficients, m_eff: ArrayLike, Lt: ArrayLike) -> tup
 
 
 def damping_entries(
-    ship: HullCoefficients, m_eff: ArrayLike, v0: ArrayLike, Lt: ArrayLike
+    ship: ShipLike, m_eff: ArrayLike, v0: ArrayLike, Lt: ArrayLike
 ) -> tuple[Array, ...]:
     """Entries of ``Cd(t)``: ``[[b, -e - 2 m v0], [-E, B - 2 m v0 Lt]]`` (eqs. 18-19)."""
     mv = 2.0 * np.asarray(m_eff) * np.asarray(v0)
@@ -107,12 +108,12 @@ def damping_entries(
     )
 
 
-def stiffness_entries(ship: HullCoefficients) -> tuple[Array, ...]:
+def stiffness_entries(ship: ShipLike) -> tuple[Array, ...]:
     """Entries of ``K = [[c, -g], [-G, C]]`` (eqs. 1-2)."""
     return (np.asarray(ship.c), -np.asarray(ship.g), -np.asarray(ship.G), np.asarray(ship.C))
 
 
-def mass_matrix(ship: HullCoefficients, m_eff: ArrayLike, Lt: ArrayLike) -> Array:
+def mass_matrix(ship: ShipLike, m_eff: ArrayLike, Lt: ArrayLike) -> Array:
     """``M(t)`` [slug, slug ft; slug ft, slug ft^2] for the load mass ``m_eff`` at lever arm ``Lt``.
 
     ``m_eff = m`` gives the moving mass (eqs. 18-19); ``m_eff = 0`` the bare hull (eqs. 1-2).
@@ -120,7 +121,7 @@ def mass_matrix(ship: HullCoefficients, m_eff: ArrayLike, Lt: ArrayLike) -> Arra
     return _stack(*mass_entries(ship, m_eff, Lt))
 
 
-def damping_matrix(ship: HullCoefficients, m_eff: ArrayLike, v0: ArrayLike, Lt: ArrayLike) -> Array:
+def damping_matrix(ship: ShipLike, m_eff: ArrayLike, v0: ArrayLike, Lt: ArrayLike) -> Array:
     """``Cd(t)`` [lbf s/ft, lbf s; lbf s, lbf s ft] (eqs. 18-19; ``m_eff = 0``: eqs. 1-2).
 
     The pitch entry ``B - 2 m v0 Lt`` is negative while the load is far enough aft of G: the
@@ -129,19 +130,19 @@ def damping_matrix(ship: HullCoefficients, m_eff: ArrayLike, v0: ArrayLike, Lt: 
     return _stack(*damping_entries(ship, m_eff, v0, Lt))
 
 
-def stiffness_matrix(ship: HullCoefficients) -> Array:
+def stiffness_matrix(ship: ShipLike) -> Array:
     """``K`` [lbf/ft, lbf/rad; lbf, lbf ft/rad] (eqs. 1-2)."""
     return _stack(*stiffness_entries(ship))
 
 
-def load_vector(ship: HullCoefficients, m: ArrayLike, Lt: ArrayLike) -> Array:
+def load_vector(ship: ShipLike, m: ArrayLike, Lt: ArrayLike) -> Array:
     """``F(t) = m g0 [1, Lt]`` [lbf, lbf ft]: the weight and its moment about G (eqs. 18-19)."""
     w = np.asarray(m) * np.asarray(ship.g0)
     f1, f2 = np.broadcast_arrays(w + 0.0 * np.asarray(Lt), w * np.asarray(Lt))
     return np.stack([f1, f2], -1)
 
 
-def static_equilibrium(ship: HullCoefficients, m: ArrayLike, x0: ArrayLike) -> tuple[Array, Array]:
+def static_equilibrium(ship: ShipLike, m: ArrayLike, x0: ArrayLike) -> tuple[Array, Array]:
     """Initial heave and pitch with the load standing at ``x0`` (eqs. 20-21, corrected).
 
     Solves ``K q_st = m g0 [1, Lg - x0]``. The paper prints ``A`` in the static pitch equation;
@@ -167,7 +168,7 @@ def static_equilibrium(ship: HullCoefficients, m: ArrayLike, x0: ArrayLike) -> t
 
 
 def quasi_static_envelope(
-    ship: HullCoefficients, m: ArrayLike, x0: ArrayLike
+    ship: ShipLike, m: ArrayLike, x0: ArrayLike
 ) -> tuple[Array, Array]:
     """The largest static response over the load's path, normalised: ``max z_qs / z_st`` and
     ``max |theta_qs / theta_st|`` for the load standing anywhere in ``[x0, L]``.
@@ -188,7 +189,7 @@ def solve2(m11, m12, m21, m22, r1, r2):
 
 
 def accelerations(
-    ship: HullCoefficients,
+    ship: ShipLike,
     m_eff: ArrayLike,
     m: ArrayLike,
     v0: ArrayLike,
@@ -211,7 +212,7 @@ def accelerations(
 
 
 def state_derivatives(
-    ship: HullCoefficients,
+    ship: ShipLike,
     m_eff: ArrayLike,
     m: ArrayLike,
     v0: ArrayLike,
@@ -307,14 +308,14 @@ def contact_force_derivatives(
     )
 
 
-def contact_time(ship: HullCoefficients, x0: ArrayLike, v0: ArrayLike) -> Array:
+def contact_time(ship: ShipLike, x0: ArrayLike, v0: ArrayLike) -> Array:
     """Time the load takes to reach the bow, ``t1 = (L - x0) / v0`` [s] (section 3, with
     ``u = x0 + v0 t`` of eq. 23's assumptions)."""
     return (np.asarray(ship.L) - np.asarray(x0)) / np.asarray(v0)
 
 
 def natural_frequencies(
-    ship: HullCoefficients, m_eff: ArrayLike = 0.0, Lt: ArrayLike = 0.0
+    ship: ShipLike, m_eff: ArrayLike = 0.0, Lt: ArrayLike = 0.0
 ) -> tuple[Array, Array]:
     """Undamped natural frequencies ``(omega_low, omega_high)`` [rad/s] of ``M q'' + K q = 0``
     (eqs. 1-2 or 18-19 without damping and forcing).
@@ -337,7 +338,7 @@ def undamped_frequencies(M: tuple, K: tuple) -> tuple[Array, Array]:
     return np.sqrt(np.minimum(lam1, lam2)), np.sqrt(np.maximum(lam1, lam2))
 
 
-def free_duration(ship: HullCoefficients, free_periods: float) -> Array:
+def free_duration(ship: ShipLike, free_periods: float) -> Array:
     """Length of the free-vibration window [s]: ``free_periods`` periods of the slowest
     undamped mode of the unloaded hull (eqs. 1-2 with ``P = 0``)."""
     w_low, _ = natural_frequencies(ship)
