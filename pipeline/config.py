@@ -21,6 +21,7 @@ from omegaconf import DictConfig, OmegaConf
 from shipmodel import ParameterError, SolverSettings
 
 from .bem_store import DiskStore
+from .cummins import Radiations
 from .errors import ConfigError
 from .experiments import AXES, LOAD_AXES, is_several, one_load_experiment, several_experiment
 from .layout import PROJECT_ROOT
@@ -132,7 +133,7 @@ def _check_size(nodes: list[_Node], max_cases: int) -> None:
     for node in nodes:
         sweep, load = node.sweep, node.load
         n_loads = axis_len(sweep.model if sweep.model is not None else load.model)
-        for a in LOAD_AXES[1:]:
+        for a in (*LOAD_AXES[1:], "radiation"):
             n_loads *= axis_len(sweep.get(a))
         ship = sweep.get("ship")
         ship_axes = [] if ship is None else [ship.get(k) for k in SHIP_AXES]
@@ -155,9 +156,11 @@ def _check_size(nodes: list[_Node], max_cases: int) -> None:
         )
 
 
-def _experiment(node: _Node, ships: Ships, mass_reference: str) -> ExperimentSpec:
+def _experiment(
+    node: _Node, ships: Ships, mass_reference: str, radiations: Radiations
+) -> ExperimentSpec:
     """The experiment's load cases on each ship of its ship sweep (the ships outermost), or
-    on the study's own ship."""
+    on the study's own ship; with its radiation models (and each ship's Cummins model)."""
     sk = f"{node.key}sweep" if node.key else "sweep"
     ship_axes = ships.axes(node.sweep.ship, sk)
     base = ships.point({}, "sweep")
@@ -172,7 +175,10 @@ def _experiment(node: _Node, ships: Ships, mass_reference: str) -> ExperimentSpe
         values = {k: np.concatenate([e.case_values[k] for e in parts]) for k in first.case_values}
         load_sets = tuple(s for e in parts for s in e.load_sets)
         first = replace(first, load_sets=load_sets, case_values=values)
-    return replace(first, ships=points, ship_axes=ship_axes)
+    radiation = radiations.axis(node.sweep.radiation, sk)
+    if "cummins" in radiation:
+        points = radiations.attach(points)
+    return replace(first, ships=points, ship_axes=ship_axes, radiation=radiation)
 
 
 def _on_ship(node: _Node, p: ShipPoint, mass_reference: str) -> ExperimentSpec:
@@ -222,7 +228,8 @@ def load_study(
     if cfg.report.dpi < 150:
         raise ConfigError("report.dpi", cfg.report.dpi, "expected at least 150")
     mass_reference = str(cfg.mass_reference)
-    experiments = tuple(_experiment(node, ships, mass_reference) for node in nodes)
+    radiations = Radiations(ships.raw)
+    experiments = tuple(_experiment(n, ships, mass_reference, radiations) for n in nodes)
     return StudySpec(
         name=_name(cfg),
         results_dir=results_dir(cfg, project_root),

@@ -20,6 +20,7 @@ import pandas as pd
 from shipmodel import COEFFICIENTS, ShipParameters
 from shipmodel.loads import DeckLoad
 
+from .cummins import case_radiation_ids, radiation_columns
 from .hull import hull_columns
 from .spec import ExperimentSpec, ShipPoint, StudySpec
 
@@ -244,7 +245,8 @@ def _experiment_table(
     per_ship = len(exp.load_sets) // len(points)
     parts, load_parts = [], []
     done = 0
-    for i, point in enumerate(points):
+    with_radiation = any("cummins" in e.radiation for e in spec.experiments)
+    for i, point, radiation in ((i, p, r) for i, p in enumerate(points) for r in exp.radiation):
         if exp.several:
             part, loads = _several_table(
                 exp, spec, point.ship, slice(i * per_ship, (i + 1) * per_ship)
@@ -260,6 +262,9 @@ def _experiment_table(
         if point.hull is not None:
             for k, v in hull_columns(point).items():
                 part[k] = _constant(n, v, object if isinstance(v, str) else None)
+        if with_radiation:
+            run = point.radiation if radiation == "cummins" else None
+            part.update(radiation_columns(run, n))
         parts.append(part)
     cases = {k: _concat([p[k] for p in parts]) for k in parts[0]}
     loads = (
@@ -293,7 +298,10 @@ def expand_cases(spec: StudySpec) -> Expanded:
     v0_norm, x0, timeseries, n_loads, acceleration, interval, loads``, the ship's parameters
     ``a ... G, L, Lg, g0`` and ``displacement`` (each row its own ship's; ``a`` is the hull's
     heave inertia, the loads' acceleration is ``acceleration``); for a ship given by its hull,
-    also :data:`pipeline.tables.HULL_SUMMARY_COLUMNS`. ``loads`` is the summary's JSON
+    also :data:`pipeline.tables.HULL_SUMMARY_COLUMNS`; in a study with Cummins cases, every
+    row :data:`pipeline.cummins.RADIATION_COLUMNS` (each ship's cases once per radiation model
+    of its experiment, the constant model first, in the order of ``exp.radiation``; the
+    Cummins cases' ids hash their model's id too). ``loads`` is the summary's JSON
     description of a several-loads row's loads (empty for the paper's model); the pipeline
     does not read it.
 
@@ -319,6 +327,8 @@ def expand_cases(spec: StudySpec) -> Expanded:
     else:
         loads = _empty_load_table()
     ids = case_ids(table, loads)
+    if "radiation_id" in table:  # the Cummins cases: one id per model
+        ids = case_radiation_ids(ids, table["radiation_id"].to_numpy(object))
     table.insert(0, "case_id", ids)
     loads.insert(0, "case_id", ids[loads["row"].to_numpy()])
     return Expanded(table, loads[list(LOAD_TABLE_COLUMNS)])

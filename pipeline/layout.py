@@ -20,6 +20,7 @@ __all__ = [
     "REPORT_OUTPUTS",
     "INDEX_OUTPUTS",
     "HULL_FILES",
+    "RADIATION_FILES",
 ]
 
 #: The project root of a checkout (the folder holding ``pyproject.toml`` and ``conf/``).
@@ -52,6 +53,8 @@ HULL_FILES: tuple[str, str, str] = (
     "hull_frequencies.parquet",
     "hull_coefficients.parquet",
 )
+#: The Cummins models' file names, beside ``summary.parquet`` (studies with Cummins cases).
+RADIATION_FILES: tuple[str, str] = ("radiation_models.parquet", "radiation_curves.parquet")
 #: What a run writes into its folder (besides its temporary names, ``.run-*`` and ``.*.tmp``).
 RUN_OUTPUTS: tuple[str, ...] = (
     "summary.parquet",
@@ -59,6 +62,7 @@ RUN_OUTPUTS: tuple[str, ...] = (
     "loads.parquet",
     "load_timeseries.parquet",
     *HULL_FILES,
+    *RADIATION_FILES,
     "config.yaml",
     "run.log",
 )

@@ -39,12 +39,13 @@ from .bem_store import DiskStore
 from .cache import solver_fingerprint
 from .compose import check_command_line
 from .config import load_study
+from .cummins import radiation_outputs
 from .errors import EXIT_BUSY, EXIT_CONFIG, EXIT_FAILED_CASES, EXIT_WRITE, ConfigError
 from .expand import expand_cases
 from .fsio import Busy, commit, folder_lock, remove_report_outputs, stage_table, stage_text
 from .housekeeping import JobFolder, replace_stale
 from .hull import hull_outputs
-from .layout import CONFIG_PATH, HULL_FILES, PROJECT_ROOT, REPORT_OUTPUTS
+from .layout import CONFIG_PATH, HULL_FILES, PROJECT_ROOT, RADIATION_FILES, REPORT_OUTPUTS
 from .naming import job_subdir, resolve_name, results_dir
 from .runner import Interrupted, Solved, hull_pool, solve_cases, stop_workers
 from .spec import StudySpec
@@ -304,10 +305,15 @@ def _run_locked(
         stage(name, df, arrow_schema)
     if not hull:
         remove += [folder / name for name in HULL_FILES]
+    radiation = radiation_outputs(spec)  # the Cummins models: realisations and curves
+    for name, df, arrow_schema in radiation:
+        stage(name, df, arrow_schema)
+    if not radiation:
+        remove += [folder / name for name in RADIATION_FILES]
     stage(
         "summary.parquet",
         _summary_parts(table, solved, spec, SUMMARY_ROWS),
-        summary_schema(units, hull="hull_id" in table),
+        summary_schema(units, hull="hull_id" in table, radiation="radiation" in table),
     )
     staged.append((stage_text(folder / "config.yaml", spec.config_yaml), folder / "config.yaml"))
     # every file is written: now put them in place (renames, which a full disk cannot stop);

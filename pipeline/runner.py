@@ -190,12 +190,13 @@ def _tasks(cases: pd.DataFrame, loads: LoadIndex, spec: StudySpec, groups) -> It
     """The chunks to solve, built one at a time (joblib draws them as workers free up), so
     that the inputs of every chunk are never all in memory."""
     workers = max(1, spec.runner.n_jobs)
+    radiation = {k: run.model for k, run in spec.radiation_runs.items()}
     for rows, tau, is_several in groups:
         size = spec.runner.chunk_size
         if is_several:
             size = max(1, size // 2)
         for sl in _chunks(len(rows), size, workers):
-            inputs = chunk_inputs(cases, loads, rows[sl], spec.mass_reference)
+            inputs = chunk_inputs(cases, loads, rows[sl], spec.mass_reference, radiation)
             yield (solve.solve_chunk, inputs, tau)  # looked up here: a test may replace it
 
 

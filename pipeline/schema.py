@@ -32,6 +32,7 @@ __all__ = [
     "MassReference",
     "Model",
     "PeakWindow",
+    "Radiation",
     "Units",
     "register",
     "unknown_key",
@@ -76,6 +77,15 @@ class Units(StrEnum):
 
     US = "US"
     SI = "SI"
+
+
+class Radiation(StrEnum):
+    """The hull's radiation forces: ``constant`` (the paper's: added mass and damping frozen at
+    the ship's coefficients) or ``cummins`` (frequency-dependent: the Cummins equation with a
+    fitted state-space memory term; its data from the hull or ``ship.hydro.file``)."""
+
+    constant = "constant"
+    cummins = "cummins"
 
 
 class HullMethod(StrEnum):
@@ -167,6 +177,32 @@ class SweepHullConf:
 
 
 @dataclass
+class HydroFitConf:
+    """The state-space fit of the Cummins model (``ship.hydro.fit``,
+    ``shipmodel.radiation.fit_state_space``): the worst errors allowed on the damping
+    ``tol_damping`` and on the added mass ``tol_added_mass`` [-, relative to each entry's
+    scale], the most states ``max_order`` [-]; null: the fit's defaults (0.02, 0.02, 24)."""
+
+    tol_damping: float | None = None
+    tol_added_mass: float | None = None
+    max_order: int | None = None
+
+
+@dataclass
+class HydroConf:
+    """Frequency-dependent data of the ship for ``radiation: cummins`` (``ship.hydro``):
+    ``file``, a Parquet or CSV table with the columns of ``hull_frequencies.parquet``
+    (``omega`` [rad/s], ``a, b, d, e, A, B, D, E`` in the ship's units and the paper's signs,
+    ``a`` and ``A`` with the hull's own inertia, a row at ``omega = inf``; null: from the
+    hull); ``k_yy`` [length], the body's pitch radius of gyration for a table on a ship given
+    by its coefficients; ``fit`` (:class:`HydroFitConf`)."""
+
+    file: str | None = None
+    k_yy: float | None = None
+    fit: HydroFitConf = field(default_factory=HydroFitConf)
+
+
+@dataclass
 class ShipConf:
     """The hull: the coefficients of eq. (22) under the paper's symbols, and eq. (23); or a
     ``hull`` from which strip theory computes them (eq. 3), when the coefficients are null."""
@@ -190,6 +226,8 @@ class ShipConf:
     units: Units = Units.US
     label: str = "custom"
     hull: HullConf | None = None
+    radiation: Radiation = Radiation.constant
+    hydro: HydroConf = field(default_factory=HydroConf)
 
 
 @dataclass
@@ -277,6 +315,7 @@ class SweepConf:
     x0: Any = None
     a: Any = None
     interval: Any = None
+    radiation: Any = None
     label: str = "custom"
     ship: SweepShipConf = field(default_factory=SweepShipConf)
 

@@ -18,7 +18,9 @@ import numpy as np
 import pandas as pd
 
 from shipmodel import METRICS, TIMESERIES, LoadCases, SolverSettings, solve
-from shipmodel.solver import DEPARTURES, LOAD_METRICS, LOAD_TIMESERIES
+from shipmodel.radiation import RadiationModel, Realisation
+from shipmodel.radiation_block import with_radiation
+from shipmodel.solver import DEPARTURES, LOAD_METRICS, LOAD_TIMESERIES, SolveResult
 
 from .expand import SHIP_COLUMNS
 
@@ -118,6 +120,43 @@ def _one_by_one(n: int, solve_one, store) -> tuple[np.ndarray, np.ndarray]:
     return status, message
 
 
+def _radiation_models(inputs: dict[str, Any]) -> list[RadiationModel]:
+    """The chunk's Cummins models from their arrays ``(Ah_inf, Mb, Ar, Br, Cr)``."""
+    return [
+        RadiationModel(Ah_inf=ah, Mb=mb, realisation=Realisation(ar, br, cr))
+        for ah, mb, ar, br, cr in inputs.get("radiation_models", ())
+    ]
+
+
+def _solve(cases: LoadCases, which: np.ndarray, models: list, solver, tau) -> SolveResult:
+    """:func:`shipmodel.solve` of the cases, the Cummins ones (``which >= 0``: the index of
+    their model in ``models``) with their model; each group of one model solved on its own
+    (a case's result does not depend on the cases beside it), the constant ones as ever."""
+    groups = np.unique(which)
+    if groups.size == 1:
+        k = int(groups[0])
+        return solve(cases if k < 0 else with_radiation(cases, models[k]), solver, tau)
+    parts = []
+    for k in groups:
+        idx = np.flatnonzero(which == k)
+        sub = cases.take(idx)
+        parts.append((idx, solve(sub if k < 0 else with_radiation(sub, models[k]), solver, tau)))
+    n = len(cases)
+
+    def merged(name: str) -> dict[str, np.ndarray] | None:
+        first = getattr(parts[0][1], name)
+        if first is None:
+            return None
+        out = {k: np.empty((n, *v.shape[1:]), v.dtype) for k, v in first.items()}
+        for idx, res in parts:
+            for k, v in getattr(res, name).items():
+                out[k][idx] = v
+        return out
+
+    return SolveResult(merged("metrics"), merged("load_metrics"), parts[0][1].tau,
+                       merged("series"), merged("load_series"))  # fmt: skip
+
+
 def solve_chunk(
     inputs: dict[str, np.ndarray], settings: dict[str, Any], tau: np.ndarray | None
 ) -> dict[str, Any]:
@@ -127,9 +166,12 @@ def solve_chunk(
 
     ``inputs`` holds plain arrays only: ``case_id``, the ship's columns and ``M_ref`` per
     case, ``several`` (the case comes from a several-loads experiment: its per-load rows are
-    kept, its free-phase maxima may be NaN) and the ``(N, n_loads)`` :data:`LOAD_INPUTS`.
-    :func:`shipmodel.solve` solves them all (a single load at constant speed with the
-    paper's calibration) and sets ``t_end``.
+    kept, its free-phase maxima may be NaN) and the ``(N, n_loads)`` :data:`LOAD_INPUTS`;
+    with Cummins cases, ``radiation`` (per case the index of its model in
+    ``radiation_models``, -1 for the constant model) and ``radiation_models`` (per model
+    ``(Ah_inf, Mb, Ar, Br, Cr)``). :func:`shipmodel.solve` solves them all (a single load at
+    constant speed with the paper's calibration; the Cummins cases with their model's
+    radiation states, :func:`shipmodel.radiation_block.with_radiation`) and sets ``t_end``.
 
     A failure of the whole batch falls back to one case at a time, so that only the cases
     that really fail are marked ``failed`` (with the error's message); a case's result does
@@ -139,10 +181,12 @@ def solve_chunk(
     several = np.asarray(inputs["several"], bool)
     solver = SolverSettings(**settings)
     n, n_loads = len(cases), cases.n_loads
+    which = np.asarray(inputs.get("radiation", np.full(n, -1)), np.int64)
+    models = _radiation_models(inputs)
     status = np.full(n, "ok", dtype=object)
     message = np.full(n, "", dtype=object)
     try:
-        res = solve(cases, solver, tau)
+        res = _solve(cases, which, models, solver, tau)
         metrics, lm, series, lseries = res.metrics, res.load_metrics, res.series, res.load_series
     except Exception:  # noqa: BLE001 - isolated below, case by case
         metrics, lm, series, lseries = _empty_results(n, n_loads, tau)
@@ -161,7 +205,7 @@ def solve_chunk(
                     lseries[k][i, :k_i] = one.load_series[k][0, :k_i]
 
         status, message = _one_by_one(
-            n, lambda i: solve(cases.take([i]), solver, tau), store
+            n, lambda i: _solve(cases.take([i]), which[i : i + 1], models, solver, tau), store
         )
     bad = (status == "ok") & ~_metrics_ok(metrics, several)
     status[bad], message[bad] = "failed", "non-finite result"
@@ -261,10 +305,16 @@ class LoadIndex:
 
 
 def chunk_inputs(
-    cases: pd.DataFrame, loads: LoadIndex, rows: np.ndarray, mass_reference: str
+    cases: pd.DataFrame,
+    loads: LoadIndex,
+    rows: np.ndarray,
+    mass_reference: str,
+    radiation: dict[str, RadiationModel] | None = None,
 ) -> dict[str, np.ndarray]:
     """The inputs of :func:`solve_chunk` for the case rows ``rows`` (positions in ``cases``,
-    ``loads`` its :class:`LoadIndex`): plain arrays only, no JSON and no string but the ids."""
+    ``loads`` its :class:`LoadIndex`): plain arrays only, no JSON and no string but the ids;
+    with Cummins cases (a ``radiation_id`` column), their models' arrays from ``radiation``
+    (id -> model)."""
     part = cases.iloc[rows]
     inputs = {k: part[k].to_numpy(float) for k in SHIP_COLUMNS}
     inputs.update(
@@ -273,4 +323,13 @@ def chunk_inputs(
         several=loads.several[rows],
         **loads.padded(rows, part),
     )
+    if "radiation_id" in part and (part["radiation_id"] != "").any():
+        ids = part["radiation_id"].to_numpy(object)
+        used = sorted(set(ids) - {""})
+        pos = {k: i for i, k in enumerate(used)}
+        inputs["radiation"] = np.array([pos.get(k, -1) for k in ids], np.int64)
+        models = [(radiation or {})[k] for k in used]
+        inputs["radiation_models"] = tuple(  # type: ignore[assignment]
+            (m.Ah_inf, m.Mb, m.Ar, m.Br, m.Cr) for m in models
+        )
     return inputs

@@ -41,7 +41,8 @@ class ShipPoint:
     holds the hull (``hull``) and what strip theory returned for it (``strip``; None for a
     hull given by its mesh), and, solved by the panel code, what that returned (``bem``: its
     coefficients are ``ship``'s) and, computed in a worker, the solutions for the parent to keep
-    (``solutions``, store key -> entry)."""
+    (``solutions``, store key -> entry); with Cummins cases, its fitted radiation model
+    (``radiation``, a :class:`pipeline.cummins.RadiationRun`)."""
 
     ship: ShipParameters
     values: dict[str, float] = field(default_factory=dict)
@@ -50,6 +51,7 @@ class ShipPoint:
     hull_config: dict[str, Any] = field(default_factory=dict)  # the ship.hull node used
     bem: Any = None  # shipmodel.hydro.PanelCoefficients
     solutions: dict[str, Any] = field(default_factory=dict)
+    radiation: Any = None  # pipeline.cummins.RadiationRun: its Cummins model, when one runs
 
 
 @dataclass(frozen=True)
@@ -59,7 +61,9 @@ class ExperimentSpec:
     A several-loads experiment also holds its cases, checked: ``load_sets`` (one tuple of
     :class:`shipmodel.loads.DeckLoad` per case, in the order of the cartesian product of
     ``axes``) and ``case_values`` (per case: ``model``, ``a`` and ``interval``, NaN where the
-    loads differ or no interval is set)."""
+    loads differ or no interval is set). ``radiation``: the radiation models of its cases
+    (``ship.radiation``, or the axis ``sweep.radiation``: each case run with each, outermost
+    after the ship)."""
 
     name: str
     load: LoadSpec
@@ -70,6 +74,7 @@ class ExperimentSpec:
     case_values: dict[str, np.ndarray] = field(default_factory=dict)
     ships: tuple[ShipPoint, ...] = ()
     ship_axes: dict[str, np.ndarray] = field(default_factory=dict)
+    radiation: tuple[str, ...] = ("constant",)  # the radiation models run, each on every case
 
     @property
     def several(self) -> bool:
@@ -78,8 +83,9 @@ class ExperimentSpec:
     @property
     def n_cases(self) -> int:
         if self.several:
-            return len(self.load_sets)
-        return max(1, len(self.ships)) * int(np.prod([len(v) for v in self.axes.values()]))
+            return len(self.load_sets) * len(self.radiation)
+        n = max(1, len(self.ships)) * int(np.prod([len(v) for v in self.axes.values()]))
+        return n * len(self.radiation)
 
 
 @dataclass(frozen=True)
@@ -113,6 +119,18 @@ class StudySpec:
     config_yaml: str = ""
     extras: dict[str, Any] = field(default_factory=dict)
     hull: ShipPoint | None = None  # the study's own ship when it is given by its hull
+
+    @property
+    def radiation_runs(self) -> dict[str, Any]:
+        """The Cummins models of the study's cases, by id (:class:`pipeline.cummins.
+        RadiationRun`), each once."""
+        out: dict[str, Any] = {}
+        for e in self.experiments:
+            if "cummins" in e.radiation:
+                for p in e.ships:
+                    if p.radiation is not None:
+                        out.setdefault(p.radiation.id, p.radiation)
+        return out
 
     @property
     def folder(self) -> Path:

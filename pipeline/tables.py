@@ -21,6 +21,9 @@ __all__ = [
     "hull_sections_schema",
     "hull_frequencies_schema",
     "HULL_SUMMARY_COLUMNS",
+    "RADIATION_SUMMARY_COLUMNS",
+    "radiation_curves_schema",
+    "radiation_models_schema",
 ]
 
 #: Base units of the two unit systems.
@@ -193,6 +196,42 @@ _HULL_SUMMARY = [
 #: The summary's columns of a ship given by its hull (``summary_schema(units, hull=True)``).
 HULL_SUMMARY_COLUMNS: tuple[str, ...] = tuple(r[0] for r in _HULL_SUMMARY)
 _OMEGAS = ("omega_heave", "omega_pitch")
+_RADIATION_SUMMARY = [
+    ("radiation", pa.string(), "-", "the radiation forces: constant (the ship's coefficients a ... E) or cummins (the Cummins equation: M_inf = Mb + Ah_inf and the fitted memory term)"),
+    ("radiation_id", pa.string(), "-", "content hash of the Cummins model (joins radiation_models.parquet; empty for constant)"),
+    ("radiation_source", pa.string(), "-", "where its frequency data came from: strip, bem (the hull's method) or the ship.hydro.file table (empty for constant)"),
+    ("radiation_order", pa.int64(), "-", "states of the fitted memory term (0 for constant)"),
+    ("radiation_r2", pa.float64(), "-", "R^2 of the fit's retardation function Kr(t) against the data's (NaN for constant)"),
+    ("radiation_err_damping", pa.float64(), "-", "worst error of the fit's damping Bh(w) over the data, relative to each entry's scale"),
+    ("radiation_err_added_mass", pa.float64(), "-", "worst error of the fit's Ah(w) - Ah_inf over the data, relative to each entry's scale"),
+    ("radiation_stable", pa.bool_(), "-", "every pole of the fit in the left half-plane (false for constant)"),
+    ("radiation_passive", pa.bool_(), "-", "the fit's damping Bh(w) positive semi-definite at every frequency checked (false for constant)"),
+    ("radiation_passivity_margin", pa.float64(), "-", "smallest scaled eigenvalue of the fit's Bh(w) over the frequencies checked (NaN for constant)"),
+]  # fmt: skip
+#: The summary's columns of a study with Cummins cases (``summary_schema(units, radiation=True)``).
+RADIATION_SUMMARY_COLUMNS: tuple[str, ...] = tuple(r[0] for r in _RADIATION_SUMMARY)
+_RADIATION_MODELS = [
+    ("radiation_id", pa.string(), "-", "the model (joins summary.radiation_id)"),
+    ("source", pa.string(), "-", "its frequency data: strip, bem or the table's path"),
+    ("order", pa.int64(), "-", "states of the memory term"),
+    ("r2", pa.float64(), "-", "R^2 of the fit's Kr(t) against the data's"),
+    ("err_damping", pa.float64(), "-", "worst scaled error of the fit's Bh(w)"),
+    ("omega_err_damping", pa.float64(), "rad/s", "where it is"),
+    ("err_added_mass", pa.float64(), "-", "worst scaled error of the fit's Ah(w) - Ah_inf"),
+    ("omega_err_added_mass", pa.float64(), "rad/s", "where it is"),
+    ("stable", pa.bool_(), "-", "every pole in the left half-plane"),
+    ("passive", pa.bool_(), "-", "Bh(w) of the fit positive semi-definite where checked"),
+    ("passivity_margin", pa.float64(), "-", "smallest scaled eigenvalue of the fit's Bh(w)"),
+    ("tol_damping", pa.float64(), "-", "the fit's accuracy asked on Bh"),
+    ("tol_added_mass", pa.float64(), "-", "the fit's accuracy asked on Ah - Ah_inf"),
+    ("M_inf", pa.list_(pa.float64()), "-", "Mb + Ah_inf row-major [mass, mass length; mass length, mass length^2]"),
+    ("Ar", pa.list_(pa.float64()), "1/s", "the realisation's state matrix, row-major (order x order)"),
+    ("Br", pa.list_(pa.float64()), "-", "its input matrix, row-major (order x 2): xr' = Ar xr + Br q'"),
+    ("Cr", pa.list_(pa.float64()), "-", "its output matrix, row-major (2 x order): the memory force Cr xr [force; force length]"),
+    ("pole", pa.int64(), "-", "index of the pole (eigenvalue of Ar) of this row"),
+    ("pole_real", pa.float64(), "1/s", "its real part"),
+    ("pole_imag", pa.float64(), "1/s", "its imaginary part"),
+]  # fmt: skip
 _HULL_SECTIONS = [
     ("hull_id", pa.string(), "-", "the hull (joins summary.hull_id)"),
     ("station", pa.int64(), "-", "index of the station from the stern, from 0"),
@@ -245,9 +284,11 @@ def _schema(rows, units: str, extra) -> pa.Schema:
     return pa.schema(fields)
 
 
-def summary_schema(units: str, hull: bool = False) -> pa.Schema:
+def summary_schema(units: str, hull: bool = False, radiation: bool = False) -> pa.Schema:
     """Schema of ``summary.parquet`` for the unit system ``units`` (``US`` or ``SI``); with
-    ``hull``, the hull's columns (:data:`HULL_SUMMARY_COLUMNS`) follow the ship's."""
+    ``hull``, the hull's columns (:data:`HULL_SUMMARY_COLUMNS`) follow the ship's; with
+    ``radiation`` (a study with Cummins cases), :data:`RADIATION_SUMMARY_COLUMNS` after
+    them."""
     ship = [
         pa.field(k, pa.float64(), metadata={"unit": u, "description": _SHIP_DOCS[k]})
         for k, u in _SHIP_UNITS[units].items()
@@ -261,7 +302,30 @@ def summary_schema(units: str, hull: bool = False) -> pa.Schema:
     )
     if hull:
         ship += list(_schema(_HULL_SUMMARY, units, []))
+    if radiation:
+        ship += list(_schema(_RADIATION_SUMMARY, units, []))
     return _schema(_SUMMARY, units, ship)
+
+
+_RADIATION_CURVES = [
+    ("radiation_id", pa.string(), "-", "the model (joins summary.radiation_id)"),
+    ("quantity", pa.string(), "-", "Bh (damping [as b, e, B]), Ah (added mass [as a, d, A], without the body's inertia) or Kr (retardation function [damping/s])"),
+    ("entry", pa.string(), "-", "11 heave-heave, 12 heave-pitch, 21 pitch-heave, 22 pitch-pitch (the paper's signs: Bh_12 = -e, Ah_12 = -d + 0)"),
+    ("omega", pa.float64(), "rad/s", "frequency (NaN for Kr)"),
+    ("t", pa.float64(), "s", "time lag (NaN for Bh, Ah)"),
+    ("data", pa.float64(), "-", "the frequency data's value (NaN where only the fit is given), in the ship's units of the quantity"),
+    ("fit", pa.float64(), "-", "the fitted state-space model's value, in the same units"),
+]  # fmt: skip
+
+
+def radiation_curves_schema(units: str) -> pa.Schema:
+    """Schema of ``radiation_curves.parquet``: the data and the fit of each Cummins model."""
+    return _schema(_RADIATION_CURVES, units, [])
+
+
+def radiation_models_schema(units: str) -> pa.Schema:
+    """Schema of ``radiation_models.parquet``: one row per Cummins model and pole."""
+    return _schema(_RADIATION_MODELS, units, [])
 
 
 def timeseries_schema(units: str) -> pa.Schema:
