@@ -314,7 +314,8 @@ def radiation_models_table(runs: list[RadiationRun]) -> pd.DataFrame:
             "passivity_margin": float(d.get("passivity_margin", math.nan)),
             "tol_damping": float(d.get("tol_damping", DEFAULT_FIT["tol_damping"])),
             "tol_added_mass": float(d.get("tol_added_mass", DEFAULT_FIT["tol_added_mass"])),
-            "M_inf": m.M_inf.ravel().tolist(), "Ar": np.asarray(m.Ar).ravel().tolist(),
+            "M_inf": m.M_inf.ravel().tolist(), "Mb": np.asarray(m.Mb).ravel().tolist(),
+            "Ar": np.asarray(m.Ar).ravel().tolist(),
             "Br": np.asarray(m.Br).ravel().tolist(), "Cr": np.asarray(m.Cr).ravel().tolist(),
         }  # fmt: skip
         poles = np.asarray(m.realisation.poles)

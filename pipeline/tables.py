@@ -225,6 +225,7 @@ _RADIATION_MODELS = [
     ("tol_damping", pa.float64(), "-", "the fit's accuracy asked on Bh"),
     ("tol_added_mass", pa.float64(), "-", "the fit's accuracy asked on Ah - Ah_inf"),
     ("M_inf", pa.list_(pa.float64()), "-", "Mb + Ah_inf row-major [mass, mass length; mass length, mass length^2]"),
+    ("Mb", pa.list_(pa.float64()), "-", "the body's own inertia, row-major (as M_inf): Ah = a - Mb"),
     ("Ar", pa.list_(pa.float64()), "1/s", "the realisation's state matrix, row-major (order x order)"),
     ("Br", pa.list_(pa.float64()), "-", "its input matrix, row-major (order x 2): xr' = Ar xr + Br q'"),
     ("Cr", pa.list_(pa.float64()), "-", "its output matrix, row-major (2 x order): the memory force Cr xr [force; force length]"),

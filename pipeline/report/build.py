@@ -23,6 +23,7 @@ from ..analysis import critical_speeds  # noqa: E402
 from ..fsio import atomic_write_text, remove_report_outputs  # noqa: E402
 from ..layout import REPORT_OUTPUTS  # noqa: E402
 from .conclusions import conclusions  # noqa: E402
+from .cummins import build as build_cummins_report  # noqa: E402
 from .data import StudyData  # noqa: E402
 from .figures import FAMILIES  # noqa: E402
 from .hull import build_folder as build_hull_report  # noqa: E402
@@ -226,6 +227,13 @@ def _build(data: StudyData, rep: Report, fig_dir: Path, tab_dir: Path, dpi: int)
     figures += [Figure(n, hull.pngs[n], f"figures/{n}.png", hull.captions[n]) for n in hull.pngs]
     rep.figures.update(hull.figures), rep.captions.update(hull.captions)
     tables.update(hull.tables)
+    # studies with Cummins cases (pipeline/report/cummins.py)
+    cum = build_cummins_report(data, fig_dir, dpi)
+    for title, note, table, cols in cum.sections:
+        doc.add(Heading(title), Paragraph(note), Table(table, cols))
+    figures += [Figure(n, cum.pngs[n], f"figures/{n}.png", cum.captions[n]) for n in cum.pngs]
+    rep.figures.update(cum.figures), rep.captions.update(cum.captions)
+    tables.update(cum.tables)
     doc.add(Heading("Figures"), *figures)
     doc.add(Heading("Resolved config"), Code(data.config_yaml, "yaml"))
     for name, df in tables.items():

@@ -94,15 +94,27 @@ class StudyData:
         u = UNITS.get(self.units, UNITS["US"])
         self.L, self.M, self.F = u["length"], u["mass"], u["force"]
         full = with_peaks(table.to_pandas(), peak_window)
+        #: a study with Cummins cases: every row (the Cummins figures' data); the paper's
+        #: figures and tables take the rows of one radiation model, the constant one if any
+        self.radiation = None
+        if "radiation" in full:
+            self.radiation = full[full["loads"].fillna("") == ""].reset_index(drop=True)
+            kinds = list(dict.fromkeys(full["radiation"]))
+            full = full[full["radiation"] == ("constant" if "constant" in kinds else kinds[0])]
         several = (
             full["loads"].fillna("") != "" if "loads" in full else pd.Series(False, full.index)
         )
         self.summary = full[~several].reset_index(drop=True)
         self.several = full[several].reset_index(drop=True)
-        self.series = self.several_series = None
+        self.series = self.several_series = self.radiation_series = None
         ts_table = read_results(folder / "timeseries.parquet", required=False)
         if ts_table is not None:
             series = ts_table.to_pandas()
+            if self.radiation is not None:  # every model's, then the chosen model's
+                cols = ["radiation", *_SERIES_INFO]
+                info = self.radiation.drop_duplicates("case_id").set_index("case_id")[cols]
+                self.radiation_series = series.join(info, on="case_id", how="inner")
+                series = series[series["case_id"].isin(set(full["case_id"]))]
             info = full.drop_duplicates("case_id").set_index("case_id")
             series = series.join(info[_SERIES_INFO], on="case_id")
             is_several = series["case_id"].isin(set(self.several["case_id"]))

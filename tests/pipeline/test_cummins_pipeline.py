@@ -22,6 +22,7 @@ import pandas as pd
 import pytest
 from numpy.testing import assert_array_equal
 
+from pipeline.report import build_report
 from pipeline.run import run_study
 from shipmodel import LoadCases, SolverSettings, solve
 from shipmodel.loads import DeckLoad
@@ -46,7 +47,7 @@ def table_csv(tmp_path_factory) -> Path:
 
 def _common(tmp_path: Path, table: Path) -> list[str]:
     return [f"results_dir={tmp_path}", "load.model=mass", "load.v0=null",
-            "sweep.v0_norm=[0.3,0.6,1.2]", f"ship.hydro.file={table}",
+            "sweep.v0_norm=[0.3,0.5,0.6,0.9,1.2]", f"ship.hydro.file={table}",
             f"ship.hydro.k_yy={K_YY}", "runner.n_jobs=1"]  # fmt: skip
 
 
@@ -57,7 +58,7 @@ def test_constant_and_cummins_in_one_study(tmp_path, table_csv):
     s = pd.read_parquet(both.folder / "summary.parquet")
     c = pd.read_parquet(alone.folder / "summary.parquet")
     assert "radiation" not in c  # a constant study's summary is as before
-    assert s["radiation"].tolist() == ["constant"] * 3 + ["cummins"] * 3
+    assert s["radiation"].tolist() == ["constant"] * 5 + ["cummins"] * 5
     const, cumm = s[s["radiation"] == "constant"], s[s["radiation"] == "cummins"]
     for k in c.columns:  # the constant cases, ids included, bit for bit
         assert_array_equal(const[k].to_numpy(), c[k].to_numpy(), err_msg=k)
@@ -86,6 +87,16 @@ def test_constant_and_cummins_in_one_study(tmp_path, table_csv):
     curves = pd.read_parquet(both.folder / "radiation_curves.parquet")
     assert set(curves["quantity"]) == {"Bh", "Ah", "Kr"}
     assert not (alone.folder / "radiation_models.parquet").exists()
+    # the report: the fit against its data, the peaks of both models, and their changes
+    rep = build_report(both.folder)
+    for name in ("cummins_Kr", "cummins_Bh", "cummins_Ah", "cummins_peaks"):
+        assert rep.figures[name][0].stat().st_size > 10_000, name
+    changes = pd.read_csv(both.folder / "tables" / "cummins_changes.csv")
+    z = changes[changes["peak"] == "z_peak"].iloc[0]
+    peak = np.fmax(cumm["z_max_norm"], cumm["z_max_norm_free"]).to_numpy() / np.fmax(
+        const["z_max_norm"], const["z_max_norm_free"]).to_numpy() - 1.0  # fmt: skip
+    # the CSV keeps 15 significant digits
+    assert math.isclose(z["largest_change"], peak[np.argmax(np.abs(peak))], rel_tol=1e-12)
 
 
 def test_a_table_without_the_inf_row_is_refused_and_nothing_is_written(tmp_path, table_csv):
