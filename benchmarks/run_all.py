@@ -365,6 +365,57 @@ def bench_bem() -> dict:
             "bem_table1_panels": mesh.panels, "bem_table1_lid_panels": mesh.lid_panels}  # fmt: skip
 
 
+def bench_cummins(n_speeds: int, repeats: int) -> dict:
+    """The Cummins equation (issue #22) on the Table 1 hull by strip theory: the fit of its
+    strip table (the minimum of ``repeats`` fits), the paper's speed sweep of the moving mass
+    (``n_speeds`` speeds, 10 slug) with the fitted model and with the constant coefficients
+    on the same hull, timed alternately in this process on one core (medians), and the run
+    stage's throughput on that sweep with ``ship.radiation=cummins`` (two workers)."""
+    from shipmodel.radiation import default_frequencies, radiation_data, radiation_model
+    from shipmodel.radiation_block import with_radiation
+    from shipmodel.strip import strip_coefficients
+
+    hull = Hull.table1()
+    data = radiation_data(hydrodynamics(hull, default_frequencies(hull)))
+    fits = []
+    for _ in range(max(1, repeats)):
+        t = time.perf_counter()
+        model = radiation_model(data)
+        fits.append(time.perf_counter() - t)
+    ship = strip_coefficients(hull).ship
+    v0 = np.linspace(0.02, 4.0, n_speeds) * np.sqrt(ship.L * ship.g0)
+    constant = LoadCases.from_cases(ship, [[DeckLoad("mass", 10.0, 0.0, v0=v)] for v in v0])
+    cummins = with_radiation(constant, model)
+    solve(constant), solve(cummins)
+    t_const, t_cum = [], []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        solve(constant)
+        t_const.append((time.perf_counter() - t) / n_speeds)
+        t = time.perf_counter()
+        solve(cummins)
+        t_cum.append((time.perf_counter() - t) / n_speeds)
+    from pipeline.config import compose_study
+    from pipeline.run import run_study
+
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = compose_study([f"results_dir={tmp}", "name=bench_cummins", "ship=table1_hull",
+                              "ship.radiation=cummins", "sweep=speed", "load.model=mass",
+                              f"sweep.v0_norm.num={n_speeds}", "runner.n_jobs=2",
+                              "runner.cache=false", "runner.progress=false"])  # fmt: skip
+        t_run = _median_time(lambda: run_study(spec), repeats=1)
+    return {
+        "cummins_fit_s": min(fits),
+        "cummins_order": model.order,
+        "cummins_us_per_case": statistics.median(t_cum) * 1e6,
+        "cummins_constant_us_per_case": statistics.median(t_const) * 1e6,
+        "cummins_over_constant": statistics.median(
+            c / k for c, k in zip(t_cum, t_const, strict=True)
+        ),
+        "cummins_runner_cases_per_s": spec.n_cases / t_run,
+    }
+
+
 def bench_study() -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         common = [f"results_dir={tmp}", "study=paper", "runner.progress=false"]
@@ -388,9 +439,12 @@ TARGETS = {
     "loads_runner_cases_per_s": (">=", 3000),
     "bem_table1_31_frequencies_s": ("<=", 60),
     "bem_table1_cached_s": ("<=", 1),
+    "cummins_fit_s": ("<=", 1),
+    "cummins_over_batch": ("<=", 4),
 }
 #: The parts of the benchmark, in order (``--only`` picks some).
-PARTS = ("solver", "series", "runner", "large", "1e6", "study", "loads", "loads_runner", "bem")
+PARTS = ("solver", "series", "runner", "large", "1e6", "study", "loads", "loads_runner", "bem",
+         "cummins")  # fmt: skip
 
 
 def main() -> None:
@@ -428,10 +482,13 @@ def main() -> None:
         "loads": lambda: bench_loads(args.repeats),
         "loads_runner": lambda: bench_loads_runner(240, args.loads_side, max(1, args.repeats // 2)),
         "bem": bench_bem,
+        "cummins": lambda: bench_cummins(args.speeds, args.repeats),
     }
     for name in PARTS:
         if name in args.only:
             out.update(parts[name]())
+    if "cummins_us_per_case" in out and "batch_us_per_case" in out:  # the same run's
+        out["cummins_over_batch"] = out["cummins_us_per_case"] / out["batch_us_per_case"]
     print(f"\n{'field':28s} {'measured':>14s}  target")
     for k, v in out.items():
         if isinstance(v, float):

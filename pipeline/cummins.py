@@ -219,6 +219,20 @@ def radiation_for(point: ShipPoint, hydro: dict[str, Any]) -> RadiationRun:
     return RadiationRun(model_id(model), source, model)
 
 
+#: The fitted models of this process, by hull or table and fit settings (a hull's strip table
+#: takes seconds; the model of a config node is the same however often it is loaded).
+_MEMO: dict[str, RadiationRun] = {}
+_MEMO_SIZE = 32
+
+
+def _file_stamp(text: str) -> str:
+    """The table's content digest (empty for a missing file, which then fails its check)."""
+    path = Path(text).expanduser()
+    if not path.is_file():
+        return ""
+    return hashlib.blake2b(path.read_bytes(), digest_size=8).hexdigest()
+
+
 class Radiations:
     """The radiation models of a study's experiments: the axis of each (``sweep.radiation``,
     else ``ship.radiation``), and the Cummins model of each ship, fitted once per distinct hull
@@ -227,7 +241,7 @@ class Radiations:
     def __init__(self, ship: dict[str, Any]) -> None:
         self.default = str(ship.get("radiation") or "constant")
         self.hydro = dict(ship.get("hydro") or {})
-        self.memo: dict[str, RadiationRun] = {}
+        self.memo = _MEMO
 
     def axis(self, value: Any, sk: str) -> tuple[str, ...]:
         """The radiation models of an experiment: ``sweep.radiation`` (a name or a list of
@@ -250,7 +264,11 @@ class Radiations:
                 k: v for k, v in vars(p.ship).items() if isinstance(v, int | float | str)
             }  # fmt: skip
             key = json.dumps([node, p.ship.units, self.hydro], sort_keys=True, default=repr)
+            if self.hydro.get("file"):  # a table: its bytes, not its name
+                key += _file_stamp(str(self.hydro["file"]))
             if key not in self.memo:
+                if len(self.memo) >= _MEMO_SIZE:
+                    self.memo.pop(next(iter(self.memo)))
                 self.memo[key] = radiation_for(p, self.hydro)
             out.append(replace(p, radiation=self.memo[key]))
         return tuple(out)

@@ -15,6 +15,8 @@ from pipeline.tables import (
     hull_sections_schema,
     load_series_schema,
     loads_schema,
+    radiation_curves_schema,
+    radiation_models_schema,
     summary_schema,
     timeseries_schema,
 )
@@ -31,10 +33,12 @@ def test_setup_section_has_exactly_the_two_commands():
 
 def test_every_column_is_documented_with_its_unit():
     def summary_with_hull(units: str):
-        return summary_schema(units, hull=True)
+        return summary_schema(units, hull=True, radiation=True)
 
     files = {
-        "summary.parquet": summary_with_hull,  # with the columns of a ship from its hull
+        "summary.parquet": summary_with_hull,  # with a ship from its hull's, and Cummins'
+        "radiation_models.parquet": radiation_models_schema,
+        "radiation_curves.parquet": radiation_curves_schema,
         "timeseries.parquet": timeseries_schema,
         "loads.parquet": loads_schema,
         "load_timeseries.parquet": load_series_schema,
