@@ -60,7 +60,8 @@ def test_console_scripts_work_from_any_folder(tmp_path):
     for script in (run, report):
         proc = _run([script, "--help"], work)
         assert proc.returncode == 0, proc.stderr
-        assert "study: carrier, paper" in proc.stdout and "runner: dask, local" in proc.stdout
+        assert "study: carrier, cummins, paper" in proc.stdout
+        assert "runner: dask, local" in proc.stdout
     proc = _run([run, "--cfg", "job", "sweep=speed"], work)
     assert proc.returncode == 0, proc.stderr
     cfg = yaml.safe_load(proc.stdout)
@@ -145,7 +146,7 @@ def test_a_wheel_in_a_fresh_venv_runs_a_study_from_any_folder(tmp_path):
     assert where.startswith(str(site)), where  # the wheel's code, not the checkout's
     bin_ = venv / "bin"
     proc = _run([str(bin_ / "shipstudy-run"), "--help"], work)
-    assert proc.returncode == 0 and "study: carrier, paper" in proc.stdout, proc.stderr
+    assert proc.returncode == 0 and "study: carrier, cummins, paper" in proc.stdout, proc.stderr
     proc = _run([str(bin_ / "shipstudy-run"), "--cfg", "job", "study=paper"], work)
     assert proc.returncode == 0, proc.stderr
     assert yaml.safe_load(proc.stdout)["study"]["name"] == "paper"
