@@ -4,10 +4,10 @@ A cache namespace is keyed by everything besides the case's own inputs that shap
 the solver settings, a fingerprint of the solver's source (:func:`solver_fingerprint`) and,
 for time series, the ``tau`` grid. Each solved chunk is one Parquet file, written atomically
 by the parent process as soon as the chunk arrives, so a run that is killed keeps what it had
-finished. Lookups go through :mod:`pyarrow.dataset` with a ``case_id`` filter, file by file,
-so that memory follows the cases asked for, not the size of the cache; a chunk that cannot be
-read is reported in one warning line, moved aside into ``<namespace>/.corrupt/`` and its cases
-are solved again.
+finished. The files are found through an SQLite index of case ids
+(:mod:`pipeline.cachestore`), so that a lookup costs what it asks for, whatever else the cache
+holds; a chunk that cannot be read is reported in one warning line, moved aside into
+``<namespace>/.corrupt/`` and its cases are solved again.
 """
 
 from __future__ import annotations
@@ -17,8 +17,6 @@ import hashlib
 import importlib.resources
 import json
 import logging
-import os
-import uuid
 from collections.abc import Iterable
 from dataclasses import asdict
 from pathlib import Path
@@ -27,12 +25,11 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.compute as pc
-import pyarrow.dataset as ds
 
 import shipmodel
 from shipmodel import METRICS, SolverSettings
 
-from .tables import arrow_reason, write_table
+from .cachestore import ChunkStore, Located
 
 __all__ = ["ResultCache", "solver_fingerprint", "SOLVER_SOURCES"]
 
@@ -79,7 +76,8 @@ def solver_fingerprint(sources: tuple[tuple[str, str | None], ...] = SOLVER_SOUR
     return h.hexdigest()[:16]
 
 
-def _key(settings: SolverSettings, tau: np.ndarray | None) -> str:
+def _payload(settings: SolverSettings, tau: np.ndarray | None) -> dict:
+    """Everything besides a case's own inputs that shapes its cached result."""
     fields = asdict(settings)
     fields.pop("max_entries")  # memory bound only: results do not depend on it
     payload = {
@@ -90,36 +88,34 @@ def _key(settings: SolverSettings, tau: np.ndarray | None) -> str:
     }
     if tau is not None:
         payload["tau"] = hashlib.sha256(np.ascontiguousarray(tau, "<f8").tobytes()).hexdigest()
+    return payload
+
+
+def _digest(payload: dict) -> str:
     text = json.dumps(payload, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def _id_array(case_ids: Iterable[str] | pa.Array) -> pa.Array:
-    """The distinct ids as an Arrow string array."""
-    if not isinstance(case_ids, pa.Array | pa.ChunkedArray):
+def _key(settings: SolverSettings, tau: np.ndarray | None) -> str:
+    """The namespace's key: the first 16 hex digits of SHA-256 of :func:`_payload`'s JSON."""
+    return _digest(_payload(settings, tau))
+
+
+def _id_array(case_ids: Iterable[str] | pa.Array | pa.ChunkedArray) -> pa.Array:
+    """The ids as one Arrow string array."""
+    if isinstance(case_ids, pa.ChunkedArray):
+        return case_ids.combine_chunks()
+    if not isinstance(case_ids, pa.Array):
         case_ids = pa.array(np.asarray(list(case_ids), dtype=object), pa.string())
-    return pc.unique(case_ids)
-
-
-def _quarantine(path: Path, err: BaseException) -> None:
-    """Move an unreadable chunk aside into ``.corrupt/`` (one warning line)."""
-    target = path.parent / ".corrupt" / path.name
-    try:
-        target.parent.mkdir(exist_ok=True)
-        os.replace(path, target)
-        where = f"moved to {target}"
-    except OSError:
-        where = "could not be moved aside"
-    reason = arrow_reason(err)
-    log.warning(
-        "unreadable cache chunk %s (%s): %s; its cases are solved again", path, reason, where
-    )
+    return case_ids
 
 
 class ResultCache:
     """Per-case results under ``<root>/<kind>-<key>/``; ``kind`` is ``summary``, ``series``,
     ``loads`` or ``load_series``. A cache with ``folder`` given stores in that folder (the
-    run's scratch store when the cache is off)."""
+    run's scratch store when the cache is off). The rows are kept by
+    :class:`pipeline.cachestore.ChunkStore`: Parquet chunks found through an SQLite index, so
+    that a lookup costs what it asks for, not what the cache holds."""
 
     def __init__(
         self,
@@ -130,83 +126,86 @@ class ResultCache:
         enabled: bool = True,
         folder: Path | None = None,
     ) -> None:
-        self.folder = folder if folder is not None else root / f"{kind}-{_key(settings, tau)}"
+        payload = _payload(settings, tau)
+        key = _digest(payload)
+        self.folder = folder if folder is not None else root / f"{kind}-{key}"
         self.enabled = enabled
         self.stored = 0  # rows stored by this object
-        self._hits: list[Path] = []  # files found holding asked-for ids, then those stored
+        meta = {"kind": kind, "key": key, "payload": json.dumps(payload, sort_keys=True)}
+        if tau is not None:
+            meta["tau"] = json.dumps([float(tau[0]), float(tau[-1]), int(tau.size)])
+        self._store = ChunkStore(self.folder, meta)
 
     def files(self) -> list[Path]:
         """The chunk files (hidden and temporary files excluded), in name order."""
-        if not self.enabled or not self.folder.is_dir():
-            return []
-        return sorted(p for p in self.folder.glob("*.parquet") if not p.name.startswith("."))
+        return self._store.chunk_files() if self.enabled else []
 
-    def _scan(
-        self,
-        case_ids: Iterable[str],
-        keep: list[str] | None = None,
-        files: list[Path] | None = None,
-    ) -> list[pa.Table]:
-        """Rows of ``case_ids`` file by file (``dataset`` with an ``is_in`` filter), each
-        file read whole and only the ``keep`` columns kept; an unreadable file is moved aside
-        and skipped. The files holding some of the ids are remembered for :meth:`lookup`."""
-        files = self.files() if files is None else files
-        if not files:
-            return []
-        wanted = _id_array(case_ids)
-        if not len(wanted):
-            return []
-        expr = ds.field("case_id").isin(wanted)
-        parts = []
-        for f in files:
-            try:
-                t = ds.dataset(f, format="parquet").to_table(filter=expr)
-            except (OSError, pa.ArrowException) as err:
-                _quarantine(f, err)
-                continue
-            if t.num_rows:
-                parts.append(t.select(keep) if keep else t)
-                if f not in self._hits:
-                    self._hits.append(f)
-        return parts
+    def locate(self, case_ids: Iterable[str] | pa.Array) -> Located:
+        """Where the held ones of ``case_ids`` are, in chunks checked readable (a damaged one
+        is moved aside, one warning line, and its cases count as not held)."""
+        if not self.enabled:
+            return Located.empty()
+        return self._store.check(self._store.locate(_id_array(case_ids)))
 
-    def lookup(self, case_ids: Iterable[str]) -> list[pa.Table]:
-        """Rows of ``case_ids`` among the files that :meth:`ids` or :meth:`load` found
-        holding asked-for ids and those :meth:`store` wrote: one multi-file dataset scan with
-        an ``is_in`` filter (file by file, moving damaged ones aside, if it fails)."""
-        files = [f for f in self._hits if f.exists()]
-        if not files:
-            return []
-        wanted = _id_array(case_ids)
-        try:
-            data = ds.dataset(files, format="parquet")
-            return [data.to_table(filter=ds.field("case_id").isin(wanted))]
-        except (OSError, pa.ArrowException):
-            return self._scan(wanted, files=files)
+    def read(self, located: Located, columns: list[str] | None = None) -> pa.Table | None:
+        """The rows of :meth:`locate`'s cases (only the row groups holding them are read)."""
+        return self._store.read(located, columns) if self.enabled else None
+
+    def lookup(self, case_ids: Iterable[str] | pa.Array) -> list[pa.Table]:
+        """Rows of ``case_ids`` (none, or one table; an id asked twice, once)."""
+        table = self.read(self.locate(pc.unique(_id_array(case_ids))))
+        return [] if table is None else [table]
 
     def ids(self, case_ids: Iterable[str] | pa.Array) -> pa.Array:
-        """The ids among ``case_ids`` that the cache holds (each once). Every file holding
-        one of them is read whole once, so that a damaged one is found here, before the
-        cases are counted as cached."""
-        parts = self._scan(case_ids, keep=["case_id"])
-        if not parts:
+        """The ids among ``case_ids`` that the cache holds (each once), in chunks whose file
+        is there with its size and a readable footer (a damaged one is moved aside here,
+        before the cases are counted as cached)."""
+        ids = _id_array(case_ids)
+        found = self.locate(ids)
+        if not len(found):
             return pa.array([], pa.string())
-        return pc.unique(pa.concat_tables(parts)["case_id"].combine_chunks())
+        return pc.unique(ids.take(pa.array(found.positions)))
 
-    def load(self, case_ids: Iterable[str]) -> pd.DataFrame | None:
+    def load(self, case_ids: Iterable[str] | pa.Array) -> pd.DataFrame | None:
         """The cached rows of ``case_ids`` (one per id, or per id and load / tau), or None."""
-        parts = self._scan(case_ids)
-        if not parts:
+        ids = pc.unique(_id_array(case_ids))
+        table = self.read(self.locate(ids))
+        if table is None:
             return None
-        df = pa.concat_tables(parts).to_pandas()
-        keys = ["case_id"] + [k for k in ("load", "tau") if k in df]  # one row per key
-        return df.drop_duplicates(keys, keep="last", ignore_index=True)
+        return table.to_pandas()
 
     def store(self, df: pd.DataFrame, schema: pa.Schema) -> None:
         """Add solved rows (a chunk) to the cache, atomically."""
         if not self.enabled or df.empty:
             return
-        path = self.folder / f"{uuid.uuid4().hex}.parquet"
-        write_table(df, schema, path, {})
-        self.stored += len(df)
-        self._hits.append(path)
+        extra = set(df.columns) - set(schema.names)
+        missing = set(schema.names) - set(df.columns)
+        if extra or missing:
+            raise ValueError(
+                f"columns do not match the schema: unexpected {sorted(extra)}, "
+                f"missing {sorted(missing)}"
+            )
+        self.store_table(
+            pa.Table.from_pandas(df[schema.names], schema=schema, preserve_index=False)
+        )
+
+    def store_table(self, table: pa.Table) -> None:
+        """Add solved rows given as an Arrow table (with ``case_id``) to the cache."""
+        if not self.enabled or not table.num_rows:
+            return
+        self._store.store(table)
+        self.stored += table.num_rows
+
+    def flush(self) -> None:
+        """Commit the index rows of the chunks stored so far (they are on disk already)."""
+        self._store.flush()
+
+    def close(self) -> None:
+        """Commit what is queued and release the namespace."""
+        self._store.close()
+
+
+if __name__ == "__main__":  # python -m pipeline.cache: the shipstudy-cache command
+    from pipeline.cachecli import main
+
+    main()

@@ -291,6 +291,22 @@ def _run_locked(
         _release_memory()
     _light_workers()
     solved = solve_cases(unique, spec, series_ids, scratch, load_table)
+    try:
+        return _write_results(spec, folder, table, load_table, solved, series_ids, staged, start)
+    finally:
+        solved.close()
+
+
+def _write_results(
+    spec: StudySpec,
+    folder: Path,
+    table: pd.DataFrame,
+    load_table: pd.DataFrame,
+    solved: Solved,
+    series_ids: set[str],
+    staged: list[tuple[Path, Path]],
+    start: float,
+) -> RunResult:
     if len(table) > SUMMARY_ROWS and spec.runner.backend == "loky":
         stop_workers()  # idle while a large summary is written: give their memory back
     counts = solved.counts

@@ -338,6 +338,11 @@ class Solved:
         df = pa.concat_tables(parts).to_pandas()
         return df.drop_duplicates("case_id", keep="last", ignore_index=True)
 
+    def close(self) -> None:
+        """Commit the stores' queued index rows and release their namespaces."""
+        for store in self.stores:
+            store.close()
+
 
 def _load_cache_schemas() -> tuple[pa.Schema, pa.Schema]:
     loads, series = loads_schema("US"), load_series_schema("US")
@@ -619,7 +624,11 @@ def solve_cases(
                 if spec.runner.backend == "loky" and not here:
                     stop_workers()
             kept = len(ids) - n_todo + (m_cache.stored if enabled else 0)
+            for c in (m_cache, s_cache, l_cache, ls_cache, run_store):
+                c.close()
             raise Interrupted(kept, len(ids), enabled) from None
+    for c in (s_cache, l_cache, ls_cache):  # their rows are all read: done with them
+        c.close()
     series = None
     if series_ids:
         series = pd.concat(series_parts, ignore_index=True)
