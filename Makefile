@@ -7,10 +7,10 @@ ARGS ?=
 PYTEST_ARGS ?=
 
 .DEFAULT_GOAL := help
-.PHONY: help install test lint study run report bench clean
+.PHONY: help install test lint study run report bench clean clean-cache
 
 help: ## list the targets
-	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-8s %s\n", $$1, $$2}'
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-11s %s\n", $$1, $$2}'
 
 $(STAMP): pyproject.toml setup.py
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -39,6 +39,9 @@ report: install ## build the report of a run: make report ARGS='study=paper'
 
 bench: install ## benchmarks: batch solver vs solve_ivp, runner throughput, memory; writes results/bench/bench.json
 	$(BIN)/python -m benchmarks.run_all $(ARGS)
+
+clean-cache: install ## remove the result cache, results/.cache (ARGS='results_dir=DIR' for another)
+	$(BIN)/python -m pipeline.cache prune --all $(ARGS)
 
 clean: ## remove caches (keeps .venv and results)
 	rm -rf .pytest_cache .ruff_cache .hypothesis

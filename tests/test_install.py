@@ -155,6 +155,11 @@ def test_a_wheel_in_a_fresh_venv_runs_a_study_from_any_folder(tmp_path):
     summary = pd.read_parquet(work / "results" / "mine" / "summary.parquet")
     assert len(summary) == 5 and (summary["status"] == "ok").all()
     assert (work / "results" / "mine" / "report.html").is_file()
+    # the cache command finds the cache where the run put it (relative to this folder)
+    proc = _run([str(bin_ / "shipstudy-cache"), "info"], work)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith(f"cache {work / 'results' / '.cache'}: 1 namespace(s)")
+    assert "(installed)" in proc.stdout  # the wheel's fingerprint is the checkout's
     proc = _run([str(bin_ / "shipstudy-run"), "+sweep.vo=[1,2]", "name=bad"], work)
     assert proc.returncode == 2 and "sweep.vo=" in proc.stderr, proc.stderr
     assert not (work / "results" / "bad").exists()
