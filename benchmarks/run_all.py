@@ -1,8 +1,10 @@
 """``make bench``: the batch solver against a per-case solve_ivp loop, the runner's throughput,
 memory on a large grid, and the whole paper study's wall time.
 
-Prints a table and writes ``results/bench/bench.json``. Every number is measured here, in this
-run; see the README's "Performance" section for what each field means.
+Prints a table and writes ``results/bench/bench.json``; see the README's "Performance" section
+for what each field means. ``--only`` runs some parts: their fields replace those of an
+earlier ``bench.json``, whose other fields stay (``measured`` gives the time each part was
+last measured). Each part says on stderr when it starts and ends.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
+import pyarrow as pa  # noqa: E402
 
 import shipmodel  # noqa: E402
 from pipeline.paths import PROJECT_ROOT  # noqa: E402
@@ -172,25 +175,37 @@ def _tree_rss_mb(pid: int) -> float:
 
 
 def _run_measured(args: list[str]) -> tuple[float, float, subprocess.CompletedProcess]:
-    """Wall time and peak resident memory (the process and all its workers, summed)."""
+    """Wall time and peak resident memory (the process and all its workers, summed); the
+    child's stderr (its log and progress lines) is passed on as it comes, indented."""
     peak = [0.0]
     t = time.perf_counter()
     proc = subprocess.Popen(
         args, cwd=PROJECT_ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
     stop = threading.Event()
+    err_lines: list[str] = []
 
     def poll():
         while not stop.is_set():
             peak[0] = max(peak[0], _tree_rss_mb(proc.pid))
             stop.wait(0.05)
 
+    def relay():
+        for line in proc.stderr:
+            err_lines.append(line)
+            print(f"    {line.rstrip()}", file=sys.stderr, flush=True)
+
     th = threading.Thread(target=poll, daemon=True)
     th.start()
-    out, err = proc.communicate()
+    tr = threading.Thread(target=relay, daemon=True)
+    tr.start()
+    out = proc.stdout.read()
+    proc.wait()
+    tr.join()
     wall = time.perf_counter() - t
     stop.set()
     th.join()
+    err = "".join(err_lines)
     done = subprocess.CompletedProcess(args, proc.returncode, out, err)
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(args)} failed:\n{err}")
@@ -213,7 +228,6 @@ def _large_run(num: int) -> tuple[float, float]:
             f"sweep.v0_norm.num={num}",
             "sweep.mass_ratio=[0.02,0.04,0.06,0.08,0.1]",
             "runner.cache=false",
-            "runner.progress=false",
             "runner.n_jobs=2",
         ]
         wall, peak, _ = _run_measured(args)
@@ -348,6 +362,74 @@ def bench_study() -> dict:
     return {"study_wall_s": wall}
 
 
+def _fill_cache(cache, ids: list[str], rng: np.random.Generator, rows: int = 2048) -> None:
+    """Store metrics rows of ``ids`` (random numbers: the lookup does not look at them) in
+    chunks of ``rows``, as a run's chunks arrive."""
+    from pipeline.solve import METRICS_SCHEMA
+
+    for lo in range(0, len(ids), rows):
+        part = ids[lo : lo + rows]
+        cols = []
+        for f in METRICS_SCHEMA:
+            if f.name == "case_id":
+                cols.append(pa.array(part, f.type))
+            elif f.name in ("status", "message"):
+                cols.append(pa.array(["ok" if f.name == "status" else ""] * len(part), f.type))
+            elif pa.types.is_boolean(f.type):
+                cols.append(pa.array(rng.random(len(part)) < 0.1))
+            elif pa.types.is_integer(f.type):
+                cols.append(pa.array(rng.integers(10, 800, len(part)), f.type))
+            else:
+                cols.append(pa.array(rng.standard_normal(len(part)), f.type))
+        cache.store_table(pa.Table.from_arrays(cols, schema=METRICS_SCHEMA))
+
+
+def bench_cache(n_other: int, n_lookup: int, repeats: int, study: list[str]) -> dict:
+    """The cache at scale (issue #26): a study's run stage (``study``, its overrides:
+    ``study=paper`` by default; ``run_study``, in this process) fully cached, with only its own
+    cases in the cache and then with ``n_other`` unrelated cases besides (the same namespace:
+    the same solver settings); and a lookup of ``n_lookup`` cached cases among them all (a
+    fresh ``ResultCache.lookup``: the index query and every row read), scaled to 10^5 cases.
+    Medians over ``repeats``."""
+    from pipeline.cache import ResultCache
+    from pipeline.config import compose_study
+    from pipeline.run import run_study
+
+    rng = np.random.default_rng(26)
+
+    def hexids(k: int) -> list[str]:
+        return [f"{x:016x}" for x in rng.integers(0, 2**63, k, dtype=np.int64)]
+
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = compose_study([f"results_dir={tmp}", *study, "runner.progress=false"])
+        run_study(spec)  # solves it: the cache holds the study's cases
+        cached = _median_time(lambda: run_study(spec), repeats)
+        cache = ResultCache(Path(tmp) / ".cache", "summary", spec.solver)
+        wanted = hexids(n_lookup)
+        print(f"  filling the cache with {n_other + n_lookup:,} cases ...", file=sys.stderr)
+        _fill_cache(cache, hexids(n_other), rng)
+        _fill_cache(cache, wanted, rng)
+        cache.close()
+        full = _median_time(lambda: run_study(spec), repeats)
+        lookups = []
+        for _ in range(repeats):
+            fresh = ResultCache(Path(tmp) / ".cache", "summary", spec.solver)
+            t = time.perf_counter()
+            (table,) = fresh.lookup(wanted)
+            lookups.append(time.perf_counter() - t)
+            fresh.close()
+            assert table.num_rows == n_lookup
+    return {
+        "cache_cases_other": n_other,
+        "cache_lookup_cases": n_lookup,
+        "cache_lookup_s_per_1e5": statistics.median(lookups) * 1e5 / n_lookup,
+        "cache_study_cached_s": cached,
+        "cache_study_cached_full_s": full,
+        "cache_study_full_ratio": full / cached,
+        "cache_study_cases": spec.n_cases,
+    }
+
+
 TARGETS = {
     "speedup_vs_solve_ivp": (">=", 300),
     "max_rel_err_batch": ("<=", 1e-6),
@@ -359,9 +441,11 @@ TARGETS = {
     "loads_max_rel_err_series": ("<=", 1e-6),
     "loads_batch_us_per_case": ("<=", 500),
     "loads_runner_cases_per_s": (">=", 3000),
+    "cache_lookup_s_per_1e5": ("<=", 1.0),
+    "cache_study_full_ratio": ("<=", 1.5),
 }
 #: The parts of the benchmark, in order (``--only`` picks some).
-PARTS = ("solver", "series", "runner", "large", "1e6", "study", "loads", "loads_runner")
+PARTS = ("solver", "series", "runner", "large", "1e6", "study", "loads", "loads_runner", "cache")
 
 
 def main() -> None:
@@ -380,7 +464,14 @@ def main() -> None:
         nargs="+",
         choices=PARTS,
         default=list(PARTS),
-        help="run only these parts (a partial bench.json)",
+        help="run only these parts (their fields replace those in bench.json, the rest stay)",
+    )
+    ap.add_argument(
+        "--cache-other", type=int, default=1_000_000, help="unrelated cases in the cache part"
+    )
+    ap.add_argument("--cache-lookup", type=int, default=100_000, help="cases of its lookup")
+    ap.add_argument(
+        "--cache-study", default="study=paper", help="its study (overrides, space-separated)"
     )
     ap.add_argument("--out", type=Path, default=PROJECT_ROOT / "results" / "bench" / "bench.json")
     args = ap.parse_args()
@@ -398,26 +489,54 @@ def main() -> None:
         "study": bench_study,
         "loads": lambda: bench_loads(args.repeats),
         "loads_runner": lambda: bench_loads_runner(240, args.loads_side, max(1, args.repeats // 2)),
+        "cache": lambda: bench_cache(
+            args.cache_other, args.cache_lookup, max(1, args.repeats // 2), args.cache_study.split()
+        ),
     }
+    measured: dict[str, str] = {}
     for name in PARTS:
         if name in args.only:
+            print(f"[bench] {name}: started", file=sys.stderr, flush=True)
+            t = time.perf_counter()
             out.update(parts[name]())
+            wall = time.perf_counter() - t
+            print(f"[bench] {name}: done in {wall:.1f} s", file=sys.stderr, flush=True)
+            measured[name] = time.strftime("%Y-%m-%dT%H:%M:%S")
+    now = set(out)
+    previous = _previous(args.out)
+    out = {**previous, **out, "measured": {**previous.get("measured", {}), **measured}}
     print(f"\n{'field':28s} {'measured':>14s}  target")
     for k, v in out.items():
+        earlier = "" if k in now else "  (an earlier run)"
         if isinstance(v, float):
             t = TARGETS.get(k)
             mark = ""
             if t:
                 ok = v >= t[1] if t[0] == ">=" else v <= t[1]
                 mark = f"{t[0]} {t[1]:g}  {'ok' if ok else 'MISSED'}"
-            print(f"{k:28s} {v:14.4g}  {mark}")
+            print(f"{k:28s} {v:14.4g}  {mark}{earlier}")
         elif k in TARGETS:
-            print(f"{k:28s} {v:14}  {TARGETS[k][0]} {TARGETS[k][1]}")
+            print(f"{k:28s} {v:14}  {TARGETS[k][0]} {TARGETS[k][1]}{earlier}")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = args.out.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(out, indent=2) + "\n")
     tmp.replace(args.out)
     print(f"\nwrote {args.out}")
+
+
+def _previous(path: Path) -> dict:
+    """The fields of an earlier ``bench.json`` at ``path`` (those of the parts not run now
+    stay), or none when there is none or it cannot be read (said in one line)."""
+    if not path.exists():
+        return {}
+    try:
+        previous = json.loads(path.read_text())
+        if not isinstance(previous, dict):
+            raise ValueError("not a JSON object")
+    except (OSError, ValueError) as err:
+        print(f"[bench] {path} unreadable ({err}): written anew", file=sys.stderr)
+        return {}
+    return previous
 
 
 if __name__ == "__main__":

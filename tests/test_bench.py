@@ -28,6 +28,10 @@ FIELDS = (
     "loads_runner_cases_per_s_carrier",
     "loads_runner_compose_s_sequence_1e4",
     "loads_general_us_per_case",
+    "cache_lookup_s_per_1e5",
+    "cache_study_cached_s",
+    "cache_study_cached_full_s",
+    "cache_study_full_ratio",
 )
 
 
@@ -35,8 +39,9 @@ FIELDS = (
 def test_make_bench_writes_its_fields(tmp_path):
     out = tmp_path / "bench" / "bench.json"
     args = (
-        "--only solver series runner loads loads_runner --speeds 200 --subsample 3 "
-        f"--repeats 1 --loads-side 6 --out {out}"
+        "--only solver series runner loads loads_runner cache --speeds 200 --subsample 3 "
+        f"--repeats 1 --loads-side 6 --cache-other 4000 --cache-lookup 1000 "
+        f"--cache-study 'sweep=speed sweep.v0_norm.num=30' --out {out}"
     )
     run = subprocess.run(
         ["make", "bench", f"ARGS={args}"],
@@ -60,3 +65,38 @@ def test_make_bench_writes_its_fields(tmp_path):
         line = next(x for x in run.stdout.splitlines() if x.startswith(k + " "))
         assert ("ok" in line) != ("MISSED" in line), line
     assert not list(out.parent.glob("*.tmp"))  # written through a temporary name
+    assert bench["cache_study_cases"] == 60 and bench["cache_lookup_cases"] == 1000
+    # each part says when it starts and ends
+    for part in ("solver", "series", "runner", "loads", "loads_runner", "cache"):
+        assert f"[bench] {part}: started" in run.stderr
+        assert f"[bench] {part}: done in " in run.stderr
+
+
+def test_a_partial_bench_merges_its_fields_into_bench_json(tmp_path):
+    """``make bench ARGS='--only ...'`` replaces the fields of the parts it runs and keeps the
+    others (issue #26: a partial run replaced the 52 fields with its 30)."""
+    out = tmp_path / "bench.json"
+    earlier = {
+        "machine": "an earlier machine",
+        "speedup_vs_solve_ivp": 460.0,
+        "batch_series_us_per_case": -1.0,
+        "measured": {"solver": "2025-01-01T00:00:00", "series": "2025-01-01T00:00:00"},
+    }
+    out.write_text(json.dumps(earlier))
+    run = subprocess.run(
+        ["make", "bench", f"ARGS=--only series --speeds 20 --repeats 1 --out {out}"],
+        cwd=PROJECT_ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    bench = json.loads(out.read_text())
+    assert bench["speedup_vs_solve_ivp"] == 460.0  # another part's: kept
+    assert bench["batch_series_us_per_case"] > 0  # this part's: replaced
+    assert bench["machine"] != "an earlier machine"
+    assert bench["measured"]["solver"] == "2025-01-01T00:00:00"
+    assert bench["measured"]["series"] != "2025-01-01T00:00:00"
+    line = next(x for x in run.stdout.splitlines() if x.startswith("speedup_vs_solve_ivp "))
+    assert line.endswith("(an earlier run)")
+    assert "[bench] series: started" in run.stderr and "[bench] series: done in " in run.stderr
