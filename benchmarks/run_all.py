@@ -28,7 +28,7 @@ import numpy as np  # noqa: E402
 import pyarrow as pa  # noqa: E402
 
 import shipmodel  # noqa: E402
-from pipeline.paths import PROJECT_ROOT  # noqa: E402
+from pipeline.layout import PROJECT_ROOT  # noqa: E402
 from shipmodel import (  # noqa: E402
     DEFAULT_TAU,
     CaseArrays,

@@ -19,9 +19,9 @@ import pyarrow.parquet as pq
 import pytest
 
 from pipeline.cache import solver_fingerprint
-from pipeline.cachecli import ArgumentError, namespaces, parse_age, parse_size, run, select
-from pipeline.cachestore import INDEX_NAME, ChunkStore
-from pipeline.config import PROJECT_ROOT
+from pipeline.cache.cli import ArgumentError, namespaces, parse_age, parse_size, run, select
+from pipeline.cache.store import INDEX_NAME, ChunkStore
+from pipeline.layout import PROJECT_ROOT
 from pipeline.run import run_study
 
 from .conftest import spec_for
@@ -139,7 +139,7 @@ def test_prune_dry_run_removes_nothing_and_prune_skips_a_namespace_in_use(tmp_pa
         [
             sys.executable,
             "-c",
-            "import sys; from pipeline.cachestore import ChunkStore; "
+            "import sys; from pipeline.cache.store import ChunkStore; "
             "s = ChunkStore(sys.argv[1]); s._open(create=False); print('held', flush=True); "
             "sys.stdin.read()",
             str(root / "summary-0f0f0f0f0f0f0f0f"),

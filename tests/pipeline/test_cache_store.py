@@ -1,4 +1,4 @@
-"""The cache's keyed store (``pipeline.cachestore``), checked against what was stored: rows come
+"""The cache's keyed store (``pipeline.cache.store``), checked against what was stored: rows come
 back as given, one set per case; a lookup reads the chunks and row groups holding the asked
 cases and nothing else, whatever the namespace holds (counted reads, and SQLite's own query
 plan); concurrent writers in real processes lose and duplicate nothing; a killed writer's
@@ -19,8 +19,10 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from pipeline.cachestore import INDEX_NAME, ChunkStore, _ranges, case_keys, namespace_info
-from pipeline.config import PROJECT_ROOT
+from pipeline.cache.cli import namespace_info
+from pipeline.cache.keys import case_keys, ranges
+from pipeline.cache.store import INDEX_NAME, ChunkStore
+from pipeline.layout import PROJECT_ROOT
 
 
 def _ids(rng: np.random.Generator, k: int) -> list[str]:
@@ -112,20 +114,20 @@ def test_ids_that_are_not_case_ids_are_refused(tmp_path):
     assert case_keys(pa.array(["ffffffffffffffff", "0000000000000010"])).tolist() == [-1, 16]
 
 
-def test_ranges_are_the_concatenated_row_ranges():
+def test_ranges_are_the_concatenated_rowranges():
     rng = np.random.default_rng(3)
     first = rng.integers(0, 1000, 50)
     n = rng.integers(1, 9, 50)
     want = [r for f, k in zip(first, n, strict=True) for r in range(f, f + k)]
-    assert _ranges(first, n).tolist() == want
-    assert _ranges(first, np.ones_like(first)).tolist() == first.tolist()
+    assert ranges(first, n).tolist() == want
+    assert ranges(first, np.ones_like(first)).tolist() == first.tolist()
 
 
 _WRITER = textwrap.dedent(
     """
     import sys, time, pathlib
     import numpy as np, pyarrow as pa
-    from pipeline.cachestore import ChunkStore
+    from pipeline.cache.store import ChunkStore
     folder, k, go = pathlib.Path(sys.argv[1]), int(sys.argv[2]), pathlib.Path(sys.argv[3])
     shared = [f"{x:016x}" for x in range(1, 201)]  # every writer stores these too
     while not go.exists():

@@ -5,7 +5,7 @@ the solver settings, a fingerprint of the solver's source (:func:`solver_fingerp
 for time series, the ``tau`` grid. Each solved chunk is one Parquet file, written atomically
 by the parent process as soon as the chunk arrives, so a run that is killed keeps what it had
 finished. The files are found through an SQLite index of case ids
-(:mod:`pipeline.cachestore`), so that a lookup costs what it asks for, whatever else the cache
+(:mod:`pipeline.cache.store`), so that a lookup costs what it asks for, whatever else the cache
 holds; a chunk that cannot be read is reported in one warning line, moved aside into
 ``<namespace>/.corrupt/`` and its cases are solved again.
 """
@@ -29,7 +29,8 @@ import pyarrow.compute as pc
 import shipmodel
 from shipmodel import METRICS, SolverSettings
 
-from .cachestore import ChunkStore, Located
+from .keys import Located, id_array
+from .store import ChunkStore
 
 __all__ = ["ResultCache", "solver_fingerprint", "SOLVER_SOURCES"]
 
@@ -101,20 +102,11 @@ def _key(settings: SolverSettings, tau: np.ndarray | None) -> str:
     return _digest(_payload(settings, tau))
 
 
-def _id_array(case_ids: Iterable[str] | pa.Array | pa.ChunkedArray) -> pa.Array:
-    """The ids as one Arrow string array."""
-    if isinstance(case_ids, pa.ChunkedArray):
-        return case_ids.combine_chunks()
-    if not isinstance(case_ids, pa.Array):
-        case_ids = pa.array(np.asarray(list(case_ids), dtype=object), pa.string())
-    return case_ids
-
-
 class ResultCache:
     """Per-case results under ``<root>/<kind>-<key>/``; ``kind`` is ``summary``, ``series``,
     ``loads`` or ``load_series``. A cache with ``folder`` given stores in that folder (the
     run's scratch store when the cache is off). The rows are kept by
-    :class:`pipeline.cachestore.ChunkStore`: Parquet chunks found through an SQLite index, so
+    :class:`pipeline.cache.store.ChunkStore`: Parquet chunks found through an SQLite index, so
     that a lookup costs what it asks for, not what the cache holds."""
 
     def __init__(
@@ -145,7 +137,7 @@ class ResultCache:
         is moved aside, one warning line, and its cases count as not held)."""
         if not self.enabled:
             return Located.empty()
-        return self._store.check(self._store.locate(_id_array(case_ids)))
+        return self._store.check(self._store.locate(id_array(case_ids)))
 
     def read(self, located: Located, columns: list[str] | None = None) -> pa.Table | None:
         """The rows of :meth:`locate`'s cases (only the row groups holding them are read)."""
@@ -153,14 +145,14 @@ class ResultCache:
 
     def lookup(self, case_ids: Iterable[str] | pa.Array) -> list[pa.Table]:
         """Rows of ``case_ids`` (none, or one table; an id asked twice, once)."""
-        table = self.read(self.locate(pc.unique(_id_array(case_ids))))
+        table = self.read(self.locate(pc.unique(id_array(case_ids))))
         return [] if table is None else [table]
 
     def ids(self, case_ids: Iterable[str] | pa.Array) -> pa.Array:
         """The ids among ``case_ids`` that the cache holds (each once), in chunks whose file
         is there with its size and a readable footer (a damaged one is moved aside here,
         before the cases are counted as cached)."""
-        ids = _id_array(case_ids)
+        ids = id_array(case_ids)
         found = self.locate(ids)
         if not len(found):
             return pa.array([], pa.string())
@@ -168,7 +160,7 @@ class ResultCache:
 
     def load(self, case_ids: Iterable[str] | pa.Array) -> pd.DataFrame | None:
         """The cached rows of ``case_ids`` (one per id, or per id and load / tau), or None."""
-        ids = pc.unique(_id_array(case_ids))
+        ids = pc.unique(id_array(case_ids))
         table = self.read(self.locate(ids))
         if table is None:
             return None
@@ -203,9 +195,3 @@ class ResultCache:
     def close(self) -> None:
         """Commit what is queued and release the namespace."""
         self._store.close()
-
-
-if __name__ == "__main__":  # python -m pipeline.cache: the shipstudy-cache command
-    from pipeline.cachecli import main
-
-    main()

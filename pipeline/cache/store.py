@@ -38,9 +38,7 @@ import fcntl
 import json
 import logging
 import os
-import shutil
 import sqlite3
-import tempfile
 import threading
 import time
 import uuid
@@ -50,23 +48,17 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
-from .tables import arrow_reason, commit
+from ..fsio import arrow_reason, write_arrow
+from .keys import Located, case_keys, id_array, ranges, runs
 
 __all__ = [
     "ChunkStore",
-    "Located",
-    "NamespaceInfo",
-    "namespace_info",
-    "remove_namespace",
-    "case_keys",
     "INDEX_NAME",
     "ROW_GROUP",
     "FLUSH_ROWS",
     "FLUSH_S",
-    "Busy",
 ]
 
 log = logging.getLogger("shipstudy")
@@ -91,64 +83,6 @@ create table if not exists chunks(
 create table if not exists cases(
     id integer primary key, chunk integer not null, first integer not null, n integer not null);
 """
-
-
-class Busy(RuntimeError):
-    """The namespace is in use by another process (its lock is held)."""
-
-
-def case_keys(case_ids: pa.Array | pa.ChunkedArray) -> np.ndarray:
-    """The index keys of case ids: each id's 16 hex digits as a signed 64-bit integer.
-
-    Raises
-    ------
-    ValueError
-        An id that is not 16 hex digits.
-    """
-    if isinstance(case_ids, pa.ChunkedArray):
-        case_ids = case_ids.combine_chunks()
-    n = len(case_ids)
-    if not n:
-        return np.zeros(0, np.int64)
-    if case_ids.null_count or not pc.all(pc.equal(pc.utf8_length(case_ids), 16)).as_py():
-        bad = case_ids.filter(pc.invert(pc.equal(pc.utf8_length(case_ids), 16)))
-        raise ValueError(f"not a case id (16 hex digits): {bad[0] if len(bad) else None!r}")
-    text = "".join(case_ids.to_pylist())
-    try:
-        raw = bytes.fromhex(text)
-    except ValueError:
-        raise ValueError("not a case id (16 hex digits) among the ids") from None
-    return np.frombuffer(raw, ">i8").astype(np.int64)
-
-
-def _id_array(case_ids: Iterable[str] | pa.Array | pa.ChunkedArray) -> pa.Array:
-    if isinstance(case_ids, pa.ChunkedArray):
-        return case_ids.combine_chunks()
-    if isinstance(case_ids, pa.Array):
-        return case_ids
-    return pa.array(np.asarray(list(case_ids), dtype=object), pa.string())
-
-
-@dataclass(frozen=True)
-class Located:
-    """Where the held ones of a query's ids are: ``positions`` into the query (ascending), and
-    per position its chunk (the index's chunk id), first row and row count in that chunk."""
-
-    positions: np.ndarray
-    chunk: np.ndarray
-    first: np.ndarray
-    n: np.ndarray
-
-    def __len__(self) -> int:
-        return int(self.positions.size)
-
-    def take(self, mask: np.ndarray) -> Located:
-        return Located(self.positions[mask], self.chunk[mask], self.first[mask], self.n[mask])
-
-    @staticmethod
-    def empty() -> Located:
-        z = np.zeros(0, np.int64)
-        return Located(z, z, z, z)
 
 
 @dataclass
@@ -265,7 +199,7 @@ class ChunkStore:
                 if path.exists():
                     self._quarantine(path, err, None)
                 continue
-            first, n = _runs(keys)
+            first, n = runs(keys)
             if first is None:  # a case's rows apart (not written by this store): rewrite it
                 self._rewrite(path)
                 continue
@@ -293,14 +227,14 @@ class ChunkStore:
         with self._lock:
             self._open(create=True)
             keys = case_keys(table["case_id"])
-            first, n = _runs(keys)
+            first, n = runs(keys)
             if first is None:  # group each case's rows, in their order (a stable sort)
                 order = np.argsort(keys, kind="stable")
                 table, keys = table.take(pa.array(order)), keys[order]
-                first, n = _runs(keys)
+                first, n = runs(keys)
                 assert first is not None
             path = self.folder / f"{uuid.uuid4().hex}.parquet"
-            _write_chunk(table, path, self.row_group)
+            write_arrow(table, path, self.row_group)
             size = path.stat().st_size
             self._pending.append(_Pending(path.name, len(keys), size, keys[first], first, n))
             self._pending_rows += int(first.size)
@@ -351,7 +285,7 @@ class ChunkStore:
         """Where the held ones of ``case_ids`` are (a query of the index, in batches of
         :data:`QUERY_IDS` ids); an id asked twice is found at both positions. The chunks are
         not checked here (see :meth:`check`)."""
-        ids = _id_array(case_ids)
+        ids = id_array(case_ids)
         with self._lock:
             con = self._open(create=False)
             if con is None or not len(ids):
@@ -443,7 +377,7 @@ class ChunkStore:
         path = self.folder / self._names[cid]
         sizes = np.array([md.row_group(i).num_rows for i in range(md.num_row_groups)], np.int64)
         starts = np.concatenate([[0], np.cumsum(sizes)])
-        rows = _ranges(first, n)
+        rows = ranges(first, n)
         of_row = np.searchsorted(starts, rows, side="right") - 1  # each row's row group
         groups = np.unique(of_row)
         try:
@@ -529,99 +463,3 @@ class _write:
 
     def __exit__(self, kind, value, tb) -> None:
         self.con.execute("commit" if kind is None else "rollback")
-
-
-def _runs(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray] | tuple[None, None]:
-    """``(first, n)`` of each case's run of consecutive rows, or ``(None, None)`` when a case's
-    rows are not all consecutive."""
-    if not keys.size:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    first = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]])
-    if np.unique(keys[first]).size != first.size:
-        return None, None
-    n = np.diff(np.r_[first, keys.size])
-    return first.astype(np.int64), n.astype(np.int64)
-
-
-def _ranges(first: np.ndarray, n: np.ndarray) -> np.ndarray:
-    """The rows ``first[i] ... first[i] + n[i] - 1`` of every ``i``, in turn."""
-    total = int(n.sum())
-    if total == first.size:  # one row a case
-        return first.astype(np.int64)
-    heads = np.cumsum(n) - n  # where each case's rows start in the output
-    return np.arange(total, dtype=np.int64) + np.repeat(first - heads, n)
-
-
-def _write_chunk(table: pa.Table, path: Path, row_group: int) -> None:
-    """Write ``table`` at ``path`` atomically: a temporary name in the folder, fsync, rename,
-    fsync of the folder."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        pq.write_table(table, tmp, row_group_size=row_group, compression="zstd")
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        commit(Path(tmp), path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-@dataclass(frozen=True)
-class NamespaceInfo:
-    """What ``shipstudy-cache info`` shows of a namespace: its folder, its meta (empty for a
-    namespace made before the index), cases (None: not indexed yet), chunk files, bytes
-    (everything in the folder), last use [s since the epoch]."""
-
-    folder: Path
-    meta: dict[str, str]
-    cases: int | None
-    chunks: int
-    bytes: int
-    last_used: float
-
-
-def _folder_bytes(folder: Path) -> int:
-    total = 0
-    for dirpath, _, files in os.walk(folder):
-        for f in files:
-            try:
-                total += os.stat(os.path.join(dirpath, f)).st_size
-            except OSError:
-                pass
-    return total
-
-
-def namespace_info(folder: Path) -> NamespaceInfo:
-    """The :class:`NamespaceInfo` of a namespace folder, read without changing it."""
-    index = folder / INDEX_NAME
-    chunks = [p for p in folder.glob("*.parquet") if not p.name.startswith(".")]
-    size = _folder_bytes(folder)
-    mtimes = [p.stat().st_mtime for p in chunks] or [folder.stat().st_mtime]
-    if not index.exists():
-        return NamespaceInfo(folder, {}, None, len(chunks), size, max(mtimes))
-    con = sqlite3.connect(f"file:{index}?mode=ro", uri=True, timeout=120)
-    try:
-        meta = dict(con.execute("select key, value from meta"))
-        (cases,) = con.execute("select count(*) from cases").fetchone()
-    finally:
-        con.close()
-    last = max(float(meta.get("last_used", 0.0)), max(mtimes))
-    return NamespaceInfo(folder, meta, int(cases), len(chunks), size, last)
-
-
-def remove_namespace(folder: Path) -> None:
-    """Remove a namespace folder, holding its lock exclusively.
-
-    Raises
-    ------
-    Busy
-        A process uses the namespace (holds its lock).
-    """
-    path = folder / ".lock"
-    with open(path, "a+") as fh:
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            raise Busy(f"{folder} is in use by a run") from None
-        shutil.rmtree(folder)

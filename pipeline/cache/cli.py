@@ -31,8 +31,12 @@ on stderr).
 from __future__ import annotations
 
 import argparse
+import fcntl
 import json
+import os
 import re
+import shutil
+import sqlite3
 import sys
 import time
 from collections.abc import Sequence
@@ -40,9 +44,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
-from .cache import solver_fingerprint
-from .cachestore import Busy, NamespaceInfo, namespace_info, remove_namespace
-from .paths import base_dir
+from ..layout import base_dir
+from . import solver_fingerprint
+from .store import INDEX_NAME
 
 __all__ = [
     "main",
@@ -52,6 +56,10 @@ __all__ = [
     "parse_size",
     "parse_age",
     "ArgumentError",
+    "Busy",
+    "NamespaceInfo",
+    "namespace_info",
+    "remove_namespace",
     "EXIT_ARGS",
 ]
 
@@ -63,6 +71,70 @@ _AGES = {"s": 1, "m": 60, "h": 3600, "d": 86400, "w": 7 * 86400}
 
 class ArgumentError(ValueError):
     """An invalid command-line argument (the message is one line)."""
+
+
+@dataclass(frozen=True)
+class NamespaceInfo:
+    """What ``shipstudy-cache info`` shows of a namespace: its folder, its meta (empty for a
+    namespace made before the index), cases (None: not indexed yet), chunk files, bytes
+    (everything in the folder), last use [s since the epoch]."""
+
+    folder: Path
+    meta: dict[str, str]
+    cases: int | None
+    chunks: int
+    bytes: int
+    last_used: float
+
+
+def _folder_bytes(folder: Path) -> int:
+    total = 0
+    for dirpath, _, files in os.walk(folder):
+        for f in files:
+            try:
+                total += os.stat(os.path.join(dirpath, f)).st_size
+            except OSError:
+                pass
+    return total
+
+
+def namespace_info(folder: Path) -> NamespaceInfo:
+    """The :class:`NamespaceInfo` of a namespace folder, read without changing it."""
+    index = folder / INDEX_NAME
+    chunks = [p for p in folder.glob("*.parquet") if not p.name.startswith(".")]
+    size = _folder_bytes(folder)
+    mtimes = [p.stat().st_mtime for p in chunks] or [folder.stat().st_mtime]
+    if not index.exists():
+        return NamespaceInfo(folder, {}, None, len(chunks), size, max(mtimes))
+    con = sqlite3.connect(f"file:{index}?mode=ro", uri=True, timeout=120)
+    try:
+        meta = dict(con.execute("select key, value from meta"))
+        (cases,) = con.execute("select count(*) from cases").fetchone()
+    finally:
+        con.close()
+    last = max(float(meta.get("last_used", 0.0)), max(mtimes))
+    return NamespaceInfo(folder, meta, int(cases), len(chunks), size, last)
+
+
+class Busy(RuntimeError):
+    """The namespace is in use by another process (its lock is held)."""
+
+
+def remove_namespace(folder: Path) -> None:
+    """Remove a namespace folder, holding its lock exclusively.
+
+    Raises
+    ------
+    Busy
+        A process uses the namespace (holds its lock).
+    """
+    path = folder / ".lock"
+    with open(path, "a+") as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise Busy(f"{folder} is in use by a run") from None
+        shutil.rmtree(folder)
 
 
 def parse_size(text: str) -> int:
