@@ -3,8 +3,9 @@
 Exit codes of ``shipstudy-run`` (``pipeline.run``): 0 success; 1 a composition error Hydra
 reports itself, or the results could not be written (a full disk: the previous results stay
 intact); 2 invalid configuration (one line on stderr, nothing written); 3 the run completed
-but some cases failed; 4 another run of the same ``name`` holds its folder; 130 Ctrl-C (143
-SIGTERM). ``shipstudy-report`` exits 0 or 2 (:mod:`pipeline.report.cli`).
+but some cases failed; 4 another run of the same ``name`` holds its folder; 5 the Dask
+scheduler of ``runner.address`` could not be reached; 130 Ctrl-C (143 SIGTERM).
+``shipstudy-report`` exits 0 or 2 (:mod:`pipeline.report.cli`).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ __all__ = [
     "EXIT_CONFIG",
     "EXIT_FAILED_CASES",
     "EXIT_BUSY",
+    "EXIT_SCHEDULER",
 ]
 
 #: The results could not be written (the previous ones are intact).
@@ -28,6 +30,8 @@ EXIT_CONFIG = 2
 EXIT_FAILED_CASES = 3
 #: Another run holds the folder's lock: this one is refused.
 EXIT_BUSY = 4
+#: The Dask scheduler of ``runner.address`` could not be reached: nothing was solved.
+EXIT_SCHEDULER = 5
 
 
 class ConfigError(ValueError):

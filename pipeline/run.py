@@ -4,8 +4,10 @@ Thin Hydra entry point over :func:`run_study`, which tests call without Hydra. E
 0 success; 1 a Hydra composition error, or the results could not be written (a full disk:
 the previous results stay intact); 2 invalid configuration (one line on stderr, nothing
 written); 3 the run completed but some cases failed (the closing log line gives their
-number); 4 another run of the same ``name`` holds its folder (refused); 130 Ctrl-C (143
-SIGTERM): what was solved is kept in the cache, the workers are stopped.
+number); 4 another run of the same ``name`` holds its folder (refused); 5 the Dask scheduler
+of ``runner.address`` could not be reached (nothing solved); 130 Ctrl-C (143 SIGTERM): every
+chunk that had arrived is kept in the cache (the message says how many cases the cache holds),
+the workers are stopped.
 """
 
 from __future__ import annotations
@@ -22,14 +24,12 @@ import subprocess
 import sys
 import time
 import uuid
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 import hydra
 import pandas as pd
 import pyarrow as pa
-import pyarrow.compute as pc
 from omegaconf import DictConfig
 
 import shipmodel
@@ -38,14 +38,21 @@ from . import schema  # noqa: F401  (registers the structured-config schema)
 from .cache import solver_fingerprint
 from .compose import check_command_line
 from .config import load_study
-from .errors import EXIT_BUSY, EXIT_CONFIG, EXIT_FAILED_CASES, EXIT_WRITE, ConfigError
+from .errors import (
+    EXIT_BUSY,
+    EXIT_CONFIG,
+    EXIT_FAILED_CASES,
+    EXIT_SCHEDULER,
+    EXIT_WRITE,
+    ConfigError,
+)
 from .expand import expand_cases
 from .fsio import Busy, commit, folder_lock, remove_report_outputs, stage_table, stage_text
 from .housekeeping import JobFolder, replace_stale
 from .hull import hull_outputs
 from .layout import CONFIG_PATH, HULL_FILES, PROJECT_ROOT, REPORT_OUTPUTS
 from .naming import job_subdir, resolve_name
-from .runner import Interrupted, Solved, hull_pool, solve_cases, stop_workers
+from .runner import Interrupted, SchedulerUnreachable, Solving, hull_pool, solve_cases
 from .spec import StudySpec
 from .tables import load_series_schema, loads_schema, summary_schema, timeseries_schema
 
@@ -62,8 +69,10 @@ __all__ = [
     "EXIT_FAILED_CASES",
     "EXIT_BUSY",
     "EXIT_WRITE",
+    "EXIT_SCHEDULER",
     "git_commit",
     "hull_pool",
+    "stderr_handler",
 ]
 
 log = logging.getLogger("shipstudy")
@@ -88,17 +97,25 @@ class RunResult:
         return pd.read_parquet(self.folder / "summary.parquet")
 
 
+def stderr_handler() -> logging.Handler:
+    """The run's log handler on stderr (``[shipstudy] ...`` lines), made once per process;
+    progress lines marked ``file_only`` (a terminal shows the bar; ``runner.progress=false``)
+    go to ``run.log`` only."""
+    for h in log.handlers:
+        if getattr(h, "_shipstudy", False):
+            return h
+    stream = logging.StreamHandler(sys.stderr)
+    stream.setFormatter(logging.Formatter("[shipstudy] %(message)s"))
+    stream.addFilter(lambda record: not getattr(record, "file_only", False))
+    stream._shipstudy = True  # type: ignore[attr-defined]
+    log.addHandler(stream)
+    return stream
+
+
 def _setup_logging(folder: Path, path: Path) -> logging.Handler:
     log.setLevel(logging.INFO)
     log.propagate = False
-    if not any(
-        isinstance(h, logging.StreamHandler) and getattr(h, "_shipstudy", False)
-        for h in log.handlers
-    ):
-        stream = logging.StreamHandler(sys.stderr)
-        stream.setFormatter(logging.Formatter("[shipstudy] %(message)s"))
-        stream._shipstudy = True  # type: ignore[attr-defined]
-        log.addHandler(stream)
+    stderr_handler()
     folder.mkdir(parents=True, exist_ok=True)
     fh = logging.FileHandler(path, mode="w")  # renamed to run.log once the run succeeds
     fh.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
@@ -135,23 +152,8 @@ def _metadata(spec: StudySpec, run_id: str) -> dict[str, str]:
     }
 
 
-def _summary_parts(
-    table: pd.DataFrame, solved: Solved, spec: StudySpec, rows: int
-) -> Iterator[pd.DataFrame]:
-    """The summary in slices of ``rows`` case rows, in the case table's order: each slice's
-    metrics looked up by ``case_id``, so that the whole summary is never in memory."""
-    for lo in range(0, len(table), rows):
-        part = table.iloc[lo : lo + rows].drop(columns=["timeseries"])
-        metrics = solved.metrics_for(part["case_id"].to_numpy(object))
-        out = part.merge(metrics, on="case_id", how="left")
-        if out["status"].isna().any():
-            lost = out.loc[out["status"].isna(), "case_id"].iloc[0]
-            raise RuntimeError(f"the result of case {lost} went missing during the run")
-        out["mass_reference"] = spec.mass_reference
-        yield out
-
-
-#: Case rows per row group of ``summary.parquet`` (the memory of the write stage).
+#: Case rows per row group of ``summary.parquet``, each written as soon as its cases are in
+#: (:mod:`pipeline.windows`): the memory of the write stage.
 SUMMARY_ROWS = 65536
 
 
@@ -196,7 +198,9 @@ def run_study(spec: StudySpec, job_subdir: str = "") -> RunResult:
     Busy
         Another run holds the folder's lock.
     Interrupted
-        Ctrl-C while solving (what is solved is in the cache).
+        Ctrl-C once the cases were expanded (every chunk that had arrived is in the cache).
+    SchedulerUnreachable
+        ``runner=dask`` with a ``runner.address`` that does not answer.
     OSError
         A file could not be written (``errno.ENOSPC``: the disk is full).
     """
@@ -208,17 +212,15 @@ def run_study(spec: StudySpec, job_subdir: str = "") -> RunResult:
         # the results it leaves intact (its own lines went to stderr)
         log_tmp = folder / f".run.log.{uuid.uuid4().hex[:12]}.tmp"
         handler = _setup_logging(folder, log_tmp)
-        scratch = folder / f".run-{uuid.uuid4().hex[:12]}"
         staged: list[tuple[Path, Path]] = []
         try:
-            result = _run_locked(spec, folder, table, load_table, scratch, staged, start)
+            result = _run_locked(spec, folder, table, load_table, staged, start)
             handler.flush()
             os.replace(log_tmp, folder / "run.log")  # its handle follows: nothing is lost
             return result
         finally:
             for tmp, _ in staged:
                 tmp.unlink(missing_ok=True)
-            shutil.rmtree(scratch, ignore_errors=True)
             log.removeHandler(handler)
             handler.close()
             log_tmp.unlink(missing_ok=True)
@@ -229,7 +231,6 @@ def _run_locked(
     folder: Path,
     table: pd.DataFrame,
     load_table: pd.DataFrame,
-    scratch: Path,
     staged: list[tuple[Path, Path]],
     start: float,
 ) -> RunResult:
@@ -246,20 +247,21 @@ def _run_locked(
     for stale in folder.glob(".run.log.*.tmp"):
         if not any(getattr(h, "baseFilename", None) == str(stale) for h in log.handlers):
             stale.unlink(missing_ok=True)  # another's, killed; not this run's own
-    for stale in folder.glob(".run-*"):
+    for stale in folder.glob(".run-*"):  # an earlier version's scratch store
         shutil.rmtree(stale, ignore_errors=True)
-    # counted in Arrow: pandas' is_unique would hash 10^6 ids as Python strings (90 MB)
-    distinct = pc.count_distinct(pa.array(table["case_id"], pa.string())).as_py()
-    unique = table if distinct == len(table) else table.drop_duplicates("case_id")
     series_ids = set(table.loc[table["timeseries"], "case_id"])
     if len(table) > SUMMARY_ROWS:  # a small expansion frees little; a full gc costs ~0.1 s
         _release_memory()
     _light_workers()
-    solved = solve_cases(unique, spec, series_ids, scratch, load_table)
+    solving = solve_cases(table, spec, series_ids, load_table, SUMMARY_ROWS)
     try:
-        return _write_results(spec, folder, table, load_table, solved, series_ids, staged, start)
+        return _write_results(spec, folder, table, load_table, solving, series_ids, staged, start)
+    except KeyboardInterrupt as err:  # anywhere in the run: what arrived is kept, and said
+        if isinstance(err, Interrupted):
+            raise
+        raise solving.interrupted() from None
     finally:
-        solved.close()
+        solving.close()
 
 
 def _write_results(
@@ -267,16 +269,11 @@ def _write_results(
     folder: Path,
     table: pd.DataFrame,
     load_table: pd.DataFrame,
-    solved: Solved,
+    solved: Solving,
     series_ids: set[str],
     staged: list[tuple[Path, Path]],
     start: float,
 ) -> RunResult:
-    if len(table) > SUMMARY_ROWS and spec.runner.backend == "loky":
-        stop_workers()  # idle while a large summary is written: give their memory back
-    counts = solved.counts
-    for _, row in solved.failed.head(10).iterrows():
-        log.warning("case %s failed: %s", row["case_id"], row["message"])
     # every file of this run carries its id: the report refuses files of different runs
     meta = _metadata(spec, uuid.uuid4().hex)
     units = spec.ship.units
@@ -285,6 +282,17 @@ def _write_results(
     def stage(name: str, parts, arrow_schema) -> None:
         path = folder / name
         staged.append((stage_table(parts, arrow_schema, path, meta), path))
+
+    # the summary first: its row groups are written as the cases arrive (the solve runs
+    # while it is staged); the other tables are complete once it is
+    stage(
+        "summary.parquet",
+        solved.summary_parts(),
+        summary_schema(units, hull="hull_id" in table),
+    )
+    counts = solved.counts
+    for _, row in solved.failed.head(10).iterrows():
+        log.warning("case %s failed: %s", row["case_id"], row["message"])
 
     ts = loads = load_ts = None
     if series_ids:
@@ -310,11 +318,6 @@ def _write_results(
         stage(name, df, arrow_schema)
     if not hull:
         remove += [folder / name for name in HULL_FILES]
-    stage(
-        "summary.parquet",
-        _summary_parts(table, solved, spec, SUMMARY_ROWS),
-        summary_schema(units, hull="hull_id" in table),
-    )
     staged.append((stage_text(folder / "config.yaml", spec.config_yaml), folder / "config.yaml"))
     # every file is written: now put them in place (renames, which a full disk cannot stop);
     # a report of the results replaced here would be stale
@@ -364,16 +367,23 @@ def execute(spec: StudySpec, job_subdir: str = "") -> int:
         return EXIT_BUSY
     except Interrupted as err:
         kept = (
-            f"{err.kept} of {err.total} cases are kept in the cache; run the same command "
-            "again to resume"
+            f"{err.kept} of {err.total} cases are kept in the cache ({err.stored} solved by "
+            "this run: every chunk that had arrived); run the same command again to resume"
             if err.cache
             else "nothing is kept (runner.cache=false); run again with the cache on to resume"
         )
         _say(f"interrupted: {kept}; {intact}")
         return 128 + _SIGNAL
-    except KeyboardInterrupt:
-        _say(f"interrupted: {intact}; the cases solved are in the cache, run again to resume")
+    except KeyboardInterrupt:  # while the cases were expanded: nothing solved yet
+        _say(f"interrupted before any case was solved: nothing new is in the cache; {intact}")
         return 128 + _SIGNAL
+    except SchedulerUnreachable as err:
+        _say(
+            f"cannot reach the Dask scheduler at {err.address} ({err.reason}): nothing was "
+            f"solved; {intact}; start the scheduler, or leave runner.address null for a local "
+            "cluster"
+        )
+        return EXIT_SCHEDULER
     except OSError as err:
         if err.errno == errno.ENOSPC:
             where = f" ({err.filename})" if err.filename else ""

@@ -1,23 +1,26 @@
 """Solve a run's cases: what the cache holds is looked up, the rest goes in chunks to joblib
-workers (loky, threads, or Dask), and every chunk is stored as it arrives.
+workers (loky, threads, or Dask), and every chunk is stored, and its cases' summary rows
+written, as it arrives.
 
-The parent splits the cases that the cache does not hold into chunks of plain arrays
-(:func:`pipeline.solve.chunk_inputs`), workers run :func:`pipeline.solve.solve_chunk` on a
-chunk each and return plain arrays, and the parent stores every chunk in the cache as it
-arrives, so that a run that is stopped keeps what it had finished. With ``runner.*`` this is
-the run stage's pool of processes; :func:`hull_pool` lends the same kind of pool to the
-config's hull computations (:mod:`pipeline.ships`).
+The parent splits the case table into windows (:mod:`pipeline.windows`, one row group of
+``summary.parquet`` each), looks each window's cases up in the cache, and hands those it does
+not hold to the workers in chunks of plain arrays (:func:`pipeline.solve.chunk_inputs`);
+workers run :func:`pipeline.solve.solve_chunk` on a chunk each and return plain arrays. Each
+chunk is stored in the cache as it arrives, so that a run that is stopped at any moment keeps
+every chunk that had arrived, and a window's summary rows are handed on (to be written) as
+soon as it and the windows before it are complete: the summary is written while the workers
+solve, never after them. With ``runner.*`` this is the run stage's pool of processes;
+:func:`hull_pool` lends the same kind of pool to the config's hull computations
+(:mod:`pipeline.ships`).
 """
 
 from __future__ import annotations
 
 import contextlib
 import logging
-import sys
 import warnings
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import asdict, dataclass, field
-from pathlib import Path
+from dataclasses import asdict
 from typing import Any
 
 import joblib
@@ -25,50 +28,49 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.compute as pc
-from tqdm import tqdm
 
 from shipmodel import PHASES, TIMESERIES
 
 from . import solve
 from .cache import ResultCache
+from .progress import Progress
 from .ships import Mapper
-from .solve import (
-    LOAD_COLUMNS,
-    LOAD_SERIES_COLUMNS,
-    METRIC_COLUMNS,
-    SERIES_COLUMNS,
-    LoadIndex,
-    chunk_inputs,
-)
+from .solve import LOAD_COLUMNS, LOAD_SERIES_COLUMNS, SERIES_COLUMNS, LoadIndex, chunk_inputs
 from .spec import StudySpec
-from .tables import load_series_schema, loads_schema, summary_schema, timeseries_schema
+from .tables import load_series_schema, loads_schema, timeseries_schema
+from .windows import METRICS_SCHEMA, Window, chunk_slices, first_occurrences, plan
 
-__all__ = ["Interrupted", "Solved", "hull_pool", "solve_cases", "stop_workers"]
+__all__ = [
+    "Interrupted",
+    "SchedulerUnreachable",
+    "Solving",
+    "hull_pool",
+    "solve_cases",
+    "stop_workers",
+]
 
 log = logging.getLogger("shipstudy")
 
 
-def _chunks(n: int, size: int, workers: int = 1) -> Iterator[slice]:
-    """Slices of ``range(n)`` of at most ``size``, as many as the fewest multiple of
-    ``workers`` that allows, of equal sizes (within one): the workers then take the same number
-    of chunks of about the same cost, and none waits for a last short or long one (2,400
-    cases in chunks of 512 on 2 workers were 3 chunks against 2)."""
-    if n <= 0:
-        return
-    count = -(-n // max(1, size))
-    count = min(n, -(-count // workers) * workers)
-    base, extra = divmod(n, count)
-    lo = 0
-    for i in range(count):
-        hi = lo + base + (i < extra)
-        yield slice(lo, hi)
-        lo = hi
+class SchedulerUnreachable(ConnectionError):
+    """The Dask scheduler of ``runner.address`` could not be reached (nothing was solved)."""
+
+    def __init__(self, address: str, reason: str) -> None:
+        self.address, self.reason = address, reason
+        super().__init__(f"cannot reach the Dask scheduler at {address}: {reason}")
 
 
 @contextlib.contextmanager
 def _backend(spec: StudySpec):
     """joblib's backend for the run: loky/threading as configured, or Dask (a local cluster
-    when ``runner.address`` is null, else the given scheduler)."""
+    when ``runner.address`` is null, else the given scheduler).
+
+    Raises
+    ------
+    SchedulerUnreachable
+        ``runner.address`` names a scheduler that does not answer (within Dask's connect
+        timeout, ``distributed.comm.timeouts.connect``).
+    """
     r = spec.runner
     if r.backend != "dask":
         with joblib.parallel_config(backend=r.backend, n_jobs=r.n_jobs):
@@ -77,8 +79,13 @@ def _backend(spec: StudySpec):
     from dask.distributed import Client, LocalCluster
 
     if r.address:
-        client = Client(r.address)
+        try:
+            client = Client(r.address)
+        except (OSError, TimeoutError) as err:
+            reason = str(err).splitlines()[0] if str(err) else type(err).__name__
+            raise SchedulerUnreachable(r.address, reason) from None
         cluster = None
+        log.info("solving on the Dask scheduler at %s", r.address)
     else:
         cluster = LocalCluster(
             n_workers=r.n_jobs,
@@ -97,21 +104,22 @@ def _backend(spec: StudySpec):
             cluster.close()
 
 
-# The cache's tables: the summary's and the time series' own fields (units do not matter
-# there: the cache holds the solver's numbers, whatever the unit system).
-_SUMMARY = summary_schema("US")
 _TIMESERIES = timeseries_schema("US")
-METRICS_SCHEMA = pa.schema(
-    [_SUMMARY.field(k) for k in ("case_id",) + METRIC_COLUMNS + ("status", "message")]
-)
 SERIES_SCHEMA = pa.schema(
     [_TIMESERIES.field("case_id")] + [_TIMESERIES.field(k) for k in SERIES_COLUMNS]
 )
 
 
-#: With the cache off, the metrics of up to this many solved cases stay in memory (about
-#: 0.3 kB a case); beyond, they go to the run's scratch store, as the failed cases always do.
-HELD_ROWS = 65536
+def _load_cache_schemas() -> tuple[pa.Schema, pa.Schema]:
+    loads, series = loads_schema("US"), load_series_schema("US")
+    return (
+        pa.schema([loads.field(k) for k in ("case_id",) + LOAD_COLUMNS + ("status",)]),
+        pa.schema([series.field(k) for k in ("case_id",) + LOAD_SERIES_COLUMNS]),
+    )
+
+
+LOADS_SCHEMA, LOAD_SERIES_SCHEMA = _load_cache_schemas()
+
 #: A run with at most this many cases to solve solves them in this process: starting the
 #: workers (seconds, when they are not running yet) or even handing a warm worker a chunk
 #: and collecting it (tens of ms) would cost more than the second core saves.
@@ -137,71 +145,12 @@ def _series_frame(
 
 
 class Interrupted(KeyboardInterrupt):
-    """Ctrl-C during the solve: ``kept`` of the ``total`` cases are in the cache (solved
-    before or stored by this run before the interrupt); the workers have been stopped."""
+    """Ctrl-C during the run: ``kept`` of the ``total`` cases are in the cache (``stored`` of
+    them by this run, every chunk that had arrived); the workers have been stopped."""
 
-    def __init__(self, kept: int, total: int, cache: bool) -> None:
+    def __init__(self, kept: int, total: int, cache: bool, stored: int = 0) -> None:
         super().__init__(kept, total)
-        self.kept, self.total, self.cache = kept, total, cache
-
-
-@dataclass
-class Solved:
-    """What :func:`solve_cases` returns: the stores holding every case's metrics row
-    (looked up with :meth:`metrics_for`, never all held at once); the metrics of the failed
-    cases; the long time series (or None); per-load rows of the several-loads cases and
-    their series (or None); the ``solved``, ``cached`` and ``failed`` counts; and, with the
-    cache off, the metrics of up to :data:`HELD_ROWS` cases held in memory (Arrow tables)
-    instead of written to the run's scratch store and read back."""
-
-    stores: list[ResultCache]
-    failed: pd.DataFrame
-    series: pd.DataFrame | None
-    loads: pd.DataFrame | None
-    load_series: pd.DataFrame | None
-    counts: dict[str, int]
-    held: list[pa.Table] = field(default_factory=list)
-
-    def metrics_for(self, case_ids: np.ndarray) -> pd.DataFrame:
-        """One metrics row per id of ``case_ids`` (a dataset scan with a ``case_id`` filter
-        over the chunks that hold this run's cases, and the same filter on those held)."""
-        parts = [t for store in self.stores for t in store.lookup(case_ids)]
-        if self.held:
-            want = pa.array(np.asarray(case_ids, dtype=object), pa.string())
-            parts += [t.filter(pc.is_in(t["case_id"], value_set=want)) for t in self.held]
-        if not parts:
-            return METRICS_SCHEMA.empty_table().to_pandas()
-        df = pa.concat_tables(parts).to_pandas()
-        return df.drop_duplicates("case_id", keep="last", ignore_index=True)
-
-    def close(self) -> None:
-        """Commit the stores' queued index rows and release their namespaces."""
-        for store in self.stores:
-            store.close()
-
-
-def _load_cache_schemas() -> tuple[pa.Schema, pa.Schema]:
-    loads, series = loads_schema("US"), load_series_schema("US")
-    return (
-        pa.schema([loads.field(k) for k in ("case_id",) + LOAD_COLUMNS + ("status",)]),
-        pa.schema([series.field(k) for k in ("case_id",) + LOAD_SERIES_COLUMNS]),
-    )
-
-
-LOADS_SCHEMA, LOAD_SERIES_SCHEMA = _load_cache_schemas()
-
-
-def _tasks(cases: pd.DataFrame, loads: LoadIndex, spec: StudySpec, groups) -> Iterator[tuple]:
-    """The chunks to solve, built one at a time (joblib draws them as workers free up), so
-    that the inputs of every chunk are never all in memory."""
-    workers = max(1, spec.runner.n_jobs)
-    for rows, tau, is_several in groups:
-        size = spec.runner.chunk_size
-        if is_several:
-            size = max(1, size // 2)
-        for sl in _chunks(len(rows), size, workers):
-            inputs = chunk_inputs(cases, loads, rows[sl], spec.mass_reference)
-            yield (solve.solve_chunk, inputs, tau)  # looked up here: a test may replace it
+        self.kept, self.total, self.cache, self.stored = kept, total, cache, stored
 
 
 def stop_workers() -> None:
@@ -214,204 +163,317 @@ def stop_workers() -> None:
         executor.shutdown(wait=True, kill_workers=True)
 
 
-def solve_cases(
-    cases: pd.DataFrame,
-    spec: StudySpec,
-    series_ids: set[str],
-    scratch: Path,
-    loads: pd.DataFrame | None = None,
-) -> Solved:
-    """Solve the unique cases of ``cases`` (one row per ``case_id``).
+class Solving:
+    """A run's solve, driven by iterating :meth:`summary_parts`: the summary's windows, in the
+    case table's order, each as soon as it is complete. Once they are all out, the counts
+    (``solved``, ``cached``, ``failed``), the failed cases' metrics, the long time series and
+    the per-load rows (or None) are set. :meth:`close` commits the caches' index and releases
+    them; :meth:`interrupted` is what to raise on Ctrl-C.
 
     Parameters
     ----------
-    cases : case rows with the inputs (``case_id, model, m, x0, v0`` and the ship columns)
+    table : the case table (every row, a case of two experiments twice, with ``timeseries``)
     spec : the study (solver, runner, cache location)
     series_ids : case ids whose time series on ``spec.tau`` are wanted
-    scratch : a folder of this run for the metrics that the cache does not keep (failed
-        cases; every case when ``runner.cache=false``); the caller removes it
     loads : the load table (:func:`pipeline.expand.expand_cases`): the loads of the
         several-loads cases, keyed by ``case_id``; a case without rows there is the paper's
         model (one load at constant speed from ``t = 0``, from its row)
-
-    Raises
-    ------
-    Interrupted
-        Ctrl-C while solving, after the workers are stopped.
+    rows : table rows per window (a row group of the summary)
     """
-    cache_root = spec.results_dir / ".cache"
-    settings = asdict(spec.solver)
-    enabled = spec.runner.cache
-    m_cache = ResultCache(cache_root, "summary", spec.solver, enabled=enabled)
-    s_cache = ResultCache(cache_root, "series", spec.solver, spec.tau, enabled=enabled)
-    l_cache = ResultCache(cache_root, "loads", spec.solver, enabled=enabled)
-    ls_cache = ResultCache(cache_root, "load_series", spec.solver, spec.tau, enabled=enabled)
-    run_store = ResultCache(cache_root, "summary", spec.solver, folder=scratch)
-    # the ids as one Arrow array (no Python object per case: 10^6 cases stay small)
-    ids = pa.array(cases["case_id"], pa.string())
-    load_index = LoadIndex(cases, loads)
-    several = load_index.several
-    several_ids = ids.filter(pa.array(several)).to_pylist() if several.any() else []
 
-    def among(values) -> np.ndarray:
+    def __init__(
+        self,
+        table: pd.DataFrame,
+        spec: StudySpec,
+        series_ids: set[str],
+        loads: pd.DataFrame | None,
+        rows: int,
+    ) -> None:
+        self.table, self.spec, self.rows = table, spec, rows
+        self.series_ids = series_ids
+        root, solver = spec.results_dir / ".cache", spec.solver
+        self.enabled = on = spec.runner.cache
+        self.m_cache = ResultCache(root, "summary", solver, enabled=on)
+        self.s_cache = ResultCache(root, "series", solver, spec.tau, enabled=on)
+        self.l_cache = ResultCache(root, "loads", solver, enabled=on)
+        self.ls_cache = ResultCache(root, "load_series", solver, spec.tau, enabled=on)
+        # the ids as one Arrow array (no Python object per case: 10^6 cases stay small)
+        self.ids = pa.array(table["case_id"], pa.string())
+        self.first = first_occurrences(self.ids)
+        self.load_index = LoadIndex(table, loads)
+        self.windows: list[Window] = []
+        self.planned = False
+        self.counts = {"solved": 0, "cached": 0, "failed": 0}
+        self.failed = METRICS_SCHEMA.empty_table().to_pandas()
+        self.series = self.loads = self.load_series = None
+        self.n_cases = int(self.first.sum())
+
+    # --- planning ---------------------------------------------------------------------------
+
+    def _among(self, values) -> np.ndarray:
         have = pa.array(np.asarray(values, dtype=object), pa.string())
-        return pc.is_in(ids, value_set=have).to_numpy(zero_copy_only=False)
+        return pc.is_in(self.ids, value_set=have).to_numpy(zero_copy_only=False)
 
-    series_sorted = np.array(sorted(series_ids), dtype=object)
-    wants_s = among(series_sorted) if series_ids else np.zeros(len(ids), bool)
-    cached_s = s_cache.load(series_sorted) if series_ids else None
-    cached_l = l_cache.load(several_ids) if several.any() else None
-    cached_ls = ls_cache.load(series_sorted) if series_ids and several.any() else None
-    todo = ~pc.is_in(ids, value_set=m_cache.ids(ids)).to_numpy(zero_copy_only=False)
-    if series_ids:
-        todo |= wants_s & ~among([] if cached_s is None else cached_s["case_id"].unique())
-    if several.any():
-        todo |= several & ~among([] if cached_l is None else cached_l["case_id"].unique())
-        if series_ids:
-            have = [] if cached_ls is None else cached_ls["case_id"].unique()
-            todo |= several & wants_s & ~among(have)
+    def _plan(self) -> None:
+        """Look up the series and per-load rows (all of them: they are few), then each
+        window's summary rows, and split what is missing into chunks."""
+        ids = self.ids
+        several = self.load_index.several
+        series_sorted = np.array(sorted(self.series_ids), dtype=object)
+        self.wants_s = self._among(series_sorted) if self.series_ids else np.zeros(len(ids), bool)
+        several_ids = ids.filter(pa.array(several & self.first)) if several.any() else []
+        cached_s = self.s_cache.load(series_sorted) if self.series_ids else None
+        cached_l = self.l_cache.load(several_ids) if several.any() else None
+        cached_ls = self.ls_cache.load(series_sorted) if self.series_ids and several.any() else None
+        force = np.zeros(len(ids), bool)  # a cached summary row, but not its other rows
+        if self.series_ids:
+            force |= self.wants_s & ~self._among(_ids_of(cached_s))
+        if several.any():
+            force |= several & ~self._among(_ids_of(cached_l))
+            if self.series_ids:
+                force |= several & self.wants_s & ~self._among(_ids_of(cached_ls))
+        self.series_parts = [] if cached_s is None else [cached_s]
+        self.load_parts = [] if cached_l is None else [cached_l]
+        self.lseries_parts = [] if cached_ls is None else [cached_ls]
+        self.windows = plan(
+            self.table, ids, self.first, force, self.m_cache, self.rows, self._groups
+        )
+        self.n_todo = sum(
+            int(r.size) for w in self.windows for r, _, _ in w.tasks
+        )  # chunks hold distinct first occurrences
+        # which window each chunk belongs to: by its first case's id
+        self.owner = {
+            self.ids[int(r[0])].as_py(): k
+            for k, w in enumerate(self.windows)
+            for r, _, _ in w.tasks
+        }
+        dup = ~self.first
+        self.dup_ids = pc.unique(ids.filter(pa.array(dup))) if dup.any() else None
+        self.counts = {"solved": self.n_todo, "cached": self.n_cases - self.n_todo, "failed": 0}
+        self.planned = True
 
-    # chunks mix models and speeds (ordered by the hash), so that they cost about the same and
-    # the workers stay balanced; a case's result does not depend on its chunk
-    order = np.flatnonzero(todo)
-    order = order[pc.sort_indices(ids.take(pa.array(order))).to_numpy()]
-    w, sev = wants_s[order], several[order]
-    # time-series cases in their own chunks (they also return series); several-loads cases
-    # in chunks of half the size (their solver keeps every step of a case in memory, about
-    # 0.13 MB: a worker peaks near 215 MB on 1,000 launch cases), yet large enough to amortise
-    # the solver's per-group overhead (a launch case costs 578 us in a batch of 500, 550 in
-    # one of 1,000, 478 in one of 2,000); as many chunks as a multiple of the workers
-    groups = [
-        (order[~w & ~sev], None, False),
-        (order[w & ~sev], spec.tau, False),
-        (order[~w & sev], None, True),
-        (order[w & sev], spec.tau, True),
-    ]
-    series_parts = [] if cached_s is None else [cached_s]
-    load_parts = [] if cached_l is None else [cached_l]
-    lseries_parts = [] if cached_ls is None else [cached_ls]
-    failed_parts: list[pd.DataFrame] = []
-    held: list[pa.Table] = []  # cache off: this run's metrics, up to HELD_ROWS rows
-    load_chunks: list[dict[str, np.ndarray]] = []  # the per-load rows solved by this run
-    n_held = 0
-    failed = 0
-    n_todo = int(todo.sum())
+    def _groups(self, todo: np.ndarray) -> list[tuple[np.ndarray, np.ndarray | None, bool]]:
+        """The chunks of a window's rows to solve: mixing models and speeds (ordered by the
+        hash), so that they cost about the same and the workers stay balanced (a case's result
+        does not depend on its chunk); time-series cases in their own chunks (they also return
+        series); several-loads cases in chunks of half the size (their solver keeps every step
+        of a case in memory, about 0.13 MB: a worker peaks near 215 MB on 1,000 launch cases),
+        yet large enough to amortise the solver's per-group overhead; as many chunks as a
+        multiple of the workers."""
+        spec = self.spec
+        order = todo[pc.sort_indices(self.ids.take(pa.array(todo))).to_numpy()]
+        w, sev = self.wants_s[order], self.load_index.several[order]
+        groups = [
+            (order[~w & ~sev], None, False),
+            (order[w & ~sev], spec.tau, False),
+            (order[~w & sev], None, True),
+            (order[w & sev], spec.tau, True),
+        ]
+        workers = max(1, spec.runner.n_jobs)
+        out = []
+        for rows, tau, is_several in groups:
+            size = spec.runner.chunk_size
+            if is_several:
+                size = max(1, size // 2)
+            out += [(rows[sl], tau, is_several) for sl in chunk_slices(len(rows), size, workers)]
+        return out
 
-    def take(res: dict[str, Any]) -> int:
-        """Store one solved chunk; returns its number of cases."""
-        nonlocal failed, n_held
-        m = res["metrics"]
+    def _tasks(self) -> Iterator[tuple]:
+        """The chunks to solve, window by window, built one at a time (joblib draws them as
+        workers free up), so that the inputs of every chunk are never all in memory."""
+        for w in self.windows:
+            for rows, tau, _ in w.tasks:
+                inputs = chunk_inputs(self.table, self.load_index, rows, self.spec.mass_reference)
+                yield (solve.solve_chunk, inputs, tau)  # looked up here: a test may replace it
+
+    # --- the solve --------------------------------------------------------------------------
+
+    def summary_parts(self) -> Iterator[pd.DataFrame]:
+        """The summary, window by window, in the case table's order, each as soon as it and
+        those before it are complete; the cases are solved meanwhile.
+
+        Raises
+        ------
+        Interrupted
+            Ctrl-C, after the workers are stopped (what had arrived is in the cache).
+        SchedulerUnreachable
+            ``runner=dask`` with a ``runner.address`` that does not answer.
+        """
+        try:
+            if not self.planned:
+                self._plan()
+            yield from self._solve()
+        except KeyboardInterrupt:
+            raise self.interrupted() from None
+
+    def _solve(self) -> Iterator[pd.DataFrame]:
+        spec, settings = self.spec, asdict(self.spec.solver)
+        self.next = 0
+        self.earlier: list[pa.Table] = []
+        self.failed_parts: list[pd.DataFrame] = []
+        self.load_chunks: list[dict[str, np.ndarray]] = []
+        self.results = None
+        here = self.n_todo <= PARENT_CASES and spec.runner.backend != "dask"
+        if not self.n_todo:
+            if spec.runner.backend == "dask":
+                where = spec.runner.address or "a local cluster"
+                log.info("every case is in the cache: no Dask scheduler contacted (%s)", where)
+            yield from self._ready()
+            self._finish()
+            return
+        say = _say_progress
+        with (
+            contextlib.nullcontext() if here else _backend(spec),
+            Progress(self.n_todo, say, show=spec.runner.progress) as progress,
+        ):
+            tasks = self._tasks()
+            if here:
+                log.info(
+                    "solving the %d case(s) in this process (at most %d: starting workers "
+                    "would cost more than they save)",
+                    self.n_todo,
+                    PARENT_CASES,
+                )
+                self.results = (fn(inputs, settings, tau) for fn, inputs, tau in tasks)
+            else:  # dispatching starts here: the cached windows are written meanwhile
+                self.results = joblib.Parallel(return_as="generator_unordered")(
+                    joblib.delayed(fn)(inputs, settings, tau) for fn, inputs, tau in tasks
+                )
+            yield from self._ready()
+            for res in self.results:
+                progress.update(self._take(res))
+                yield from self._ready()
+        self.results = None
+        if len(self.table) > self.rows and spec.runner.backend == "loky":
+            stop_workers()  # idle while the other tables are written: give their memory back
+        self._finish()
+
+    def _take(self, res: dict[str, Any]) -> int:
+        """Store one solved chunk and hand its metrics to its window; its number of cases."""
+        spec, m = self.spec, res["metrics"]
         ok = m["status"] == "ok"
-        failed += int((~ok).sum())
+        self.counts["failed"] += int((~ok).sum())
         # the per-load rows and the series first: a cached summary row implies them
         if res["loads"] is not None:
             l_ok = res["loads"]["status"] == "ok"
-            if enabled:
-                l_cache.store(pd.DataFrame(res["loads"])[l_ok], LOADS_SCHEMA)
-            load_chunks.append(res["loads"])  # one frame of them all at the end
+            self.l_cache.store(pd.DataFrame(res["loads"])[l_ok], LOADS_SCHEMA)
+            self.load_chunks.append(res["loads"])  # one frame of them all at the end
             if res["load_series"] is not None:
-                lsdf = pd.DataFrame(res["load_series"])
-                if enabled:  # rows per (case, load), tau innermost
-                    ls_cache.store(lsdf[np.repeat(l_ok, spec.tau.size)], LOAD_SERIES_SCHEMA)
-                lseries_parts.append(lsdf)
+                lsdf = pd.DataFrame(res["load_series"])  # rows per (case, load), tau innermost
+                self.ls_cache.store(lsdf[np.repeat(l_ok, spec.tau.size)], LOAD_SERIES_SCHEMA)
+                self.lseries_parts.append(lsdf)
         if res["series"] is not None:
             sdf = _series_frame(m["case_id"], spec.tau, res["series"])
-            if enabled:
-                s_cache.store(sdf[np.repeat(ok, spec.tau.size)], SERIES_SCHEMA)
-            series_parts.append(sdf)
-        n_ok = int(ok.sum())
-        if enabled:
-            m_cache.store(pd.DataFrame(m)[ok], METRICS_SCHEMA)
-        elif n_held + n_ok <= HELD_ROWS:  # no file to write and read back
-            held.append(_arrow(m, METRICS_SCHEMA, ok))
-            n_held += n_ok
-        else:
-            run_store.store(pd.DataFrame(m)[ok], METRICS_SCHEMA)
-        if n_ok < ok.size:
-            bad = pd.DataFrame(m)[~ok]
-            run_store.store(bad, METRICS_SCHEMA)
-            failed_parts.append(bad)
+            self.s_cache.store(sdf[np.repeat(ok, spec.tau.size)], SERIES_SCHEMA)
+            self.series_parts.append(sdf)
+        metrics = _arrow(m, METRICS_SCHEMA, np.ones(ok.size, bool))
+        if ok.any():
+            self.m_cache.store_table(metrics.filter(pa.array(ok)) if not ok.all() else metrics)
+        if not ok.all():
+            self.failed_parts.append(pd.DataFrame(m)[~ok])
+        w = self.windows[self.owner[str(m["case_id"][0])]]
+        w.arrived.append(metrics)
+        w.remaining -= 1
         return int(ok.size)
 
-    if n_todo:
-        show = spec.runner.progress and sys.stderr.isatty()
-        results = None
-        here = n_todo <= PARENT_CASES and spec.runner.backend != "dask"
+    def _ready(self) -> Iterator[pd.DataFrame]:
+        """The complete windows next in order, as summary frames."""
+        while self.next < len(self.windows) and self.windows[self.next].complete:
+            w = self.windows[self.next]
+            earlier = pa.concat_tables(self.earlier) if self.earlier else None
+            frame, metrics = w.frame(self.table, self.m_cache, earlier, self.spec.mass_reference)
+            if self.dup_ids is not None:  # kept for the later rows of the same cases
+                keep = pc.is_in(metrics["case_id"], value_set=self.dup_ids)
+                if pc.any(keep).as_py():
+                    self.earlier.append(metrics.filter(keep))
+            self.next += 1
+            yield frame
+
+    def _finish(self) -> None:
+        """The failed cases, the series and the per-load rows, once every chunk is in."""
+        for c in (self.s_cache, self.l_cache, self.ls_cache):  # their rows are all read
+            c.close()
+        if self.failed_parts:
+            self.failed = pd.concat(self.failed_parts, ignore_index=True)
+        series_ids = self.series_ids
+        if series_ids:
+            series = pd.concat(self.series_parts, ignore_index=True)
+            self.series = series[series["case_id"].isin(series_ids)].drop_duplicates(
+                ["case_id", "tau"], keep="last"
+            )
+        if self.load_index.several.any():
+            # every part holds asked-for cases only (the cache's rows were looked up by id,
+            # the chunks solved cases of this run): a row solved now replaces its cached one
+            parts = self.load_parts
+            if self.load_chunks:
+                chunks = self.load_chunks
+                parts.append(
+                    pd.DataFrame({k: np.concatenate([c[k] for c in chunks]) for k in chunks[0]})
+                )
+            loads = pd.concat(parts, ignore_index=True)
+            if len(parts) > 1:
+                loads = loads.drop_duplicates(["case_id", "load"], keep="last", ignore_index=True)
+            self.loads = loads
+            if series_ids and self.lseries_parts:
+                lseries = pd.concat(self.lseries_parts, ignore_index=True)
+                self.load_series = lseries[lseries["case_id"].isin(series_ids)].drop_duplicates(
+                    ["case_id", "load", "tau"], keep="last"
+                )
+
+    # --- stopping ---------------------------------------------------------------------------
+
+    def interrupted(self) -> Interrupted:
+        """Stop the workers, commit what arrived, and say how much of the study the cache
+        holds now: counted in its index (a chunk written as the signal came is found there
+        too), and how many of those cases this run stored."""
+        results = getattr(self, "results", None)
+        with warnings.catch_warnings():
+            # joblib's notice that the chunks in flight were cancelled: they are, on purpose
+            warnings.filterwarnings(
+                "ignore", r".*tasks which were still being processed", UserWarning
+            )
+            if results is not None and hasattr(results, "close"):
+                results.close()  # its cleanup warns; here, not when it is collected later
+            if self.spec.runner.backend == "loky":
+                stop_workers()
+        stored = self.m_cache.stored
+        self.close()
+        if not self.enabled:
+            return Interrupted(0, self.n_cases, False)
+        kept = self.counts["cached"] + stored  # what is known without asking the index
         try:
-            with (
-                contextlib.nullcontext() if here else _backend(spec),
-                tqdm(
-                    total=n_todo,
-                    unit="case",
-                    disable=not show,
-                    file=sys.stderr,
-                    delay=1.0,
-                    mininterval=0.5,
-                ) as bar,
-            ):
-                tasks = _tasks(cases, load_index, spec, groups)
-                if here:
-                    log.info(
-                        "solving the %d case(s) in this process (at most %d: starting workers "
-                        "would cost more than they save)",
-                        n_todo,
-                        PARENT_CASES,
-                    )
-                    results = (fn(inputs, settings, tau) for fn, inputs, tau in tasks)
-                else:
-                    results = joblib.Parallel(return_as="generator_unordered")(
-                        joblib.delayed(fn)(inputs, settings, tau) for fn, inputs, tau in tasks
-                    )
-                for res in results:
-                    bar.update(take(res))
-        except KeyboardInterrupt:
-            with warnings.catch_warnings():
-                # joblib's notice that the chunks in flight were cancelled: they are, on purpose
-                warnings.filterwarnings(
-                    "ignore", r".*tasks which were still being processed", UserWarning
-                )
-                if results is not None:
-                    results.close()  # its cleanup warns; here, not when it is collected later
-                if spec.runner.backend == "loky" and not here:
-                    stop_workers()
-            kept = len(ids) - n_todo + (m_cache.stored if enabled else 0)
-            for c in (m_cache, s_cache, l_cache, ls_cache, run_store):
-                c.close()
-            raise Interrupted(kept, len(ids), enabled) from None
-    for c in (s_cache, l_cache, ls_cache):  # their rows are all read: done with them
-        c.close()
-    series = None
-    if series_ids:
-        series = pd.concat(series_parts, ignore_index=True)
-        series = series[series["case_id"].isin(series_ids)].drop_duplicates(
-            ["case_id", "tau"], keep="last"
-        )
-    loads = lseries = None
-    if several.any():
-        # every part holds asked-for cases only (the cache's rows were looked up by id, the
-        # chunks solved cases of this run): a row solved now replaces its cached one
-        if load_chunks:
-            load_parts.append(
-                pd.DataFrame(
-                    {k: np.concatenate([c[k] for c in load_chunks]) for k in load_chunks[0]}
-                )
-            )
-        loads = pd.concat(load_parts, ignore_index=True)
-        if len(load_parts) > 1:
-            loads = loads.drop_duplicates(["case_id", "load"], keep="last", ignore_index=True)
-        if series_ids and lseries_parts:
-            lseries = pd.concat(lseries_parts, ignore_index=True)
-            lseries = lseries[lseries["case_id"].isin(series_ids)].drop_duplicates(
-                ["case_id", "load", "tau"], keep="last"
-            )
-    counts = {"solved": n_todo, "cached": len(ids) - n_todo, "failed": failed}
-    failed_df = (
-        pd.concat(failed_parts, ignore_index=True)
-        if failed_parts
-        else METRICS_SCHEMA.empty_table().to_pandas()
-    )
-    stores = [m_cache, run_store] if enabled else [run_store]
-    return Solved(stores, failed_df, series, loads, lseries, counts, held)
+            root = self.spec.results_dir / ".cache"
+            with ResultCache(root, "summary", self.spec.solver) as cache:
+                kept = len(cache.ids(self.ids.filter(pa.array(self.first))))
+        except KeyboardInterrupt:  # a second Ctrl-C: what is known
+            pass
+        return Interrupted(kept, self.n_cases, True, stored)
+
+    def close(self) -> None:
+        """Commit the caches' queued index rows and release their namespaces."""
+        for c in (self.m_cache, self.s_cache, self.l_cache, self.ls_cache):
+            c.close()
+
+
+def _ids_of(df: pd.DataFrame | None) -> np.ndarray:
+    return np.array([], dtype=object) if df is None else df["case_id"].unique()
+
+
+def _say_progress(line: str, to_stderr: bool) -> None:
+    """A progress line into the run's log (``run.log``), and on stderr unless ``to_stderr`` is
+    false (a terminal shows the bar instead; ``runner.progress=false``)."""
+    log.info(line, extra={"file_only": not to_stderr})
+
+
+def solve_cases(
+    table: pd.DataFrame,
+    spec: StudySpec,
+    series_ids: set[str],
+    loads: pd.DataFrame | None = None,
+    rows: int = 65536,
+) -> Solving:
+    """The solve of ``table``'s cases (:class:`Solving`: iterate its ``summary_parts()``)."""
+    return Solving(table, spec, series_ids, loads, rows)
 
 
 def hull_pool(n_jobs: int) -> Mapper:

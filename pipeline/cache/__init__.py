@@ -195,3 +195,9 @@ class ResultCache:
     def close(self) -> None:
         """Commit what is queued and release the namespace."""
         self._store.close()
+
+    def __enter__(self) -> ResultCache:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -1,0 +1,151 @@
+"""A run's case table in windows: what each window needs solved, and its summary rows once its
+chunks are in.
+
+A window is :data:`pipeline.run.SUMMARY_ROWS` consecutive rows of the case table, and becomes
+one row group of ``summary.parquet``. Planning a window (:func:`plan`) looks its cases up in
+the cache (the first occurrence of each case: a case of several experiments is solved once)
+and splits those to solve into chunks: a window's chunks are dispatched together, so that
+windows complete nearly in order, and each window's summary is written as soon as it and
+those before it are complete (:meth:`Window.frame`). Memory therefore follows the windows in
+flight, not the study; the cached rows of a window are read only when it is written.
+
+No process is started here, and nothing is solved: :mod:`pipeline.runner` does that.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.compute as pc
+
+from .cache import ResultCache
+from .cache.keys import Located, case_keys
+from .solve import METRIC_COLUMNS
+from .tables import summary_schema
+
+__all__ = ["METRICS_SCHEMA", "Window", "first_occurrences", "plan", "chunk_slices"]
+
+# The cache's summary rows: the summary's own fields (units do not matter there: the cache
+# holds the solver's numbers, whatever the unit system).
+_SUMMARY = summary_schema("US")
+METRICS_SCHEMA = pa.schema(
+    [_SUMMARY.field(k) for k in ("case_id",) + METRIC_COLUMNS + ("status", "message")]
+)
+
+
+def chunk_slices(n: int, size: int, workers: int = 1) -> Iterator[slice]:
+    """Slices of ``range(n)`` of at most ``size``, as many as the fewest multiple of
+    ``workers`` that allows, of equal sizes (within one): the workers then take the same number
+    of chunks of about the same cost, and none waits for a last short or long one (2,400
+    cases in chunks of 512 on 2 workers were 3 chunks against 2)."""
+    if n <= 0:
+        return
+    count = -(-n // max(1, size))
+    count = min(n, -(-count // workers) * workers)
+    base, extra = divmod(n, count)
+    lo = 0
+    for i in range(count):
+        hi = lo + base + (i < extra)
+        yield slice(lo, hi)
+        lo = hi
+
+
+def first_occurrences(ids: pa.Array) -> np.ndarray:
+    """Which rows hold the first occurrence of their case id (a case of two experiments is in
+    the table twice), as a boolean array; counted on the ids' 64-bit keys, not as strings."""
+    if pc.count_distinct(ids).as_py() == len(ids):
+        return np.ones(len(ids), bool)
+    _, first = np.unique(case_keys(ids), return_index=True)
+    out = np.zeros(len(ids), bool)
+    out[first] = True
+    return out
+
+
+@dataclass
+class Window:
+    """Rows ``lo:hi`` of the case table: the cached rows of its cases (``cached``, located in
+    the summary cache), the chunks to solve (``tasks``: table rows, the time grid or None,
+    several loads), those not yet in (``remaining``), and the solved metrics arrived."""
+
+    lo: int
+    hi: int
+    cached: Located
+    cached_ids: pa.Array
+    tasks: list[tuple[np.ndarray, np.ndarray | None, bool]]
+    remaining: int = 0
+    arrived: list[pa.Table] = field(default_factory=list)
+
+    @property
+    def complete(self) -> bool:
+        return self.remaining == 0
+
+    def frame(
+        self,
+        table: pd.DataFrame,
+        cache: ResultCache,
+        earlier: pa.Table | None,
+        mass_reference: str,
+    ) -> tuple[pd.DataFrame, pa.Table]:
+        """The window's summary rows (the case table's columns and every case's metrics, in
+        the table's order) and its metrics as an Arrow table; ``earlier`` holds the metrics of
+        cases whose first occurrence was in an earlier window. Frees what the window held.
+
+        Raises
+        ------
+        RuntimeError
+            A case's metrics are nowhere (a cached chunk became unreadable during the run).
+        """
+        parts = [t.select(METRICS_SCHEMA.names) for t in self.arrived]
+        if len(self.cached):
+            got = cache.read(self.cached)
+            if got is not None:
+                parts.insert(0, got.select(METRICS_SCHEMA.names).cast(METRICS_SCHEMA))
+        if earlier is not None and earlier.num_rows:
+            parts.insert(0, earlier)
+        self.arrived, self.cached = [], Located.empty()
+        metrics = (
+            pa.concat_tables(parts) if parts else METRICS_SCHEMA.empty_table()
+        ).combine_chunks()
+        part = table.iloc[self.lo : self.hi].drop(columns=["timeseries"])
+        m = metrics.to_pandas().drop_duplicates("case_id", keep="last", ignore_index=True)
+        out = part.merge(m, on="case_id", how="left")
+        if out["status"].isna().any():
+            lost = out.loc[out["status"].isna(), "case_id"].iloc[0]
+            raise RuntimeError(f"the result of case {lost} went missing during the run")
+        out["mass_reference"] = mass_reference
+        return out, metrics
+
+
+def plan(
+    table: pd.DataFrame,
+    ids: pa.Array,
+    first: np.ndarray,
+    force: np.ndarray,
+    cache: ResultCache,
+    rows: int,
+    groups_of,
+) -> list[Window]:
+    """The windows of ``table`` (``rows`` table rows each): per window, its cases' first
+    occurrences looked up in the summary ``cache`` (one index query), those held and not
+    ``force``-d (their series or per-load rows are missing) to be read when it is written, the
+    others split into chunks by ``groups_of(todo_rows)`` (which returns ``(rows, tau,
+    several)`` per chunk)."""
+    out = []
+    for lo in range(0, len(table), rows):
+        hi = min(len(table), lo + rows)
+        fw = lo + np.flatnonzero(first[lo:hi])
+        held = np.zeros(fw.size, bool)
+        located = Located.empty()
+        if cache.enabled and fw.size:
+            located = cache.locate(ids.take(pa.array(fw)))
+            held[located.positions] = True
+        use = held & ~force[fw]
+        cached = located.take(use[located.positions])
+        todo = fw[~use]
+        tasks = groups_of(todo) if todo.size else []
+        out.append(Window(lo, hi, cached, ids.take(pa.array(fw[use])), tasks, remaining=len(tasks)))
+    return out

@@ -1,0 +1,43 @@
+"""``runner=dask`` faults (issue #26): a scheduler that does not answer is named as such
+(exit 5, one line; it was "cannot write the results: Timed out trying to connect", exit 1),
+and a run whose cases are all cached contacts no scheduler and says so. Dask's connect
+timeout is shortened for the test through its own configuration variable."""
+
+from __future__ import annotations
+
+import os
+import socket
+
+from tests.pipeline.conftest import run_cli
+
+FEW = ["sweep=speed", "sweep.v0_norm.num=5", "runner.progress=false"]
+
+
+def _closed_port() -> int:
+    """A local TCP port nobody listens on (bound, then released)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_an_unreachable_scheduler_is_named_exit_5_and_a_cached_run_contacts_none(
+    tmp_path, monkeypatch
+):
+    monkeypatch.setitem(os.environ, "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT", "2s")
+    address = f"tcp://127.0.0.1:{_closed_port()}"
+    dask = ["runner=dask", f"runner.address={address}"]
+    args = [f"results_dir={tmp_path}", "name=d", *FEW]
+    proc = run_cli([*args, *dask])
+    assert proc.returncode == 5, proc.stderr
+    (line,) = proc.stderr.strip().splitlines()[-1:]
+    assert line.startswith(f"shipstudy: cannot reach the Dask scheduler at {address} (")
+    assert "nothing was solved" in line and "cannot write" not in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert not (tmp_path / "d" / "summary.parquet").exists()
+    # solved here, then the same cases "on Dask": all cached, no scheduler needed
+    assert run_cli([*args, "runner.n_jobs=1"]).returncode == 0
+    again = run_cli([*args, *dask])
+    assert again.returncode == 0, again.stderr
+    assert f"every case is in the cache: no Dask scheduler contacted ({address})" in again.stderr
+    log = (tmp_path / "d" / "run.log").read_text()
+    assert "no Dask scheduler contacted" in log
