@@ -21,6 +21,9 @@ import numpy as np
 import pandas as pd
 
 __all__ = [
+    "HULL_KEYS",
+    "SHIP_KEYS",
+    "swept_keys",
     "with_peaks",
     "speed_sweeps",
     "critical_speeds",
@@ -32,6 +35,18 @@ __all__ = [
 _GROUP = ["experiment", "model", "mass_ratio", "x0", "a", "b", "c", "d", "e", "g", "A", "B",
           "C", "D", "E", "G", "L", "Lg", "g0"]  # fmt: skip
 EXCEED_TOL = 1e-6  # a maximum "exceeds" a reference when above it by more than this (relative)
+#: The summary's input columns of a ship given by its hull (what a hull sweep sweeps) ...
+HULL_KEYS = ("hull_L", "hull_beam", "hull_draft", "hull_Cb", "hull_Cwp", "hull_LCB",
+             "hull_LCF", "hull_k_yy", "hull_rho_w", "hull_KG")  # fmt: skip
+#: ... and of a ship given by its coefficients.
+SHIP_KEYS = ("a", "b", "c", "d", "e", "g", "A", "B", "C", "D", "E", "G", "L", "Lg", "g0",
+             "displacement")  # fmt: skip
+
+
+def swept_keys(rows: pd.DataFrame) -> list[str]:
+    """The ship or hull input columns that vary within ``rows`` (a ship sweep's keys)."""
+    keys = HULL_KEYS if "hull_id" in rows else SHIP_KEYS
+    return [k for k in keys if k in rows and rows[k].nunique(dropna=True) > 1]
 
 
 def with_peaks(summary: pd.DataFrame, peak_window: str = "overall") -> pd.DataFrame:
@@ -100,19 +115,21 @@ def threshold_speed(x: np.ndarray, y: np.ndarray, ref: np.ndarray, above: float)
 
 
 def critical_speeds(df: pd.DataFrame) -> pd.DataFrame:
-    """Per speed sweep (experiment, model, mass ratio, and the ship's coefficients that vary,
-    in a ship sweep): critical speed, the peak there, and the threshold speeds against the
-    static heave and the quasi-static envelope."""
+    """Per speed sweep (experiment, model, mass ratio, and in a ship sweep the swept hull keys
+    and the ship's coefficients that vary): critical speed, the peak there, and the threshold
+    speeds against the static heave and the quasi-static envelope."""
     rows = []
     ok = df[df["status"] == "ok"]
     ship = [c for c in _GROUP[4:] if c in ok and ok[c].nunique() > 1]  # a ship sweep's keys
+    hull = [k for k in swept_keys(ok) if k not in ship]  # a hull sweep's: each hull by its key
     for keys, g in speed_sweeps(df):
         v, z = g["v0_norm"].to_numpy(), g["z_peak"].to_numpy()
         vc, zc = refined_argmax(v, z)
         env = g["z_qs_max_norm"].to_numpy()
         rows.append({
             "experiment": keys["experiment"], "model": keys["model"],
-            "mass_ratio": keys["mass_ratio"], "x0": keys["x0"], **{c: keys[c] for c in ship},
+            "mass_ratio": keys["mass_ratio"], "x0": keys["x0"],
+            **{k: g[k].iloc[0] for k in hull}, **{c: keys[c] for c in ship},
             "v_crit_norm": vc, "z_peak_at_v_crit": zc,
             "v_threshold_static_norm": threshold_speed(v, z, 1.0, vc),
             "v_threshold_quasi_static_norm": threshold_speed(v, z, env, vc),

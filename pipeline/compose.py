@@ -24,7 +24,7 @@ from hydra import compose as hydra_compose
 from hydra import initialize_config_dir, initialize_config_module
 from hydra.errors import HydraException, MissingConfigException
 from hydra.main import get_args_parser
-from omegaconf import DictConfig, open_dict
+from omegaconf import DictConfig, OmegaConf, open_dict
 from omegaconf.errors import ConfigAttributeError, ConfigKeyError, OmegaConfBaseException
 
 from . import schema
@@ -145,11 +145,41 @@ def composition_problem(
         cfg = compose(overrides, config_dir, config_name)
     except (HydraException, OmegaConfBaseException) as err:
         return composition_error(err, overrides)
+    except AssertionError:  # OmegaConf refuses a key under a null node (ship.hull.beam=3)
+        return _under_null(overrides, config_dir, config_name)
     extra = schema.unknown_key(cfg)
     if extra is not None:
         key, value, allowed = extra
         return f"{key}={value!r}: not a key of the schema; expected one of {allowed}"
     return None
+
+
+#: What to say of a key under a node that is null in the composed config, per node.
+_NULL_NODES = {
+    "ship.hull": "the ship is given by its coefficients, not by a hull (choose a ship option "
+    "with a hull, e.g. ship=table1_hull)",
+}
+
+
+def _under_null(overrides: Sequence[str], config_dir: str | Path | None, config_name: str) -> str:
+    """The line for an override whose key lies under a node that is null once the other
+    overrides are applied (``ship.hull.beam=3`` on a ship given by its coefficients, where
+    ``ship.hull`` is null): found by composing without the dotted overrides and walking each
+    one's parents."""
+    dotted = [o for o in overrides if "=" in o and "." in o.split("=", 1)[0]]
+    try:
+        cfg = compose([o for o in overrides if o not in dotted], config_dir, config_name)
+    except (HydraException, OmegaConfBaseException, AssertionError):
+        cfg = None
+    for text in dotted:
+        key = text.split("=", 1)[0].lstrip("+~")
+        parts = key.split(".")
+        for i in range(1, len(parts)):
+            parent = ".".join(parts[:i])
+            if cfg is not None and OmegaConf.select(cfg, parent, default="?") is None:
+                why = _NULL_NODES.get(parent, f"{parent} is null, so it has no key {parts[i]}")
+                return f"{text.lstrip('+~')}: {why}"
+    return f"{' '.join(overrides)}: a key under a null node of the config"
 
 
 def check_command_line(argv: Sequence[str] | None = None) -> None:

@@ -25,6 +25,7 @@ from ..layout import REPORT_OUTPUTS  # noqa: E402
 from .conclusions import conclusions  # noqa: E402
 from .data import StudyData  # noqa: E402
 from .figures import FAMILIES  # noqa: E402
+from .figures.paper import history_case  # noqa: E402
 from .hull import build_folder as build_hull_report  # noqa: E402
 from .render import Code, Document, Figure, Heading, Paragraph, Table, to_html, to_markdown  # noqa: E402
 from .tables import case_peaks, headers, several_cases, several_loads  # noqa: E402
@@ -197,7 +198,11 @@ def _build(data: StudyData, rep: Report, fig_dir: Path, tab_dir: Path, dpi: int)
             Heading("Critical and threshold speeds"),
             Paragraph("Speeds are v0/sqrt(L g0); the peak is normalised by z_st."),
             Table(crit, headers(crit, data)),
-            Heading("Peaks of the time-history case, mass and force"),
+            Heading(
+                "Peaks of the time-history case, mass and force"
+                if history_case(data) is not None
+                else "Peaks of one case, mass and force"
+            ),
         )
         if case:
             doc.add(Paragraph(case + "."), Table(peaks, headers(peaks, data)))

@@ -25,7 +25,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from ..analysis import with_peaks  # noqa: E402
+from ..analysis import HULL_KEYS as _HULL_KEYS  # noqa: E402
+from ..analysis import SHIP_KEYS as _SHIP_KEYS  # noqa: E402
+from ..analysis import swept_keys, with_peaks  # noqa: E402
 
 __all__ = [
     "EQ22",
@@ -36,6 +38,7 @@ __all__ = [
     "eq22_table",
     "fig_frequencies",
     "fig_sections",
+    "key_unit",
     "fig_ship_sweep",
     "ship_sweep_headers",
     "ship_sweep_peaks",
@@ -57,10 +60,6 @@ _UNITS = {
                B="N s m", C="N m/rad", D="kg m", E="N s", G="N", length="m", mass="kg",
                force="N"),
 }  # fmt: skip
-_HULL_KEYS = ("hull_L", "hull_beam", "hull_draft", "hull_Cb", "hull_Cwp", "hull_LCB",
-              "hull_LCF", "hull_k_yy", "hull_rho_w", "hull_KG")  # fmt: skip
-_SHIP_KEYS = ("a", "b", "c", "d", "e", "g", "A", "B", "C", "D", "E", "G", "L", "Lg", "g0",
-              "displacement")  # fmt: skip
 _STYLE = {"mass": "-", "force": "--"}
 
 
@@ -138,12 +137,6 @@ def eq22_table(row: pd.Series, units: str = "US") -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def swept_keys(rows: pd.DataFrame) -> list[str]:
-    """The ship or hull input columns that vary within ``rows`` (one experiment)."""
-    keys = _HULL_KEYS if "hull_id" in rows else _SHIP_KEYS
-    return [k for k in keys if k in rows and rows[k].nunique(dropna=True) > 1]
-
-
 def ship_sweep_peaks(
     summary: pd.DataFrame, peak_window: str = "overall"
 ) -> list[tuple[str, str, pd.DataFrame]]:
@@ -191,14 +184,14 @@ def fig_ship_sweep(peaks: pd.DataFrame, key: str, units: str = "US") -> plt.Figu
     axes[0].set_ylabel("peak z / z_st [-]")
     axes[1].set_ylabel(f"peak z [{u['length']}]")
     axes[2].set_ylabel("peak |theta| / theta_st [-]")
-    axes[2].set_xlabel(f"{key} [{_key_unit(key, units)}]")
+    axes[2].set_xlabel(f"{key} [{key_unit(key, units)}]")
     axes[0].legend(fontsize=7)
     axes[0].set_title(f"Peaks over the load cases against {key}", fontsize=9)
     return fig
 
 
-def _key_unit(key: str, units: str) -> str:
-    """The unit of a swept ship or hull column."""
+def key_unit(key: str, units: str) -> str:
+    """The unit of a swept ship or hull column, e.g. ``hull_beam``: ft (US), m (SI)."""
     u = _UNITS[units]
     if key in ("hull_Cb", "hull_Cwp"):
         return "-"
@@ -226,12 +219,12 @@ def ship_sweep_headers(peaks: pd.DataFrame, units: str = "US") -> tuple[str, ...
         elif c == "z_peak_dim":
             out.append(f"{c} [{_UNITS[units]['length']}]")
         else:
-            out.append(f"{c} [{_PEAK_UNITS.get(c) or _key_unit(c, units)}]")
+            out.append(f"{c} [{_PEAK_UNITS.get(c) or key_unit(c, units)}]")
     return tuple(out)
 
 
 #: The unit of each ship coefficient column, per unit system (``SHIP_UNITS["b"]("US")``).
-SHIP_UNITS = {k: (lambda units, k=k: _key_unit(k, units)) for k in _SHIP_KEYS}
+SHIP_UNITS = {k: (lambda units, k=k: key_unit(k, units)) for k in (*_SHIP_KEYS, *_HULL_KEYS)}
 
 
 @dataclass

@@ -10,8 +10,8 @@ from __future__ import annotations
 import pandas as pd
 
 from ..analysis import pair_models
-from .data import StudyData
-from .figures.paper import history_case
+from .data import SHIP_COLUMNS, StudyData
+from .figures.paper import history_case, ship_note
 from .hull import SHIP_UNITS
 
 __all__ = ["UNIT_OF", "case_peaks", "headers", "several_cases", "several_loads"]
@@ -44,7 +44,8 @@ def headers(df: pd.DataFrame, data: StudyData) -> tuple[str, ...]:
 def case_peaks(data: StudyData) -> tuple[pd.DataFrame, str]:
     """The normalised peaks of the first case that has both models, mass and force side by
     side (from the experiment of Figs. 5-7 when there is one), and a line that says which
-    case it is."""
+    case it is, and why that one when no experiment keeps time series (the first case of
+    both models, on the first ship of a ship sweep)."""
     found = history_case(data)
     rows = data.summary
     if found is not None:
@@ -63,6 +64,17 @@ def case_peaks(data: StudyData) -> tuple[pd.DataFrame, str]:
     )
     if bool(p["separated_mass"]):
         case += f"; the moving mass loses contact at t/t1 = {p['tau_sep_mass']:.3g}"
+    if found is None:
+        # the case's ship: its columns (the same for both models, suffixed if not paired on)
+        keys = {
+            c: p[c] if c in p.index else p[f"{c}_mass"]
+            for c in ("experiment", *SHIP_COLUMNS)
+            if c in rows
+        }
+        case += (
+            "; no experiment keeps time series: this is the first case with both models"
+            f"{ship_note(data, keys)}"
+        )
     return df, case
 
 

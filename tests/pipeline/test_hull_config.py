@@ -129,6 +129,24 @@ def test_bad_hulls_through_the_cli_exit_2_and_write_nothing(tmp_path):
     assert not tmp_path.exists() or not any(tmp_path.iterdir())
 
 
+@pytest.mark.parametrize(
+    "override, module",
+    [("ship.hull.beam=3", "pipeline.run"), ("ship.hull.form=box", "pipeline.report")],
+)
+def test_a_hull_key_on_a_coefficient_ship_is_one_line_exit_2(tmp_path, override, module):
+    """Issue #26: on the default ship (its coefficients, no hull) a hull key was a 33-line
+    traceback (OmegaConf's AssertionError, exit 1); the run and the report say it in one line
+    and point to a ship with a hull."""
+    want = (
+        f"shipstudy: invalid configuration: {override}: the ship is given by its coefficients, "
+        "not by a hull (choose a ship option with a hull, e.g. ship=table1_hull)"
+    )
+    proc = run_cli([f"results_dir={tmp_path}", override], module=module)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.strip().splitlines() == [want]
+    assert not tmp_path.exists() or not any(tmp_path.iterdir())
+
+
 def test_a_hull_sweep_equals_the_hulls_run_one_by_one(tmp_path):
     over = ["ship=table1_hull", *INF, *SMALL]
     swept = run_study(
@@ -145,6 +163,30 @@ def test_a_hull_sweep_equals_the_hulls_run_one_by_one(tmp_path):
     )
     pd.testing.assert_frame_equal(swept, alone, check_exact=True)
     assert list(swept["hull_beam"]) == [2.4] * 20 + [2.8] * 20
+
+
+def test_a_hull_sweeps_report_shows_every_hull_or_says_which_one_and_why(tmp_path):
+    """Issue #26: the critical speeds carry the swept hull key, one row per hull and model;
+    Fig. 8 and the figures drawn from its sweep draw one hull and say which (its beam, of
+    how many) and where every hull is; a study without time series gets no "time-history
+    case": the peaks' section says which case it shows and why."""
+    from pipeline.report import build_report
+
+    over = ["ship=table1_hull", *INF, *SMALL, "name=rep", "sweep.ship.hull.beam=[2.4,2.8]"]
+    res = run_study(spec_for([f"results_dir={tmp_path}", *over]))
+    rep = build_report(res.folder)
+    crit = rep.tables["critical_speeds"]
+    assert sorted(zip(crit["model"], crit["hull_beam"], strict=True)) == [
+        ("force", 2.4), ("force", 2.8), ("mass", 2.4), ("mass", 2.8)
+    ]  # fmt: skip
+    md = (res.folder / "report.md").read_text()
+    assert "| experiment | model | mass_ratio [-] | x0 [ft] | hull_beam [ft] |" in md
+    one = "the first of its 2 ships (hull_beam = 2.4 ft): the models are compared on one ship"
+    for name in ("fig08_max_heave_vs_speed", "cmp_max_pitch_vs_speed"):
+        assert one in rep.captions[name], rep.captions[name]
+    assert "## Peaks of the time-history case" not in md
+    assert "## Peaks of one case, mass and force" in md
+    assert "no experiment keeps time series: this is the first case with both models" in md
 
 
 def test_a_fixed_hull_sweep_is_the_ship_given_by_its_coefficients(tmp_path):

@@ -12,7 +12,7 @@ import numpy as np
 from ...analysis import pair_models
 from ..data import StudyData
 from .common import MASS_STYLE, RATIO_STYLES, SEPARATION, Drawn, Family, FigureSpec, new_figure
-from .paper import ratio_sweeps, single_ratio_sweeps, sweep_axes
+from .paper import ratio_sweeps, ship_note, single_ratio_sweeps, sweep_axes
 
 __all__ = ["FAMILY", "MAP_MIN", "map_grid"]
 
@@ -27,7 +27,7 @@ def cmp_pitch(data: StudyData) -> Drawn:
         data, groups, "theta_peak", f"{data.peak_label('|theta|')} / theta_st [-]",
         f"Maximum pitch against speed, m/M = {ratio:.3g}",
     )  # fmt: skip
-    return fig, f"experiment {groups[0][0]['experiment']}"
+    return fig, f"experiment {groups[0][0]['experiment']}{ship_note(data, groups[0][0])}"
 
 
 def cmp_ratio(data: StudyData) -> Drawn:
@@ -128,7 +128,7 @@ def cmp_pmin(data: StudyData) -> Drawn:
     ax.set_ylabel("min P / (m g0) over the contact phase [-]")
     ax.set_title("Minimum contact force of the moving mass", fontsize=9)
     ax.legend(fontsize=8)
-    return fig, f"experiment {groups[0][0]['experiment']}"
+    return fig, f"experiment {groups[0][0]['experiment']}{ship_note(data, groups[0][0])}"
 
 
 def amplification_floor(groups: list) -> dict[str, float]:

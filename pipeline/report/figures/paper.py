@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import pandas as pd
 
+from ...analysis import swept_keys
 from ..data import SHIP_COLUMNS, StudyData, first_case
+from ..hull import key_unit
 from .common import (
     MASS_STYLE,
     RATIO_STYLES,
@@ -23,7 +25,7 @@ from .common import (
     new_figure,
 )
 
-__all__ = ["FAMILY", "history_case", "single_ratio_sweeps", "ratio_sweeps"]
+__all__ = ["FAMILY", "history_case", "single_ratio_sweeps", "ratio_sweeps", "ship_note"]
 
 MAX_LINES = 6  # more mass ratios than this are a map, not lines
 
@@ -109,6 +111,27 @@ def single_ratio_sweeps(data: StudyData) -> tuple[list, float | None]:
     ], ratio
 
 
+def ship_note(data: StudyData, keys: dict) -> str:
+    """What a figure or table of one ship of a ship sweep says of it: which ship (the swept
+    keys' values, with units) of how many, why one, and where every ship is; "" when the
+    experiment has one ship."""
+    exp = keys["experiment"]
+    if data.one_ship(exp):
+        return ""
+    rows = data.summary[data.summary["experiment"] == exp]
+    n = len(rows.drop_duplicates([c for c in SHIP_COLUMNS if c in rows]))
+    cols = [c for c in SHIP_COLUMNS if c in rows and c in keys]
+    mine = rows[(rows[cols] == pd.Series({c: keys[c] for c in cols})).all(axis=1)]
+    values = ", ".join(
+        f"{k} = {mine[k].iloc[0]:.4g} {key_unit(k, data.units)}".rstrip(" -")
+        for k in swept_keys(rows)
+    )
+    return (
+        f"; the first of its {n} ships ({values}): the models are compared on one ship, "
+        f"the peaks of every ship are in ship_sweep_{exp}"
+    )
+
+
 def _ship(keys: dict) -> tuple:
     """The ship's coefficients among the keys of a speed sweep."""
     return tuple(keys.get(c) for c in SHIP_COLUMNS)
@@ -155,7 +178,7 @@ def fig08(data: StudyData) -> Drawn:
         data, groups, "z_peak", f"{data.peak_label('z')} / z_st [-]",
         f"Maximum heave against speed (Fig. 8), m/M = {ratio:.3g}",
     )  # fmt: skip
-    return fig, f"experiment {groups[0][0]['experiment']}"
+    return fig, f"experiment {groups[0][0]['experiment']}{ship_note(data, groups[0][0])}"
 
 
 def fig09(data: StudyData) -> Drawn:
