@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import statistics
@@ -28,6 +29,7 @@ import numpy as np  # noqa: E402
 import pyarrow as pa  # noqa: E402
 
 import shipmodel  # noqa: E402
+from pipeline.bem_store import DiskStore  # noqa: E402
 from pipeline.layout import PROJECT_ROOT  # noqa: E402
 from shipmodel import (  # noqa: E402
     DEFAULT_TAU,
@@ -37,6 +39,7 @@ from shipmodel import (  # noqa: E402
     solve_batch,
     solve_reference,
 )
+from shipmodel.hydro import BemUnavailable, Hull, hydrodynamics, panel_mesh  # noqa: E402
 from shipmodel.loads import DeckLoad, solve_reference_loads  # noqa: E402
 from shipmodel.loads_batch import LoadCases, solve_loads_batch  # noqa: E402
 
@@ -352,6 +355,29 @@ def bench_loads_runner(n_interval: int, n_side: int, repeats: int) -> dict:
     return out
 
 
+def bench_bem() -> dict:
+    """The panel code on the Table 1 hull at the default mesh: the 30 frequencies of its grid
+    and ``inf`` on two workers, from an empty store, then again from the store (the cached
+    rerun); skipped (no fields) without the optional extra ``bem``."""
+    hull = Hull.table1()
+    mesh = panel_mesh(hull)
+    omega = np.append(np.geomspace(0.8, mesh.max_frequency(hull.g0), 30), math.inf)
+    with tempfile.TemporaryDirectory() as tmp:
+        store = DiskStore(Path(tmp) / "bem")
+        try:
+            t = time.perf_counter()
+            hydrodynamics(hull, omega, method="bem", mesh=mesh, n_jobs=2, store=store)
+        except BemUnavailable as err:
+            print(f"bem: skipped ({err})")
+            return {}
+        wall = time.perf_counter() - t
+        t = time.perf_counter()
+        hydrodynamics(hull, omega, method="bem", store=store)
+        cached = time.perf_counter() - t
+    return {"bem_table1_31_frequencies_s": wall, "bem_table1_cached_s": cached,
+            "bem_table1_panels": mesh.panels, "bem_table1_lid_panels": mesh.lid_panels}  # fmt: skip
+
+
 def bench_study() -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         common = [f"results_dir={tmp}", "study=paper", "runner.progress=false"]
@@ -365,7 +391,7 @@ def bench_study() -> dict:
 def _fill_cache(cache, ids: list[str], rng: np.random.Generator, rows: int = 2048) -> None:
     """Store metrics rows of ``ids`` (random numbers: the lookup does not look at them) in
     chunks of ``rows``, as a run's chunks arrive."""
-    from pipeline.solve import METRICS_SCHEMA
+    from pipeline.windows import METRICS_SCHEMA
 
     for lo in range(0, len(ids), rows):
         part = ids[lo : lo + rows]
@@ -441,11 +467,15 @@ TARGETS = {
     "loads_max_rel_err_series": ("<=", 1e-6),
     "loads_batch_us_per_case": ("<=", 500),
     "loads_runner_cases_per_s": (">=", 3000),
+    "bem_table1_31_frequencies_s": ("<=", 60),
+    "bem_table1_cached_s": ("<=", 1),
     "cache_lookup_s_per_1e5": ("<=", 1.0),
     "cache_study_full_ratio": ("<=", 1.5),
 }
 #: The parts of the benchmark, in order (``--only`` picks some).
-PARTS = ("solver", "series", "runner", "large", "1e6", "study", "loads", "loads_runner", "cache")
+PARTS = (
+    "solver", "series", "runner", "large", "1e6", "study", "loads", "loads_runner", "bem", "cache"
+)
 
 
 def main() -> None:
@@ -489,6 +519,7 @@ def main() -> None:
         "study": bench_study,
         "loads": lambda: bench_loads(args.repeats),
         "loads_runner": lambda: bench_loads_runner(240, args.loads_side, max(1, args.repeats // 2)),
+        "bem": bench_bem,
         "cache": lambda: bench_cache(
             args.cache_other, args.cache_lookup, max(1, args.repeats // 2), args.cache_study.split()
         ),

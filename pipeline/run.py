@@ -35,6 +35,7 @@ from omegaconf import DictConfig
 import shipmodel
 
 from . import schema  # noqa: F401  (registers the structured-config schema)
+from .bem_store import DiskStore
 from .cache import solver_fingerprint
 from .compose import check_command_line
 from .config import load_study
@@ -51,7 +52,7 @@ from .fsio import Busy, commit, folder_lock, remove_report_outputs, stage_table,
 from .housekeeping import JobFolder, replace_stale
 from .hull import hull_outputs
 from .layout import CONFIG_PATH, HULL_FILES, PROJECT_ROOT, REPORT_OUTPUTS
-from .naming import job_subdir, resolve_name
+from .naming import job_subdir, resolve_name, results_dir
 from .runner import Interrupted, SchedulerUnreachable, Solving, hull_pool, solve_cases
 from .spec import StudySpec
 from .tables import load_series_schema, loads_schema, summary_schema, timeseries_schema
@@ -70,6 +71,7 @@ __all__ = [
     "EXIT_BUSY",
     "EXIT_WRITE",
     "EXIT_SCHEDULER",
+    "bem_store",
     "git_commit",
     "hull_pool",
     "stderr_handler",
@@ -110,6 +112,12 @@ def stderr_handler() -> logging.Handler:
     stream._shipstudy = True  # type: ignore[attr-defined]
     log.addHandler(stream)
     return stream
+
+
+def bem_store(results: Path, cache: bool) -> DiskStore | None:
+    """The panel code's store of a run: ``<results_dir>/.cache/bem`` (None with
+    ``runner.cache=false``: every hull solved again)."""
+    return DiskStore(results / ".cache" / "bem") if cache else None
 
 
 def _setup_logging(folder: Path, path: Path) -> logging.Handler:
@@ -313,7 +321,9 @@ def _write_results(
         stage("load_timeseries.parquet", load_ts, load_series_schema(units))
     else:
         remove.append(folder / "load_timeseries.parquet")
-    hull = hull_outputs(spec)  # ships from their hull: sections, a(w) ... E(w)
+    # ships from their hull: sections, a(w) ... E(w) (the panel code's through its store)
+    hull = hull_outputs(spec, bem_store(spec.results_dir, spec.runner.cache),
+                        hull_pool(spec.runner.n_jobs))  # fmt: skip
     for name, df, arrow_schema in hull:
         stage(name, df, arrow_schema)
     if not hull:
@@ -401,7 +411,9 @@ def _say(line: str) -> None:
 @hydra.main(version_base="1.3", config_path=CONFIG_PATH, config_name="config")
 def _hydra_main(cfg: DictConfig) -> JobFolder:
     try:
-        spec = load_study(resolve_name(cfg), mapper=hull_pool(max(1, int(cfg.runner.n_jobs))))
+        cfg = resolve_name(cfg)
+        store = bem_store(results_dir(cfg), bool(cfg.runner.cache))
+        spec = load_study(cfg, mapper=hull_pool(max(1, int(cfg.runner.n_jobs))), store=store)
     except ConfigError as err:
         print(f"shipstudy: invalid configuration: {err}", file=sys.stderr)
         sys.exit(EXIT_CONFIG)
