@@ -328,7 +328,10 @@ def _write_results(
         stage(name, df, arrow_schema)
     if not hull:
         remove += [folder / name for name in HULL_FILES]
-    staged.append((stage_text(folder / "config.yaml", spec.config_yaml), folder / "config.yaml"))
+    # the config asked for, and a comment when it was not followed (runner=dask, all cached)
+    said = f"# every case was in the cache: {solved.no_scheduler}\n" if solved.no_scheduler else ""
+    config = spec.config_yaml + said
+    staged.append((stage_text(folder / "config.yaml", config), folder / "config.yaml"))
     # every file is written: now put them in place (renames, which a full disk cannot stop);
     # a report of the results replaced here would be stale
     remove_report_outputs(folder)

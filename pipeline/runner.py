@@ -203,6 +203,7 @@ class Solving:
         self.load_index = LoadIndex(table, loads)
         self.windows: list[Window] = []
         self.planned = False
+        self.no_scheduler: str | None = None  # why runner=dask contacted no scheduler
         self.counts = {"solved": 0, "cached": 0, "failed": 0}
         self.failed = METRICS_SCHEMA.empty_table().to_pandas()
         self.series = self.loads = self.load_series = None
@@ -315,9 +316,10 @@ class Solving:
         self.results = None
         here = self.n_todo <= PARENT_CASES and spec.runner.backend != "dask"
         if not self.n_todo:
-            if spec.runner.backend == "dask":
+            if spec.runner.backend == "dask":  # said in run.log and config.yaml (run.py)
                 where = spec.runner.address or "a local cluster"
-                log.info("every case is in the cache: no Dask scheduler contacted (%s)", where)
+                self.no_scheduler = f"no Dask scheduler contacted ({where})"
+                log.info("every case is in the cache: %s", self.no_scheduler)
             yield from self._ready()
             self._finish()
             return

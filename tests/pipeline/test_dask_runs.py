@@ -1,12 +1,15 @@
 """``runner=dask`` faults (issue #26): a scheduler that does not answer is named as such
 (exit 5, one line; it was "cannot write the results: Timed out trying to connect", exit 1),
-and a run whose cases are all cached contacts no scheduler and says so. Dask's connect
-timeout is shortened for the test through its own configuration variable."""
+and a run whose cases are all cached contacts no scheduler and says so (stderr, run.log and a
+comment in config.yaml). Dask's connect timeout is shortened for the test through its own
+configuration variable."""
 
 from __future__ import annotations
 
 import os
 import socket
+
+from omegaconf import OmegaConf
 
 from tests.pipeline.conftest import run_cli
 
@@ -41,3 +44,8 @@ def test_an_unreachable_scheduler_is_named_exit_5_and_a_cached_run_contacts_none
     assert f"every case is in the cache: no Dask scheduler contacted ({address})" in again.stderr
     log = (tmp_path / "d" / "run.log").read_text()
     assert "no Dask scheduler contacted" in log
+    # config.yaml keeps the config asked for (runner: dask), and says it was not followed
+    config = (tmp_path / "d" / "config.yaml").read_text()
+    assert "backend: dask" in config
+    assert f"# every case was in the cache: no Dask scheduler contacted ({address})" in config
+    assert OmegaConf.create(config).runner.address == address  # still reads as the config
