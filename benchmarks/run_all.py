@@ -177,10 +177,16 @@ def _tree_rss_mb(pid: int) -> float:
     return total / 2**20
 
 
-def _run_measured(args: list[str]) -> tuple[float, float, subprocess.CompletedProcess]:
+def _run_measured(
+    args: list[str], parent_cpu: list[float] | None = None
+) -> tuple[float, float, subprocess.CompletedProcess]:
     """Wall time and peak resident memory (the process and all its workers, summed); the
-    child's stderr (its log and progress lines) is passed on as it comes, indented."""
-    peak = [0.0]
+    child's stderr (its log and progress lines) is passed on as it comes, indented. The
+    process's own CPU time (user + system, not its workers'; sampled every 0.05 s, so the
+    last 0.05 s may be missed) is appended to ``parent_cpu`` if given."""
+    import psutil
+
+    peak, cpu = [0.0], [0.0]
     t = time.perf_counter()
     proc = subprocess.Popen(
         args, cwd=PROJECT_ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
@@ -189,8 +195,14 @@ def _run_measured(args: list[str]) -> tuple[float, float, subprocess.CompletedPr
     err_lines: list[str] = []
 
     def poll():
+        me = psutil.Process(proc.pid)
         while not stop.is_set():
             peak[0] = max(peak[0], _tree_rss_mb(proc.pid))
+            try:
+                t = me.cpu_times()
+                cpu[0] = t.user + t.system
+            except psutil.Error:  # it has ended
+                pass
             stop.wait(0.05)
 
     def relay():
@@ -209,15 +221,18 @@ def _run_measured(args: list[str]) -> tuple[float, float, subprocess.CompletedPr
     stop.set()
     th.join()
     err = "".join(err_lines)
+    if parent_cpu is not None:
+        parent_cpu.append(cpu[0])
     done = subprocess.CompletedProcess(args, proc.returncode, out, err)
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(args)} failed:\n{err}")
     return wall, peak[0], done
 
 
-def _large_run(num: int) -> tuple[float, float]:
+def _large_run(num: int) -> tuple[float, float, float]:
     """``python -m pipeline.run`` on ``num`` speeds x 5 mass ratios x 2 models, no cache:
-    wall time [s] and peak resident memory of the run and its workers [MB]."""
+    wall time [s], peak resident memory of the run and its workers [MB], and the share of
+    the wall time the run's own process spent on a CPU [-] (its workers' not counted)."""
     with tempfile.TemporaryDirectory() as tmp:
         args = [
             sys.executable,
@@ -233,20 +248,31 @@ def _large_run(num: int) -> tuple[float, float]:
             "runner.cache=false",
             "runner.n_jobs=2",
         ]
-        wall, peak, _ = _run_measured(args)
-    return wall, peak
+        cpu: list[float] = []
+        wall, peak, _ = _run_measured(args, cpu)
+    return wall, peak, cpu[0] / wall
 
 
 def bench_large(num: int) -> dict:
-    wall, peak = _large_run(num)
-    return {"cases_large": 2 * 5 * num, "peak_rss_mb_large": peak, "large_wall_s": wall}
+    wall, peak, share = _large_run(num)
+    return {
+        "cases_large": 2 * 5 * num,
+        "peak_rss_mb_large": peak,
+        "large_wall_s": wall,
+        "parent_cpu_share_large": share,
+    }
 
 
 def bench_1e6() -> dict:
     """The same grid at 10^6 cases (100,000 speeds): the summary is written in row groups
     and the results looked up by ``case_id``, so memory stays bounded."""
-    wall, peak = _large_run(100_000)
-    return {"cases_1e6": 1_000_000, "peak_rss_mb_1e6": peak, "wall_s_1e6": wall}
+    wall, peak, share = _large_run(100_000)
+    return {
+        "cases_1e6": 1_000_000,
+        "peak_rss_mb_1e6": peak,
+        "wall_s_1e6": wall,
+        "parent_cpu_share_1e6": share,
+    }
 
 
 def bench_loads(repeats: int, n_ref: int = 3) -> dict:
@@ -470,6 +496,7 @@ TARGETS = {
     "bem_table1_31_frequencies_s": ("<=", 60),
     "bem_table1_cached_s": ("<=", 1),
     "cache_lookup_s_per_1e5": ("<=", 1.0),
+    "parent_cpu_share_1e6": ("<=", 0.2),
     "cache_study_full_ratio": ("<=", 1.5),
 }
 #: The parts of the benchmark, in order (``--only`` picks some).

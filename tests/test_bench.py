@@ -32,6 +32,8 @@ FIELDS = (
     "cache_study_cached_s",
     "cache_study_cached_full_s",
     "cache_study_full_ratio",
+    "peak_rss_mb_large",
+    "parent_cpu_share_large",
 )
 
 
@@ -39,8 +41,8 @@ FIELDS = (
 def test_make_bench_writes_its_fields(tmp_path):
     out = tmp_path / "bench" / "bench.json"
     args = (
-        "--only solver series runner loads loads_runner cache --speeds 200 --subsample 3 "
-        f"--repeats 1 --loads-side 6 --cache-other 4000 --cache-lookup 1000 "
+        "--only solver series runner large loads loads_runner cache --speeds 200 --subsample 3 "
+        f"--repeats 1 --loads-side 6 --large 50 --cache-other 4000 --cache-lookup 1000 "
         f"--cache-study 'sweep=speed sweep.v0_norm.num=30' --out {out}"
     )
     run = subprocess.run(
@@ -67,7 +69,7 @@ def test_make_bench_writes_its_fields(tmp_path):
     assert not list(out.parent.glob("*.tmp"))  # written through a temporary name
     assert bench["cache_study_cases"] == 60 and bench["cache_lookup_cases"] == 1000
     # each part says when it starts and ends
-    for part in ("solver", "series", "runner", "loads", "loads_runner", "cache"):
+    for part in ("solver", "series", "runner", "large", "loads", "loads_runner", "cache"):
         assert f"[bench] {part}: started" in run.stderr
         assert f"[bench] {part}: done in " in run.stderr
 
