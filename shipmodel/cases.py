@@ -126,6 +126,17 @@ class LoadCases(HullArrays):
                 flags["driven"][i, j] = ld.driven
                 flags["present"][i, j] = True
         refs = np.array([s.reference_mass(mass_reference) for s in ships], float)
+        from .sprung import SprungBlock  # the sprung loads' block (it imports the solver)
+
+        sprung = SprungBlock.from_cases(ships, cases)
+        if sprung is not None:  # a gear's row carries its unsprung mass; a touch-down's
+            for i, loads in enumerate(cases):  # motion starts at its instant
+                for j, ld in enumerate(loads):
+                    if ld.gear is not None:
+                        arr["m"][i, j] = ld.gear.m_unsprung
+                    if ld.touchdown is not None:
+                        arr["t_start"][i, j] = ld.touchdown.t
+            blocks = (*blocks, sprung)
         return cls(**_hull_columns(ships), M_ref=refs, **arr, **flags, blocks=tuple(blocks))
 
     @classmethod

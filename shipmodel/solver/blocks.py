@@ -27,7 +27,9 @@ class Terms:
     """The coefficients of the blocks in a piece, polynomials in ``s`` [s]: ``Cx (p, 2, nx, N)``
     [lbf/x, lbf ft/x], ``Ax (p, nx, nx, N)`` [1/s], ``Xq``, ``Xv (p, nx, 2, N)``, ``fx (p, nx,
     N)``, and the hull's side, each None when zero: ``dK``, ``dCd (p, 2, 2, N)``, ``dF (p, 2,
-    N)`` (units of ``K``, ``Cd``, ``F``)."""
+    N)`` (units of ``K``, ``Cd``, ``F``); ``singular (N,)``: the pieces whose first-order
+    matrix is singular (a body in free flight: no particular solution of the exact kernel's
+    form), which the exact kernel does not take even when their terms are constant."""
 
     Cx: Array
     Ax: Array
@@ -37,9 +39,11 @@ class Terms:
     dK: Array | None = None
     dCd: Array | None = None
     dF: Array | None = None
+    singular: NDArray[np.bool_] | None = None
 
     def take(self, idx) -> Terms:
-        return Terms(*(None if a is None else np.take(a, idx, axis=-1) for a in self._all()))
+        parts = (*self._all(), self.singular)
+        return Terms(*(None if a is None else np.take(a, idx, axis=-1) for a in parts))
 
     def at(self, s: Array, order: int = 0) -> dict[str, Array | None]:
         """Every term's ``order``-th derivative at ``s`` (:func:`poly_at`), by name."""
@@ -72,6 +76,17 @@ class StateBlock:
     def initial(self, lc, q0: Array) -> Array:
         """The block's states ``(size, N)`` at ``t = 0``, the hull at rest in ``q0 (2, N)``."""
         raise NotImplementedError
+
+    def initial_status(self, lc) -> NDArray[np.int8] | None:
+        """The loads' status codes ``(N, n_loads)`` at ``t = 0`` (a block's own code keeps a
+        load off the deck until its transition), or None (every load on the deck)."""
+        return None
+
+    def scale_load(self, lc) -> Array | None:
+        """The static load ``(2, N)`` [lbf, lbf ft] whose equilibrium ``K^-1 F`` gives the
+        scales of the normalised metrics and series (``z_st``, ``theta_st``) in place of the
+        initial state's (a load that lands later: it standing at its start), or None."""
+        return None
 
     def static_load(self, lc) -> Array | None:
         """What the block adds to the right-hand side of the static equilibrium
@@ -107,6 +122,33 @@ class StateBlock:
         loads' ``u'``, ``u''``, ``Lt``): the force whose root is the loss of contact and whose
         extremes are ``P_min_ratio``, ``P_max_ratio``. Unchanged by default."""
         return P
+
+    def events(self, lc, mode, q: list, x: list, kin) -> list[tuple]:
+        """The block's events at the samples (besides the losses of contact of the loads on
+        the deck): a list of ``(load, code, f)``: the load ``(N,)`` each event concerns (-1:
+        none), the status ``code`` the load takes at the event (which :meth:`transition`
+        then acts on), and ``f``, a quantity and its first three derivatives (as for
+        :meth:`quantities`): the event is the first fall of ``f`` below zero (refined between
+        samples), NaN where it is not armed. None by default."""
+        return []
+
+    def weights(self, lc, w: Array) -> Array:
+        """The weights ``(N, n_loads)`` [lbf] that scale each load's contact force in
+        ``P_min_ratio``, ``P_max_ratio`` and ``P_ratio`` (by default ``m g0`` of the load's
+        row; a block whose load's row carries only part of its mass gives the whole)."""
+        return w
+
+    def load_metrics(self, lc, rec, info: dict, maxima: dict) -> dict[str, Array]:
+        """Per-load metrics ``(N, n_loads)`` the block adds to ``load_metrics``, from the
+        records ``rec`` (:class:`shipmodel.solver.refine.Records`), the run's ``info`` and
+        ``maxima``: per quantity name, its refined maximum and its time [s] over the contact
+        phase ``((N,), (N,))``. None by default."""
+        return {}
+
+    def load_series(self, lc, series: dict) -> dict[str, Array]:
+        """Per-load series ``(N, n_loads, len(tau))`` the block adds to ``load_series``, from
+        the per-case series (its quantities among them). None by default."""
+        return {}
 
     def quantities(self, lc, mode, q: list, x: list, kin) -> dict[str, list[Array]]:
         """Per-case quantities the block reports, each as ``[f, f', f'', f''']`` from the
@@ -158,6 +200,9 @@ def block_terms(lc, mode, t0: Array) -> Terms | None:
         Xv=np.zeros((deg, nx, 2, n)),
         fx=np.zeros((deg, nx, n)),
     )
+    sing = [t.singular for t in parts if t.singular is not None]
+    if sing:
+        out.singular = np.logical_or.reduce(sing)
     lo = 0
     for b, t in zip(lc.blocks, parts, strict=True):
         hi = lo + b.size

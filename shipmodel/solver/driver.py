@@ -15,7 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..parameters import ParameterError
 from .arith import ladder
 from .blocks import StateBlock
-from .equations import LEFT, Mode, static_state, take
+from .equations import LEFT, Mode, static_scale, static_state, take
 from .kernels import KERNELS, OPTIONS, Round, Samples
 from .metrics import case_metrics
 from .pieces import (
@@ -98,6 +98,11 @@ def run(lc, plan: Plan, settings, theta_term: bool, kernel: str, lay: Layout, fi
     """Every case integrated to the end of its run: the records and the final run state
     (``first``: the first round's pieces when the budget's check formed them)."""
     st = RunState.start(plan.y_st, lc.n_loads)
+    for b in lc.blocks:  # the loads a block holds off the deck at t = 0 (a touch-down later)
+        s0 = b.initial_status(lc)
+        if s0 is not None and s0.any():
+            st.status = np.where(s0 != 0, s0, st.status).astype(np.int8)
+            first = None  # the first round's pieces were planned with every load on the deck
     while True:
         active = np.nonzero(st.t_cur < plan.t_run)[0]
         if not active.size:
@@ -137,7 +142,9 @@ def _next_round(lc, plan: Plan, st: RunState, active, settings, theta_term, kern
         first = piece_steps(sub, plan, active, tc, tn, st.status[active], theta_term, kernel)
     mode, terms, code, n = first
     # every load gone for good: from here the hull is bare, and its free vibration is exact
-    off = ~mode.on.any(axis=1)
+    # (a block's load not landed yet or in the air, before its departure, may still come)
+    later = (st.status[active] > LEFT) & sub.present & (tc[:, None] < plan.leave[active])
+    off = ~mode.on.any(axis=1) & ~later.any(axis=1)
     first_off = off & ~np.isfinite(st.t_gone[active])
     st.t_gone[active[first_off]] = tc[first_off]
     st.y_gone[:, active[first_off]] = st.y_cur[:, active[first_off]]
@@ -210,13 +217,13 @@ def _solve_round(lc, rd: Round, code, n, tail_end, st: RunState, lay: Layout) ->
             k, load, t_hit, y_hit = first_separation_dense(
                 gl, gm, rd.t0[g], smp, True, terms
             )
-            base = None
+            base, code_ev = None, np.full(g.size, LEFT, np.int8)
         else:
-            start, width, k, load, t_hit, y_hit = seps[gi]
+            start, width, k, load, t_hit, y_hit, code_ev = seps[gi]
             # the flat position of sample (step s, column c) in the block: s width + c
             base = start + width * np.arange(nk + 1)[:, None] + np.arange(g.size)
         _record_group(rd, g, nk, smp, k, t_hit, base, code, st)
-        _advance(lc, rd, g, nk, smp, (k, load, t_hit, y_hit), tail_end, st, lay)
+        _advance(lc, rd, g, nk, smp, (k, load, t_hit, y_hit, code_ev), tail_end, st, lay)
 
 
 def _sample_batches(sizes: list[tuple[int, int]]) -> list[list[int]]:
@@ -265,12 +272,13 @@ def _round_data(rd: Round, groups: list, st: RunState, lay: Layout) -> dict:
         leave = rd.leave[g_all]
         on_qs = gl.present & ((0.5 * (rd.t0[g_all] + rd.t1[g_all]))[:, None] < leave)
         data = sample_data(gl, gm, ts, Y.transpose(1, 0, 2), on_qs, terms, rd.t0[g_all])
-        k, load, t_hit, y_hit = first_separation(gl, gm, ts, data)
+        k, load, t_hit, y_hit, code_ev = first_separation(gl, gm, ts, data)
         full = pack(data, ts.shape, lay)
         lo = 0
         for i in batch:
             cols = slice(lo, lo + groups[i][1].size)
-            seps[i] = (st.n_flat + lo, width, k[cols], load[cols], t_hit[cols], y_hit[:, cols])
+            seps[i] = (st.n_flat + lo, width, k[cols], load[cols], t_hit[cols], y_hit[:, cols],
+                       code_ev[cols])  # fmt: skip
             lo = cols.stop
         st.blocks.append(full.reshape(full.shape[0], -1))
         st.n_flat += st.blocks[-1].shape[1]
@@ -297,6 +305,7 @@ def _record_group(rd: Round, g, nk: int, smp: Samples, k, t_hit, base, code, st)
         on=gm.on[ci],
         run=gm.run[ci],
         t_frozen=gm.t_frozen[ci],
+        status=gm.status[ci],
         kernel=np.full(si.size, code[g[0]], np.int8),
     )
     if base is None:  # the dense output: from the state at each step's start
@@ -309,8 +318,9 @@ def _record_group(rd: Round, g, nk: int, smp: Samples, k, t_hit, base, code, st)
 
 def _advance(lc, rd: Round, g, nk: int, smp: Samples, sep, tail_end, st, lay) -> None:
     """Move the group's cases on: to the end of their piece (and through its decayed tail),
-    or to their loss of contact, whose load leaves the deck."""
-    k, load, t_hit, y_hit = sep
+    or to their first event: a loss of contact, whose load leaves the deck, or a block's event
+    (its load takes the event's status code, which the block's transition acts on)."""
+    k, load, t_hit, y_hit, code_ev = sep
     cases = rd.active[g]
     done = k < 0
     st.t_cur[cases[done]] = rd.t1[g][done]
@@ -321,8 +331,9 @@ def _advance(lc, rd: Round, g, nk: int, smp: Samples, sep, tail_end, st, lay) ->
     sep_ = np.nonzero(~done)[0]
     if sep_.size:
         cs = cases[sep_]
-        st.status[cs, load[sep_]] = LEFT
-        st.t_sep[cs, load[sep_]] = t_hit[sep_]
+        st.status[cs, load[sep_]] = code_ev[sep_]
+        lost = code_ev[sep_] == LEFT
+        st.t_sep[cs[lost], load[sep_][lost]] = t_hit[sep_][lost]
         st.t_cur[cs] = t_hit[sep_]
         at = k[sep_] > 0
         st.y_cur[:, cs] = np.where(at, y_hit[:, sep_], smp.Y[0, :, sep_].T)
@@ -355,6 +366,7 @@ def _tail_records(lc, rd: Round, gt, t_end, st: RunState, lay: Layout) -> None:
             on=mt.on,
             run=mt.run,
             t_frozen=mt.t_frozen,
+            status=mt.status,
             kernel=np.full(gt.size, EXACT, np.int8),
         )
     )
@@ -385,7 +397,7 @@ def _records(st: RunState, n_cases: int) -> Records:
         y0=srt.get("y0"),
         piece_t0=np.concatenate([p[0] for p in st.pieces]),
         piece_y0=np.concatenate([p[1] for p in st.pieces], axis=1),
-        mode=Mode(srt.pop("on"), srt.pop("run"), srt.pop("t_frozen")),
+        mode=Mode(srt.pop("on"), srt.pop("run"), srt.pop("t_frozen"), srt.pop("status")),
         first=first,
         coef=srt.get("coef"),
         data=data,
@@ -470,6 +482,8 @@ def solve(
     if tau_grid is None:
         return SolveResult(metrics, lm)
     s, ls = series(cases, rec, info, t_ref, t_contact, tau_grid, theta_term, lay)
+    for b in cases.blocks:
+        ls.update(b.load_series(cases, s))
     return SolveResult(metrics, lm, tau_grid, s, ls)
 
 
@@ -479,13 +493,15 @@ def solve_records(cases, settings: SolverSettings, kernel: str = "auto", general
     theta_term = settings.theta_term
     paper = np.zeros(len(cases), bool) if general else is_paper(cases, theta_term)
     y_st = static_state(cases)
-    plan = plan_run(cases, settings, theta_term, paper, paper_steps(cases, paper, settings), y_st)
+    scale = static_scale(cases, y_st)
+    n_paper = paper_steps(cases, paper, settings)
+    plan = plan_run(cases, settings, theta_term, paper, n_paper, y_st, scale)
     first = check_budget(cases, plan, theta_term, kernel, settings.max_steps)
     names = tuple(k for b in cases.blocks for k in b.quantity_names)
     lay = Layout(cases.n_extra, cases.n_loads, names)
     rec, st = run(cases, plan, settings, theta_term, kernel, lay, first)
     info = dict(
-        z_st=y_st[0], theta_st=y_st[1], leave=plan.leave, t_run=plan.t_run, paper=paper,
+        z_st=scale[0], theta_st=scale[1], leave=plan.leave, t_run=plan.t_run, paper=paper,
         separated=st.status == LEFT, t_sep=st.t_sep, n_steps=st.n_steps, t_free=st.t_free,
         y_free=st.y_free, t_gone=st.t_gone, y_gone=st.y_gone,
     )  # fmt: skip

@@ -50,14 +50,18 @@ def lsum(x: Array) -> Array:
 class Mode:
     """What holds for one piece of each case: which loads are ``on`` the deck, which ``run``
     (move with their acceleration), and the frozen time of motion ``t_frozen`` [s] of the
-    others (0 before the start, the stop time once parked); each ``(N, n_loads)``."""
+    others (0 before the start, the stop time once parked); each ``(N, n_loads)``; and the
+    loads' ``status`` codes (:data:`ON_DECK`, :data:`LEFT` or a block's own: a block's load in
+    the air or not landed yet), or None where no block asks (the bare hull)."""
 
     on: NDArray[np.bool_]
     run: NDArray[np.bool_]
     t_frozen: Array
+    status: NDArray[np.int8] | None = None
 
     def take(self, idx: ArrayLike) -> Mode:
-        return Mode(*(np.take(x, idx, axis=0) for x in (self.on, self.run, self.t_frozen)))
+        parts = (self.on, self.run, self.t_frozen, self.status)
+        return Mode(*(None if x is None else np.take(x, idx, axis=0) for x in parts))
 
 
 def take(x, idx: NDArray[np.int64]):
@@ -77,7 +81,7 @@ def mode_at(lc, t: Array, leave: Array, status: NDArray[np.int8]) -> Mode:
     run = (since >= 0) & (since < stop) & ~still
     frozen = np.where(since < 0, 0.0, np.minimum(np.maximum(since, 0.0), stop))
     on = lc.present & (status == ON_DECK) & (t[:, None] < leave)
-    return Mode(on, run, np.where(run, 0.0, np.where(still, 0.0, frozen)))
+    return Mode(on, run, np.where(run, 0.0, np.where(still, 0.0, frozen)), status)
 
 
 def kinematics(lc, mode: Mode, t: Array):
@@ -509,6 +513,17 @@ def static_state(lc) -> Array:
         y[lo : lo + b.size] = b.initial(lc, y[:2])
         lo += b.size
     return y
+
+
+def static_scale(lc, y_st: Array) -> Array:
+    """The scales ``(z_st, theta_st)`` ``(2, N)`` of the normalised results: the initial
+    static state ``y_st``'s, or the equilibrium under a block's
+    :meth:`shipmodel.solver.blocks.StateBlock.scale_load` (the first that gives one)."""
+    for b in lc.blocks:
+        f = b.scale_load(lc)
+        if f is not None:
+            return np.stack(solve2(*stiffness_entries(lc), f[0], f[1]))
+    return y_st[:2]
 
 
 def quasi_static(lc, on_qs: NDArray[np.bool_], kin, zero: Array) -> list:

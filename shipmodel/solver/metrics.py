@@ -270,6 +270,8 @@ def case_metrics(lc, rec: Records, info: dict, settings, theta_term: bool, lay: 
     z_st, th_st = info["z_st"], info["theta_st"]
     t_ref, t_contact, all_gone, gone, windows = _windows(lc, info)
     weights = np.where(lc.present, lc.m * lc.g0[:, None], 1.0)  # padding: never valid
+    for b in lc.blocks:
+        weights = b.weights(lc, weights)
     maxima = _dense_maxima if theta_term else _hermite_maxima
     hm = maxima(lc, rec, info, lay, windows, weights)
     out: dict[str, NDArray] = {}
@@ -288,6 +290,9 @@ def case_metrics(lc, rec: Records, info: dict, settings, theta_term: bool, lay: 
     for name in lay.quantities:
         out[f"{name}_max"] = hm[(name, 0, 1.0)][0]
         out[f"{name}_min"] = -hm[(name, 0, -1.0)][0]
+    maxima = {name: hm[(name, 0, 1.0)] for name in lay.quantities}
+    for b in lc.blocks:
+        lm.update(b.load_metrics(lc, rec, info, maxima))
     paper = info["paper"]
     out.update(
         z_st=z_st,

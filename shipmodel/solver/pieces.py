@@ -43,6 +43,8 @@ def constant(lc, mode: Mode, theta_term: bool, terms: Terms | None) -> NDArray[n
         for a in (terms.fx, terms.dF):
             if a is not None and a.shape[0] > 3:
                 const &= ~(a[3:] != 0).reshape(-1, len(lc)).any(axis=0)
+        if terms.singular is not None:
+            const &= ~terms.singular
     return const
 
 
@@ -80,9 +82,11 @@ class Plan:
     min_steps: int
 
 
-def plan_run(lc, settings, theta_term: bool, paper, n_paper, y_st: Array) -> Plan:
+def plan_run(lc, settings, theta_term: bool, paper, n_paper, y_st: Array, scale=None) -> Plan:
     """The :class:`Plan` of the cases (the marks as the kinematic instants reached on the
-    deck and the run's end; the spacings of the step rule's calibration of each case)."""
+    deck and the run's end; the spacings of the step rule's calibration of each case;
+    ``scale``: the static response's scales, by default the initial state's)."""
+    scale = y_st[:2] if scale is None else scale
     start, stop, leave = kinematic_instants(lc.x0, lc.v0, lc.acc, lc.t_start, lc.L[:, None])
     leave = np.where(lc.present, leave, np.inf)
     # only the instants reached on the deck: a stop beyond a departure is none
@@ -101,7 +105,7 @@ def plan_run(lc, settings, theta_term: bool, paper, n_paper, y_st: Array) -> Pla
     # (rho at the start), the contact forces' gain tightening the target as for one load
     zero = np.zeros(len(lc))
     rho0 = rate(lc, mode_at(lc, zero, leave, np.zeros(lc.m.shape, np.int8)), zero)
-    rtol_m = settings.rtol / contact_force_gain(rho0, y_st[0], y_st[1], lc)
+    rtol_m = settings.rtol / contact_force_gain(rho0, scale[0], scale[1], lc)
     x_step = rk_spacing(rtol_m, rho0 * t_run, GENERAL.error_constant)
     x_step = np.minimum(np.minimum(x_step, GENERAL.max_step), interp_spacing(0.1 * rtol_m))
     x_exact = np.where(

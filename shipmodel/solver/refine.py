@@ -14,6 +14,7 @@ from numpy.typing import NDArray
 from .. import hermite
 from .blocks import block_terms
 from .equations import (
+    LEFT,
     Mode,
     accel,
     contact_forces,
@@ -62,16 +63,17 @@ def sample_data(lc, mode: Mode, t: Array, y: Array, on_qs, terms=None, t0=None) 
     q, kin, xs = derivatives(lc, mode, t, y, terms, t0)
     P = force_derivatives(lc, mode, q, kin, xs)
     qs = quasi_static(lc, on_qs, kin, 0.0 * q[0][0])
-    quants = {}
+    quants, events = {}, []
     for b in lc.blocks:
         quants.update(b.quantities(lc, mode, q, xs, kin))
-    return [q, P, qs, xs, quants]
+        events += b.events(lc, mode, q, xs, kin)
+    return [q, P, qs, xs, quants, events]
 
 
 def pack(data: list, shape: tuple, lay: Layout) -> Array:
     """The refinement data of :func:`sample_data` on the samples ``shape`` as one array
     ``(width, *shape)`` (:class:`Layout`); entries that do not vary are broadcast."""
-    q, P, qs, xs, quants = data
+    q, P, qs, xs, quants = data[:5]
     full = np.empty((lay.width, *shape))
     for j, x in enumerate(x for pair in q for x in pair):
         full[j] = x
@@ -216,7 +218,10 @@ def first_separation(lc, mode: Mode, ts: Array, data: list):
     samples (``data`` of :func:`sample_data`): the root of each load's septic Hermite
     interpolant of ``P_i`` (:func:`shipmodel.hermite.first_crossing_below`, which also finds
     a dip below zero between two positive samples), the earliest over the loads; at the first
-    sample (``k = 0``) the load with the most negative force leaves at once."""
+    sample (``k = 0``) the load with the most negative force leaves at once. The blocks'
+    events (:meth:`shipmodel.solver.blocks.StateBlock.events`) are roots of the same kind,
+    never at the first sample; the last return is each case's status code for its load
+    (:data:`shipmodel.solver.equations.LEFT` for a loss of contact, else the event's)."""
     nb = ts.shape[1]
     P = data[1]  # 4 x (n + 1, Nb, n_loads)
     mass_on = mode.on & lc.is_mass
@@ -239,10 +244,23 @@ def first_separation(lc, mode: Mode, ts: Array, data: list):
             better = c_i & (t_i < t_hit[rows_i])
             r = rows_i[better]
             t_hit[r], load[r], k[r] = t_i[better], i, k_i[better] + 1
+    code = np.full(nb, LEFT, np.int8)
+    for ev_load, ev_code, f in data[5] if len(data) > 5 else ():
+        armed = (ev_load >= 0) & ~at0 & np.isfinite(f[0]).all(axis=0)
+        rows = np.nonzero(armed)[0]
+        if not rows.size:
+            continue
+        valid = np.ones((rows.size, ts.shape[0]), bool)
+        crossed, tcr, kcr = hermite.first_crossing_below(
+            ts.T[rows], [f[j][:, rows].T for j in range(4)], valid
+        )
+        better = crossed & (tcr < t_hit[rows])
+        r = rows[better]
+        t_hit[r], load[r], k[r], code[r] = tcr[better], ev_load[r], kcr[better] + 1, ev_code
     load[at0] = np.argmin(p0[at0], axis=1)
     k[at0], t_hit[at0] = 0, ts[0, at0]
     t_hit[k < 0] = np.nan
-    return k, load, t_hit, _state_at(data, ts, k, t_hit)
+    return k, load, t_hit, _state_at(data, ts, k, t_hit), code
 
 
 def _state_at(data: list, ts: Array, k, t_hit) -> Array:

@@ -151,6 +151,11 @@ def _columns(lc, info, t, t_contact, inside, y, u, on, P, quants) -> tuple[dict,
         series[k] = (y[j] * nan).reshape(n_cases, q)
     ptot = (lsum(P) * nan).reshape(n_cases, q)
     weights = lsum(np.where(lc.present, lc.m, 0.0)) * lc.g0
+    w_load = lc.m * lc.g0[:, None]
+    if lc.blocks:  # a block's load whose row carries part of its mass: its whole weight
+        for b in lc.blocks:
+            w_load = b.weights(lc, w_load)
+        weights = lsum(np.where(lc.present, w_load, 0.0))
     series["P"] = ptot
     series["z_norm"] = series["z"] / info["z_st"][:, None]
     series["theta_norm"] = series["theta"] / info["theta_st"][:, None]
@@ -166,5 +171,5 @@ def _columns(lc, info, t, t_contact, inside, y, u, on, P, quants) -> tuple[dict,
         "on_deck": on,
     }
     with np.errstate(invalid="ignore", divide="ignore"):  # padding: 0 / 0
-        loads["P_ratio"] = loads["P"] / (lc.m * lc.g0[:, None])[:, :, None]
+        loads["P_ratio"] = loads["P"] / w_load[:, :, None]
     return series, loads

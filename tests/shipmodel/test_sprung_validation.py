@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 
 from shipmodel import ParameterError, paper_ship
+from shipmodel.cases import LoadCases
 from shipmodel.loads import DeckLoad, Gear, Touchdown, kinematics, solve_reference_loads
-from shipmodel.loads_batch import LoadCases
 from shipmodel.reference_sprung import solve_reference_sprung
+from shipmodel.sprung import SprungBlock
 
 SHIP = paper_ship()
 GEAR = dict(k=2.0e4, c=360.0)
@@ -58,15 +59,19 @@ def test_a_touch_down_off_the_deck_is_refused_naming_x0():
 
 
 def test_the_rigid_solvers_refuse_sprung_loads_instead_of_solving_them_as_rigid():
+    """The rigid reference refuses them; the production solver's cases hold them in the
+    sprung block (the load's row carrying the unsprung mass, its motion from the touch-down)."""
     geared = DeckLoad("mass", 10.0, 2.0, v0=20.0, gear=GEAR)
     landing = DeckLoad("mass", 10.0, 2.0, v0=20.0, touchdown=dict(t=0.5))
     for ld, key in ((geared, "gear"), (landing, "touchdown")):
         with pytest.raises(ParameterError) as err:
             solve_reference_loads(SHIP, [ld])
         assert err.value.key == key
-        with pytest.raises(ParameterError) as err:
-            LoadCases.from_cases(SHIP, [[ld]])
-        assert err.value.key == key
+        lc = LoadCases.from_cases(SHIP, [[ld], [DeckLoad("mass", 10.0, 2.0, v0=20.0)]])
+        (block,) = lc.blocks
+        assert isinstance(block, SprungBlock) and block.load.tolist() == [[0], [-1]]
+        assert lc.m[0, 0] == (0.0 if ld.gear else 10.0) and lc.m[1, 0] == 10.0
+        assert lc.t_start[0, 0] == (0.5 if ld.touchdown else 0.0)
 
 
 def test_the_defaults_are_todays_rigid_load():
