@@ -276,7 +276,10 @@ class SprungBlock(StateBlock):
 
     def transition(self, lc, t: Array, status, y: Array):
         """Touch-down at its instant, lift-off (the driver's ``LEFT`` on a gear) into flight,
-        re-contact back onto the deck (an unsprung mass's plastic impact), departure: gone."""
+        re-contact back onto the deck (an unsprung mass's plastic impact), departure: gone.
+        (The driver calls it on the whole batch's block with the running cases ``lc``: their
+        own block is the one they hold.)"""
+        self = next(b for b in lc.blocks if isinstance(b, SprungBlock))
         status, y = status.copy(), y.copy()
         leave = kinematic_instants(lc.x0, lc.v0, lc.acc, lc.t_start, lc.L[:, None])[2]
         leave = np.where(lc.present, leave, np.inf)

@@ -229,7 +229,7 @@ def _dense_maxima(lc, rec, info, lay: Layout, windows, weights) -> dict:
 
     def quantity(at: At, t, name, sg):
         y, got = at.state(t), {}
-        for b in lc.blocks:
+        for b in at.sub.blocks:
             got.update(b.quantities(at.sub, at.mode, [y[0:2], y[2:4]], [y[4:]], None))
         return sg * got[name][0]
 

@@ -79,7 +79,7 @@ def _record_points(lc, rec: Records, case, t: Array, tu: Array, theta_term: bool
     quants = {}
     if lc.blocks:
         q, kin, xs = derivatives(sub, mode, t, y, terms, t0)
-        for b in lc.blocks:
+        for b in sub.blocks:
             quants.update({k: v[0] for k, v in b.quantities(sub, mode, q, xs, kin).items()})
     return y, kinematics(sub, mode, tu[:, None])[0], mode.on, P, quants
 
@@ -116,7 +116,7 @@ def series(lc, rec: Records, info: dict, t_ref, t_contact, tau: Array, theta_ter
         mode = Mode(off, off, 0.0 * sub.m)
         q, kin, xs = derivatives(sub, mode, tf[free], y[:, free], block_terms(sub, mode, tf[free]),
                                  tf[free])  # fmt: skip
-        for b in lc.blocks:
+        for b in sub.blocks:
             for k, v in b.quantities(sub, mode, q, xs, kin).items():
                 quants[k][free] = v[0]
     return _columns(lc, info, t, t_contact, inside, y, u, on, P, quants)
