@@ -133,7 +133,7 @@ def _check_size(nodes: list[_Node], max_cases: int) -> None:
         sweep, load = node.sweep, node.load
         n_loads = axis_len(sweep.model if sweep.model is not None else load.model)
         for a in LOAD_AXES[1:]:
-            n_loads *= axis_len(sweep.get(a))
+            n_loads *= axis_len(OmegaConf.select(sweep, a))
         ship = sweep.get("ship")
         ship_axes = [] if ship is None else [ship.get(k) for k in SHIP_AXES]
         if ship is not None and ship.get("hull") is not None:

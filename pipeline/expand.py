@@ -9,6 +9,7 @@ pipeline passes loads as JSON: the case table's ``loads`` column (JSON) is built
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import operator
@@ -27,6 +28,7 @@ __all__ = [
     "SHIP_COLUMNS",
     "EXTRA_SHIP_COLUMNS",
     "DECK_LOAD_FIELDS",
+    "SPRUNG_LOAD_FIELDS",
     "LOAD_TABLE_COLUMNS",
     "Expanded",
     "expand_cases",
@@ -41,13 +43,20 @@ SHIP_COLUMNS: tuple[str, ...] = COEFFICIENTS + ("L", "Lg", "g0")
 EXTRA_SHIP_COLUMNS: tuple[str, ...] = ("displacement",)
 #: The fields of one load in the ``loads`` column (JSON), in order.
 DECK_LOAD_FIELDS: tuple[str, ...] = ("model", "m", "x0", "v0", "a", "t_start", "h", "driven")
+#: A sprung load's gear and touch-down in the load table (NaN: none; docs/model.md).
+SPRUNG_LOAD_FIELDS: tuple[str, ...] = (
+    "gear_k", "gear_c", "gear_m_unsprung", "gear_lift", "touchdown_t", "touchdown_sink_rate"
+)  # fmt: skip
 #: The columns of the load table: one row per load of a several-loads case row.
-LOAD_TABLE_COLUMNS: tuple[str, ...] = ("case_id", "experiment", "load") + DECK_LOAD_FIELDS
+LOAD_TABLE_COLUMNS: tuple[str, ...] = (
+    ("case_id", "experiment", "load") + DECK_LOAD_FIELDS + SPRUNG_LOAD_FIELDS
+)
 # BLAKE2b personalisations: at most 16 bytes each, used whole (a longer one would be refused,
 # not cut). "shipstudy-case-v" is the 16 bytes that earlier versions used, so the ids stay
 # the same; a change of the id's definition takes a new string, e.g. "shipstudy-case-2".
 _HASH_VERSION = b"shipstudy-case-v"
 _HASH_LOADS = b"shipstudy-load-1"  # several loads: another domain, so no id can collide
+_HASH_SPRUNG = b"shipstudy-sprg-1"  # several loads, one with a gear or a touch-down
 _ID_BLOCK = 65536  # rows hashed per block
 
 
@@ -89,9 +98,11 @@ def case_ids(table: pd.DataFrame, loads: pd.DataFrame | None = None) -> np.ndarr
     A several-loads row (one with rows in ``loads``, whose column ``row`` is the position of
     their case row in ``table``, in the order of the case rows and, within one, of the loads)
     hashes the ship and, per load in order, its model, ``m, x0, v0, a, t_start, h`` and
-    ``driven``, in a separate domain."""
+    ``driven``, in a separate domain; one with a sprung load also each load's
+    :data:`SPRUNG_LOAD_FIELDS`, in a third (so the ids of rigid loads stay as they were)."""
     n = len(table)
     count = np.zeros(n, np.int64)
+    sprung_case = np.zeros(n, bool)
     if loads is not None and len(loads):
         rows_of = loads["row"].to_numpy(np.int64)
         per_load = np.column_stack(
@@ -101,6 +112,14 @@ def case_ids(table: pd.DataFrame, loads: pd.DataFrame | None = None) -> np.ndarr
         )
         first = np.searchsorted(rows_of, np.arange(n), side="left")
         count = np.searchsorted(rows_of, np.arange(n), side="right") - first
+        sprung_cols = [k for k in SPRUNG_LOAD_FIELDS if k in loads]
+        sprung_load = np.zeros(len(loads), bool)
+        if sprung_cols:  # NaN (no gear, no touch-down) hashed as -1: the values are >= 0
+            extra = np.column_stack([loads[k].to_numpy(float) for k in sprung_cols])
+            sprung_load = np.isfinite(extra).any(axis=1)
+            per_sprung = np.hstack([per_load, np.where(np.isfinite(extra), extra, -1.0)])
+        sprung_case = np.zeros(n, bool)
+        np.logical_or.at(sprung_case, rows_of, sprung_load)
     n_ship = len(SHIP_COLUMNS)
     out = np.empty(n, dtype=object)
     for lo in range(0, n, _ID_BLOCK):  # in blocks: no copy of the whole table
@@ -112,10 +131,14 @@ def case_ids(table: pd.DataFrame, loads: pd.DataFrame | None = None) -> np.ndarr
         one = np.flatnonzero(k_of == 0)
         out[lo + one] = _digests(rows[one], _HASH_VERSION)
         for k in np.unique(k_of[k_of > 0]):  # several loads: the rows with k loads at once
-            at = np.flatnonzero(k_of == k)
-            take = first[lo + at][:, None] + np.arange(k)
-            values = np.hstack([rows[at, 1 : 1 + n_ship], per_load[take].reshape(at.size, -1)])
-            out[lo + at] = _digests(values, _HASH_LOADS)
+            for sprung in (False, True):  # a case with a sprung load: its gear hashed too
+                at = np.flatnonzero((k_of == k) & (sprung_case[lo : lo + len(block)] == sprung))
+                if not at.size:
+                    continue
+                take = first[lo + at][:, None] + np.arange(k)
+                src, person = (per_sprung, _HASH_SPRUNG) if sprung else (per_load, _HASH_LOADS)
+                values = np.hstack([rows[at, 1 : 1 + n_ship], src[take].reshape(at.size, -1)])
+                out[lo + at] = _digests(values, person)
     return out
 
 
@@ -141,11 +164,23 @@ def _json_load(ld: DeckLoad) -> str | None:
     return _LOAD_JSON % (ld.model, *numbers, "true" if ld.driven else "false")
 
 
+def _json_fields(ld: DeckLoad) -> dict:
+    """One load's JSON object with its ``gear`` and ``touchdown`` objects where it has them."""
+    out = {k: getattr(ld, k) for k in DECK_LOAD_FIELDS}
+    if ld.gear is not None:
+        out["gear"] = dataclasses.asdict(ld.gear)
+    if ld.touchdown is not None:
+        out["touchdown"] = dataclasses.asdict(ld.touchdown)
+    return out
+
+
 def loads_json(loads: tuple[DeckLoad, ...]) -> str:
     """The summary's ``loads`` column: a JSON list of objects with :data:`DECK_LOAD_FIELDS`
     (floats written exactly, as ``repr``), exactly as :func:`json.dumps` writes it. Built for
     ``summary.parquet`` only."""
     items = [_json_load(ld) for ld in loads]
+    if any(ld.gear is not None or ld.touchdown is not None for ld in loads):
+        return json.dumps([_json_fields(ld) for ld in loads])
     if any(item is None for item in items):
         return json.dumps([{k: getattr(ld, k) for k in DECK_LOAD_FIELDS} for ld in loads])
     return "[" + ", ".join(items) + "]"
@@ -172,6 +207,11 @@ def _load_rows(exp: ExperimentSpec, sets: tuple[tuple[DeckLoad, ...], ...]) -> d
     for k in ("m", "x0", "v0", "a", "t_start", "h"):
         out[k] = np.array([getattr(ld, k) for ld in flat], float)
     out["driven"] = np.array([ld.driven for ld in flat], bool)
+    nan = float("nan")
+    for k in SPRUNG_LOAD_FIELDS:
+        part, name = k.split("_", 1) if not k.startswith("touchdown") else ("touchdown", k[10:])
+        out[k] = np.array([nan if getattr(ld, part) is None else getattr(getattr(ld, part), name)
+                           for ld in flat], float)  # fmt: skip
     return out
 
 

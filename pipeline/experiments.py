@@ -18,12 +18,36 @@ from .errors import ConfigError
 from .spec import ExperimentSpec, LoadSpec
 from .values import axis, finite, model_list
 
-__all__ = ["AXES", "LOAD_AXES", "is_several", "one_load_experiment", "several_experiment"]
+__all__ = [
+    "AXES", "GEAR_KEYS", "LOAD_AXES", "SPRUNG_AXES", "TOUCHDOWN_KEYS", "is_several",
+    "one_load_experiment", "several_experiment"
+]  # fmt: skip
 
 #: Sweep axes, in the order of the cartesian product (outermost first; speed innermost).
 AXES: tuple[str, ...] = ("model", "m", "mass_ratio", "x0", "v0", "v0_norm")
+#: The keys of a load's gear and touch-down (``load.gear.<key>``, ``load.touchdown.<key>``).
+GEAR_KEYS: tuple[str, ...] = ("k", "c", "m_unsprung", "lift")
+TOUCHDOWN_KEYS: tuple[str, ...] = ("t", "sink_rate")
+#: Sweep axes of the sprung loads (``sweep.gear.k``, ...), dotted: nested nodes of the sweep.
+SPRUNG_AXES: tuple[str, ...] = tuple(f"gear.{k}" for k in GEAR_KEYS) + tuple(
+    f"touchdown.{k}" for k in TOUCHDOWN_KEYS
+)
 #: Sweep axes of a several-loads experiment; each sets its value for every load.
-LOAD_AXES: tuple[str, ...] = AXES + ("a", "interval")
+LOAD_AXES: tuple[str, ...] = AXES + ("a", "interval") + SPRUNG_AXES
+
+
+def _get(node, name: str):
+    """``node[name]`` for a dotted ``name`` (``gear.k``) of a mapping, None where absent."""
+    for part in name.split("."):
+        if node is None or part not in node:
+            return None
+        node = node[part]
+    return node
+
+
+def _sprung_set(node) -> bool:
+    """Whether a load node (or sweep) sets any gear or touch-down key."""
+    return any(_get(node, a) is not None for a in SPRUNG_AXES)
 
 
 def one_load_experiment(
@@ -108,8 +132,13 @@ def _keeps_series(sweep: DictConfig, axes_raw: dict, timeseries: Any) -> bool:
 
 def is_several(load: DictConfig, sweep: DictConfig) -> bool:
     """Several-loads mode: a ``loads`` list, or a key only the extension knows."""
-    return bool(load.loads) or any(
-        v is not None for v in (load.a, load.t_start, load.interval, sweep.a, sweep.interval)
+    return (
+        bool(load.loads)
+        or any(
+            v is not None for v in (load.a, load.t_start, load.interval, sweep.a, sweep.interval)
+        )
+        or _sprung_set(load)
+        or _sprung_set(sweep)
     )
 
 
@@ -137,6 +166,9 @@ def several_experiment(
             finite(f"{lk}.{k}", load[k])
     finite(f"{lk}.h", load.h)
     finite(f"{lk}.x0", load.x0)
+    for a in SPRUNG_AXES:
+        if _get(load, a) is not None:
+            finite(f"{lk}.{a}", _get(load, a))
     for k in ("t_start", "interval"):
         if load[k] is not None and load[k] < 0:
             raise ConfigError(f"{lk}.{k}", load[k], "expected a time >= 0")
@@ -146,7 +178,7 @@ def several_experiment(
         for a, b in (("m", "mass_ratio"), ("v0", "v0_norm")):
             if entry[a] is not None and entry[b] is not None:
                 raise ConfigError(f"{where}.{b}", entry[b], f"set either {where}.{a} or {b}")
-    raw = {a: axis(f"{sk}.{a}", sweep[a]) for a in LOAD_AXES if a != "model"}
+    raw = {a: axis(f"{sk}.{a}", _get(sweep, a)) for a in LOAD_AXES if a != "model"}
     for a, b in (("v0", "v0_norm"), ("m", "mass_ratio")):
         if raw[a] is not None and raw[b] is not None:
             raise ConfigError(f"{sk}.{b}", sweep[b], f"sweep either {a} or {b}, not both")
@@ -215,8 +247,8 @@ def _deck_load(k, entry, point, case_model, load, lk, sk, ship, mass_ref, v_ref)
         """The first of ``names`` set on the sweep point, the entry, the load case."""
         for where, get in (
             (sk, lambda n: point.get(n)),
-            (ek, lambda n: None if entry is None else entry[n]),
-            (lk, lambda n: case_model if n == "model" else load[n] if n in load else None),
+            (ek, lambda n: None if entry is None else _get(entry, n)),
+            (lk, lambda n: case_model if n == "model" else _get(load, n)),
         ):
             for n in names:
                 v = get(n)
@@ -227,9 +259,9 @@ def _deck_load(k, entry, point, case_model, load, lk, sk, ship, mass_ref, v_ref)
         return None, default
 
     if entry is not None:
-        for n in ("m", "mass_ratio", "v0", "v0_norm", "x0", "a", "t_start", "h"):
-            if entry[n] is not None:
-                finite(f"{ek}.{n}", entry[n], positive=n in ("m", "mass_ratio", "v0_norm"))
+        for n in ("m", "mass_ratio", "v0", "v0_norm", "x0", "a", "t_start", "h", *SPRUNG_AXES):
+            if _get(entry, n) is not None:
+                finite(f"{ek}.{n}", _get(entry, n), positive=n in ("m", "mass_ratio", "v0_norm"))
     _, model = pick("model")
     if model is None:
         raise ConfigError(f"{ek}.model", None, f"set {ek}.model or {lk}.model")
@@ -252,6 +284,13 @@ def _deck_load(k, entry, point, case_model, load, lk, sk, ship, mass_ref, v_ref)
         raise ConfigError(
             src["x0"], float(x0), f"the start must be on the deck, 0 <= x0 < L = {ship.L}"
         )
+    gear = {k: pick(f"gear.{k}")[1] for k in GEAR_KEYS}
+    touchdown = {k: pick(f"touchdown.{k}")[1] for k in TOUCHDOWN_KEYS}
+    if any(v is not None for v in gear.values()) and gear["k"] is None:
+        given = next(k for k, v in gear.items() if v is not None)
+        raise ConfigError(
+            src[f"gear.{given}"], gear[given], f"a gear needs its stiffness: set {lk}.gear.k"
+        )
     try:
         return DeckLoad(
             model=str(model),
@@ -262,12 +301,24 @@ def _deck_load(k, entry, point, case_model, load, lk, sk, ship, mass_ref, v_ref)
             t_start=t_start,
             h=float(h),
             driven=bool(driven),
-        )
+            gear=None if gear["k"] is None
+            else {k: float(v) for k, v in gear.items() if v is not None},
+            touchdown=None if all(v is None for v in touchdown.values())
+            else {k: float(v) for k, v in touchdown.items() if v is not None},
+        )  # fmt: skip
     except ParameterError as err:
         if err.key == "v0" and t_start > 0 and v0 != 0:
             raise ConfigError(
                 src["v0"], v0, f"a load parked until t_start = {t_start} s starts from rest"
             ) from None
-        raise ConfigError(src.get(err.key, f"{ek}.{err.key}"), err.value, err.allowed) from None
+        where = src.get(err.key, f"{ek}.{err.key}")
+        if err.key in ("gear", "touchdown"):  # the combination: the node that set it
+            keys = GEAR_KEYS if err.key == "gear" else TOUCHDOWN_KEYS
+            parts = gear if err.key == "gear" else touchdown
+            given = [k for k in keys if parts[k] is not None]
+            where = src[f"{err.key}.{given[0]}"].rsplit(".", 1)[0] if given else where
+            value = {k: parts[k] for k in given}
+            raise ConfigError(where, value, err.allowed) from None
+        raise ConfigError(where, err.value, err.allowed) from None
 
 

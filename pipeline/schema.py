@@ -218,6 +218,48 @@ class SweepShipConf:
 
 
 @dataclass
+class GearConf:
+    """A load's landing gear or suspension (docs/model.md, "Sprung loads"): the load has one
+    when ``k`` is set (here, on its entry of ``load.loads`` or by a sweep axis); a null value
+    takes the load case's key of the same name, then the default (``c``, ``m_unsprung``,
+    ``lift``: 0). Units: k [force/length], c [force*time/length], m_unsprung [mass], lift
+    [-] (the share of the sprung weight carried by the wing, 0 to 1)."""
+
+    k: float | None = None
+    c: float | None = None
+    m_unsprung: float | None = None
+    lift: float | None = None
+
+
+@dataclass
+class TouchdownConf:
+    """A load arriving from the air (docs/model.md, "Sprung loads"): it touches down at ``t``
+    [s] (default 0) with its sprung mass sinking at ``sink_rate`` [length/s] (default 0)
+    relative to the deck; set when either is set (or swept)."""
+
+    t: float | None = None
+    sink_rate: float | None = None
+
+
+@dataclass
+class SweepGearConf:
+    """Sweep axes of the gear (``sweep.gear.<key>``), as the load axes."""
+
+    k: Any = None
+    c: Any = None
+    m_unsprung: Any = None
+    lift: Any = None
+
+
+@dataclass
+class SweepTouchdownConf:
+    """Sweep axes of the touch-down (``sweep.touchdown.<key>``), as the load axes."""
+
+    t: Any = None
+    sink_rate: Any = None
+
+
+@dataclass
 class DeckLoadConf:
     """One of several loads (``load.loads``); a null value takes the load case's own key of
     the same name (``load.m``, ``load.a``, ...), and a sweep axis replaces it for every load.
@@ -234,6 +276,8 @@ class DeckLoadConf:
     h: float | None = None
     driven: bool | None = None
     label: str = ""
+    gear: GearConf = field(default_factory=GearConf)
+    touchdown: TouchdownConf = field(default_factory=TouchdownConf)
 
 
 @dataclass
@@ -247,7 +291,8 @@ class LoadConf:
     these keys are the defaults of every load: ``a`` its acceleration [length/s^2],
     ``t_start`` how long it stays parked [s], ``h`` the deck's height above G [length],
     ``driven`` whether the deck pushes it along, and ``interval`` [s] delays load k
-    (from 0) by ``k * interval`` (a launch sequence)."""
+    (from 0) by ``k * interval`` (a launch sequence); ``gear`` and ``touchdown`` make every
+    load a sprung one (:class:`GearConf`, :class:`TouchdownConf`)."""
 
     model: Any = "mass"
     m: float | None = None
@@ -262,6 +307,8 @@ class LoadConf:
     h: float = 0.0
     driven: bool = False
     interval: float | None = None
+    gear: GearConf = field(default_factory=GearConf)
+    touchdown: TouchdownConf = field(default_factory=TouchdownConf)
 
 
 @dataclass
@@ -279,6 +326,8 @@ class SweepConf:
     interval: Any = None
     label: str = "custom"
     ship: SweepShipConf = field(default_factory=SweepShipConf)
+    gear: SweepGearConf = field(default_factory=SweepGearConf)
+    touchdown: SweepTouchdownConf = field(default_factory=SweepTouchdownConf)
 
 
 @dataclass

@@ -19,8 +19,9 @@ import pandas as pd
 
 from shipmodel import METRICS, TIMESERIES, LoadCases, SolverSettings, solve
 from shipmodel.solver import DEPARTURES, LOAD_METRICS, LOAD_TIMESERIES
+from shipmodel.sprung import SPRUNG_LOAD_METRICS, SPRUNG_LOAD_SERIES, with_sprung
 
-from .expand import SHIP_COLUMNS
+from .expand import SHIP_COLUMNS, SPRUNG_LOAD_FIELDS
 
 __all__ = [
     "LOAD_COLUMNS",
@@ -41,8 +42,8 @@ METRIC_COLUMNS: tuple[str, ...] = tuple(
 ) + ("t_end",)
 SERIES_COLUMNS: tuple[str, ...] = ("tau",) + TIMESERIES + ("phase",)
 #: Solver outputs per load (``loads.parquet``, besides the loads' description).
-LOAD_COLUMNS: tuple[str, ...] = ("load",) + LOAD_METRICS
-LOAD_SERIES_COLUMNS: tuple[str, ...] = ("load", "tau", "t") + LOAD_TIMESERIES
+LOAD_COLUMNS: tuple[str, ...] = ("load",) + LOAD_METRICS + SPRUNG_LOAD_METRICS
+LOAD_SERIES_COLUMNS: tuple[str, ...] = ("load", "tau", "t") + LOAD_TIMESERIES + SPRUNG_LOAD_SERIES
 
 
 #: The per-load inputs of a chunk: ``(N, n_loads)`` arrays, the cases with fewer loads padded
@@ -58,16 +59,22 @@ LOAD_INPUTS: tuple[str, ...] = (
     "driven",
     "present",
 )
+#: The sprung loads' inputs of a chunk, ``(N, n_loads)`` (NaN: no gear, no touch-down): the
+#: load table's :data:`pipeline.expand.SPRUNG_LOAD_FIELDS`.
+SPRUNG_INPUTS: tuple[str, ...] = SPRUNG_LOAD_FIELDS
 
 
 def _load_cases(inputs: dict[str, np.ndarray]) -> LoadCases:
     """The chunk's cases for the solver, built from its arrays by the dataclass itself (the
     loads were checked when the config was loaded: each a valid DeckLoad on its ship)."""
-    return LoadCases(
+    lc = LoadCases(
         **{k: inputs[k] for k in SHIP_COLUMNS},
         M_ref=inputs["M_ref"],
         **{k: inputs[k] for k in LOAD_INPUTS},
     )
+    if all(k in inputs for k in SPRUNG_INPUTS):
+        lc = with_sprung(lc, *(inputs[k] for k in SPRUNG_INPUTS))
+    return lc
 
 
 def _metrics_ok(metrics: dict[str, np.ndarray], several: np.ndarray) -> np.ndarray:
@@ -91,7 +98,7 @@ def _empty_results(n: int, n_loads: int, tau: np.ndarray | None):
     metrics = {k: np.full(n, np.nan) for k in METRIC_COLUMNS}
     metrics["separated"] = np.zeros(n, bool)
     metrics["n_steps"] = np.zeros(n, np.int64)
-    lm = {k: np.full((n, n_loads), np.nan) for k in LOAD_METRICS}
+    lm = {k: np.full((n, n_loads), np.nan) for k in LOAD_METRICS + SPRUNG_LOAD_METRICS}
     lm["separated"] = np.zeros((n, n_loads), bool)
     lm["departure"] = np.full((n, n_loads), DEPARTURES.index("stays"), np.int8)
     series = lseries = None
@@ -100,6 +107,8 @@ def _empty_results(n: int, n_loads: int, tau: np.ndarray | None):
         series["phase"] = np.zeros((n, tau.size), np.int8)
         lseries = {k: np.full((n, n_loads, tau.size), np.nan) for k in LOAD_TIMESERIES}
         lseries["on_deck"] = np.zeros((n, n_loads, tau.size), bool)
+        for k in SPRUNG_LOAD_SERIES:
+            lseries[k] = np.full((n, n_loads, tau.size), np.nan)
     return metrics, lm, series, lseries
 
 
@@ -152,13 +161,15 @@ def solve_chunk(
             k_i = counts[i]
             for k in METRIC_COLUMNS:
                 metrics[k][i] = one.metrics[k][0]
-            for k in LOAD_METRICS:
-                lm[k][i, :k_i] = one.load_metrics[k][0, :k_i]
+            for k in LOAD_METRICS + SPRUNG_LOAD_METRICS:
+                if k in one.load_metrics:
+                    lm[k][i, :k_i] = one.load_metrics[k][0, :k_i]
             if series is not None:
                 for k in series:
                     series[k][i] = one.series[k][0]
                 for k in lseries:
-                    lseries[k][i, :k_i] = one.load_series[k][0, :k_i]
+                    if k in one.load_series:
+                        lseries[k][i, :k_i] = one.load_series[k][0, :k_i]
 
         status, message = _one_by_one(
             n, lambda i: solve(cases.take([i]), solver, tau), store
@@ -173,8 +184,8 @@ def solve_chunk(
     if several.any():  # long tables: one row per present load (and per tau)
         ci, li = np.nonzero(cases.present & several[:, None])
         per_load = {"case_id": inputs["case_id"][ci], "load": li.astype(np.int64)}
-        for k in LOAD_METRICS:
-            per_load[k] = lm[k][ci, li]
+        for k in LOAD_METRICS + SPRUNG_LOAD_METRICS:  # NaN for rigid loads
+            per_load[k] = lm[k][ci, li] if k in lm else np.full(ci.size, np.nan)
         per_load["departure"] = np.array(DEPARTURES, dtype=object)[per_load["departure"]]
         per_load["status"] = status[ci]
         if series is not None:
@@ -185,8 +196,9 @@ def solve_chunk(
                 "tau": np.tile(tau, ci.size),
                 "t": series["t"][ci].ravel(),
             }
-            for k in LOAD_TIMESERIES:
-                long_series[k] = lseries[k][ci, li].ravel()
+            for k in LOAD_TIMESERIES + SPRUNG_LOAD_SERIES:
+                long_series[k] = (lseries[k][ci, li].ravel() if k in lseries
+                                  else np.full(ci.size * q, np.nan))  # fmt: skip
     return {"metrics": out, "series": series, "loads": per_load, "load_series": long_series}
 
 
@@ -227,6 +239,9 @@ class LoadIndex:
         }
         for k in ("m", "x0", "v0", "t_start", "h"):
             self.cols[k] = loads[k].to_numpy(float)
+        for k in SPRUNG_INPUTS:
+            if k in loads and np.isfinite(loads[k].to_numpy(float)).any():
+                self.cols[k] = loads[k].to_numpy(float)
 
     @property
     def several(self) -> np.ndarray:
@@ -251,6 +266,11 @@ class LoadIndex:
             else:
                 out[k] = np.zeros(take.shape, bool if k in ("is_mass", "driven") else float)
         out["present"] = take.copy()
+        if any(k in self.cols for k in SPRUNG_INPUTS):  # the sprung loads' (NaN: none)
+            for k in SPRUNG_INPUTS:
+                col = self.cols.get(k)
+                out[k] = np.full(take.shape, np.nan) if col is None else np.where(
+                    take, col[src], np.nan)  # fmt: skip
         one = ~several
         if one.any():
             out["is_mass"][one, 0] = part["model"].to_numpy()[one] == "mass"

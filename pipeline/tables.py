@@ -141,6 +141,12 @@ _LOADS = [
     ("t_start", pa.float64(), "s", "parked at x0 until then, then accelerating from rest"),
     ("h", pa.float64(), "length", "height of the deck above G"),
     ("driven", pa.bool_(), "-", "the deck drives the load tangentially: pitch moment m h u'' on the hull"),
+    ("gear_k", pa.float64(), "force/length", "gear spring stiffness; NaN: a rigid load"),
+    ("gear_c", pa.float64(), "force s/length", "gear damper coefficient; NaN: a rigid load"),
+    ("gear_m_unsprung", pa.float64(), "mass", "unsprung (wheel) mass, part of m; NaN: a rigid load"),
+    ("gear_lift", pa.float64(), "-", "share of the sprung weight carried by the wing (0 to 1); NaN: a rigid load"),
+    ("touchdown_t", pa.float64(), "s", "touch-down time (off the deck before it); NaN: on the deck from t = 0"),
+    ("touchdown_sink_rate", pa.float64(), "velocity", "sink rate of the sprung mass relative to the deck at the touch-down; NaN: no touch-down"),
     ("P_min_ratio", pa.float64(), "-", "min of P_i/(m_i g0) while on the deck; 0 when contact is lost"),
     ("P_max_ratio", pa.float64(), "-", "max of P_i/(m_i g0) while on the deck"),
     ("separated", pa.bool_(), "-", "the load's contact force fell to zero: it left the deck there"),
@@ -149,6 +155,11 @@ _LOADS = [
     ("t_leave", pa.float64(), "s", "when the load left the deck (over bow or stern, or by loss of contact); NaN if it stays"),
     ("tau_leave", pa.float64(), "-", "t_leave / t1"),
     ("departure", pa.string(), "-", "bow, stern, separated, or stays (parked on the deck to the end)"),
+    ("gear_force_max", pa.float64(), "force", "peak gear force k s + c s' over the contact phase; NaN: no gear"),
+    ("t_gear_force_max", pa.float64(), "s", "time of gear_force_max; NaN: no gear"),
+    ("compression_max", pa.float64(), "length", "peak gear compression s over the contact phase; NaN: no gear"),
+    ("bounces", pa.float64(), "-", "lift-offs of the wheel after the first touch-down; NaN: no gear"),
+    ("airborne_time", pa.float64(), "s", "time with the wheel off the deck after the first touch-down, up to the departure; NaN: no gear"),
     ("status", pa.string(), "-", "the case's status (ok or failed)"),
 ]  # fmt: skip
 _LOAD_SERIES = [
@@ -161,6 +172,9 @@ _LOAD_SERIES = [
     ("P", pa.float64(), "force", "the load's contact force; 0 off the deck"),
     ("P_ratio", pa.float64(), "-", "P / (m g0) of this load"),
     ("on_deck", pa.bool_(), "-", "the load is on the deck (departed or separated: false)"),
+    ("w", pa.float64(), "length", "sprung mass's displacement, down, from deck level plus the unloaded gear; NaN: no gear; 0 before the touch-down and once gone"),
+    ("compression", pa.float64(), "length", "gear compression s (against the deck, or the wheel in the air); NaN: no gear"),
+    ("gear_force", pa.float64(), "force", "gear force k s + c s'; NaN: no gear (the wheel's contact force is P)"),
 ]  # fmt: skip
 
 
@@ -233,6 +247,8 @@ def _unit(kind: str, units: str) -> str:
         "density": f"{mass}/{length}^3",
         "mass/length": f"{mass}/{length}",
         "damping/length": f"{force} s/{length}^2",
+        "force/length": f"{force}/{length}",
+        "force s/length": f"{force} s/{length}",
     }
     return composite.get(kind, base.get(kind, kind))
 

@@ -126,18 +126,12 @@ class LoadCases(HullArrays):
                 flags["driven"][i, j] = ld.driven
                 flags["present"][i, j] = True
         refs = np.array([s.reference_mass(mass_reference) for s in ships], float)
-        from .sprung import SprungBlock  # the sprung loads' block (it imports the solver)
+        out = cls(**_hull_columns(ships), M_ref=refs, **arr, **flags, blocks=tuple(blocks))
+        if any(ld.gear is not None or ld.touchdown is not None for c in cases for ld in c):
+            from .sprung import sprung_arrays, with_sprung  # it imports the solver
 
-        sprung = SprungBlock.from_cases(ships, cases)
-        if sprung is not None:  # a gear's row carries its unsprung mass; a touch-down's
-            for i, loads in enumerate(cases):  # motion starts at its instant
-                for j, ld in enumerate(loads):
-                    if ld.gear is not None:
-                        arr["m"][i, j] = ld.gear.m_unsprung
-                    if ld.touchdown is not None:
-                        arr["t_start"][i, j] = ld.touchdown.t
-            blocks = (*blocks, sprung)
-        return cls(**_hull_columns(ships), M_ref=refs, **arr, **flags, blocks=tuple(blocks))
+            out = with_sprung(out, *sprung_arrays(cases, shape))
+        return out
 
     @classmethod
     def from_arrays(

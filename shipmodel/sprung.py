@@ -30,6 +30,7 @@ bow or the stern (gone). The status codes beside the driver's ``ON_DECK`` and ``
 from __future__ import annotations
 
 import copy
+from dataclasses import replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -39,7 +40,10 @@ from .solver.arith import solve2
 from .solver.blocks import StateBlock, Terms
 from .solver.equations import LEFT, ON_DECK, kinematics, mode_at, sums
 
-__all__ = ["AIR", "GONE", "PENDING", "RECONTACT", "SLOT_QUANTITIES", "SprungBlock"]
+__all__ = [
+    "AIR", "GONE", "PENDING", "RECONTACT", "SLOT_QUANTITIES", "SPRUNG_LOAD_METRICS",
+    "SPRUNG_LOAD_SERIES", "SprungBlock", "with_sprung"
+]  # fmt: skip
 
 Array = NDArray[np.float64]
 
@@ -50,8 +54,52 @@ PENDING, AIR, RECONTACT, GONE = 2, 3, 4, 5
 #: The per-slot quantities (``{name}_{j}`` for slot ``j``): ``w`` [ft], ``compression`` [ft],
 #: ``gear_force`` [lbf].
 SLOT_QUANTITIES = ("w", "compression", "gear_force")
+#: The per-load metrics of a sprung load (``load_metrics``; NaN for a rigid load): peak gear
+#: force [lbf], its time [s], peak compression [ft], lift-offs [-], time in the air [s].
+SPRUNG_LOAD_METRICS = (
+    "gear_force_max", "t_gear_force_max", "compression_max", "bounces", "airborne_time"
+)  # fmt: skip
+#: Its per-load series (``load_series``; NaN for a rigid load): the sprung mass's
+#: displacement [ft], the compression [ft], the gear force [lbf]; the wheel's contact force is
+#: the load's ``P``.
+SPRUNG_LOAD_SERIES = SLOT_QUANTITIES
 _W, _WD, _R, _V = range(4)
 _RECONTACT_OFFSET = 1e-10  # the gap's event at -1e-10 of the static compression: no re-root
+
+
+def sprung_arrays(cases: list[list[DeckLoad]], shape: tuple[int, int]) -> list[Array]:
+    """The gear's ``k, c, m_unsprung, lift`` and the touch-down's ``t, sink_rate`` of every
+    load ``(N, n_loads)`` (NaN where a load has none)."""
+    out = [np.full(shape, np.nan) for _ in range(6)]
+    for i, loads in enumerate(cases):
+        for j, ld in enumerate(loads):
+            if ld.gear is not None:
+                for x, v in zip(out[:4], (ld.gear.k, ld.gear.c, ld.gear.m_unsprung, ld.gear.lift),
+                                strict=True):  # fmt: skip
+                    x[i, j] = v
+            if ld.touchdown is not None:
+                out[4][i, j], out[5][i, j] = ld.touchdown.t, ld.touchdown.sink_rate
+    return out
+
+
+def with_sprung(lc, k, c, m_unsprung, lift, t, sink_rate):
+    """The cases ``lc`` (their loads' rows as rigid ones) with their sprung loads
+    (:meth:`SprungBlock.from_arrays`'s arrays): a gear's row carries its unsprung mass, a
+    touch-down's motion starts at its instant, and the block joins the cases' blocks; ``lc``
+    itself when no load is sprung."""
+    block = SprungBlock.from_arrays(lc, k, c, m_unsprung, lift, t, sink_rate)
+    if block is None:
+        return lc
+    geared = np.isfinite(np.asarray(k, float)) & lc.present
+    landing = (np.isfinite(t) | np.isfinite(sink_rate)) & lc.present
+    mu = np.where(np.isfinite(m_unsprung), m_unsprung, 0.0)
+    t_td = np.where(np.isfinite(t), t, 0.0)
+    return replace(
+        lc,
+        m=np.where(geared, mu, lc.m),
+        t_start=np.where(landing, t_td, lc.t_start),
+        blocks=(*lc.blocks, block),
+    )
 
 
 def _pick(a: Array, load: NDArray[np.int64]) -> Array:
@@ -82,33 +130,54 @@ class SprungBlock(StateBlock):
         self.quantity_names = tuple(f"{q}_{j}" for j in range(self.G) for q in SLOT_QUANTITIES)
 
     @classmethod
-    def from_cases(cls, ships, cases: list[list[DeckLoad]]) -> SprungBlock | None:
-        """The block of the cases' sprung loads (None when there is none), one ship per case."""
-        slots = [[j for j, ld in enumerate(c) if ld.gear or ld.touchdown] for c in cases]
-        G = max(len(s) for s in slots)
+    def from_arrays(cls, lc, k, c, m_unsprung, lift, t, sink_rate) -> SprungBlock | None:
+        """The block of the cases ``lc`` (their rows as rigid loads: ``m`` the whole mass,
+        ``t_start`` the load's own) from per-load arrays ``(N, n_loads)``: a gear's ``k``
+        [lbf/ft], ``c`` [lbf s/ft], ``m_unsprung`` [slug], ``lift`` [-] (``k`` NaN: no gear;
+        the others NaN: 0) and a touch-down's ``t`` [s], ``sink_rate`` [ft/s] (both NaN:
+        none; one NaN: 0); None when no load is sprung."""
+        k = np.asarray(k, float)
+        geared = np.isfinite(k) & lc.present
+        landing = (np.isfinite(t) | np.isfinite(sink_rate)) & lc.present
+        sprung = geared | landing
+        G = int(sprung.sum(axis=1).max(initial=0))
         if G == 0:
             return None
-        n = len(cases)
-        a = {k: np.zeros((n, G)) for k in cls._FIELDS}
+        n = len(lc)
+        # slot j of a case: its j-th sprung load, in load order
+        rank = np.cumsum(sprung, axis=1) - 1
+        a = {f: np.zeros((n, G)) for f in cls._FIELDS}
         a["load"] = np.full((n, G), -1, np.int64)
         a["geared"], a["driven"] = np.zeros((n, G), bool), np.zeros((n, G), bool)
         a["t_td"], a["leave"] = np.full((n, G), np.inf), np.full((n, G), np.inf)
-        for i, (ship, loads, sl) in enumerate(zip(ships, cases, slots, strict=True)):
-            for j, li in enumerate(sl):
-                ld = loads[li]
-                a["load"][i, j], a["h"][i, j], a["driven"][i, j] = li, ld.h, ld.driven
-                a["ms"][i, j] = ld.m
-                if ld.gear is not None:
-                    g = ld.gear
-                    a["geared"][i, j] = True
-                    a["k"][i, j], a["c"][i, j], a["lift"][i, j] = g.k, g.c, g.lift
-                    a["mu"][i, j], a["ms"][i, j] = g.m_unsprung, ld.m - g.m_unsprung
-                if ld.touchdown is not None:
-                    a["t_td"][i, j], a["vs"][i, j] = ld.touchdown.t, ld.touchdown.sink_rate
-                a["leave"][i, j] = float(
-                    kinematic_instants(ld.x0, ld.v0, ld.a, ld.motion_start, ship.L)[2]
-                )
+        zero = {name: np.where(np.isfinite(v), v, 0.0)
+                for name, v in (("c", c), ("mu", m_unsprung), ("lift", lift), ("t", t),
+                                ("vs", sink_rate))}  # fmt: skip
+        starts = np.where(landing, zero["t"], lc.t_start)
+        leave = kinematic_instants(lc.x0, lc.v0, lc.acc, starts, lc.L[:, None])[2]
+        rows, loads = np.nonzero(sprung)
+        slot = rank[rows, loads]
+        a["load"][rows, slot] = loads
+        a["geared"][rows, slot] = geared[rows, loads]
+        a["driven"][rows, slot] = lc.driven[rows, loads]
+        a["h"][rows, slot] = lc.h[rows, loads]
+        g = geared[rows, loads]
+        a["k"][rows, slot] = np.where(g, k[rows, loads], 0.0)
+        a["c"][rows, slot] = np.where(g, zero["c"][rows, loads], 0.0)
+        a["lift"][rows, slot] = np.where(g, zero["lift"][rows, loads], 0.0)
+        a["mu"][rows, slot] = np.where(g, zero["mu"][rows, loads], 0.0)
+        a["ms"][rows, slot] = lc.m[rows, loads] - a["mu"][rows, slot]
+        td = landing[rows, loads]
+        a["t_td"][rows, slot] = np.where(td, zero["t"][rows, loads], np.inf)
+        a["vs"][rows, slot] = np.where(td, zero["vs"][rows, loads], 0.0)
+        a["leave"][rows, slot] = leave[rows, loads]
         return cls(**a)
+
+    @classmethod
+    def from_cases(cls, lc, cases: list[list[DeckLoad]]) -> SprungBlock | None:
+        """The block of the cases' sprung loads (None when there is none): ``lc`` their rows
+        as rigid loads."""
+        return cls.from_arrays(lc, *sprung_arrays(cases, lc.m.shape))
 
     # ---- per-case views -------------------------------------------------------------------
     def take(self, idx):

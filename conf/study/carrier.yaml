@@ -13,12 +13,16 @@ defaults:
   - /sweep@experiments.launch_mass.sweep: load_mass
   - /load@experiments.sequence_interval.load: launch_sequence
   - /sweep@experiments.sequence_interval.sweep: launch_interval
+  - /load@experiments.touchdown_histories.load: carrier_landing
+  - /load@experiments.touchdown_map.load: carrier_landing
+  - /sweep@experiments.touchdown_map.sweep: landing_map
   - _self_
 
 name: carrier
 description: >-
   Catapult launches, arrested landings and launch sequences of aircraft on the Example 9-1
-  hull: several loads, accelerating and decelerating, with the deck's tangential push.
+  hull: several loads, accelerating and decelerating, with the deck's tangential push; and
+  landings on a gear, touching down with a sink rate (sprung loads).
 experiments:
   launch_histories:           # heave, pitch and contact force of one launch against t/t1
     sweep: {label: single}
@@ -32,3 +36,7 @@ experiments:
   launch_acceleration: {}     # peaks against the catapult acceleration (sweep/acceleration)
   launch_mass: {}             # peaks against the aircraft's mass (sweep/load_mass)
   sequence_interval: {}       # peaks against the launch interval (sweep/launch_interval)
+  touchdown_histories:        # an aircraft touching down on its gear and arrested (sprung)
+    sweep: {label: single}
+    timeseries: true
+  touchdown_map: {}           # peaks against sink rate x gear stiffness (sweep/landing_map)

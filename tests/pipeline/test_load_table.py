@@ -8,6 +8,7 @@ paper's model, ``LoadCases.from_cases`` for several loads), not through the pipe
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -25,8 +26,16 @@ from tests.pipeline.conftest import spec_for
 
 
 def _deck_loads(rows: pd.DataFrame) -> list[DeckLoad]:
-    fields = list(LOAD_TABLE_COLUMNS[3:])
-    return [DeckLoad(**r) for r in rows[fields].to_dict("records")]
+    """The rows' loads: the rigid fields, and a gear and a touch-down from the sprung columns
+    where they are set (NaN: none)."""
+    out = []
+    for r in rows.to_dict("records"):
+        gear = None if np.isnan(r["gear_k"]) else {
+            k: r[f"gear_{k}"] for k in ("k", "c", "m_unsprung", "lift")}  # fmt: skip
+        td = None if np.isnan(r["touchdown_t"]) else {
+            "t": r["touchdown_t"], "sink_rate": r["touchdown_sink_rate"]}  # fmt: skip
+        out.append(DeckLoad(**{k: r[k] for k in DECK_LOAD_FIELDS}, gear=gear, touchdown=td))
+    return out
 
 
 @pytest.mark.parametrize(
@@ -61,6 +70,9 @@ def test_the_load_table_holds_the_loads_the_config_asked_for(overrides, tmp_path
             assert _deck_loads(got) == list(asked)
             assert case["n_loads"] == len(asked)
             fields = [{k: getattr(ld, k) for k in DECK_LOAD_FIELDS} for ld in asked]
+            for f, ld in zip(fields, asked, strict=True):  # a sprung load's gear, touch-down
+                f.update({k: dataclasses.asdict(getattr(ld, k)) for k in ("gear", "touchdown")
+                          if getattr(ld, k) is not None})  # fmt: skip
             assert case["loads"] == json.dumps(fields)  # the summary's column, as json writes it
             assert [DeckLoad(**d) for d in json.loads(case["loads"])] == list(asked)
     several = cases["loads"] != ""

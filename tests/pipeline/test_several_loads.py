@@ -24,6 +24,8 @@ SMALL_CARRIER = [
     "study.experiments.launch_acceleration.sweep.a.num=4",
     "study.experiments.launch_mass.sweep.m.num=3",
     "study.experiments.sequence_interval.sweep.interval.num=4",
+    "study.experiments.touchdown_map.sweep.touchdown.sink_rate.num=3",
+    "study.experiments.touchdown_map.sweep.gear.k=[1.0e4,2.0e4]",
     "solver.tau_num=81",
 ]
 

@@ -5,6 +5,8 @@
 #   360 lbf s/ft: damping ratio 0.80 to 0.20 for 10 slug);
 # - aircraft mass 5 to 20 slug (m/M = 0.03 to 0.12) [slug].
 label: landing
-touchdown.sink_rate: {start: 0.0, stop: 4.95, num: 7}
-gear.k: [5.0e+3, 1.0e+4, 2.0e+4, 4.0e+4, 8.0e+4]
 m: [5.0, 10.0, 20.0]
+gear:
+  k: [5.0e+3, 1.0e+4, 2.0e+4, 4.0e+4, 8.0e+4]
+touchdown:
+  sink_rate: {start: 0.0, stop: 4.95, num: 7}

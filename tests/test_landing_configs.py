@@ -1,8 +1,9 @@
-"""The prepared landing configs of issue #24 (``prepared/conf/``, not yet read by the pipeline)
-build valid loads, and their values follow from the derivations written in their comments.
+"""The landing configs of issue #24 (``conf/load/carrier_landing.yaml``,
+``conf/sweep/landing.yaml``, ``conf/sweep/landing_map.yaml``) build valid loads, and their
+values follow from the derivations written in their comments.
 
 Oracles: the Froude scaling and the gear sizing rule stated in
-``prepared/conf/load/carrier_landing.yaml``, recomputed here (the damped oscillator's peak
+``conf/load/carrier_landing.yaml``, recomputed here (the damped oscillator's peak
 factor from its closed form), and the load factor the sizing aims at, on a rigid deck with the
 design lift, from the sprung reference.
 """
@@ -14,7 +15,6 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-import pytest
 import yaml
 from numpy.testing import assert_allclose
 from scipy.optimize import minimize_scalar
@@ -24,13 +24,13 @@ from shipmodel.loads import DeckLoad
 from shipmodel.reference_sprung import solve_reference_sprung
 
 PROJECT_ROOT = Path(__file__).resolve().parents[1]
-PREPARED = PROJECT_ROOT / "prepared" / "conf"
+CONF = PROJECT_ROOT / "conf"
 SHIP = paper_ship()
 LOAD_KEYS = ("model", "m", "x0", "v0", "a", "h", "driven", "gear", "touchdown")
 
 
 def _config(name: str) -> dict:
-    return yaml.safe_load((PREPARED / name).read_text())
+    return yaml.safe_load((CONF / name).read_text())
 
 
 def _landing(**changes) -> DeckLoad:
@@ -66,7 +66,7 @@ def test_the_carrier_landing_is_a_valid_load_on_the_papers_hull():
     ld = _landing()
     ld.check_on(SHIP)
     assert ld.gear is not None and ld.touchdown is not None
-    rigid = _config("../../conf/load/arrested_landing.yaml")  # its rigid counterpart
+    rigid = _config("load/arrested_landing.yaml")  # its rigid counterpart
     for key in ("m", "x0", "v0", "a", "h", "driven"):
         assert getattr(ld, key) == rigid[key]
 
@@ -102,24 +102,35 @@ def test_on_a_rigid_deck_at_the_design_lift_the_gear_reaches_its_load_factor():
     assert_allclose(res.metrics["gear_force_max"][0] / (ld.m * SHIP.g0), 4.0, rtol=0.015)
 
 
-def test_every_point_of_the_landing_sweep_is_a_valid_load():
-    sweep = _config("sweep/landing.yaml")
+def _axes(name: str) -> dict[str, np.ndarray]:
+    """A sweep file's axes by dotted key (``gear.k``), in the file's order."""
     axes = {}
-    for key, spec in sweep.items():
-        if key == "label":
-            continue
-        axes[key] = np.linspace(**spec) if isinstance(spec, dict) else np.array(spec, float)
-    assert [len(v) for v in axes.values()] == [7, 5, 3]
+
+    def walk(node, prefix=""):
+        for key, spec in node.items():
+            if key == "label":
+                continue
+            if isinstance(spec, dict) and "start" not in spec:
+                walk(spec, f"{prefix}{key}.")
+            else:
+                axes[prefix + key] = (
+                    np.linspace(**spec) if isinstance(spec, dict) else np.array(spec, float)
+                )
+
+    walk(_config(name))
+    return axes
+
+
+def test_every_point_of_the_landing_sweep_is_a_valid_load():
+    axes = _axes("sweep/landing.yaml")
+    assert [len(v) for v in axes.values()] == [3, 5, 7]
     assert 3.3 in np.round(axes["touchdown.sink_rate"], 12)
     assert 2.0e4 in axes["gear.k"] and 10.0 in axes["m"]
     for vs in axes["touchdown.sink_rate"]:
         for k in axes["gear.k"]:
             for m in axes["m"]:
                 _landing(**{"touchdown.sink_rate": vs, "gear.k": k, "m": m}).check_on(SHIP)
-
-
-@pytest.mark.parametrize("name", ["load/carrier_landing.yaml", "sweep/landing.yaml"])
-def test_the_prepared_configs_are_not_in_the_config_tree_yet(name):
-    """Phase 2 moves them to ``conf/`` with the pipeline's support; until then a copy there
-    would fail to compose (the schema is closed) or silently lose its gear."""
-    assert not (PROJECT_ROOT / "conf" / name).exists()
+    plane = _axes("sweep/landing_map.yaml")  # the study's map: the plane at m = 10 slug
+    assert list(plane) == ["gear.k", "touchdown.sink_rate"]
+    for key, values in plane.items():
+        assert_allclose(values, axes[key], rtol=1e-15)
