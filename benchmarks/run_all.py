@@ -280,6 +280,43 @@ def bench_loads(repeats: int, n_ref: int = 3) -> dict:
     }
 
 
+def bench_sprung(repeats: int) -> dict:
+    """Sprung loads (#24): the carrier landing (touch-down on a gear, arrested, driven) over
+    12 sink rates x 5 gear stiffnesses x 4 masses (240 cases, 81 samples) through ``solve``,
+    timed alternately with the launch-sequence sweep of :func:`bench_loads` (its
+    ``loads_batch_us_per_case``) in the same process, one core: the target is a ratio."""
+    ship = paper_ship()
+    landings = [
+        [DeckLoad("mass", m, 0.5, v0=25.0, a=-30.0, h=1.0, driven=True,
+                  gear=dict(k=k, c=360.0), touchdown=dict(t=0.0, sink_rate=vs))]
+        for m in (5.0, 10.0, 15.0, 20.0)
+        for k in (5.0e3, 1.0e4, 2.0e4, 4.0e4, 8.0e4)
+        for vs in np.linspace(0.0, 4.95, 12)
+    ]  # fmt: skip
+    launches = [
+        [DeckLoad("mass", 10.0, 2.0, a=20.0, t_start=0.5 + k * iv, h=1.0, driven=True)
+         for k in range(3)]
+        for iv in np.linspace(0.1, 3.0, 240)
+    ]  # fmt: skip
+    tau = np.linspace(0.0, 2.0, 81)
+    ls, ll = LoadCases.from_cases(ship, landings), LoadCases.from_cases(ship, launches)
+    t_s, t_l = [], []
+    for _ in range(max(1, repeats // 2)):  # alternately: the same load on the machine
+        t_s.append(_median_time(lambda: solve(ls, tau=tau), 1))
+        t_l.append(_median_time(lambda: solve(ll, tau=tau), 1))
+    res = solve(ls, tau=tau)
+    us_s = float(np.median(t_s)) / len(landings) * 1e6
+    us_l = float(np.median(t_l)) / len(launches) * 1e6
+    return {
+        "sprung_workload": "carrier landing on a gear, 12 sink rates x 5 k x 4 masses, 81 samples",
+        "sprung_cases": len(landings),
+        "sprung_us_per_case": us_s,
+        "sprung_loads_batch_us_per_case": us_l,
+        "sprung_over_loads_batch": us_s / us_l,
+        "sprung_bounces_max": float(np.nanmax(res.load_metrics["bounces"])),
+    }
+
+
 def bench_loads_runner(n_interval: int, n_side: int, repeats: int) -> dict:
     """Several loads through the whole run stage (``run_study``, 2 workers, no cache): the
     launch-sequence interval sweep (3 driven masses) of ``n_interval`` intervals, the same
@@ -386,11 +423,14 @@ TARGETS = {
     "loads_max_rel_err_series": ("<=", 1e-6),
     "loads_batch_us_per_case": ("<=", 500),
     "loads_runner_cases_per_s": (">=", 3000),
+    "sprung_over_loads_batch": ("<=", 2.0),
     "bem_table1_31_frequencies_s": ("<=", 60),
     "bem_table1_cached_s": ("<=", 1),
 }
 #: The parts of the benchmark, in order (``--only`` picks some).
-PARTS = ("solver", "series", "runner", "large", "1e6", "study", "loads", "loads_runner", "bem")
+PARTS = (
+    "solver", "series", "runner", "large", "1e6", "study", "loads", "loads_runner", "sprung", "bem"
+)  # fmt: skip
 
 
 def main() -> None:
@@ -427,6 +467,7 @@ def main() -> None:
         "study": bench_study,
         "loads": lambda: bench_loads(args.repeats),
         "loads_runner": lambda: bench_loads_runner(240, args.loads_side, max(1, args.repeats // 2)),
+        "sprung": lambda: bench_sprung(args.repeats),
         "bem": bench_bem,
     }
     for name in PARTS:

@@ -119,6 +119,8 @@ class SprungBlock(StateBlock):
     Build it with :meth:`from_cases` (:meth:`shipmodel.cases.LoadCases.from_cases` does when
     a load has a gear or a touch-down)."""
 
+    #: eq. (16)'s ``h theta theta''`` term is not derived for a sprung load: the solver refuses
+    takes_theta_term = False
     _FIELDS = ("load", "geared", "k", "c", "mu", "ms", "lift", "t_td", "vs", "leave", "h",
                "driven")  # fmt: skip
 

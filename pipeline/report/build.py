@@ -27,7 +27,7 @@ from .data import StudyData  # noqa: E402
 from .figures import FAMILIES  # noqa: E402
 from .hull import build_folder as build_hull_report  # noqa: E402
 from .render import Code, Document, Figure, Heading, Paragraph, Table, to_html, to_markdown  # noqa: E402
-from .tables import case_peaks, headers, several_cases, several_loads  # noqa: E402
+from .tables import case_peaks, headers, several_cases, several_loads, sprung_loads  # noqa: E402
 
 __all__ = ["Report", "build_report", "REPORT_OUTPUTS"]
 
@@ -219,6 +219,19 @@ def _build(data: StudyData, rep: Report, fig_dir: Path, tab_dir: Path, dpi: int)
             ),
             Table(loads, headers(loads, data)),
         )
+        sprung = sprung_loads(data)
+        if len(sprung):
+            tables["sprung_loads"] = sprung
+            doc.add(
+                Heading("Sprung loads (landings on a gear)"),
+                Paragraph(
+                    "Per geared load: its gear stiffness and sink rate, the peak gear force "
+                    "over its weight and its time, the peak compression, the lift-offs "
+                    "(bounces) and the time in the air, and its case's peaks of heave and pitch "
+                    "(z_st, theta_st: the aircraft standing where it touches down)."
+                ),
+                Table(sprung, headers(sprung, data)),
+            )
     # ships from their hull, ship sweeps (pipeline/report/hull.py)
     hull = build_hull_report(data.folder, dpi, data.units, data.peak_window, fig_dir, tab_dir)
     for title, note, table, cols in hull.sections:

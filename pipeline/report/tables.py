@@ -14,7 +14,7 @@ from .data import StudyData
 from .figures.paper import history_case
 from .hull import SHIP_UNITS
 
-__all__ = ["UNIT_OF", "case_peaks", "headers", "several_cases", "several_loads"]
+__all__ = ["UNIT_OF", "case_peaks", "headers", "several_cases", "several_loads", "sprung_loads"]
 
 #: The unit of a report column; {L}, {M} stand for the study's length and mass units.
 UNIT_OF = {
@@ -25,6 +25,8 @@ UNIT_OF = {
     "moving_mass": "-", "moving_force": "-", "mass_over_force": "-",
     "z_peak": "-", "theta_peak": "-", "z_peak_dim": "{L}", "P_min_ratio": "-",
     "P_max_ratio": "-", "separated": "-",
+    "gear_k": "{F}/{L}", "touchdown_sink_rate": "{L}/s", "load_factor": "-",
+    "t_gear_force_max": "s", "compression_max": "{L}", "bounces": "-", "airborne_time": "s",
 }  # fmt: skip
 _PEAK_METRICS = ("z_max_norm", "z_max_norm_free", "theta_absmax_norm", "theta_absmax_norm_free",
                  "theta_min_norm", "P_min_ratio", "P_max_ratio")  # fmt: skip
@@ -37,7 +39,7 @@ def headers(df: pd.DataFrame, data: StudyData) -> tuple[str, ...]:
         unit = UNIT_OF.get(c)
         if unit is None and c in SHIP_UNITS:  # a ship sweep's coefficient, e.g. b [lbf s/ft]
             unit = SHIP_UNITS[c](data.units)
-        out.append(c if unit is None else f"{c} [{unit.format(L=data.L, M=data.M)}]")
+        out.append(c if unit is None else f"{c} [{unit.format(L=data.L, M=data.M, F=data.F)}]")
     return tuple(out)
 
 
@@ -92,4 +94,22 @@ def several_loads(data: StudyData) -> pd.DataFrame:
     rows = data.loads[data.loads["experiment"].isin(exps)]
     cols = ["experiment", "model", "load", "m", "x0", "v0", "a", "t_start", "P_min_ratio",
             "P_max_ratio", "separated", "t_leave", "departure"]  # fmt: skip
+    return rows[cols].reset_index(drop=True)
+
+
+def sprung_loads(data: StudyData) -> pd.DataFrame:
+    """One row per geared load: its gear and sink rate, its peak gear force over its weight
+    (``load_factor``) and when, its peak compression, bounces and time in the air, and its
+    case's peaks of heave and pitch."""
+    if data.loads is None or "gear_k" not in data.loads:
+        return pd.DataFrame()
+    rows = data.loads[data.loads["gear_k"].notna()]
+    if rows.empty:
+        return pd.DataFrame()
+    peaks = data.several.set_index("case_id")[["z_peak", "theta_peak", "g0"]]
+    rows = rows.join(peaks, on="case_id")
+    rows = rows.assign(load_factor=rows["gear_force_max"] / (rows["m"] * rows["g0"]))
+    cols = ["experiment", "load", "m", "gear_k", "touchdown_sink_rate", "load_factor",
+            "t_gear_force_max", "compression_max", "bounces", "airborne_time", "z_peak",
+            "theta_peak"]  # fmt: skip
     return rows[cols].reset_index(drop=True)

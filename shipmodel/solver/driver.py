@@ -472,6 +472,9 @@ def solve(
     if tau_grid is not None and (tau_grid.size == 0 or tau_grid.min() < 0):
         raise ParameterError("tau", tau, "expected a non-empty grid of tau >= 0")
     n_cases, n_loads = len(cases), cases.n_loads
+    for b in cases.blocks:
+        if theta_term and not getattr(b, "takes_theta_term", True):
+            raise ParameterError("theta_term", True, f"not derived for {type(b).__name__}'s loads")
     if not n_cases:
         return empty_result(0, n_loads, tau_grid)
     rec, info, lay = solve_records(cases, settings, kernel, general)

@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 
 from pipeline.report import EXT_FIGURES, FIGURES, build_report
+from pipeline.report.figures import LANDING_FIGURES
 from pipeline.run import run_study
 from shipmodel import paper_ship
 from shipmodel.loads import DeckLoad, solve_reference_loads
@@ -112,6 +113,8 @@ def test_the_carrier_study_writes_its_tables(carrier):
         "launch_acceleration",
         "launch_mass",
         "sequence_interval",
+        "touchdown_histories",
+        "touchdown_map",
     }
     assert (summary["status"] == "ok").all()
     loads = pd.read_parquet(folder / "loads.parquet")
@@ -156,19 +159,24 @@ def test_the_carrier_report_shows_the_histories_and_the_interval_sweep(carrier):
     rep = build_report(folder)
     # no case of the paper's model: only the several-loads figures; the paper's and the
     # comparisons are listed as skipped, with why, in the report and on the command line
-    assert set(rep.figures) == set(EXT_FIGURES)
+    assert set(rep.figures) == set(EXT_FIGURES) | set(LANDING_FIGURES)
     assert set(rep.skipped) == set(FIGURES)
     assert set(rep.skipped.values()) == {
         "no case of the paper's model (one load at constant speed from t = 0)"
     }
-    for name in EXT_FIGURES:
+    for name in EXT_FIGURES + LANDING_FIGURES:
         assert (folder / "figures" / f"{name}.png").stat().st_size > 10_000, name
     table = rep.tables["several_loads"]
     assert set(table["experiment"]) == {
         "launch_histories",
         "landing_histories",
         "sequence_histories",
+        "touchdown_histories",
     }
+    sprung = rep.tables["sprung_loads"]  # the landings on a gear: the history and the map
+    assert set(sprung["experiment"]) == {"touchdown_histories", "touchdown_map"}
+    assert len(sprung) == 1 + 3 * 2 and (sprung["load_factor"] > 1.0).all()
+    assert "rigid case" in rep.captions["landing_histories"]  # the arrested landing beside it
     md = (folder / "report.md").read_text()
     assert "## Several loads (beyond the paper)" in md and "ext_peak_vs_interval" in md
     assert "The paper's conclusions" not in md and "several loads: t1" in md
@@ -182,7 +190,8 @@ def test_the_carrier_report_command_names_the_skipped_figures_once_per_reason(ca
     proc = run_cli([*SMALL_CARRIER, f"results_dir={folder.parent}"], module="pipeline.report")
     assert proc.returncode == 0, proc.stderr
     lines = proc.stderr.strip().splitlines()
-    assert lines[0].startswith(f"[shipstudy] report: {len(EXT_FIGURES)} figures, "
+    n_figures = len(EXT_FIGURES) + len(LANDING_FIGURES)
+    assert lines[0].startswith(f"[shipstudy] report: {n_figures} figures, "
                                f"{len(FIGURES)} skipped -> ")  # fmt: skip
     assert lines[1:] == [
         f"[shipstudy]   skipped {', '.join(FIGURES)}: no case of the paper's model (one load "

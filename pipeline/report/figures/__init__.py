@@ -11,14 +11,18 @@ sweep from their own tables, by :func:`pipeline.report.build.build_report`.
 
 from __future__ import annotations
 
-from . import comparisons, paper, several
+from . import comparisons, landing, paper, several
 from .common import Drawn, Family, FigureSpec
 
-__all__ = ["EXT_FIGURES", "FAMILIES", "FIGURES", "Drawn", "Family", "FigureSpec"]
+__all__ = [
+    "EXT_FIGURES", "FAMILIES", "FIGURES", "LANDING_FIGURES", "Drawn", "Family", "FigureSpec"
+]  # fmt: skip
 
-FAMILIES: list[Family] = [paper.FAMILY, comparisons.FAMILY, several.FAMILY]
+FAMILIES: list[Family] = [paper.FAMILY, comparisons.FAMILY, several.FAMILY, landing.FAMILY]
 
 #: The paper's figures and the comparisons (file names under figures/).
 FIGURES = tuple(f.name for fam in (paper.FAMILY, comparisons.FAMILY) for f in fam.figures)
 #: The several-loads figures.
 EXT_FIGURES = several.EXT_FIGURES
+#: The sprung loads' (landing) figures.
+LANDING_FIGURES = landing.LANDING_FIGURES
