@@ -308,3 +308,92 @@ def test_the_history_names_t1_the_end_of_the_run_when_a_load_stays(several_loads
         assert "t/t1 = 1 (last departure)" not in labels(fig)
     finally:
         data.loads = saved
+
+
+KS = np.array([1.0e4, 2.0e4, 4.0e4])  # gear stiffness [lbf/ft] of the synthetic landing map
+VS = np.array([0.0, 1.0, 2.0, 3.0])  # sink rate [ft/s]
+
+
+def load_factor(k, vs):  # the synthetic peak gear force over the weight, known
+    return 1.0 + vs * np.sqrt(k / 1.0e4)
+
+
+@pytest.fixture(scope="module")
+def landings(tmp_path_factory):
+    """A landing map (3 k x 4 sink rates, one geared load of 10 slug) and one landing with
+    series beside the rigid load of the same landing (its twin)."""
+    folder = tmp_path_factory.mktemp("synthetic_landing")
+    w = 10.0 * SHIP["g0"]
+    rows, load_rows, lseries, series = [], [], [], []
+    rigid = dict(model="mass", m=10.0, x0=0.5, v0=25.0, a=-30.0, t_start=0.0, h=1.0,
+                 driven=True, P_min_ratio=0.5, P_max_ratio=1.0, separated=False,
+                 tau_sep=np.nan, t_sep=np.nan, t_leave=np.nan, tau_leave=np.nan,
+                 departure="stays", status="ok")  # fmt: skip
+    nan_gear = dict(gear_k=np.nan, gear_c=np.nan, gear_m_unsprung=np.nan, gear_lift=np.nan,
+                    touchdown_t=np.nan, touchdown_sink_rate=np.nan, gear_force_max=np.nan,
+                    t_gear_force_max=np.nan, compression_max=np.nan, bounces=np.nan,
+                    airborne_time=np.nan)  # fmt: skip
+    for k in KS:
+        for vs in VS:
+            cid = f"map-{k:g}-{vs:g}"
+            rows.append(_row("map", "mass", 10.0 / SHIP["a"], 1.0, case_id=cid, n_loads=1,
+                             loads=json.dumps([{"model": "mass"}]), m=10.0,
+                             theta_absmax_norm=0.8 + 0.1 * vs,
+                             theta_absmax_norm_free=0.0))  # fmt: skip
+            load_rows.append(dict(rigid, case_id=cid, experiment="map", load=0, **dict(
+                nan_gear, gear_k=k, gear_c=360.0, gear_m_unsprung=0.0, gear_lift=0.0,
+                touchdown_t=0.0, touchdown_sink_rate=vs, gear_force_max=load_factor(k, vs) * w,
+                t_gear_force_max=0.01, compression_max=0.01, bounces=float(vs > 2.5),
+                airborne_time=0.0)))  # fmt: skip
+    t = np.linspace(0.0, 5.0, 41)
+    for cid, exp, geared in (("hist-sprung", "hist", True), ("hist-rigid", "rigid", False)):
+        rows.append(_row(exp, "mass", 10.0 / SHIP["a"], 1.0, case_id=cid,
+                         loads=json.dumps([{"model": "mass"}]), m=10.0))  # fmt: skip
+        gear = dict(nan_gear, gear_k=2.0e4, gear_c=360.0, gear_m_unsprung=0.0, gear_lift=0.0,
+                    touchdown_t=0.0, touchdown_sink_rate=3.3, gear_force_max=4 * w,
+                    t_gear_force_max=0.01, compression_max=0.04, bounces=0.0,
+                    airborne_time=0.0) if geared else nan_gear  # fmt: skip
+        load_rows.append(dict(rigid, case_id=cid, experiment=exp, load=0, **gear))
+        s = _series(cid, exp, "mass", 0.06, np.nan, 1.0 if geared else 0.5)
+        s = s.iloc[: t.size].assign(t=t)
+        series.append(s)
+        force = w * (1 + np.exp(-t))
+        lseries.append(pd.DataFrame(dict(case_id=cid, experiment=exp, load=0, tau=t / 5.0, t=t,
+                                         u=t, P=force, P_ratio=1 + np.exp(-t), on_deck=True,
+                                         w=t, compression=t,
+                                         gear_force=force if geared else np.nan)))  # fmt: skip
+    _write(folder, "summary", pd.DataFrame(rows), {"study": {"name": "synthetic"}})
+    _write(folder, "timeseries", pd.concat(series, ignore_index=True), {})
+    _write(folder, "loads", pd.DataFrame(load_rows), {})
+    _write(folder, "load_timeseries", pd.concat(lseries, ignore_index=True), {})
+    return StudyData(folder)
+
+
+def test_the_landing_family_draws_the_known_data(landings):
+    from pipeline.report.figures import landing
+
+    data = landings
+    assert landing.FAMILY.applies(data)
+    fig, note = landing.landing_map(data)
+    assert note == "experiment map" and _ink(fig) > 0.02
+    mesh = fig.axes[0].collections[0]
+    want = load_factor(KS[:, None], VS[None, :])
+    assert_allclose(np.asarray(mesh.get_array()).reshape(KS.size, VS.size), want, rtol=RTOL)
+    pitch = np.asarray(fig.axes[1].collections[0].get_array()).reshape(KS.size, VS.size)
+    assert_allclose(pitch, np.broadcast_to(0.8 + 0.1 * VS, pitch.shape), rtol=RTOL)
+
+    fig, note = landing.landing_load_factor(data)
+    assert note == "experiment map"
+    lines = _data_lines(fig.axes[0])
+    assert len(lines) == KS.size
+    for k, line in zip(KS, lines, strict=True):
+        assert_allclose(line.get_xydata(), np.c_[VS, load_factor(k, VS)], rtol=RTOL)
+    assert_allclose(_data_lines(fig.axes[2])[0].get_ydata(), (VS > 2.5).astype(float))
+
+    fig, note = landing.landing_histories(data)
+    assert note == "case hist-sprung, rigid case hist-rigid" and _ink(fig) > 0.02
+    t = np.linspace(0.0, 5.0, 41)
+    gear = _data_lines(fig.axes[0])[0]
+    assert_allclose(gear.get_xydata(), np.c_[t, 1 + np.exp(-t)], rtol=RTOL)
+    labels = [ln.get_label() for ln in fig.axes[1].lines]
+    assert "rigid mass" in labels and any(lab.startswith("sprung") for lab in labels)
