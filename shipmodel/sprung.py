@@ -339,8 +339,10 @@ class SprungBlock(StateBlock):
             # the gear against the sprung mass and the hull's point under it (bounds)
             inv = 1.0 / np.where(ms > 0, ms, 1.0) + 1.0 / lc.a + lt * lt / lc.A
             inv_air = 1.0 / np.where(ms > 0, ms, 1.0) + 1.0 / np.where(mu > 0, mu, 1.0)
-            on_deck = np.sqrt(k * inv) + c * inv
-            flying = np.where(mu > 0, np.sqrt(k * inv_air) + c * inv_air,
+            # a damped oscillator's eigenvalues: |lambda| = wn when underdamped, the larger
+            # root <= 2 zeta wn = c / m when overdamped
+            on_deck = np.maximum(np.sqrt(k * inv), c * inv)
+            flying = np.where(mu > 0, np.maximum(np.sqrt(k * inv_air), c * inv_air),
                               np.where(c > 0, k / np.where(c > 0, c, 1.0), 1.0))  # fmt: skip
             rho = np.maximum(rho, np.where(deck, on_deck, np.where(air, flying, 1.0)))
         return np.broadcast_to(rho, np.shape(t))

@@ -32,6 +32,8 @@ def test_every_option_composes_and_loads(group, option):
         overrides.append("load=paper_case_si")
     if group == "load" and option.endswith("_si"):
         overrides.append("ship=bhattacharyya_9_1_si")
+    if group == "sweep" and option.startswith("landing"):  # gear axes: a landing's load
+        overrides.append("load=carrier_landing")
     spec = spec_for(overrides)
     assert spec.n_cases >= 1
 

@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from pipeline.expand import SPRUNG_LOAD_FIELDS
 from pipeline.report import EXT_FIGURES, FIGURES, build_report
 from pipeline.report.figures import LANDING_FIGURES
 from pipeline.run import run_study
@@ -291,8 +292,9 @@ def test_random_valid_load_lists_load_and_expand(drawn):
             assert getattr(ld, k) == v, k
     table, load_table = expand_cases(spec)
     assert parse_loads(table["loads"].iloc[0]) == list(loads)  # the JSON round-trips exactly
-    rows = load_table.drop(columns=["case_id", "experiment", "load"]).to_dict("records")
-    assert [DeckLoad(**r) for r in rows] == list(loads)  # and so does the load table
+    assert load_table[list(SPRUNG_LOAD_FIELDS)].isna().all().all()  # rigid loads: no gear
+    rows = load_table.drop(columns=["case_id", "experiment", "load", *SPRUNG_LOAD_FIELDS])
+    assert [DeckLoad(**r) for r in rows.to_dict("records")] == list(loads)  # and the table
 
 
 BAD_LOAD_VALUES = st.sampled_from([
