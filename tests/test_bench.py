@@ -28,8 +28,6 @@ FIELDS = (
     "loads_runner_cases_per_s_carrier",
     "loads_runner_compose_s_sequence_1e4",
     "loads_general_us_per_case",
-    "sprung_us_per_case",
-    "sprung_over_loads_batch",
 )
 
 
@@ -37,7 +35,7 @@ FIELDS = (
 def test_make_bench_writes_its_fields(tmp_path):
     out = tmp_path / "bench" / "bench.json"
     args = (
-        "--only solver series runner loads loads_runner sprung --speeds 200 --subsample 3 "
+        "--only solver series runner loads loads_runner --speeds 200 --subsample 3 "
         f"--repeats 1 --loads-side 6 --out {out}"
     )
     run = subprocess.run(
