@@ -219,11 +219,9 @@ class SweepShipConf:
 
 @dataclass
 class GearConf:
-    """A load's landing gear or suspension (docs/model.md, "Sprung loads"): the load has one
-    when ``k`` is set (here, on its entry of ``load.loads`` or by a sweep axis); a null value
-    takes the load case's key of the same name, then the default (``c``, ``m_unsprung``,
-    ``lift``: 0). Units: k [force/length], c [force*time/length], m_unsprung [mass], lift
-    [-] (the share of the sprung weight carried by the wing, 0 to 1)."""
+    """A load's gear (docs/model.md, "Sprung loads"), set by ``k`` (here, on an entry or by
+    a sweep); a null takes the load case's key, then 0. Units: k [force/length], c
+    [force*time/length], m_unsprung [mass], lift [-] (the wing's share of the weight)."""
 
     k: float | None = None
     c: float | None = None

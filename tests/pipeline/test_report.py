@@ -16,6 +16,7 @@ from matplotlib import image
 from pipeline.report import EXT_FIGURES, FIGURES, build_report
 from pipeline.report.conclusions import THRESHOLD_CLAIM
 from pipeline.report.data import summary_digest
+from pipeline.report.figures import LANDING_FIGURES
 from pipeline.run import run_study
 from tests.pipeline.conftest import run_cli, spec_for
 
@@ -40,8 +41,9 @@ def paper_report(tmp_path_factory):
 def test_every_figure_is_drawn_and_not_blank(paper_report):
     folder, rep = paper_report
     assert set(rep.figures) == set(FIGURES)
-    # only the several-loads figures are skipped, and the report says why
-    assert rep.skipped == dict.fromkeys(EXT_FIGURES, "no several-loads experiment")
+    # only the several-loads and the landing figures are skipped, and the report says why
+    assert rep.skipped == {**dict.fromkeys(EXT_FIGURES, "no several-loads experiment"),
+                           **dict.fromkeys(LANDING_FIGURES, "no load with a gear")}  # fmt: skip
     md = (folder / "report.md").read_text()
     assert f"- {', '.join(EXT_FIGURES)}: skipped, no several-loads experiment" in md
     for name in FIGURES:
