@@ -9,8 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from shipmodel import ParameterError, paper_ship
-from shipmodel.cases import LoadCases
+from shipmodel import LoadCases, ParameterError, paper_ship
 from shipmodel.loads import DeckLoad, Gear, Touchdown, kinematics, solve_reference_loads
 from shipmodel.reference_sprung import solve_reference_sprung
 from shipmodel.sprung import SprungBlock
