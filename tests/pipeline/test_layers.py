@@ -17,7 +17,7 @@ from pipeline.layout import PROJECT_ROOT
 
 PACKAGE = PROJECT_ROOT / "pipeline"
 #: The leaves: they import no module of the package but each other's, in this order.
-LEAVES = ("layout", "errors", "schema", "tables", "analysis", "fsio")
+LEAVES = ("layout", "errors", "schema_ship", "schema", "tables", "analysis", "fsio")
 #: What ``pipeline.report`` may import of the package (besides itself).
 REPORT_MAY_IMPORT = {f"pipeline.{m}" for m in (*LEAVES, "compose", "naming")}
 #: The run stage: the only modules that may start processes.
