@@ -201,15 +201,17 @@ def _tails(rd: Round, plan: Plan, code, n, settings) -> Array:
 
 def _solve_round(lc, rd: Round, code, n, tail_end, st: RunState, lay: Layout) -> None:
     """Solve the round's groups, find their losses of contact, and record them."""
-    key = 3 * n + code
-    keys = np.unique(key)
+    # the groups: one per (steps, kernel) pair, in the order of the pairs
+    pairs, which = np.unique(np.stack([n, code], axis=1), axis=0, return_inverse=True)
+    which = which.ravel()
     groups: dict[int, tuple] = {}
     for c, name in enumerate(KERNEL_CODES):
-        plan = [(int(k) // 3, np.nonzero(key == k)[0]) for k in keys if k % 3 == c]
+        mine = np.nonzero(pairs[:, 1] == c)[0]
+        plan = [(int(pairs[j, 0]), np.nonzero(which == j)[0]) for j in mine]
         if plan:
-            for (nk, g), smp in zip(plan, KERNELS[name].solve(rd, plan), strict=True):
-                groups[int(nk) * 3 + c] = (nk, g, smp)
-    ordered = [groups[int(k)] for k in keys]
+            for j, (nk, g), smp in zip(mine, plan, KERNELS[name].solve(rd, plan), strict=True):
+                groups[int(j)] = (nk, g, smp)
+    ordered = [groups[j] for j in range(len(pairs))]
     seps = _round_data(rd, ordered, st, lay) if not rd.theta_term else {}
     for gi, (nk, g, smp) in enumerate(ordered):
         if rd.theta_term:
