@@ -35,6 +35,7 @@ __all__ = [
     "Composed",
     "check_command_line",
     "compose",
+    "compose_checked",
     "compose_with_choices",
     "composition_error",
     "composition_problem",
@@ -133,23 +134,33 @@ def composition_error(err: Exception, overrides: Sequence[str] = ()) -> str:
     return ": ".join(lines[:2]) or type(err).__name__
 
 
+def compose_checked(
+    overrides: Sequence[str],
+    config_dir: str | Path | None = None,
+    config_name: str = "config",
+) -> Composed | str:
+    """:func:`compose_with_choices`, or what is wrong with composing ``overrides`` (Hydra's
+    error, or a key the schema does not know) as one line."""
+    overrides = list(overrides)
+    try:
+        composed = compose_with_choices(overrides, config_dir, config_name)
+    except (HydraException, OmegaConfBaseException) as err:
+        return composition_error(err, overrides)
+    extra = schema.unknown_key(composed.cfg)
+    if extra is not None:
+        key, value, allowed = extra
+        return f"{key}={value!r}: not a key of the schema; expected one of {allowed}"
+    return composed
+
+
 def composition_problem(
     overrides: Sequence[str],
     config_dir: str | Path | None = None,
     config_name: str = "config",
 ) -> str | None:
-    """What is wrong with composing ``overrides`` (Hydra's error, or a key the schema does not
-    know), as one line, or None."""
-    overrides = list(overrides)
-    try:
-        cfg = compose(overrides, config_dir, config_name)
-    except (HydraException, OmegaConfBaseException) as err:
-        return composition_error(err, overrides)
-    extra = schema.unknown_key(cfg)
-    if extra is not None:
-        key, value, allowed = extra
-        return f"{key}={value!r}: not a key of the schema; expected one of {allowed}"
-    return None
+    """What is wrong with composing ``overrides`` (:func:`compose_checked`), or None."""
+    found = compose_checked(overrides, config_dir, config_name)
+    return found if isinstance(found, str) else None
 
 
 def check_command_line(argv: Sequence[str] | None = None) -> None:

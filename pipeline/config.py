@@ -120,10 +120,11 @@ def _runner(r: DictConfig) -> RunnerSpec:
     )
 
 
-def _check_size(nodes: list[_Node], max_cases: int) -> None:
-    """Refuse a study of more than ``max_cases`` cases, counted from the lengths of its axes
-    (ships times load cases, per experiment) before any axis is built or any hull computed,
-    so that a grid too large is refused in constant memory and time."""
+def _check_size(nodes: list[_Node], max_cases: int, from_hull: bool) -> None:
+    """Refuse a study of more than ``max_cases`` cases, or a hull sweep of more than
+    :data:`MAX_HULLS` hulls, counted from the lengths of its axes (ships times load cases,
+    per experiment) before any axis is built or any hull computed, so that a grid too large
+    is refused in constant memory and time."""
     total = 0
     for node in nodes:
         sweep, load = node.sweep, node.load
@@ -135,6 +136,16 @@ def _check_size(nodes: list[_Node], max_cases: int) -> None:
         if ship is not None and ship.get("hull") is not None:
             ship_axes += [ship.hull.get(k) for k in HULL_AXES]
         n_ships = math.prod(axis_len(v) for v in ship_axes)
+        hulls = {} if ship is None or ship.get("hull") is None else ship.hull
+        swept = {f"hull.{k}": axis_len(v) for k, v in hulls.items() if v is not None}
+        if from_hull and math.prod(swept.values()) > MAX_HULLS:
+            sk = f"{node.key}sweep" if node.key else "sweep"
+            raise ConfigError(
+                f"{sk}.ship.hull",
+                swept,
+                f"{math.prod(swept.values())} hulls: at most {MAX_HULLS} per experiment (each "
+                "costs about a second of strip theory)",
+            )
         if any(v is not None for v in ship_axes) and n_ships * n_loads > max_cases:
             raise ConfigError(
                 "runner.max_cases",
@@ -206,13 +217,13 @@ def load_study(
         key, value, allowed = extra
         raise ConfigError(key, value, f"not a key of the schema; expected one of {allowed}")
     ships = Ships(OmegaConf.to_container(cfg.ship, resolve=True), mapper)
-    base = ships.point({}, "sweep")
     solver, tau = _solver(cfg.solver)
     runner = _runner(cfg.runner)
     nodes = _experiment_nodes(cfg)
-    _check_size(nodes, runner.max_cases)
+    _check_size(nodes, runner.max_cases, ships.from_hull)
     if cfg.report.dpi < 150:
         raise ConfigError("report.dpi", cfg.report.dpi, "expected at least 150")
+    base = ships.point({}, "sweep")  # the study's own ship (a hull: computed here)
     mass_reference = str(cfg.mass_reference)
     experiments = tuple(_experiment(node, ships, mass_reference) for node in nodes)
     return StudySpec(

@@ -102,14 +102,28 @@ def _grid(point: ShipPoint) -> np.ndarray:
     return np.unique(np.concatenate([grid, used]))
 
 
+#: The frequency tables computed in this process, by hull id: a table is a function of the
+#: hull's config node and units alone, which the id hashes (strip theory on the grid costs
+#: seconds; a table is a few kB). At most :data:`_MAX_TABLES`, the oldest dropped first.
+_TABLES: dict[str, pd.DataFrame] = {}
+_MAX_TABLES = 32
+
+
 def _frequency_table(point: ShipPoint) -> pd.DataFrame:
-    hd = added_mass_damping(point.hull, _grid(point))
-    frame: dict[str, Any] = {"hull_id": hull_id(point), "omega": np.asarray(hd.omega, float)}
-    for k in ("a", "b", "d", "e", "A", "B", "D", "E"):
-        frame[k] = np.asarray(getattr(hd, k), float)
-    frame["omega_heave"] = float(point.strip.omega_heave)
-    frame["omega_pitch"] = float(point.strip.omega_pitch)
-    return pd.DataFrame(frame)
+    """The hull's eq. (3) coefficients over :func:`_grid` (computed once per hull and
+    process)."""
+    key = hull_id(point)
+    if key not in _TABLES:
+        hd = added_mass_damping(point.hull, _grid(point))
+        frame: dict[str, Any] = {"hull_id": key, "omega": np.asarray(hd.omega, float)}
+        for k in ("a", "b", "d", "e", "A", "B", "D", "E"):
+            frame[k] = np.asarray(getattr(hd, k), float)
+        frame["omega_heave"] = float(point.strip.omega_heave)
+        frame["omega_pitch"] = float(point.strip.omega_pitch)
+        if len(_TABLES) >= _MAX_TABLES:
+            del _TABLES[next(iter(_TABLES))]
+        _TABLES[key] = pd.DataFrame(frame)
+    return _TABLES[key].copy()
 
 
 def hull_tables(points: list[ShipPoint], grid: ShipPoint) -> tuple[pd.DataFrame, pd.DataFrame]:

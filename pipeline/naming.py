@@ -16,7 +16,9 @@ and ``timeseries`` that the study replaces). A job of a Hydra multirun lands in
 
 from __future__ import annotations
 
+import functools
 import hashlib
+import importlib.resources
 import json
 import shlex
 from collections.abc import Mapping, Sequence
@@ -30,7 +32,7 @@ from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
 from .compose import compose, compose_with_choices
-from .layout import base_dir
+from .layout import CONFIG_MODULE, CONFIG_PATH, base_dir
 
 __all__ = [
     "GROUPS",
@@ -63,6 +65,11 @@ def result_config(cfg: DictConfig) -> dict[str, Any]:
     return {k: v for k, v in tree.items() if k not in drop}
 
 
+def _json_tree(cfg: DictConfig) -> dict[str, Any]:
+    """:func:`result_config` through canonical JSON, as :func:`_reference` returns it."""
+    return json.loads(json.dumps(result_config(cfg), sort_keys=True, default=str))
+
+
 def config_digest(cfg: DictConfig) -> str:
     """BLAKE2b (8 bytes, hex) of the canonical JSON of :func:`result_config`."""
     text = json.dumps(result_config(cfg), sort_keys=True, default=str)
@@ -86,16 +93,40 @@ def _multirun() -> bool:
     return HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN
 
 
-def _reference(choices: Mapping[str, Any]) -> DictConfig:
-    """The config the study, load and sweep options alone compose to."""
+def _tree_stamp() -> tuple[tuple[str, int, int], ...]:
+    """Every YAML file of the installed config tree with its modification time and size: what
+    a composition through the compose API reads (besides the schema, which is code)."""
+    if CONFIG_PATH.startswith("pkg://"):
+        root = Path(str(importlib.resources.files(CONFIG_MODULE)))
+    else:
+        root = Path(CONFIG_PATH)
+    return tuple(
+        (str(p.relative_to(root)), st.st_mtime_ns, st.st_size)
+        for p in sorted(root.rglob("*.yaml"))
+        for st in [p.stat()]
+    )
+
+
+@functools.lru_cache(maxsize=64)
+def _tree_reference(overrides: tuple[str, ...], stamp: tuple) -> str:
+    """:func:`result_config` of the installed tree composed with ``overrides``, as canonical
+    JSON; memoised by the tree's file stamps (``stamp``), so that an edited file is read
+    again."""
+    return json.dumps(_json_tree(compose(list(overrides))), sort_keys=True)
+
+
+def _reference(choices: Mapping[str, Any]) -> dict[str, Any]:
+    """:func:`_json_tree` of the config the study, load and sweep options alone compose to
+    (within a running Hydra app, over its search path; else the installed tree's, the same
+    options composing to the same config until a file of the tree changes)."""
     overrides = [f"{g}={choices[g]}" for g in GROUPS if choices.get(g) is not None]
     if GlobalHydra.instance().is_initialized():
         if HydraConfig.initialized() and HydraConfig.get().searchpath:
             # a user's folder given as hydra.searchpath (--config-dir is in the global one)
             paths = ",".join(f"'{p}'" for p in HydraConfig.get().searchpath)
             overrides.append(f"hydra.searchpath=[{paths}]")
-        return hydra_compose(config_name="config", overrides=overrides)
-    return compose(overrides)
+        return _json_tree(hydra_compose(config_name="config", overrides=overrides))
+    return json.loads(_tree_reference(tuple(overrides), _tree_stamp()))
 
 
 def study_name(
@@ -117,7 +148,7 @@ def study_name(
     if _multirun() if multirun is None else multirun:
         return f"{base}-multirun"  # each job's subfolder (job_subdir) names its overrides
     choices = _hydra_choices() if choices is None else choices
-    if choices is not None and result_config(_reference(choices)) == result_config(cfg):
+    if choices is not None and _reference(choices) == _json_tree(cfg):
         return base
     return f"{base}-{config_digest(cfg)[:8]}"
 

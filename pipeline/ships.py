@@ -168,16 +168,8 @@ class Ships:
         return axes
 
     def points(self, axes: dict[str, np.ndarray], sk: str) -> tuple[ShipPoint, ...]:
-        """Every ship of the cartesian product of ``axes`` (first axis outermost); at most
-        :data:`MAX_HULLS` hulls."""
-        n = int(np.prod([len(v) for v in axes.values()])) if axes else 1
-        if self.from_hull and n > MAX_HULLS:
-            raise ConfigError(
-                f"{sk}.ship.hull",
-                {k: len(v) for k, v in axes.items()},
-                f"{n} hulls: at most {MAX_HULLS} per experiment (each costs about a second of "
-                "strip theory)",
-            )
+        """Every ship of the cartesian product of ``axes`` (first axis outermost; their number
+        is bounded by :data:`MAX_HULLS` before: :func:`pipeline.config.load_study`)."""
         names = list(axes)
         combos = [
             dict(zip(names, (float(v) for v in combo), strict=True))

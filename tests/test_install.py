@@ -1,7 +1,7 @@
 """The ways in of an installed shipstudy, run as a user runs them: the console scripts from a
-folder outside the checkout (``--help``, ``--cfg job``, a run and its report), the README's
-own-config example (``--config-dir``), a wheel installed into a fresh venv, and the README's
-DuckDB example."""
+folder outside the checkout (``--help``, ``--cfg job``, and the README's own-config example
+with ``--config-dir``: a run and its report), a wheel installed into a fresh venv, and the
+README's DuckDB example."""
 
 from __future__ import annotations
 
@@ -52,8 +52,12 @@ def _write_example(folder: Path) -> list[list[str]]:
     return commands
 
 
-def test_console_scripts_work_from_any_folder(tmp_path):
-    """The console scripts of the dev install, started outside the checkout."""
+def test_console_scripts_and_the_readme_own_config_example_work_from_any_folder(tmp_path):
+    """The console scripts of the dev install, started in a folder outside the checkout:
+    ``--help`` of both, ``--cfg job``, then the README's own-config example as written
+    (``--config-dir``: the run and its report) and the run again with ``hydra.searchpath``
+    (its cases from the cache). The results go to a temporary folder (in a checkout a relative
+    ``results_dir`` would land in the project); nothing else is written into the folder."""
     work = tmp_path / "work"
     work.mkdir()
     run, report = str(DEV_BIN / "shipstudy-run"), str(DEV_BIN / "shipstudy-report")
@@ -65,37 +69,20 @@ def test_console_scripts_work_from_any_folder(tmp_path):
     assert proc.returncode == 0, proc.stderr
     cfg = yaml.safe_load(proc.stdout)
     assert cfg["sweep"]["label"] == "speed" and cfg["runner"]["backend"] == "loky"
-    out = tmp_path / "results"
-    args = [f"results_dir={out}", "name=s", "runner.n_jobs=1", "solver.tau_num=11"]
-    proc = _run([run, *args], work)
-    assert proc.returncode == 0, proc.stderr
-    assert "2 cases (2 solved" in proc.stderr
-    proc = _run([report, *args], work)
-    assert proc.returncode == 0, proc.stderr
-    assert (out / "s" / "summary.parquet").is_file() and (out / "s" / "report.html").is_file()
-    assert not list(work.iterdir())  # nothing written into the current folder
-
-
-def test_the_readme_own_config_example_with_config_dir_and_searchpath(tmp_path):
-    """The README's example through the dev install, once with ``--config-dir`` as written and
-    once with ``hydra.searchpath``; the results go to a temporary folder (in a checkout a
-    relative ``results_dir`` would land in the project)."""
-    commands = _write_example(tmp_path)
+    commands = _write_example(work)
     out = tmp_path / "results"
     assert [c[0] for c in commands] == ["shipstudy-run", "shipstudy-report"]
     for cmd in commands:
-        proc = _run([str(DEV_BIN / cmd[0]), *cmd[1:], f"results_dir={out}"], tmp_path)
+        proc = _run([str(DEV_BIN / cmd[0]), *cmd[1:], f"results_dir={out}"], work)
         assert proc.returncode == 0, proc.stderr
     summary = pd.read_parquet(out / "mine" / "summary.parquet")
     assert len(summary) == 5 and set(summary["model"]) == {"mass"}
     assert (out / "mine" / "report.html").is_file()
-    searchpath = f"hydra.searchpath=[file://{tmp_path / 'myconf'}]"
-    proc = _run(
-        [str(DEV_BIN / "shipstudy-run"), searchpath, "study=mine", f"results_dir={out}"],
-        tmp_path,
-    )
+    searchpath = f"hydra.searchpath=[file://{work / 'myconf'}]"
+    proc = _run([run, searchpath, "study=mine", f"results_dir={out}"], work)
     assert proc.returncode == 0, proc.stderr
     assert "5 cases (0 solved, 5 cached" in proc.stderr
+    assert [p.name for p in work.iterdir()] == ["myconf"]  # nothing written into the folder
 
 
 @pytest.mark.slow
@@ -146,9 +133,6 @@ def test_a_wheel_in_a_fresh_venv_runs_a_study_from_any_folder(tmp_path):
     bin_ = venv / "bin"
     proc = _run([str(bin_ / "shipstudy-run"), "--help"], work)
     assert proc.returncode == 0 and "study: carrier, paper" in proc.stdout, proc.stderr
-    proc = _run([str(bin_ / "shipstudy-run"), "--cfg", "job", "study=paper"], work)
-    assert proc.returncode == 0, proc.stderr
-    assert yaml.safe_load(proc.stdout)["study"]["name"] == "paper"
     for cmd in _write_example(work):
         proc = _run([str(bin_ / cmd[0]), *cmd[1:]], work)
         assert proc.returncode == 0, proc.stderr

@@ -40,15 +40,17 @@ def results(tmp_path: Path) -> Path:
 def config_error(overrides: list[str]) -> str | None:
     """What the command line says of ``overrides``, in-process: the one line after
     ``shipstudy: invalid configuration: `` (composition and the closed schema as
-    ``pipeline.compose`` checks them, then the values), or None when the configuration is valid."""
-    from pipeline.compose import composition_problem
+    ``pipeline.compose`` checks them, then the values), or None when the configuration is valid.
+    One composition: the values are checked on it without resolving the folder's name first
+    (which needs a second; the name only names a folder, and every value is checked before it)."""
+    from pipeline.compose import compose_checked
     from pipeline.config import ConfigError, load_study
 
-    line = composition_problem(overrides)
-    if line is not None:
-        return line
+    found = compose_checked(overrides)
+    if isinstance(found, str):
+        return found
     try:
-        load_study(compose_cfg(overrides))
+        load_study(found.cfg)
     except ConfigError as err:
         return str(err)
     return None

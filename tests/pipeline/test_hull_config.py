@@ -160,6 +160,28 @@ def test_a_fixed_hull_sweep_is_the_ship_given_by_its_coefficients(tmp_path):
     pd.testing.assert_frame_equal(hull[coeff.columns], coeff, check_exact=True)
 
 
+def test_a_hulls_frequency_table_is_computed_once_per_process(monkeypatch):
+    """hull_frequencies.parquet's table is a function of the hull's config node (its id):
+    strip theory on the grid runs once per hull; a copy is returned each time."""
+    import pipeline.hull as hull_mod
+
+    calls = []
+    real = hull_mod.added_mass_damping
+    monkeypatch.setattr(hull_mod, "_TABLES", {})
+    monkeypatch.setattr(hull_mod, "added_mass_damping", lambda *a: calls.append(a) or real(*a))
+    spec = spec_for(["ship=table1_hull", *INF])
+    hull_mod.hull_outputs(spec)
+    freqs = hull_mod.hull_outputs(spec)[1][1]  # (name, table, schema) of hull_frequencies
+    assert len(calls) == 1
+    freqs["b"] = -1.0  # the caller's copy
+    again = hull_mod.hull_outputs(spec)[1][1]
+    assert len(calls) == 1 and (again["b"] >= 0).all()
+    other = spec_for(["ship=table1_hull", *INF, "ship.hull.beam=3.0"])
+    wide = hull_mod.hull_outputs(other)[1][1]
+    assert len(calls) == 2 and wide["hull_id"].iloc[0] != again["hull_id"].iloc[0]
+    assert not wide["a"].equals(again["a"])
+
+
 def test_the_hull_tables_carry_units(tmp_path):
     res = run_study(
         spec_for([f"results_dir={tmp_path}", "ship=table1_hull", *INF, *SMALL, "name=t"])
@@ -212,7 +234,9 @@ def test_the_readme_hull_examples_run_through_make(tmp_path):
     ]
     small = {
         0: f" results_dir={tmp_path} study.experiments.speed_sweep.sweep.v0_norm.num=20"
-        " study.experiments.mass_ratio_sweep.sweep.v0_norm.num=20",
+        " study.experiments.mass_ratio_sweep.sweep.v0_norm.num=20"
+        " study.experiments.speed_mass_ratio_map.sweep.v0_norm.num=12"
+        " study.experiments.speed_mass_ratio_map.sweep.mass_ratio.num=10",
         1: f" results_dir={tmp_path} sweep.v0_norm.num=20",
     }
     folders, runs = [], []

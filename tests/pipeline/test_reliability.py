@@ -166,23 +166,16 @@ def test_a_failing_case_is_recorded_and_the_others_complete(tmp_path):
 
 @pytest.mark.slow
 def test_a_killed_run_leaves_earlier_results_and_the_rerun_reuses_its_cache(tmp_path):
+    from pipeline.run import execute
+
     common = [f"results_dir={tmp_path}", "name=killed", "runner.progress=false"]
-    first = run_cli([*common, "sweep=speed", "sweep.v0_norm.num=50"])
-    assert first.returncode == 0, first.stderr
+    assert execute(spec_for([*common, "sweep=speed", "sweep.v0_norm.num=50"])) == 0
     before = pd.read_parquet(tmp_path / "killed" / "summary.parquet")
 
-    big = [
-        *common,
-        "sweep=speed",
-        "sweep.v0_norm.num=6000",
-        "sweep.mass_ratio=[0.03,0.06,0.1]",
-        "load.m=null",
-        "runner.chunk_size=256",
-    ]
     cache = tmp_path / ".cache"
     seen = set(cache.rglob("*.parquet"))
     proc = subprocess.Popen(
-        [sys.executable, "-m", "pipeline.run", *big],
+        [sys.executable, "-m", "pipeline.run", *common, *STOPPED],
         cwd=PROJECT_ROOT,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
@@ -192,7 +185,7 @@ def test_a_killed_run_leaves_earlier_results_and_the_rerun_reuses_its_cache(tmp_
     while time.monotonic() < deadline and proc.poll() is None:
         if len(set(cache.rglob("*.parquet")) - seen) >= 2:  # it has stored solved chunks
             break
-        time.sleep(0.05)
+        time.sleep(0.01)
     assert proc.poll() is None, "the run finished before it could be killed"
     os.killpg(proc.pid, signal.SIGKILL)  # the runner and its workers
     proc.wait()
@@ -200,12 +193,12 @@ def test_a_killed_run_leaves_earlier_results_and_the_rerun_reuses_its_cache(tmp_
 
     after = pd.read_parquet(tmp_path / "killed" / "summary.parquet")
     pd.testing.assert_frame_equal(after, before, check_exact=True)
-    rerun = run_cli(big)
-    assert rerun.returncode == 0, rerun.stderr
-    last = rerun.stderr.strip().splitlines()[-1]
-    cached = int(last.split(" solved, ")[1].split(" cached")[0])
-    assert cached >= 256, last
-    assert len(pd.read_parquet(tmp_path / "killed" / "summary.parquet")) == 36000
+    rerun = execute(spec_for([*common, *STOPPED]))
+    assert rerun == 0
+    log = (tmp_path / "killed" / "run.log").read_text().strip().splitlines()[-1]
+    cached = int(log.split(" solved, ")[1].split(" cached")[0])
+    assert cached >= STOPPED_CHUNK, log
+    assert len(pd.read_parquet(tmp_path / "killed" / "summary.parquet")) == STOPPED_CASES
     assert not list((tmp_path / "killed").glob(".*.tmp"))
 
 
@@ -541,8 +534,14 @@ def test_summary_in_many_row_groups_equals_one(tmp_path, monkeypatch):
 
 # --- concurrent runs, Ctrl-C: real processes ----------------------------------------------------
 
-BIG = ["sweep=speed", "sweep.v0_norm.num=6000", "sweep.mass_ratio=[0.03,0.06,0.1]",
-       "load.m=null", "runner.chunk_size=256", "runner.progress=false"]  # fmt: skip
+# A run stopped mid-solve: 6,000 cases (2 models x 3 ratios x 1,000 speeds) in chunks of 32
+# (188 chunks, about two seconds of solving after the second chunk is stored: long enough to
+# be stopped while it solves; where a signal must find it mid-run it is frozen with SIGSTOP
+# first, so that no timing decides the outcome), small enough that a rerun costs little.
+STOPPED_CASES, STOPPED_CHUNK = 6000, 32
+STOPPED = ["sweep=speed", "sweep.v0_norm.num=1000", "sweep.mass_ratio=[0.03,0.06,0.1]",
+           "load.m=null", f"runner.chunk_size={STOPPED_CHUNK}",
+           "runner.progress=false"]  # fmt: skip
 
 
 def _start(args, **kw):
@@ -563,55 +562,66 @@ def _wait_for(predicate, proc, timeout=120.0):
     while time.monotonic() < deadline and proc.poll() is None:
         if predicate():
             return True
-        time.sleep(0.05)
+        time.sleep(0.01)
     return False
 
 
 @pytest.mark.slow
 def test_a_second_run_of_the_same_name_is_refused_while_the_first_writes(tmp_path):
+    from pipeline.run import execute
+
     common = [f"results_dir={tmp_path}", "name=busy"]
-    first = _start([*common, *BIG, "runner.n_jobs=1", "runner.cache=false"])
+    first = _start([*common, *STOPPED, "runner.n_jobs=1", "runner.cache=false"])
     lock = tmp_path / ".locks" / "busy.lock"
     assert _wait_for(lambda: lock.exists() and lock.read_text().startswith("run pid"), first)
-    second = run_cli([*common, "runner.n_jobs=1"])
-    assert first.poll() is None, "the first run ended before the second started"
+    os.kill(first.pid, signal.SIGSTOP)  # it holds the lock, frozen, while the second tries
+    try:
+        assert first.poll() is None, "the first run ended before the second started"
+        second = run_cli([*common, "runner.n_jobs=1"])
+    finally:
+        os.kill(first.pid, signal.SIGCONT)
     lines = second.stderr.strip().splitlines()
     assert second.returncode == 4 and len(lines) == 1, second.stderr
     assert "another run is writing" in lines[0] and f"pid {first.pid}" in lines[0]
     assert first.wait(timeout=300) == 0, first.stderr.read()
     first.stderr.close()
-    assert len(pd.read_parquet(tmp_path / "busy" / "summary.parquet")) == 36000
-    assert "36000 cases" in (tmp_path / "busy" / "run.log").read_text()  # not the second's log
+    assert len(pd.read_parquet(tmp_path / "busy" / "summary.parquet")) == STOPPED_CASES
+    assert f"{STOPPED_CASES} cases" in (tmp_path / "busy" / "run.log").read_text()  # its own log
     # the lock goes with the process: the next run proceeds
-    assert run_cli([*common, "runner.n_jobs=1"]).returncode == 0
+    assert execute(spec_for([*common, "runner.n_jobs=1"])) == 0
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_ctrl_c_keeps_the_cache_stops_the_workers_and_says_how_to_resume(tmp_path, sig):
+    from pipeline.run import execute
+
     psutil = pytest.importorskip("psutil")
     common = [f"results_dir={tmp_path}", "name=stop"]
-    assert run_cli([*common, "sweep=speed", "sweep.v0_norm.num=20"]).returncode == 0
+    spec = spec_for([*common, "sweep=speed", "sweep.v0_norm.num=20", "runner.n_jobs=1"])
+    assert execute(spec) == 0
     before = _snapshot(tmp_path / "stop")
     cache = tmp_path / ".cache"
     seen = set(cache.rglob("*.parquet"))
-    proc = _start([*common, *BIG])
+    proc = _start([*common, *STOPPED])
     assert _wait_for(lambda: len(set(cache.rglob("*.parquet")) - seen) >= 2, proc)
+    os.kill(proc.pid, signal.SIGSTOP)  # frozen mid-run: the signal below finds it solving
     workers = psutil.Process(proc.pid).children(recursive=True)
-    assert workers, "no worker processes"
     os.kill(proc.pid, sig)  # the parent only: the workers must be stopped by it
+    os.kill(proc.pid, signal.SIGCONT)
+    assert workers, "no worker processes"
     err = proc.communicate(timeout=60)[1]
     assert proc.returncode == 128 + sig, err
     lines = err.strip().splitlines()
     assert "Traceback" not in err and lines[-1].startswith("shipstudy: interrupted: "), err
-    kept = int(lines[-1].split("interrupted: ")[1].split(" of 36000")[0])
-    assert kept >= 256 and "run the same command again to resume" in lines[-1]
+    kept = int(lines[-1].split("interrupted: ")[1].split(f" of {STOPPED_CASES}")[0])
+    assert kept >= STOPPED_CHUNK and "run the same command again to resume" in lines[-1]
     gone = psutil.wait_procs(workers, timeout=10)[1]
     assert not gone, f"workers left running: {gone}"
     after = _snapshot(tmp_path / "stop")
     assert after["summary.parquet"] == before["summary.parquet"]
-    rerun = run_cli([*common, *BIG])
-    assert rerun.returncode == 0, rerun.stderr
+    assert execute(spec_for([*common, *STOPPED])) == 0  # the rerun resumes
     # at least what the line said (a chunk stored as the signal arrived may not be counted)
-    cached = int(rerun.stderr.splitlines()[-1].split(" solved, ")[1].split(" cached")[0])
-    assert cached >= kept
+    log = (tmp_path / "stop" / "run.log").read_text().strip().splitlines()[-1]
+    cached = int(log.split(" solved, ")[1].split(" cached")[0])
+    assert cached >= kept, log

@@ -1,6 +1,7 @@
 """The report from a small paper-like run: every figure present and not blank, the tables and
 conclusions hold values recomputed here from the Parquet data, the report records the summary
-it was built from, and a multirun's report is found from the run's own overrides."""
+it was built from. (A multirun's report: tests/pipeline/test_results_folders.py, which runs the
+README's multirun once for its tests.)"""
 
 from __future__ import annotations
 
@@ -214,46 +215,24 @@ def test_a_users_speed_sweep_gets_the_sweep_figures(tmp_path):
     assert "cmp_max_heave_map" in rep.skipped  # one mass ratio is no map
 
 
-def test_report_cli_and_it_never_imports_the_solver(paper_report):
-    folder, _ = paper_report
-    proc = run_cli(
-        [f"results_dir={folder.parent}", *SMALL_PAPER, "report.peak_window=contact"],
-        module="pipeline.report",
-    )
+def test_report_cli_and_it_never_imports_the_solver(tmp_path):
+    """``python -m pipeline.report`` with the run's overrides (and a report key, which does not
+    change the folder) finds the folder of the run made in process; the report stage never
+    imports the solver."""
+    args = [f"results_dir={tmp_path}", "solver.tau_num=21"]
+    spec = spec_for(args)
+    run_study(spec)
+    proc = run_cli([*args, "report.peak_window=contact"], module="pipeline.report")
     assert proc.returncode == 0, proc.stderr
-    assert str(folder / "report.html") in proc.stderr  # the same folder as the run's
+    assert str(spec.folder / "report.html") in proc.stderr  # the same folder as the run's
     code = "import sys, pipeline.report; print(any(m.startswith('shipmodel') for m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 
 
-def test_report_of_a_missing_study_fails_cleanly(tmp_path):
-    proc = run_cli([f"results_dir={tmp_path}", "name=nothing"], module="pipeline.report")
-    assert proc.returncode == 2 and "run the study first" in proc.stderr
-    assert "Traceback" not in proc.stderr
-
-
-@pytest.mark.slow  # six Hydra jobs in two processes: about 20 s, 50 s on a loaded machine
-def test_a_multiruns_report_from_the_runs_own_overrides(tmp_path):
-    """The README's multirun, with a short sweep: one report per job and an index of them."""
-    overrides = ["name=damping", "ship.b=80,106.7,130", "sweep=speed",
-                 "sweep.v0_norm.num=12", "runner.progress=false"]  # fmt: skip
-    run = run_cli(["-m", f"results_dir={tmp_path}", *overrides])
-    assert run.returncode == 0, run.stderr
-    rep = run_cli(["-m", f"results_dir={tmp_path}", *overrides], module="pipeline.report")
-    assert rep.returncode == 0, rep.stderr
-    jobs = sorted(p for p in (tmp_path / "damping").iterdir() if p.is_dir())
-    assert [j.name.split(",")[0] for j in jobs] == ["ship.b=106.7", "ship.b=130", "ship.b=80"]
-    index = (tmp_path / "damping" / "index.md").read_text()
-    for job in jobs:
-        assert (job / "report.html").is_file() and (job / "figures").is_dir()
-        assert f"({job.name}/report.html)" in index
-        assert summary_digest(job / "summary.parquet") in index
-        assert pd.read_parquet(job / "summary.parquet")["b"].nunique() == 1
-    assert (tmp_path / "damping" / "index.html").is_file()
-
-
 def test_the_console_script_finds_the_config_from_any_folder(tmp_path):
+    """A missing study, from a folder outside the checkout: exit 2 and one line that says to
+    run the study first, with the command that does."""
     script = Path(sys.executable).with_name("shipstudy-report")
     if not script.exists():
         pytest.skip("the package is not installed with its console scripts")
@@ -261,6 +240,7 @@ def test_the_console_script_finds_the_config_from_any_folder(tmp_path):
         [str(script), f"results_dir={tmp_path}", "name=nothing"],
         capture_output=True, text=True, cwd=tmp_path, timeout=300,
     )  # fmt: skip
+    assert "Traceback" not in proc.stderr
     assert proc.returncode == 2 and proc.stderr.strip().splitlines() == [
         f"shipstudy: {tmp_path / 'nothing' / 'summary.parquet'} does not exist: run the study "
         f"first; regenerate it with: python -m pipeline.run results_dir={tmp_path} name=nothing"

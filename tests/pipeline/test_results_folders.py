@@ -5,13 +5,18 @@ from __future__ import annotations
 
 import re
 import shlex
+import shutil
 
+import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 import pytest
+from omegaconf import DictConfig
 
+from pipeline import compose, naming
 from pipeline.config import PROJECT_ROOT
 from pipeline.naming import config_digest
 from pipeline.report import MixedRunsError, build_report
+from pipeline.report.data import summary_digest
 from pipeline.run import run_study
 from tests.pipeline.conftest import compose_cfg, run_cli, spec_for
 
@@ -47,13 +52,48 @@ def test_the_readme_examples_get_one_folder_per_configuration():
     assert compose_cfg(["study=paper"]).name == "paper"  # make study's folder
 
 
-@pytest.mark.slow  # every single-run example of the README, as written: about a minute
+#: A README example's ranges are run with at most this many points: what is checked is that
+#: each example composes, runs with every case ok and lands in a folder of its own (a range of
+#: 2,000 speeds solves like one of 12; the full sizes cost the suite about a minute).
+COARSE = 12
+
+
+def _coarse(args: list[str]) -> list[str]:
+    """Overrides that cut every ``{start, stop, num}`` range of the example's sweeps (the
+    top-level sweep and each experiment's) to at most :data:`COARSE` points."""
+    cfg = compose_cfg(args)
+    sweeps = [("sweep", cfg.sweep)]
+    if cfg.study is not None:
+        experiments = cfg.study.experiments.items()
+        sweeps = [(f"study.experiments.{n}.sweep", e.sweep) for n, e in experiments]
+    out = []
+    for prefix, sweep in sweeps:
+        for key, value in sweep.items():
+            if isinstance(value, DictConfig) and set(value) == {"start", "stop", "num"}:
+                if value.num > COARSE:
+                    out.append(f"{prefix}.{key}.num={COARSE}")
+    return out
+
+
+def test_coarse_cuts_every_range_and_only_ranges():
+    assert _coarse(["name=fine", "sweep.v0={start:0.5,stop:60,num:2000}"]) == [
+        f"sweep.v0.num={COARSE}"
+    ]
+    assert _coarse(["sweep.v0=[5,10,20]"]) == []
+    paper = _coarse(["study=paper"])
+    assert "study.experiments.speed_sweep.sweep.v0_norm.num=12" in paper
+    assert "study.experiments.speed_mass_ratio_map.sweep.mass_ratio.num=12" in paper
+
+
+@pytest.mark.slow  # every single-run example of the README, its ranges coarse: ~20 s
 def test_every_readme_run_example_runs_as_written(tmp_path):
-    """Each ``python -m pipeline.run ...`` line of the README, its overrides as written, in
-    process (the command line's own path, :func:`pipeline.run.execute`; the CLI itself is run
-    by the tests of the examples' kinds) into one results_dir, as in a checkout: exit 0,
-    every case ok, each in the folder its name predicts and none in another's (the Dask
-    example on a local cluster, ``runner.address=null``, as the README offers)."""
+    """Each ``python -m pipeline.run ...`` line of the README, its overrides as written (ranges
+    cut to :data:`COARSE` points), in process (the command line's own path,
+    :func:`pipeline.run.execute`; the CLI itself is run by the tests of the examples' kinds)
+    into one results_dir, as in a checkout: exit 0, every case ok, each in the folder its name
+    predicts and none in another's (the Dask example on a local cluster,
+    ``runner.address=null``, as the README offers). The folders of the examples as written
+    are those of :func:`test_the_readme_examples_get_one_folder_per_configuration`."""
     from pipeline.run import execute
 
     runs = _readme_runs()
@@ -61,6 +101,7 @@ def test_every_readme_run_example_runs_as_written(tmp_path):
     folders = set()
     for args in runs:
         args = [a.replace("tcp://scheduler:8786", "null") for a in args]
+        args += _coarse(args)
         spec = spec_for([*args, f"results_dir={tmp_path}", "runner.progress=false"])
         assert execute(spec) == 0, args
         assert spec.folder == tmp_path / compose_cfg(args).name and spec.folder not in folders
@@ -68,6 +109,25 @@ def test_every_readme_run_example_runs_as_written(tmp_path):
         status = pq.read_table(spec.folder / "summary.parquet", columns=["status"]).column(0)
         assert set(status.to_pylist()) == {"ok"}, args
     assert len(folders) == len(runs)
+
+
+def test_the_remembered_reference_config_follows_an_edited_config_file(tmp_path, monkeypatch):
+    """The name compares the config with what its study, load and sweep options alone compose
+    to; that reference is remembered between compositions, and composed again once a file of
+    the tree changes (an edited default must not give the plain defaults a digest)."""
+    tree = tmp_path / "conf"
+    shutil.copytree(PROJECT_ROOT / "conf", tree)
+    monkeypatch.setattr(compose, "CONFIG_PATH", str(tree))
+    monkeypatch.setattr(naming, "CONFIG_PATH", str(tree))
+    assert naming.compose_named([]).name == "paper_case-single"
+    hits = naming._tree_reference.cache_info().hits
+    assert naming.compose_named([]).name == "paper_case-single"
+    assert naming._tree_reference.cache_info().hits == hits + 1  # remembered
+    ship = tree / "ship" / "bhattacharyya_9_1.yaml"
+    ship.write_text(ship.read_text().replace("C: 48306.24", "C: 60000.0"))
+    cfg = naming.compose_named([])
+    assert cfg.ship.C == 60000.0 and cfg.name == "paper_case-single"  # composed again
+    assert naming.compose_named(["ship.C=48306.24"]).name.startswith("paper_case-single-")
 
 
 def test_overrides_that_do_not_change_results_keep_the_folder(tmp_path):
@@ -85,7 +145,7 @@ def test_overrides_that_do_not_change_results_keep_the_folder(tmp_path):
     assert compose_cfg(["name=mine", "ship.C=60000"]).name == "mine"  # a name is kept
 
 
-@pytest.mark.slow  # three runs through the CLI
+@pytest.mark.slow  # two runs through the CLI
 def test_two_readme_examples_in_a_row_land_in_two_folders_and_a_rerun_reuses_one(tmp_path):
     first = ["load=carrier_launch", f"results_dir={tmp_path}", "runner.progress=false"]
     second = [*first, "load.loads.0.a=35", "solver.theta_term=true"]
@@ -98,9 +158,13 @@ def test_two_readme_examples_in_a_row_land_in_two_folders_and_a_rerun_reuses_one
     a = pq.read_table(tmp_path / folders[0] / "summary.parquet").to_pandas()
     b = pq.read_table(tmp_path / folders[1] / "summary.parquet").to_pandas()
     assert a["z_max_norm"].tolist() != b["z_max_norm"].tolist()  # two studies, both kept
-    again = run_cli(first)
-    assert again.returncode == 0
-    assert f"-> {tmp_path / folders[0]}" in again.stderr and "(0 solved, 2 cached" in again.stderr
+    # the first again, composed in process: the compose API names the folder as the command
+    # line did, and its cases come from the cache
+    from pipeline.run import execute
+
+    again = spec_for(first)
+    assert again.folder == tmp_path / folders[0] and execute(again) == 0
+    assert "(0 solved, 2 cached" in (again.folder / "run.log").read_text()
     assert len([p for p in tmp_path.iterdir() if not p.name.startswith(".")]) == 2
 
 
@@ -169,17 +233,62 @@ def test_what_a_multirun_or_a_run_replaces_in_its_folder(tmp_path):
     assert not (parent / "ship.b=130").exists()
 
 
-@pytest.mark.slow  # five short runs through the CLI: about 30 s on a loaded machine
-def test_a_second_multirun_of_a_name_leaves_no_job_of_the_first(tmp_path):
+#: The README's multirun (``python -m pipeline.run -m name=damping ship.b=80,106.7,130
+#: sweep=speed``), with a short sweep.
+MULTIRUN = ["name=damping", "ship.b=80,106.7,130", "sweep=speed", "sweep.v0_norm.num=6",
+            "runner.progress=false"]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def readme_multirun(tmp_path_factory):
+    """The README's multirun and its report through the command line, from the run's own
+    overrides: once, for the three tests below (the last works on a copy)."""
+    results = tmp_path_factory.mktemp("multirun")
+    run = run_cli(["-m", f"results_dir={results}", *MULTIRUN])
+    assert run.returncode == 0, run.stderr
+    rep = run_cli(["-m", f"results_dir={results}", *MULTIRUN], module="pipeline.report")
+    assert rep.returncode == 0, rep.stderr
+    return results
+
+
+@pytest.mark.slow  # three Hydra jobs, then their reports: two processes
+def test_a_multiruns_report_from_the_runs_own_overrides(readme_multirun):
+    """One report per job and an index of them."""
+    parent = readme_multirun / "damping"
+    jobs = sorted(p for p in parent.iterdir() if p.is_dir())
+    assert [j.name.split(",")[0] for j in jobs] == ["ship.b=106.7", "ship.b=130", "ship.b=80"]
+    index = (parent / "index.md").read_text()
+    for job in jobs:
+        assert (job / "report.html").is_file() and (job / "figures").is_dir()
+        assert f"({job.name}/report.html)" in index
+        assert summary_digest(job / "summary.parquet") in index
+        assert pd_b(job) in (80.0, 106.7, 130.0)  # one b per job
+    assert (parent / "index.html").is_file()
+
+
+def test_multirun_jobs_read_as_one_table(readme_multirun):
+    parent = readme_multirun / "damping"
+    folders = sorted(p.name for p in parent.iterdir() if p.is_dir())
+    assert len(folders) == 3 and all("ship.b=" in f for f in folders)
+    table = ds.dataset(
+        parent,
+        format="parquet",
+        exclude_invalid_files=True,
+        ignore_prefixes=[".", "_", "timeseries", "figures", "tables", "index", "report"],
+    ).to_table()
+    assert sorted(table.column("b").unique().to_pylist()) == [80.0, 106.7, 130.0]
+    assert table.num_rows == 3 * 12  # 6 speeds x 2 models per job
+    assert not (readme_multirun / "outputs").exists()
+    assert not (readme_multirun / "multirun").exists()
+
+
+@pytest.mark.slow  # three more short runs through the CLI
+def test_a_second_multirun_of_a_name_leaves_no_job_of_the_first(readme_multirun, tmp_path):
     """The README's multirun run twice with fewer values: the job the second did not write
     and the index of the first's reports are gone, and it says so; a multirun that stops on
     a bad job leaves the earlier jobs as they were; a single run of the name replaces them."""
-    common = ["name=damping", "sweep=speed", "sweep.v0_norm.num=6", "runner.progress=false",
-              f"results_dir={tmp_path}"]  # fmt: skip
-    first = run_cli(["-m", *common, "ship.b=80,106.7,130"])
-    assert first.returncode == 0, first.stderr
-    report = run_cli(["-m", *common, "ship.b=80,106.7,130"], module="pipeline.report")
-    assert report.returncode == 0, report.stderr
+    shutil.copytree(readme_multirun, tmp_path, dirs_exist_ok=True)
+    common = [*MULTIRUN[:1], *MULTIRUN[2:], f"results_dir={tmp_path}"]
     parent = tmp_path / "damping"
     old = sorted(p.name for p in parent.iterdir() if p.is_dir())
     assert len(old) == 3 and (parent / "index.html").is_file()

@@ -1,10 +1,10 @@
 """The runner: identical results whatever n_jobs, chunk size, cache state or backend; an
-unchanged rerun solves nothing; multirun jobs land in their own folders and read as one table."""
+unchanged rerun solves nothing. (Multirun jobs in their own folders, read as one table:
+tests/pipeline/test_results_folders.py.)"""
 
 from __future__ import annotations
 
 import pandas as pd
-import pyarrow.dataset as ds
 import pytest
 
 from pipeline.run import run_study
@@ -64,14 +64,18 @@ def test_warm_cache_gives_the_same_and_solves_nothing(tmp_path, reference_summar
 
 
 def test_unchanged_rerun_through_the_cli_solves_nothing(tmp_path):
+    """A first run in process, its rerun through the command line (a new process finds the
+    cache of the first: the same keys), then with the cache off in process."""
+    from pipeline.run import execute
+
     args = [f"results_dir={tmp_path}", "name=rerun", "sweep=speed", "sweep.v0_norm.num=50"]
-    first = run_cli(args)
-    assert first.returncode == 0, first.stderr
-    assert "(100 solved, 0 cached" in first.stderr
+    log = tmp_path / "rerun" / "run.log"
+    assert execute(spec_for(args)) == 0
+    assert "(100 solved, 0 cached" in log.read_text()
     second = run_cli(args)
     assert second.returncode == 0 and "(0 solved, 100 cached" in second.stderr
-    off = run_cli([*args, "runner.cache=false"])
-    assert "(100 solved, 0 cached" in off.stderr
+    assert execute(spec_for([*args, "runner.cache=false"])) == 0
+    assert "(100 solved, 0 cached" in log.read_text()
 
 
 def test_case_ids_are_stable_content_hashes(tmp_path, reference_summary):
@@ -81,33 +85,3 @@ def test_case_ids_are_stable_content_hashes(tmp_path, reference_summary):
     # a different ship gives different ids
     other = _summary(tmp_path, ["runner.cache=false", "name=other2", "ship.b=150"])
     assert not set(other["case_id"]) & set(reference_summary["case_id"])
-
-
-@pytest.mark.slow
-def test_multirun_jobs_read_as_one_table(tmp_path):
-    proc = run_cli(
-        [
-            "-m",
-            f"results_dir={tmp_path}",
-            "name=multi",
-            "ship.b=80,106.7,130",
-            "sweep=speed",
-            "sweep.v0_norm.num=20",
-        ]
-    )
-    assert proc.returncode == 0, proc.stderr
-    folders = sorted(p.name for p in (tmp_path / "multi").iterdir())
-    assert len(folders) == 3 and all("ship.b=" in f for f in folders)
-    table = (
-        ds.dataset(
-            tmp_path / "multi",
-            format="parquet",
-            exclude_invalid_files=True,
-            ignore_prefixes=[".", "_", "timeseries"],
-        )
-        .to_table()
-        .to_pandas()
-    )
-    assert sorted(table["b"].unique()) == [80.0, 106.7, 130.0]
-    assert len(table) == 3 * 40
-    assert not (tmp_path / "outputs").exists() and not (tmp_path / "multirun").exists()

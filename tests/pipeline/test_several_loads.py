@@ -5,12 +5,13 @@ one constant-speed load to the paper's model, and reproducibility across runners
 from __future__ import annotations
 
 import json
+import shutil
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from pipeline.report import EXT_FIGURES, FIGURES, build_report
+from pipeline.report import EXT_FIGURES, FIGURES
 from pipeline.run import run_study
 from shipmodel import paper_ship
 from shipmodel.loads import DeckLoad, solve_reference_loads
@@ -91,11 +92,14 @@ def test_a_bad_load_on_the_command_line_exits_2_and_writes_nothing(results):
 
 @pytest.fixture(scope="module")
 def carrier(tmp_path_factory):
+    """The small carrier study and its report through the command line (``make run`` and
+    ``make report`` with ``study=carrier``), once for the tests below."""
     results = tmp_path_factory.mktemp("carrier")
     proc = run_cli([*SMALL_CARRIER, f"results_dir={results}"])
     assert proc.returncode == 0, proc.stderr
-    folder = results / "carrier"
-    return folder, proc
+    report = run_cli([*SMALL_CARRIER, f"results_dir={results}"], module="pipeline.report")
+    assert report.returncode == 0, report.stderr
+    return results / "carrier", report
 
 
 def test_the_carrier_study_writes_its_tables(carrier):
@@ -151,17 +155,13 @@ def test_the_carrier_series_match_the_reference_solver(carrier):
 
 def test_the_carrier_report_shows_the_histories_and_the_interval_sweep(carrier):
     folder, _ = carrier
-    rep = build_report(folder)
     # no case of the paper's model: only the several-loads figures; the paper's and the
     # comparisons are listed as skipped, with why, in the report and on the command line
-    assert set(rep.figures) == set(EXT_FIGURES)
-    assert set(rep.skipped) == set(FIGURES)
-    assert set(rep.skipped.values()) == {
-        "no case of the paper's model (one load at constant speed from t = 0)"
-    }
+    drawn = {p.stem for p in (folder / "figures").glob("*.png")}
+    assert drawn == set(EXT_FIGURES)
     for name in EXT_FIGURES:
         assert (folder / "figures" / f"{name}.png").stat().st_size > 10_000, name
-    table = rep.tables["several_loads"]
+    table = pd.read_csv(folder / "tables" / "several_loads.csv")
     assert set(table["experiment"]) == {
         "launch_histories",
         "landing_histories",
@@ -171,14 +171,16 @@ def test_the_carrier_report_shows_the_histories_and_the_interval_sweep(carrier):
     assert "## Several loads (beyond the paper)" in md and "ext_peak_vs_interval" in md
     assert "The paper's conclusions" not in md and "several loads: t1" in md
     assert "- fig05_heave_history, fig06_pitch_history, fig07_contact_force, " in md
+    reason = "no case of the paper's model (one load at constant speed from t = 0)"
+    skipped = [ln for ln in md.splitlines() if ln.startswith("- ") and ": skipped, " in ln]
+    listed = {n for ln in skipped for n in ln[2:].split(": skipped, ")[0].split(", ")}
+    assert listed == set(FIGURES) and {ln.split(": skipped, ")[1] for ln in skipped} == {reason}
 
 
 def test_the_carrier_report_command_names_the_skipped_figures_once_per_reason(carrier):
     """``make report ARGS='study=carrier'``'s command: the figures it cannot draw on one line
     per reason (the paper's and the comparisons share one), after the count."""
-    folder, _ = carrier
-    proc = run_cli([*SMALL_CARRIER, f"results_dir={folder.parent}"], module="pipeline.report")
-    assert proc.returncode == 0, proc.stderr
+    _, proc = carrier
     lines = proc.stderr.strip().splitlines()
     assert lines[0].startswith(f"[shipstudy] report: {len(EXT_FIGURES)} figures, "
                                f"{len(FIGURES)} skipped -> ")  # fmt: skip
@@ -188,12 +190,18 @@ def test_the_carrier_report_command_names_the_skipped_figures_once_per_reason(ca
     ]
 
 
-def test_a_rerun_of_the_carrier_study_solves_nothing(carrier):
+def test_a_rerun_of_the_carrier_study_solves_nothing(carrier, tmp_path):
+    """The command line's run again, in process on a copy (the compose API finds the folder
+    and the cache of the command line's run)."""
+    from pipeline.run import execute
+
     folder, _ = carrier
-    proc = run_cli([*SMALL_CARRIER, f"results_dir={folder.parent}"])
-    assert proc.returncode == 0
-    assert "(0 solved, " in proc.stderr.splitlines()[-1]
-    loads = pd.read_parquet(folder / "loads.parquet")
+    shutil.copytree(folder.parent, tmp_path, dirs_exist_ok=True)
+    spec = spec_for([*SMALL_CARRIER, f"results_dir={tmp_path}"])
+    assert spec.folder == tmp_path / folder.name and execute(spec) == 0
+    last = (spec.folder / "run.log").read_text().strip().splitlines()[-1]
+    assert "(0 solved, " in last, last
+    loads = pd.read_parquet(spec.folder / "loads.parquet")
     assert (loads["status"] == "ok").all()
 
 

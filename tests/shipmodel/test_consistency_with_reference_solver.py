@@ -2,7 +2,9 @@
 
 200 cases over ``v0/sqrt(L g0)`` in [0.02, 5], ``m/a`` in [0.01, 0.3], ``x0`` in [0, 0.8 L],
 both models, ships perturbed by up to +-30 %. The reference runs DOP853 at ``rtol = 1e-12``,
-so its own error is four orders below the 1e-6 asked of the batch solver.
+so its own error is four orders below the 1e-6 asked of the batch solver; its metrics were
+computed once and stored (``tests/oracle/reference.py``, which checks that the stored cases
+are the ones drawn here).
 """
 
 from __future__ import annotations
@@ -10,7 +12,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from shipmodel import CaseArrays, solve_batch, solve_reference
+from shipmodel import CaseArrays, solve_batch
+from tests.oracle.reference import reference_metrics
 from tests.strategies import random_cases
 
 COMPARED = (
@@ -25,7 +28,7 @@ RTOL, ATOL = 1e-6, 1e-9  # the issue's target: relative, or absolute near zero
 def solved():
     cases = random_cases(200, seed=20261213)
     batch = solve_batch(CaseArrays.from_cases([s for s, _ in cases], [ld for _, ld in cases]))
-    refs = [solve_reference(s, ld).metrics for s, ld in cases]
+    refs = reference_metrics("consistency", cases)  # solve_reference at rtol 1e-12, stored
     return cases, batch.metrics, refs
 
 

@@ -43,6 +43,7 @@ from shipmodel import (
 )
 from shipmodel.loads import DeckLoad
 from shipmodel.loads_batch import LoadCases, solve_loads_batch
+from tests.oracle.reference import reference_metrics as stored_reference_metrics
 from tests.shipmodel.reference_metrics import reference_metrics
 from tests.shipmodel.test_loads_batch import PATHS
 from tests.strategies import V_REF, mixtures, random_cases
@@ -273,9 +274,10 @@ def one_load():
     """24 single-load cases over the issue's ranges (tests.strategies.random_cases: both
     models, ``v0/sqrt(L g0)`` in [0.02, 5], ``m/a`` in [0.01, 0.3], ships within +-30 %) and
     their metrics from the single-load oracle, :func:`shipmodel.solve_reference` (DOP853 at
-    rtol 1e-12, extrema refined on its dense output)."""
+    rtol 1e-12, extrema refined on its dense output; computed once and stored,
+    ``tests/oracle/reference.py``)."""
     cases = random_cases(24, seed=20261214)
-    refs = [solve_reference(s, ld, rtol=REF_RTOL).metrics for s, ld in cases]
+    refs = stored_reference_metrics("one_load", cases)
     return CaseArrays.from_cases([s for s, _ in cases], [ld for _, ld in cases]), refs
 
 
