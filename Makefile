@@ -7,7 +7,7 @@ ARGS ?=
 PYTEST_ARGS ?=
 
 .DEFAULT_GOAL := help
-.PHONY: help install test lint study run report bench clean
+.PHONY: help install test check lint study run report bench clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-8s %s\n", $$1, $$2}'
@@ -23,9 +23,13 @@ install: $(STAMP) ## create .venv and install -e .[dev] (skipped when up to date
 lint: install ## ruff check
 	$(BIN)/ruff check .
 
-test: install ## ruff, then the whole pytest suite (two workers; PYTEST_ARGS='-n 0' for one)
+test: install ## ruff, then the whole pytest suite (two workers; PYTEST_ARGS='-n 0' for one), slowest listed
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile $(PYTEST_ARGS)
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile --durations=20 $(PYTEST_ARGS)
+
+check: install ## the inner loop: ruff, then the suite without its slow-marked tests
+	$(BIN)/ruff check .
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not slow" --durations=10 $(PYTEST_ARGS)
 
 study: install ## run the full paper study (study=paper), then its report
 	$(BIN)/python -m pipeline.run study=paper $(ARGS)

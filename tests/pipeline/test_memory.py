@@ -20,6 +20,7 @@ STUDIES = {
     "ship-sweep": ["sweep=speed", "sweep.v0_norm.num=7", "sweep.ship.b=[80,106.7,130]"],
     "hull-sweep": [
         "ship=table1_hull",
+        "ship.hull.frequency=inf",  # strip theory's closed form: the table is what is checked
         "sweep=speed",
         "sweep.v0_norm.num=5",
         "sweep.ship.hull.beam=[2.2,3.2]",
