@@ -17,7 +17,7 @@ from pipeline.tables import (
     summary_schema,
     timeseries_schema,
 )
-from tests.pipeline.conftest import run_cli
+from tests.pipeline.conftest import run_cli, spec_for
 
 README = (PROJECT_ROOT / "README.md").read_text()
 
@@ -262,28 +262,35 @@ def _section_blocks(title: str) -> list[str]:
 
 @pytest.fixture(scope="module")
 def small_results(tmp_path_factory) -> Path:
-    """``results/paper`` (the paper study, few speeds) and ``results/damping`` (the README's
-    multirun, two jobs of five speeds), made by the command line as a user makes them."""
+    """``results/paper`` (the paper study, few speeds, a small map; run in process, the
+    command line's own path) and ``results/damping`` (the README's multirun, two jobs of five
+    speeds, through the command line as a user makes it)."""
+    from pipeline.run import execute
+
     work = tmp_path_factory.mktemp("reading")
     results = work / "results"
     few = "{start:0.2,stop:2.0,num:5}"
-    for args in (
+    paper = spec_for(
         [
+            f"results_dir={results}",
+            "runner.n_jobs=1",
             "study=paper",
             "name=paper",
             f"study.experiments.speed_sweep.sweep.v0_norm={few}",
             f"study.experiments.mass_ratio_sweep.sweep.v0_norm={few}",
+            "study.experiments.speed_mass_ratio_map.sweep.v0_norm.num=4",
+            "study.experiments.speed_mass_ratio_map.sweep.mass_ratio.num=2",
             "solver.tau_num=21",
-        ],
-        ["-m", "name=damping", "ship.b=80,130", "sweep=speed", f"sweep.v0_norm={few}"],
-    ):
-        multirun = args[:1] == ["-m"]
-        rest = args[1:] if multirun else args
-        proc = run_cli(["-m"] * multirun + [f"results_dir={results}", "runner.n_jobs=1", *rest])
-        assert proc.returncode == 0, proc.stderr
+        ]
+    )
+    assert execute(paper) == 0
+    args = ["name=damping", "ship.b=80,130", "sweep=speed", f"sweep.v0_norm={few}"]
+    proc = run_cli(["-m", f"results_dir={results}", "runner.n_jobs=1", *args])
+    assert proc.returncode == 0, proc.stderr
     return work
 
 
+@pytest.mark.slow
 def test_reading_the_results_runs_as_written(small_results, monkeypatch, capsys):
     """The section's pandas and pyarrow code on real files: the merge adds the summary's
     columns without ``_x``/``_y`` duplicates and keeps every sample, the multirun reads as one
@@ -362,6 +369,7 @@ def test_the_case_study_numbers_of_the_model_documentation():
             assert round(float(v), digits) == s, (text, v)
 
 
+@pytest.mark.slow
 def test_the_table1_comparison_of_the_model_documentation():
     """docs/model.md's table "eq. (22) against strip theory" is what ``shipmodel.strip``
     computes for ``Hull.table1()`` with the default frequency rule, and eq. (22)'s column is

@@ -13,6 +13,10 @@ import shipmodel
 from shipmodel import MovingLoad, ShipParameters, solve_reference
 from tests.pipeline.conftest import run_cli
 
+#: Every test here starts Python processes or solves tight-tolerance references: make test
+#: runs them, make check does not.
+pytestmark = pytest.mark.slow
+
 SUMMARY_COLUMNS = [
     "case_id", "experiment", "model", "m", "mass_ratio", "v0", "v0_norm", "x0",
     "z_st", "theta_st", "t1", "z_max_norm", "z_max_norm_free", "theta_max_norm",

@@ -22,6 +22,10 @@ from pipeline.config import PROJECT_ROOT
 from pipeline.run import run_study
 from tests.pipeline.conftest import spec_for
 
+#: Every test here starts Python processes or solves tight-tolerance references: make test
+#: runs them, make check does not.
+pytestmark = pytest.mark.slow
+
 README = (PROJECT_ROOT / "README.md").read_text()
 DEV_BIN = Path(sys.executable).parent
 

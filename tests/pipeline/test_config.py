@@ -25,6 +25,7 @@ GROUPS = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("group", "option"), [(g, o) for g, opts in GROUPS.items() for o in opts])
 def test_every_option_composes_and_loads(group, option):
     overrides = [f"{group}={option}"]
@@ -119,6 +120,7 @@ UNKNOWN_KEYS = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("overrides", "key"), UNKNOWN_KEYS, ids=[" ".join(o) for o, _ in UNKNOWN_KEYS]
 )
@@ -218,6 +220,7 @@ PAPER_AS_TOP_LEVEL = {  # each experiment of study=paper, composed from the top-
 }  # fmt: skip
 
 
+@pytest.mark.slow
 def test_the_paper_study_is_its_load_and_sweep_options():
     """Each experiment of the paper study expands to the same case ids as the top-level load
     and sweep options it references, composed on their own."""

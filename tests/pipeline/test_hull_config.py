@@ -117,6 +117,7 @@ def test_a_table_hull_runs():
     assert spec.hull.hull.form == "table" and spec.ship.Lg == pytest.approx(9.6, rel=1e-12)
 
 
+@pytest.mark.slow
 def test_bad_hulls_through_the_cli_exit_2_and_write_nothing(tmp_path):
     for bad, start in (
         ("ship.hull.draft=-1.0", "ship.hull.draft=-1.0: "),
@@ -129,6 +130,7 @@ def test_bad_hulls_through_the_cli_exit_2_and_write_nothing(tmp_path):
     assert not tmp_path.exists() or not any(tmp_path.iterdir())
 
 
+@pytest.mark.slow
 def test_a_hull_sweep_equals_the_hulls_run_one_by_one(tmp_path):
     over = ["ship=table1_hull", *INF, *SMALL]
     swept = run_study(
@@ -147,6 +149,7 @@ def test_a_hull_sweep_equals_the_hulls_run_one_by_one(tmp_path):
     assert list(swept["hull_beam"]) == [2.4] * 20 + [2.8] * 20
 
 
+@pytest.mark.slow
 def test_a_fixed_hull_sweep_is_the_ship_given_by_its_coefficients(tmp_path):
     """Oracle: the twelve coefficients strip theory computed, given as a plain ship (exactly,
     as their repr), give the same cases, ids and metrics."""
@@ -160,6 +163,7 @@ def test_a_fixed_hull_sweep_is_the_ship_given_by_its_coefficients(tmp_path):
     pd.testing.assert_frame_equal(hull[coeff.columns], coeff, check_exact=True)
 
 
+@pytest.mark.slow
 def test_a_hulls_frequency_table_is_computed_once_per_process(monkeypatch):
     """hull_frequencies.parquet's table is a function of the hull's config node (its id):
     strip theory on the grid runs once per hull; a copy is returned each time."""
@@ -182,6 +186,7 @@ def test_a_hulls_frequency_table_is_computed_once_per_process(monkeypatch):
     assert not wide["a"].equals(again["a"])
 
 
+@pytest.mark.slow
 def test_the_hull_tables_carry_units(tmp_path):
     res = run_study(
         spec_for([f"results_dir={tmp_path}", "ship=table1_hull", *INF, *SMALL, "name=t"])

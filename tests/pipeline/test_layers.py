@@ -9,6 +9,7 @@ Run it alone to check a change: ``python -m pytest tests/pipeline/test_layers.py
 from __future__ import annotations
 
 import ast
+import functools
 from pathlib import Path
 
 import pytest
@@ -45,6 +46,7 @@ def _package_of(name: str) -> str:
     return name if MODULES[name].name == "__init__.py" else name.rpartition(".")[0]
 
 
+@functools.cache
 def _imports(name: str) -> list[tuple[str, bool, int]]:
     """``(imported module, at module level, line)`` of every import statement of module
     ``name``: absolute names as written, relative ones resolved; ``from X import y`` counts
@@ -69,6 +71,7 @@ def _imports(name: str) -> list[tuple[str, bool, int]]:
     return out
 
 
+@functools.cache
 def _graph() -> dict[str, set[str]]:
     return {
         name: {m for m, _, _ in _imports(name) if m in MODULES and m != name} for name in MODULES

@@ -29,6 +29,7 @@ def _deck_loads(rows: pd.DataFrame) -> list[DeckLoad]:
     return [DeckLoad(**r) for r in rows[fields].to_dict("records")]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "overrides",
     [

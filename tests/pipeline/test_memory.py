@@ -29,6 +29,7 @@ STUDIES = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("overrides", list(STUDIES.values()), ids=list(STUDIES))
 def test_the_case_table_equals_the_one_materialised_the_plain_way(tmp_path, monkeypatch, overrides):
     spec = spec_for([f"results_dir={tmp_path}", *overrides])
@@ -70,6 +71,7 @@ def test_concat_keeps_one_repeated_value_a_view_and_compares_bits():
     assert names.tolist() == ["x", "y", "y"]
 
 
+@pytest.mark.slow
 def test_the_workers_import_the_solver_not_the_pipeline(tmp_path):
     """One load and several loads: the workers solve without pandas or pyarrow."""
     import joblib

@@ -132,6 +132,7 @@ def test_bad_input_gives_one_line_naming_its_key(overrides, key):
     assert line.startswith(key if "=" in key else f"{key}="), line
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("i", range(len(CLI_SAMPLE)), ids=[" ".join(o) for o, _ in CLI_SAMPLE])
 def test_bad_input_on_the_command_line_exits_2_with_one_line_and_writes_nothing(bad_runs, i):
     results, proc = bad_runs[i]
@@ -144,6 +145,7 @@ def test_bad_input_on_the_command_line_exits_2_with_one_line_and_writes_nothing(
     assert not results.exists()
 
 
+@pytest.mark.slow
 def test_a_failing_case_is_recorded_and_the_others_complete(tmp_path):
     # a crawling load needs more steps than solver.max_steps: valid input, failing numerics
     proc = run_cli(
@@ -255,6 +257,7 @@ CONFIG_SETTINGS = settings(
 )
 
 
+@pytest.mark.slow
 @CONFIG_SETTINGS
 @given(valid_overrides())
 def test_random_valid_configs_load(overrides):
@@ -262,6 +265,7 @@ def test_random_valid_configs_load(overrides):
     assert spec.n_cases >= 1
 
 
+@pytest.mark.slow
 @CONFIG_SETTINGS
 @given(valid_overrides(), INVALID_MUTATIONS)
 def test_random_invalid_configs_raise_the_validation_error(overrides, bad):
@@ -352,6 +356,7 @@ def test_a_changed_solver_source_changes_the_fingerprint(tmp_path, monkeypatch):
     assert compute((("fakesolver", None),)) != before
 
 
+@pytest.mark.slow
 def test_a_changed_solver_fingerprint_never_reuses_the_cache(tmp_path, monkeypatch):
     import pipeline.cache as cache
 
@@ -365,6 +370,7 @@ def test_a_changed_solver_fingerprint_never_reuses_the_cache(tmp_path, monkeypat
 # --- faults ------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_an_unreadable_cache_chunk_is_moved_aside_and_solved_again(tmp_path):
     args = [
         f"results_dir={tmp_path}",
@@ -414,6 +420,7 @@ def several_results(tmp_path_factory):
     return results
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "name", ["summary.parquet", "timeseries.parquet", "loads.parquet", "load_timeseries.parquet"]
 )
@@ -446,6 +453,7 @@ def _snapshot(folder):
     return {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("target", ["summary", "timeseries"])
 def test_disk_full_leaves_the_previous_results_intact(tmp_path, monkeypatch, capsys, target):
     from pipeline.run import EXIT_WRITE, execute
@@ -467,6 +475,7 @@ def test_disk_full_leaves_the_previous_results_intact(tmp_path, monkeypatch, cap
     assert not [p for p in folder.iterdir() if p.name.startswith((".run", ".summary", ".time"))]
 
 
+@pytest.mark.slow
 def test_the_run_leaves_numpy_error_handling_as_it_found_it(tmp_path):
     # the command line's own module run in a fresh interpreter, then numpy's error state
     code = (
@@ -516,6 +525,7 @@ SMALL_GRID = ["sweep.v0_norm={start:0.05,stop:3.0,num:40}", "sweep.mass_ratio=[0
               "load.m=null", "runner.cache=false", "name=groups"]  # fmt: skip
 
 
+@pytest.mark.slow
 def test_summary_in_many_row_groups_equals_one(tmp_path, monkeypatch):
     import pipeline.run
 

@@ -38,6 +38,7 @@ def paper_report(tmp_path_factory):
     return spec.folder, build_report(spec.folder)
 
 
+@pytest.mark.slow
 def test_every_figure_is_drawn_and_not_blank(paper_report):
     folder, rep = paper_report
     assert set(rep.figures) == set(FIGURES)
@@ -52,6 +53,7 @@ def test_every_figure_is_drawn_and_not_blank(paper_report):
         assert pixels.shape[0] >= 500 and pixels[..., :3].std() > 0.05, name  # 150 dpi, not blank
 
 
+@pytest.mark.slow
 def test_the_paper_figures_come_from_the_experiments_that_fit_them(paper_report):
     _, rep = paper_report
     where = {name: caption.rsplit("(experiment ", 1)[-1] for name, caption in rep.captions.items()}
@@ -62,6 +64,7 @@ def test_the_paper_figures_come_from_the_experiments_that_fit_them(paper_report)
     assert where["cmp_max_heave_map"].startswith("speed_mass_ratio_map")
 
 
+@pytest.mark.slow
 def test_report_files(paper_report):
     folder, _ = paper_report
     html = (folder / "report.html").read_text()
@@ -84,6 +87,7 @@ def _overall(df):
     return np.fmax(df["z_max_norm"], df["z_max_norm_free"])
 
 
+@pytest.mark.slow
 def test_critical_speeds_follow_the_data(paper_report):
     folder, rep = paper_report
     summary = pd.read_parquet(folder / "summary.parquet")
@@ -108,6 +112,7 @@ def test_critical_speeds_follow_the_data(paper_report):
             assert np.any(z[(v < thr) & (v > row["v_crit_norm"])] > env[0])
 
 
+@pytest.mark.slow
 def test_paper_case_peaks_are_the_summary_values(paper_report):
     folder, _ = paper_report
     summary = pd.read_parquet(folder / "summary.parquet")
@@ -124,6 +129,7 @@ def test_paper_case_peaks_are_the_summary_values(paper_report):
         )
 
 
+@pytest.mark.slow
 def test_conclusions_are_computed_from_the_data(paper_report):
     folder, _ = paper_report
     summary = pd.read_parquet(folder / "summary.parquet")
@@ -151,6 +157,7 @@ def test_conclusions_are_computed_from_the_data(paper_report):
     assert f"heave {share:.1%}" in row["value"]
 
 
+@pytest.mark.slow
 def test_the_threshold_conclusion_says_against_which_static_value(paper_report):
     """The paper's threshold claim: the row gives the peak at the critical speed and both
     threshold speeds of critical_speeds.csv, and says in words when the maximum never comes
@@ -175,6 +182,7 @@ def test_the_threshold_conclusion_says_against_which_static_value(paper_report):
     assert row["verdict"] == ("holds" if first["z_peak_at_v_crit"] > 1 else "does not hold")
 
 
+@pytest.mark.slow
 def test_a_sweep_that_ends_before_its_critical_speed_tests_no_threshold(tmp_path):
     """The README's own study (myconf/study/mine.yaml): five speeds up to 0.5, where the
     maximum heave is still the largest: the sweep's end, no critical speed; the claim n/a."""
@@ -193,6 +201,7 @@ def test_a_sweep_that_ends_before_its_critical_speed_tests_no_threshold(tmp_path
     assert (spec.folder / "tables" / "critical_speeds.csv").stat().st_size > 100
 
 
+@pytest.mark.slow
 def test_a_run_without_the_paper_experiments_skips_figures_with_a_note(tmp_path):
     spec = spec_for(
         [f"results_dir={tmp_path}", "name=plain", "load=moving_mass", "sweep=mass_ratio"]
@@ -203,6 +212,7 @@ def test_a_run_without_the_paper_experiments_skips_figures_with_a_note(tmp_path)
     assert "skipped" in (spec.folder / "report.md").read_text()
 
 
+@pytest.mark.slow
 def test_a_users_speed_sweep_gets_the_sweep_figures(tmp_path):
     """Not the paper's experiment names: a plain speed sweep of both models gets Fig. 8 and
     the comparisons that need one speed sweep."""
@@ -215,6 +225,7 @@ def test_a_users_speed_sweep_gets_the_sweep_figures(tmp_path):
     assert "cmp_max_heave_map" in rep.skipped  # one mass ratio is no map
 
 
+@pytest.mark.slow
 def test_report_cli_and_it_never_imports_the_solver(tmp_path):
     """``python -m pipeline.report`` with the run's overrides (and a report key, which does not
     change the folder) finds the folder of the run made in process; the report stage never
@@ -230,6 +241,7 @@ def test_report_cli_and_it_never_imports_the_solver(tmp_path):
     assert out.stdout.strip() == "False"
 
 
+@pytest.mark.slow
 def test_the_console_script_finds_the_config_from_any_folder(tmp_path):
     """A missing study, from a folder outside the checkout: exit 2 and one line that says to
     run the study first, with the command that does."""

@@ -37,6 +37,7 @@ def _run_id(path) -> str:
     return pq.read_schema(path).metadata[b"shipstudy.run_id"].decode()
 
 
+@pytest.mark.slow
 def test_the_readme_examples_get_one_folder_per_configuration():
     runs = _readme_runs()
     assert len(runs) >= 10
@@ -130,6 +131,7 @@ def test_the_remembered_reference_config_follows_an_edited_config_file(tmp_path,
     assert naming.compose_named(["ship.C=48306.24"]).name.startswith("paper_case-single-")
 
 
+@pytest.mark.slow
 def test_overrides_that_do_not_change_results_keep_the_folder(tmp_path):
     plain = compose_cfg(["study=paper"]).name
     assert plain == "paper"
@@ -168,6 +170,7 @@ def test_two_readme_examples_in_a_row_land_in_two_folders_and_a_rerun_reuses_one
     assert len([p for p in tmp_path.iterdir() if not p.name.startswith(".")]) == 2
 
 
+@pytest.mark.slow
 def test_a_replaced_study_leaves_no_file_of_the_old_one(tmp_path):
     old = run_study(spec_for([f"results_dir={tmp_path}", "name=x", "load=carrier_launch"]))
     build_report(old.folder)
@@ -184,6 +187,7 @@ def test_a_replaced_study_leaves_no_file_of_the_old_one(tmp_path):
     assert "label: speed" in (new.folder / "config.yaml").read_text()
 
 
+@pytest.mark.slow
 def test_a_report_over_files_of_two_runs_fails(tmp_path):
     common = [f"results_dir={tmp_path}", "name=x", "runner.progress=false"]
     first = run_study(spec_for(common))  # the paper case, with series
@@ -266,6 +270,7 @@ def test_a_multiruns_report_from_the_runs_own_overrides(readme_multirun):
     assert (parent / "index.html").is_file()
 
 
+@pytest.mark.slow
 def test_multirun_jobs_read_as_one_table(readme_multirun):
     parent = readme_multirun / "damping"
     folders = sorted(p.name for p in parent.iterdir() if p.is_dir())

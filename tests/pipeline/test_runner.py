@@ -30,6 +30,7 @@ def reference_summary(tmp_path_factory):
     return _summary(results, ["runner.n_jobs=1", "runner.cache=false"])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "extra",
     [
@@ -63,6 +64,7 @@ def test_warm_cache_gives_the_same_and_solves_nothing(tmp_path, reference_summar
     assert tighter.counts["solved"] == len(reference_summary)
 
 
+@pytest.mark.slow
 def test_unchanged_rerun_through_the_cli_solves_nothing(tmp_path):
     """A first run in process, its rerun through the command line (a new process finds the
     cache of the first: the same keys), then with the cache off in process."""

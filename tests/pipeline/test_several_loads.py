@@ -80,6 +80,7 @@ def test_bad_several_loads_values_name_their_key(overrides, key):
     assert line is not None and line.startswith(f"{key}="), line
 
 
+@pytest.mark.slow
 def test_a_bad_load_on_the_command_line_exits_2_and_writes_nothing(results):
     proc = run_cli(["load=carrier_launch", "load.loads.0.x0=30", f"results_dir={results}"])
     assert proc.returncode == 2
@@ -102,6 +103,7 @@ def carrier(tmp_path_factory):
     return results / "carrier", report
 
 
+@pytest.mark.slow
 def test_the_carrier_study_writes_its_tables(carrier):
     folder, proc = carrier
     for name in ("summary", "timeseries", "loads", "load_timeseries"):
@@ -131,6 +133,7 @@ def test_the_carrier_study_writes_its_tables(carrier):
     assert seq["n_loads"] == 3 and seq["m"] == pytest.approx(30.0)
 
 
+@pytest.mark.slow
 def test_the_carrier_series_match_the_reference_solver(carrier):
     """The pipeline's launch-sequence series against DOP853 at rtol 1e-12 (an independent
     route through shipmodel.loads), per load."""
@@ -153,6 +156,7 @@ def test_the_carrier_series_match_the_reference_solver(carrier):
         np.testing.assert_allclose(p, ref.P[k], rtol=0, atol=1e-8 * 10.0 * SHIP.g0)
 
 
+@pytest.mark.slow
 def test_the_carrier_report_shows_the_histories_and_the_interval_sweep(carrier):
     folder, _ = carrier
     # no case of the paper's model: only the several-loads figures; the paper's and the
@@ -177,6 +181,7 @@ def test_the_carrier_report_shows_the_histories_and_the_interval_sweep(carrier):
     assert listed == set(FIGURES) and {ln.split(": skipped, ")[1] for ln in skipped} == {reason}
 
 
+@pytest.mark.slow
 def test_the_carrier_report_command_names_the_skipped_figures_once_per_reason(carrier):
     """``make report ARGS='study=carrier'``'s command: the figures it cannot draw on one line
     per reason (the paper's and the comparisons share one), after the count."""
@@ -190,6 +195,7 @@ def test_the_carrier_report_command_names_the_skipped_figures_once_per_reason(ca
     ]
 
 
+@pytest.mark.slow
 def test_a_rerun_of_the_carrier_study_solves_nothing(carrier, tmp_path):
     """The command line's run again, in process on a copy (the compose API finds the folder
     and the cache of the command line's run)."""
@@ -277,6 +283,7 @@ SEVERAL_SETTINGS = settings(
 )
 
 
+@pytest.mark.slow
 @SEVERAL_SETTINGS
 @given(load_entries())
 def test_random_valid_load_lists_load_and_expand(drawn):
@@ -298,6 +305,7 @@ BAD_LOAD_VALUES = st.sampled_from([
 ])  # fmt: skip
 
 
+@pytest.mark.slow
 @SEVERAL_SETTINGS
 @given(load_entries(), BAD_LOAD_VALUES, st.integers(0, 2))
 def test_a_bad_value_in_any_entry_names_that_entry(drawn, bad, which):
@@ -312,6 +320,7 @@ def test_a_bad_value_in_any_entry_names_that_entry(drawn, bad, which):
     assert line.split("=")[0] in (f"load.loads.{k}.{key}", f"load.loads.{k}.v0"), line
 
 
+@pytest.mark.slow
 def test_a_several_loads_case_that_cannot_be_solved_fails_alone(results):
     """A launch interval of 3000 s leaves the later aircraft parked while the hull's transient
     decays (about 2,200 steps in all; the parked rest is one exact step), more than
@@ -337,6 +346,7 @@ def test_a_several_loads_case_that_cannot_be_solved_fails_alone(results):
     assert "(1 solved, 1 cached, 1 failed)" in again.stderr.splitlines()[-1]
 
 
+@pytest.mark.slow
 def test_a_case_beyond_the_step_budget_fails_alone_within_seconds(results):
     """Issue #13: a gentle catapult (a = 1e-4 ft/s^2, leaving after about 590 s) needs more
     steps over its run than solver.max_steps=10000: it fails alone with its message, exit 3,

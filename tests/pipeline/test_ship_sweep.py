@@ -23,6 +23,7 @@ def _run(results, overrides):
     return run_study(spec_for([f"results_dir={results}", *SPEEDS, *overrides])).summary
 
 
+@pytest.mark.slow
 def test_a_ship_key_sweep_equals_the_ships_run_one_by_one(tmp_path):
     """Oracle: each ship as its own run (``ship.b=<value>``, no ship sweep)."""
     values = [80.0, 106.7, 130.0]
@@ -119,6 +120,7 @@ def test_bad_ship_sweeps_are_named_by_their_key(overrides, key):
         assert msg.startswith(key), msg
 
 
+@pytest.mark.slow
 def test_an_unknown_ship_sweep_key_fails_through_the_cli(tmp_path):
     proc = run_cli([f"results_dir={tmp_path}", "sweep.ship.foo=[1,2]"])
     assert proc.returncode != 0 and "sweep.ship.foo" in proc.stderr
@@ -131,6 +133,7 @@ def test_an_unknown_ship_sweep_key_fails_through_the_cli(tmp_path):
     assert not tmp_path.exists() or not any(tmp_path.iterdir())
 
 
+@pytest.mark.slow
 def test_the_report_draws_the_peaks_against_the_swept_key(tmp_path):
     """Oracle: the peaks computed here from the summary with pandas (max over speeds of the
     larger of the contact and free maxima, per model and b)."""
@@ -167,6 +170,7 @@ def test_the_ship_sweep_headers_carry_the_units_of_the_swept_key():
     )  # fmt: skip
 
 
+@pytest.mark.slow
 def test_a_ship_sweep_is_no_mass_ratio_sweep_in_the_report(tmp_path):
     """Sweeping the heave inertia a changes m/M = m/a with the ship, not with the load: the
     report draws no Fig. 9 and no m/M map of it and tests no mass-ratio claim on it (they

@@ -135,6 +135,7 @@ def test_a_moving_force_through_the_step_maps_equals_its_exact_solution(rtol):
     _check_agree(FORCES, "maps", "auto", rtol)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rtol", RTOLS)
 def test_the_step_maps_and_the_dopri_loop_agree_on_moving_masses(rtol):
     """Moving masses: ``"maps"`` against ``"rk"``, and ``"auto"`` against ``"rk"``."""
@@ -142,6 +143,7 @@ def test_the_step_maps_and_the_dopri_loop_agree_on_moving_masses(rtol):
     _check_agree(MASSES, "auto", "rk", rtol)
 
 
+@pytest.mark.slow
 def test_with_eq_16s_term_every_kernel_integrates_it_alike():
     """Eq. (16)'s ``h theta theta''`` makes the pieces with a mass at ``h != 0`` quadratic in
     the state: every kernel takes the DOP853 loop there; the linear pieces still differ by
@@ -165,6 +167,7 @@ def references():
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kernel", ["auto", "maps", "rk"])
 @pytest.mark.parametrize("rtol", RTOLS)
 def test_every_kernel_against_the_reference(references, kernel, rtol):
@@ -187,6 +190,7 @@ def test_every_kernel_against_the_reference(references, kernel, rtol):
 _RANDOM = settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
+@pytest.mark.slow
 @_RANDOM
 @given(mixtures(model="force"))
 def test_random_moving_forces_through_the_step_maps_equal_their_exact_solution(case):
@@ -217,6 +221,7 @@ _FLAT_START = (
 )  # fmt: skip
 
 
+@pytest.mark.slow
 @_RANDOM
 @given(mixtures())
 @example(_FLAT_START)

@@ -94,6 +94,7 @@ def test_the_general_integrator_reproduces_the_single_load_solver():
         )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("theta_term", [False, True])
 def test_every_path_against_the_reference_solver(theta_term):
     """Series, contact forces, losses of contact and departures of each kind of case against
@@ -137,6 +138,7 @@ def test_every_path_against_the_reference_solver(theta_term):
     assert seen == set(DEPARTURES)
 
 
+@pytest.mark.slow
 def test_the_refined_extrema_match_a_dense_reference():
     """z_max_norm, the pitch extremes and each load's P_min/P_max against the extremes of a
     dense (20001-sample) reference series: within the sampling error, 1e-6."""
@@ -262,6 +264,7 @@ def test_a_case_does_not_depend_on_its_batch(name):
     np.testing.assert_array_equal(together.series["z"][i], alone.series["z"][0])
 
 
+@pytest.mark.slow
 def test_every_path_meets_each_accuracy_target():
     """At rtol 1e-6, 1e-8 and 1e-10, the states and the contact forces of every kind of case
     stay within rtol of their scales (the reference: DOP853 at rtol 1e-13). This is the
@@ -313,6 +316,7 @@ def _random_cases(n: int, seed: int) -> list[list[DL]]:
     return cases
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2])
 def test_random_cases_against_the_reference_solver(seed):
     """Random mixtures in one padded batch, each case against DOP853 at rtol 1e-12: states

@@ -17,6 +17,10 @@ import pytest
 
 from tests.oracle import generate
 
+#: Every test here starts Python processes or solves tight-tolerance references: make test
+#: runs them, make check does not.
+pytestmark = pytest.mark.slow
+
 ORACLE = Path(generate.__file__).with_name("solver_oracle.npz")
 
 # Results whose computation the rewrite changed: key pattern (``{solver}/{rtol}/{kind}/{name}``,

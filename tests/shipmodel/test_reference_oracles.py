@@ -80,6 +80,7 @@ def both(request):
     return request.param, one, many
 
 
+@pytest.mark.slow
 def test_the_two_oracles_give_the_same_states(both):
     """z, theta, z', theta' and the contact force on tau in [0, 2] (contact and free phase):
     within 1e-9 of their scales, the largest magnitude of each over the run (the static

@@ -172,6 +172,7 @@ def test_the_earliest_of_two_dips():
 # --- the shallow dip on the paper's ship ------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_the_events_alone_step_over_the_dip_and_the_brute_force_does_not(brute):
     """What makes these cases worth testing: with the search between steps switched off
     (``dip_samples=0``: the terminal events alone, as before) both references keep the mass on

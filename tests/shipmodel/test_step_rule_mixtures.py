@@ -48,6 +48,10 @@ from tests.shipmodel.reference_metrics import reference_metrics
 from tests.shipmodel.test_loads_batch import PATHS
 from tests.strategies import V_REF, mixtures, random_cases
 
+#: Every test here starts Python processes or solves tight-tolerance references: make test
+#: runs them, make check does not.
+pytestmark = pytest.mark.slow
+
 SHIP = paper_ship()
 TAU = np.linspace(0.0, 2.0, 121)
 REF_RTOL = 1e-12  # the oracle's tolerance (the issue's): its error, 1e-12 to 1e-11 of the

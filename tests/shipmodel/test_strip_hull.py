@@ -107,6 +107,7 @@ def test_kb_of_semicircular_sections_is_the_closed_form():
 # ------------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("frequency", ["natural", 2.0, math.inf])
 @pytest.mark.parametrize("form", ["box", "wigley", "parametric"])
 def test_a_fore_aft_symmetric_hull_with_g_at_midship_has_no_couplings(form, frequency):
@@ -155,6 +156,7 @@ def test_statics_of_a_loaded_box_are_classical_sinkage_and_trim(u):
     assert_allclose(z, sinkage + trim * (lcf - lg), rtol=1e-12)
 
 
+@pytest.mark.slow
 def test_the_table1_hull_has_the_signs_of_eq22():
     ship = strip_coefficients(Hull.table1()).ship
     ref = paper_ship()
@@ -169,6 +171,7 @@ def test_the_table1_hull_has_the_signs_of_eq22():
 # ------------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_the_natural_frequencies_are_fixed_points():
     # Oracle: w_z^2 = c / a(w_z), w_t^2 = C / A(w_t) evaluated again, independently, through
     # added_mass_damping at the returned frequencies (1e-10: the iteration stops at 1e-12).
@@ -228,6 +231,7 @@ def _table1_in_si(hull: Hull) -> Hull:
     return Hull(**d)
 
 
+@pytest.mark.slow
 def test_the_same_hull_in_si_and_us_gives_the_same_coefficients_and_normalised_results():
     # Oracle: unit invariance (the equations are unit-consistent). 1e-10: the iteration's
     # stopping tolerance (1e-12) and rounding.
@@ -280,6 +284,7 @@ def test_a_hull_round_trips_through_as_dict_and_is_hashable():
     assert again == hull and hash(again) == hash(hull)
 
 
+@pytest.mark.slow
 def test_table1_hull_matches_table1():
     # Oracle: Table 1 of the paper (19.2 ft, 2.592 ft, 1.114 ft, Cb 0.8, 2837.76 lb). The
     # displacement differs by Table 1's own rounding: 64 Cb L B T = 2838.5 lbf (0.03 %).

@@ -205,6 +205,7 @@ def _panel_coefficients(beam, draft, sigma, omega, rho, g0, n_panels=(128, 256))
     return 2 * out[1] - out[0]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kr", [0.1, 0.5, 1.0, 1.5])
 def test_semicircle_at_finite_frequency_agrees_with_a_panel_method(kr):
     # Oracle: the panel method above. Tolerance 1e-3: the panel method's extrapolated error,
