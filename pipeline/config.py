@@ -20,12 +20,13 @@ from omegaconf import DictConfig, OmegaConf
 
 from shipmodel import ParameterError, SolverSettings
 
+from .bem_store import DiskStore
 from .errors import ConfigError
 from .experiments import AXES, LOAD_AXES, is_several, one_load_experiment, several_experiment
 from .layout import PROJECT_ROOT
 from .naming import compose_named, results_dir, study_name
 from .schema import unknown_key
-from .ships import HULL_AXES, MAX_HULLS, SHIP_AXES, Mapper, Ships, serial
+from .ships import HULL_AXES, MAX_BEM_HULLS, MAX_HULLS, SHIP_AXES, Mapper, Ships, serial
 from .spec import ExperimentSpec, LoadSpec, RunnerSpec, ShipPoint, StudySpec
 from .values import axis_len
 
@@ -52,11 +53,14 @@ compose = compose_named
 
 
 def compose_study(
-    overrides: list[str] | tuple[str, ...] = (), mapper: Mapper = serial
+    overrides: list[str] | tuple[str, ...] = (),
+    mapper: Mapper = serial,
+    store: DiskStore | None = None,
 ) -> StudySpec:
     """:func:`pipeline.naming.compose_named` then :func:`load_study`: the study the command
-    line would run (``mapper``: how hulls are computed, :data:`pipeline.ships.Mapper`)."""
-    return load_study(compose_named(overrides), mapper=mapper)
+    line would run (``mapper``: how hulls are computed, :data:`pipeline.ships.Mapper`;
+    ``store``: the panel code's solutions)."""
+    return load_study(compose_named(overrides), mapper=mapper, store=store)
 
 
 class _Node(NamedTuple):
@@ -120,11 +124,11 @@ def _runner(r: DictConfig) -> RunnerSpec:
     )
 
 
-def _check_size(nodes: list[_Node], max_cases: int, from_hull: bool) -> None:
+def _check_size(nodes: list[_Node], max_cases: int, ships: Ships) -> None:
     """Refuse a study of more than ``max_cases`` cases, or a hull sweep of more than
-    :data:`MAX_HULLS` hulls, counted from the lengths of its axes (ships times load cases,
-    per experiment) before any axis is built or any hull computed, so that a grid too large
-    is refused in constant memory and time."""
+    :data:`MAX_HULLS` hulls (:data:`MAX_BEM_HULLS` by the panel code), counted from the
+    lengths of its axes (ships times load cases, per experiment) before any axis is built or
+    any hull computed, so that a grid too large is refused in constant memory and time."""
     total = 0
     for node in nodes:
         sweep, load = node.sweep, node.load
@@ -138,13 +142,21 @@ def _check_size(nodes: list[_Node], max_cases: int, from_hull: bool) -> None:
         n_ships = math.prod(axis_len(v) for v in ship_axes)
         hulls = {} if ship is None or ship.get("hull") is None else ship.hull
         swept = {f"hull.{k}": axis_len(v) for k, v in hulls.items() if v is not None}
-        if from_hull and math.prod(swept.values()) > MAX_HULLS:
-            sk = f"{node.key}sweep" if node.key else "sweep"
+        n_hulls = math.prod(swept.values())
+        sk = f"{node.key}sweep" if node.key else "sweep"
+        if ships.bem and n_hulls > MAX_BEM_HULLS:
             raise ConfigError(
                 f"{sk}.ship.hull",
                 swept,
-                f"{math.prod(swept.values())} hulls: at most {MAX_HULLS} per experiment (each "
-                "costs about a second of strip theory)",
+                f"{n_hulls} hulls: at most {MAX_BEM_HULLS} per experiment by the panel code "
+                "(each costs about a minute)",
+            )
+        if ships.from_hull and n_hulls > MAX_HULLS:
+            raise ConfigError(
+                f"{sk}.ship.hull",
+                swept,
+                f"{n_hulls} hulls: at most {MAX_HULLS} per experiment (each costs about a "
+                "second of strip theory)",
             )
         if any(v is not None for v in ship_axes) and n_ships * n_loads > max_cases:
             raise ConfigError(
@@ -198,13 +210,17 @@ def _name(cfg: DictConfig) -> str:
 
 
 def load_study(
-    cfg: DictConfig, project_root: Path | None = None, mapper: Mapper = serial
+    cfg: DictConfig,
+    project_root: Path | None = None,
+    mapper: Mapper = serial,
+    store: DiskStore | None = None,
 ) -> StudySpec:
     """Check the composed config and convert it to a :class:`StudySpec`: the one place where
     values are range-checked (types and enumerations are checked at composition, against
     :mod:`pipeline.schema`). A relative ``results_dir`` is taken relative to ``project_root``,
     by default :func:`pipeline.layout.base_dir`; ``mapper`` computes the hulls of a ship
-    given by its hull (:data:`pipeline.ships.Mapper`, default here, one after another).
+    given by its hull (:data:`pipeline.ships.Mapper`, default here, one after another), and
+    ``store`` keeps the panel code's solutions (:class:`pipeline.bem_store.DiskStore`).
 
     Raises
     ------
@@ -216,11 +232,11 @@ def load_study(
     if extra is not None:
         key, value, allowed = extra
         raise ConfigError(key, value, f"not a key of the schema; expected one of {allowed}")
-    ships = Ships(OmegaConf.to_container(cfg.ship, resolve=True), mapper)
+    ships = Ships(OmegaConf.to_container(cfg.ship, resolve=True), mapper, store)
     solver, tau = _solver(cfg.solver)
     runner = _runner(cfg.runner)
     nodes = _experiment_nodes(cfg)
-    _check_size(nodes, runner.max_cases, ships.from_hull)
+    _check_size(nodes, runner.max_cases, ships)
     if cfg.report.dpi < 150:
         raise ConfigError("report.dpi", cfg.report.dpi, "expected at least 150")
     base = ships.point({}, "sweep")  # the study's own ship (a hull: computed here)
