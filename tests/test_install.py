@@ -58,17 +58,18 @@ def _write_example(folder: Path) -> list[list[str]]:
 
 def test_console_scripts_and_the_readme_own_config_example_work_from_any_folder(tmp_path):
     """The console scripts of the dev install, started in a folder outside the checkout:
-    ``--help`` of both, ``--cfg job``, then the README's own-config example as written
-    (``--config-dir``: the run and its report) and the run again with ``hydra.searchpath``
-    (its cases from the cache). The results go to a temporary folder (in a checkout a relative
-    ``results_dir`` would land in the project); nothing else is written into the folder."""
+    ``--help`` of the report's (the run's: the wheel's test), ``--cfg job``, then the README's
+    own-config example as written (``--config-dir``: the run and its report) and the run
+    again with ``hydra.searchpath`` (its cases from the cache). The results go to a temporary
+    folder (in a checkout a relative ``results_dir`` would land in the project); nothing else
+    is written into the folder."""
     work = tmp_path / "work"
     work.mkdir()
     run, report = str(DEV_BIN / "shipstudy-run"), str(DEV_BIN / "shipstudy-report")
-    for script in (run, report):
-        proc = _run([script, "--help"], work)
-        assert proc.returncode == 0, proc.stderr
-        assert "study: carrier, paper" in proc.stdout and "runner: dask, local" in proc.stdout
+    # shipstudy-run --help: the wheel's test below (the same entry point, installed)
+    proc = _run([report, "--help"], work)
+    assert proc.returncode == 0, proc.stderr
+    assert "study: carrier, paper" in proc.stdout and "runner: dask, local" in proc.stdout
     proc = _run([run, "--cfg", "job", "sweep=speed"], work)
     assert proc.returncode == 0, proc.stderr
     cfg = yaml.safe_load(proc.stdout)
@@ -137,6 +138,7 @@ def test_a_wheel_in_a_fresh_venv_runs_a_study_from_any_folder(tmp_path):
     bin_ = venv / "bin"
     proc = _run([str(bin_ / "shipstudy-run"), "--help"], work)
     assert proc.returncode == 0 and "study: carrier, paper" in proc.stdout, proc.stderr
+    assert "runner: dask, local" in proc.stdout
     for cmd in _write_example(work):
         proc = _run([str(bin_ / cmd[0]), *cmd[1:]], work)
         assert proc.returncode == 0, proc.stderr

@@ -218,9 +218,11 @@ def _readme_bem_lines() -> list[str]:
 
 
 @pytest.mark.slow
-def test_the_readme_panel_code_example_runs_through_make_with_its_report(tmp_path):
+def test_the_readme_panel_code_example_runs_through_make(tmp_path):
     """The README's ``make run`` of the Table 1 hull by the panel code, as written, with small
-    grids and a coarse mesh appended, and its report through ``make report``."""
+    grids and a coarse mesh appended. Its report is built in process by the run test above
+    (the panel code's figures and table); ``make report`` is tested on the strip-theory hull's
+    example (test_hull_config.py): a paper report in a process costs ~20 CPU-s."""
     (line,) = _readme_bem_lines()
     assert line == "make run ARGS='ship=table1_hull ship.hull.method=bem study=paper'"
     make, target, args = shlex.split(line)
@@ -232,8 +234,7 @@ def test_the_readme_panel_code_example_runs_through_make_with_its_report(tmp_pat
                           text=True, timeout=1200)  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     folder = Path(re.search(r"cases -> (\S+)", proc.stderr).group(1))
-    proc = subprocess.run(["make", "report", args], cwd=PROJECT_ROOT, capture_output=True,
-                          text=True, timeout=1200)  # fmt: skip
-    assert proc.returncode == 0, proc.stderr
-    assert (folder / "figures" / "hull_methods_pitch_inertia.png").exists()
-    assert "the panel code" in (folder / "report.md").read_text()
+    summary = pd.read_parquet(folder / "summary.parquet")
+    assert (summary["hull_method"] == "bem").all() and (summary["hull_panels"] > 0).all()
+    freqs = pd.read_parquet(folder / "hull_frequencies.parquet")
+    assert set(freqs["method"]) == {"strip", "bem"}

@@ -15,6 +15,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from pipeline.config import PROJECT_ROOT, SHIP_AXES, ConfigError
+from pipeline.report import build_report
 from pipeline.run import run_study
 from pipeline.tables import hull_frequencies_schema, hull_sections_schema, summary_schema
 from shipmodel.strip import Hull
@@ -232,7 +233,8 @@ def _readme_make_lines() -> list[str]:
 @pytest.mark.slow
 def test_the_readme_hull_examples_run_through_make(tmp_path):
     """The README's two ``make run`` hull examples, as written, with small grids appended (and
-    the report of the first through ``make report``)."""
+    the report of the first through ``make report``, of the second in process: one report
+    process is the target's test)."""
     lines = _readme_make_lines()
     assert lines == [
         "make run ARGS='ship=table1_hull study=paper'",
@@ -277,10 +279,7 @@ def test_the_readme_hull_examples_run_through_make(tmp_path):
     # to the station quadrature's residual (1e-4 at 41 stations, Hull.parametric)
     cgG = eq22.set_index("coefficient").loc[["c", "g", "G"], "ratio"]
     np.testing.assert_allclose(cgG, 1.0, rtol=1e-3)
-    proc = subprocess.run(
-        ["make", "report", runs[1]], cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900
-    )
-    assert proc.returncode == 0, proc.stderr
+    build_report(sweep)  # the second's report in process: make report is the first's
     peaks = pd.read_csv(sweep / "tables" / "ship_sweep_main.csv")
     assert sorted(peaks["hull_beam"].unique()) == [2.2, 2.7, 3.2]
     assert set(peaks["model"]) == {"mass", "force"}

@@ -84,13 +84,16 @@ HYDRA_ERRORS = [
 ]
 # A handful through the real command line (exit code, one line, nothing written); every one
 # of BAD_INPUTS + HYDRA_ERRORS is checked in-process below, by the functions the CLI calls.
+#: Through the real command line, one of each way the CLI says a bad input (a value checked
+#: by pipeline.config after composition; a composition error from check_command_line's
+#: composition, the closed schema's ``+`` key, a missing option), alternately by ``python -m``
+#: and the console script. Every entry of BAD_INPUTS + HYDRA_ERRORS goes through the same two
+#: code paths in process above (config_error); a process costs ~2.5 CPU-s.
 CLI_SAMPLE = [
     (["load.m=-1"], "load.m"),  # a value (pipeline.config)
-    (["sweep=speed", "runner.max_cases=100"], "runner.max_cases"),
-    (["runner.backend=mpi"], "runner.backend"),  # an enumeration (composition)
     (["+sweep.vo=[1,2]"], "sweep.vo"),  # the closed schema
-    (["load.mass=10"], "load.mass"),
-    (["ship=titanic"], "ship=titanic"),
+    (["runner.backend=mpi"], "runner.backend"),  # an enumeration (composition)
+    (["ship=titanic"], "ship=titanic"),  # a missing option
 ]
 
 
