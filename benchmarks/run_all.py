@@ -1,8 +1,10 @@
 """``make bench``: the batch solver against a per-case solve_ivp loop, the runner's throughput,
 memory on a large grid, and the whole paper study's wall time.
 
-Prints a table and writes ``results/bench/bench.json``. Every number is measured here, in this
-run; see the README's "Performance" section for what each field means.
+Prints a table and writes ``results/bench/bench.json``; see the README's "Performance" section
+for what each field means. ``--only`` runs some parts: their fields replace those of an
+earlier ``bench.json``, whose other fields stay (``measured`` gives the time each part was
+last measured). Each part says on stderr when it starts and ends.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
+import pyarrow as pa  # noqa: E402
 
 import shipmodel  # noqa: E402
 from pipeline.bem_store import DiskStore  # noqa: E402
@@ -174,35 +177,62 @@ def _tree_rss_mb(pid: int) -> float:
     return total / 2**20
 
 
-def _run_measured(args: list[str]) -> tuple[float, float, subprocess.CompletedProcess]:
-    """Wall time and peak resident memory (the process and all its workers, summed)."""
-    peak = [0.0]
+def _run_measured(
+    args: list[str], parent_cpu: list[float] | None = None
+) -> tuple[float, float, subprocess.CompletedProcess]:
+    """Wall time and peak resident memory (the process and all its workers, summed); the
+    child's stderr (its log and progress lines) is passed on as it comes, indented. The
+    process's own CPU time (user + system, not its workers'; sampled every 0.05 s, so the
+    last 0.05 s may be missed) is appended to ``parent_cpu`` if given."""
+    import psutil
+
+    peak, cpu = [0.0], [0.0]
     t = time.perf_counter()
     proc = subprocess.Popen(
         args, cwd=PROJECT_ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
     stop = threading.Event()
+    err_lines: list[str] = []
 
     def poll():
+        me = psutil.Process(proc.pid)
         while not stop.is_set():
             peak[0] = max(peak[0], _tree_rss_mb(proc.pid))
+            try:
+                t = me.cpu_times()
+                cpu[0] = t.user + t.system
+            except psutil.Error:  # it has ended
+                pass
             stop.wait(0.05)
+
+    def relay():
+        for line in proc.stderr:
+            err_lines.append(line)
+            print(f"    {line.rstrip()}", file=sys.stderr, flush=True)
 
     th = threading.Thread(target=poll, daemon=True)
     th.start()
-    out, err = proc.communicate()
+    tr = threading.Thread(target=relay, daemon=True)
+    tr.start()
+    out = proc.stdout.read()
+    proc.wait()
+    tr.join()
     wall = time.perf_counter() - t
     stop.set()
     th.join()
+    err = "".join(err_lines)
+    if parent_cpu is not None:
+        parent_cpu.append(cpu[0])
     done = subprocess.CompletedProcess(args, proc.returncode, out, err)
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(args)} failed:\n{err}")
     return wall, peak[0], done
 
 
-def _large_run(num: int) -> tuple[float, float]:
+def _large_run(num: int) -> tuple[float, float, float]:
     """``python -m pipeline.run`` on ``num`` speeds x 5 mass ratios x 2 models, no cache:
-    wall time [s] and peak resident memory of the run and its workers [MB]."""
+    wall time [s], peak resident memory of the run and its workers [MB], and the share of
+    the wall time the run's own process spent on a CPU [-] (its workers' not counted)."""
     with tempfile.TemporaryDirectory() as tmp:
         args = [
             sys.executable,
@@ -216,23 +246,33 @@ def _large_run(num: int) -> tuple[float, float]:
             f"sweep.v0_norm.num={num}",
             "sweep.mass_ratio=[0.02,0.04,0.06,0.08,0.1]",
             "runner.cache=false",
-            "runner.progress=false",
             "runner.n_jobs=2",
         ]
-        wall, peak, _ = _run_measured(args)
-    return wall, peak
+        cpu: list[float] = []
+        wall, peak, _ = _run_measured(args, cpu)
+    return wall, peak, cpu[0] / wall
 
 
 def bench_large(num: int) -> dict:
-    wall, peak = _large_run(num)
-    return {"cases_large": 2 * 5 * num, "peak_rss_mb_large": peak, "large_wall_s": wall}
+    wall, peak, share = _large_run(num)
+    return {
+        "cases_large": 2 * 5 * num,
+        "peak_rss_mb_large": peak,
+        "large_wall_s": wall,
+        "parent_cpu_share_large": share,
+    }
 
 
 def bench_1e6() -> dict:
     """The same grid at 10^6 cases (100,000 speeds): the summary is written in row groups
     and the results looked up by ``case_id``, so memory stays bounded."""
-    wall, peak = _large_run(100_000)
-    return {"cases_1e6": 1_000_000, "peak_rss_mb_1e6": peak, "wall_s_1e6": wall}
+    wall, peak, share = _large_run(100_000)
+    return {
+        "cases_1e6": 1_000_000,
+        "peak_rss_mb_1e6": peak,
+        "wall_s_1e6": wall,
+        "parent_cpu_share_1e6": share,
+    }
 
 
 def bench_loads(repeats: int, n_ref: int = 3) -> dict:
@@ -277,6 +317,43 @@ def bench_loads(repeats: int, n_ref: int = 3) -> dict:
         "loads_reference_us_per_case": t_ref / picks.size * 1e6,
         "loads_speedup_vs_reference": (t_ref / picks.size) / (t_batch / len(cases)),
         "loads_max_rel_err_series": err,
+    }
+
+
+def bench_sprung(repeats: int) -> dict:
+    """Sprung loads (#24): the carrier landing (touch-down on a gear, arrested, driven) over
+    12 sink rates x 5 gear stiffnesses x 4 masses (240 cases, 81 samples) through ``solve``,
+    timed alternately with the launch-sequence sweep of :func:`bench_loads` (its
+    ``loads_batch_us_per_case``) in the same process, one core: the target is a ratio."""
+    ship = paper_ship()
+    landings = [
+        [DeckLoad("mass", m, 0.5, v0=25.0, a=-30.0, h=1.0, driven=True,
+                  gear=dict(k=k, c=360.0), touchdown=dict(t=0.0, sink_rate=vs))]
+        for m in (5.0, 10.0, 15.0, 20.0)
+        for k in (5.0e3, 1.0e4, 2.0e4, 4.0e4, 8.0e4)
+        for vs in np.linspace(0.0, 4.95, 12)
+    ]  # fmt: skip
+    launches = [
+        [DeckLoad("mass", 10.0, 2.0, a=20.0, t_start=0.5 + k * iv, h=1.0, driven=True)
+         for k in range(3)]
+        for iv in np.linspace(0.1, 3.0, 240)
+    ]  # fmt: skip
+    tau = np.linspace(0.0, 2.0, 81)
+    ls, ll = LoadCases.from_cases(ship, landings), LoadCases.from_cases(ship, launches)
+    t_s, t_l = [], []
+    for _ in range(max(1, repeats // 2)):  # alternately: the same load on the machine
+        t_s.append(_median_time(lambda: solve(ls, tau=tau), 1))
+        t_l.append(_median_time(lambda: solve(ll, tau=tau), 1))
+    res = solve(ls, tau=tau)
+    us_s = float(np.median(t_s)) / len(landings) * 1e6
+    us_l = float(np.median(t_l)) / len(launches) * 1e6
+    return {
+        "sprung_workload": "carrier landing on a gear, 12 sink rates x 5 k x 4 masses, 81 samples",
+        "sprung_cases": len(landings),
+        "sprung_us_per_case": us_s,
+        "sprung_loads_batch_us_per_case": us_l,
+        "sprung_over_loads_batch": us_s / us_l,
+        "sprung_bounces_max": float(np.nanmax(res.load_metrics["bounces"])),
     }
 
 
@@ -365,6 +442,57 @@ def bench_bem() -> dict:
             "bem_table1_panels": mesh.panels, "bem_table1_lid_panels": mesh.lid_panels}  # fmt: skip
 
 
+def bench_cummins(n_speeds: int, repeats: int) -> dict:
+    """The Cummins equation (issue #22) on the Table 1 hull by strip theory: the fit of its
+    strip table (the minimum of ``repeats`` fits), the paper's speed sweep of the moving mass
+    (``n_speeds`` speeds, 10 slug) with the fitted model and with the constant coefficients
+    on the same hull, timed alternately in this process on one core (medians), and the run
+    stage's throughput on that sweep with ``ship.radiation=cummins`` (two workers)."""
+    from shipmodel.radiation import default_frequencies, radiation_data, radiation_model
+    from shipmodel.radiation_block import with_radiation
+    from shipmodel.strip import strip_coefficients
+
+    hull = Hull.table1()
+    data = radiation_data(hydrodynamics(hull, default_frequencies(hull)))
+    fits = []
+    for _ in range(max(1, repeats)):
+        t = time.perf_counter()
+        model = radiation_model(data)
+        fits.append(time.perf_counter() - t)
+    ship = strip_coefficients(hull).ship
+    v0 = np.linspace(0.02, 4.0, n_speeds) * np.sqrt(ship.L * ship.g0)
+    constant = LoadCases.from_cases(ship, [[DeckLoad("mass", 10.0, 0.0, v0=v)] for v in v0])
+    cummins = with_radiation(constant, model)
+    solve(constant), solve(cummins)
+    t_const, t_cum = [], []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        solve(constant)
+        t_const.append((time.perf_counter() - t) / n_speeds)
+        t = time.perf_counter()
+        solve(cummins)
+        t_cum.append((time.perf_counter() - t) / n_speeds)
+    from pipeline.config import compose_study
+    from pipeline.run import run_study
+
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = compose_study([f"results_dir={tmp}", "name=bench_cummins", "ship=table1_hull",
+                              "ship.radiation=cummins", "sweep=speed", "load.model=mass",
+                              f"sweep.v0_norm.num={n_speeds}", "runner.n_jobs=2",
+                              "runner.cache=false", "runner.progress=false"])  # fmt: skip
+        t_run = _median_time(lambda: run_study(spec), repeats=1)
+    return {
+        "cummins_fit_s": min(fits),
+        "cummins_order": model.order,
+        "cummins_us_per_case": statistics.median(t_cum) * 1e6,
+        "cummins_constant_us_per_case": statistics.median(t_const) * 1e6,
+        "cummins_over_constant": statistics.median(
+            c / k for c, k in zip(t_cum, t_const, strict=True)
+        ),
+        "cummins_runner_cases_per_s": spec.n_cases / t_run,
+    }
+
+
 def bench_study() -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         common = [f"results_dir={tmp}", "study=paper", "runner.progress=false"]
@@ -373,6 +501,74 @@ def bench_study() -> dict:
         _run_measured([sys.executable, "-m", "pipeline.report", *common])
         wall = time.perf_counter() - t
     return {"study_wall_s": wall}
+
+
+def _fill_cache(cache, ids: list[str], rng: np.random.Generator, rows: int = 2048) -> None:
+    """Store metrics rows of ``ids`` (random numbers: the lookup does not look at them) in
+    chunks of ``rows``, as a run's chunks arrive."""
+    from pipeline.windows import METRICS_SCHEMA
+
+    for lo in range(0, len(ids), rows):
+        part = ids[lo : lo + rows]
+        cols = []
+        for f in METRICS_SCHEMA:
+            if f.name == "case_id":
+                cols.append(pa.array(part, f.type))
+            elif f.name in ("status", "message"):
+                cols.append(pa.array(["ok" if f.name == "status" else ""] * len(part), f.type))
+            elif pa.types.is_boolean(f.type):
+                cols.append(pa.array(rng.random(len(part)) < 0.1))
+            elif pa.types.is_integer(f.type):
+                cols.append(pa.array(rng.integers(10, 800, len(part)), f.type))
+            else:
+                cols.append(pa.array(rng.standard_normal(len(part)), f.type))
+        cache.store_table(pa.Table.from_arrays(cols, schema=METRICS_SCHEMA))
+
+
+def bench_cache(n_other: int, n_lookup: int, repeats: int, study: list[str]) -> dict:
+    """The cache at scale (issue #26): a study's run stage (``study``, its overrides:
+    ``study=paper`` by default; ``run_study``, in this process) fully cached, with only its own
+    cases in the cache and then with ``n_other`` unrelated cases besides (the same namespace:
+    the same solver settings); and a lookup of ``n_lookup`` cached cases among them all (a
+    fresh ``ResultCache.lookup``: the index query and every row read), scaled to 10^5 cases.
+    Medians over ``repeats``."""
+    from pipeline.cache import ResultCache
+    from pipeline.config import compose_study
+    from pipeline.run import run_study
+
+    rng = np.random.default_rng(26)
+
+    def hexids(k: int) -> list[str]:
+        return [f"{x:016x}" for x in rng.integers(0, 2**63, k, dtype=np.int64)]
+
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = compose_study([f"results_dir={tmp}", *study, "runner.progress=false"])
+        run_study(spec)  # solves it: the cache holds the study's cases
+        cached = _median_time(lambda: run_study(spec), repeats)
+        cache = ResultCache(Path(tmp) / ".cache", "summary", spec.solver)
+        wanted = hexids(n_lookup)
+        print(f"  filling the cache with {n_other + n_lookup:,} cases ...", file=sys.stderr)
+        _fill_cache(cache, hexids(n_other), rng)
+        _fill_cache(cache, wanted, rng)
+        cache.close()
+        full = _median_time(lambda: run_study(spec), repeats)
+        lookups = []
+        for _ in range(repeats):
+            fresh = ResultCache(Path(tmp) / ".cache", "summary", spec.solver)
+            t = time.perf_counter()
+            (table,) = fresh.lookup(wanted)
+            lookups.append(time.perf_counter() - t)
+            fresh.close()
+            assert table.num_rows == n_lookup
+    return {
+        "cache_cases_other": n_other,
+        "cache_lookup_cases": n_lookup,
+        "cache_lookup_s_per_1e5": statistics.median(lookups) * 1e5 / n_lookup,
+        "cache_study_cached_s": cached,
+        "cache_study_cached_full_s": full,
+        "cache_study_full_ratio": full / cached,
+        "cache_study_cases": spec.n_cases,
+    }
 
 
 TARGETS = {
@@ -386,11 +582,20 @@ TARGETS = {
     "loads_max_rel_err_series": ("<=", 1e-6),
     "loads_batch_us_per_case": ("<=", 500),
     "loads_runner_cases_per_s": (">=", 3000),
+    "sprung_over_loads_batch": ("<=", 2.0),
     "bem_table1_31_frequencies_s": ("<=", 60),
     "bem_table1_cached_s": ("<=", 1),
+    "cummins_fit_s": ("<=", 1),
+    "cummins_over_batch": ("<=", 4),
+    "cache_lookup_s_per_1e5": ("<=", 1.0),
+    "parent_cpu_share_1e6": ("<=", 0.2),
+    "cache_study_full_ratio": ("<=", 1.5),
 }
 #: The parts of the benchmark, in order (``--only`` picks some).
-PARTS = ("solver", "series", "runner", "large", "1e6", "study", "loads", "loads_runner", "bem")
+PARTS = (
+    "solver", "series", "runner", "large", "1e6", "study", "loads", "loads_runner", "sprung",
+    "bem", "cummins", "cache",
+)  # fmt: skip
 
 
 def main() -> None:
@@ -409,7 +614,14 @@ def main() -> None:
         nargs="+",
         choices=PARTS,
         default=list(PARTS),
-        help="run only these parts (a partial bench.json)",
+        help="run only these parts (their fields replace those in bench.json, the rest stay)",
+    )
+    ap.add_argument(
+        "--cache-other", type=int, default=1_000_000, help="unrelated cases in the cache part"
+    )
+    ap.add_argument("--cache-lookup", type=int, default=100_000, help="cases of its lookup")
+    ap.add_argument(
+        "--cache-study", default="study=paper", help="its study (overrides, space-separated)"
     )
     ap.add_argument("--out", type=Path, default=PROJECT_ROOT / "results" / "bench" / "bench.json")
     args = ap.parse_args()
@@ -427,27 +639,59 @@ def main() -> None:
         "study": bench_study,
         "loads": lambda: bench_loads(args.repeats),
         "loads_runner": lambda: bench_loads_runner(240, args.loads_side, max(1, args.repeats // 2)),
+        "sprung": lambda: bench_sprung(args.repeats),
         "bem": bench_bem,
+        "cummins": lambda: bench_cummins(args.speeds, args.repeats),
+        "cache": lambda: bench_cache(
+            args.cache_other, args.cache_lookup, max(1, args.repeats // 2), args.cache_study.split()
+        ),
     }
+    measured: dict[str, str] = {}
     for name in PARTS:
         if name in args.only:
+            print(f"[bench] {name}: started", file=sys.stderr, flush=True)
+            t = time.perf_counter()
             out.update(parts[name]())
+            wall = time.perf_counter() - t
+            print(f"[bench] {name}: done in {wall:.1f} s", file=sys.stderr, flush=True)
+            measured[name] = time.strftime("%Y-%m-%dT%H:%M:%S")
+    if "cummins_us_per_case" in out and "batch_us_per_case" in out:  # the same run's
+        out["cummins_over_batch"] = out["cummins_us_per_case"] / out["batch_us_per_case"]
+    now = set(out)
+    previous = _previous(args.out)
+    out = {**previous, **out, "measured": {**previous.get("measured", {}), **measured}}
     print(f"\n{'field':28s} {'measured':>14s}  target")
     for k, v in out.items():
+        earlier = "" if k in now else "  (an earlier run)"
         if isinstance(v, float):
             t = TARGETS.get(k)
             mark = ""
             if t:
                 ok = v >= t[1] if t[0] == ">=" else v <= t[1]
                 mark = f"{t[0]} {t[1]:g}  {'ok' if ok else 'MISSED'}"
-            print(f"{k:28s} {v:14.4g}  {mark}")
+            print(f"{k:28s} {v:14.4g}  {mark}{earlier}")
         elif k in TARGETS:
-            print(f"{k:28s} {v:14}  {TARGETS[k][0]} {TARGETS[k][1]}")
+            print(f"{k:28s} {v:14}  {TARGETS[k][0]} {TARGETS[k][1]}{earlier}")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = args.out.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(out, indent=2) + "\n")
     tmp.replace(args.out)
     print(f"\nwrote {args.out}")
+
+
+def _previous(path: Path) -> dict:
+    """The fields of an earlier ``bench.json`` at ``path`` (those of the parts not run now
+    stay), or none when there is none or it cannot be read (said in one line)."""
+    if not path.exists():
+        return {}
+    try:
+        previous = json.loads(path.read_text())
+        if not isinstance(previous, dict):
+            raise ValueError("not a JSON object")
+    except (OSError, ValueError) as err:
+        print(f"[bench] {path} unreadable ({err}): written anew", file=sys.stderr)
+        return {}
+    return previous
 
 
 if __name__ == "__main__":

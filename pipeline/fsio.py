@@ -28,6 +28,7 @@ from .layout import REPORT_OUTPUTS
 
 __all__ = [
     "write_table",
+    "write_arrow",
     "stage_table",
     "stage_text",
     "commit",
@@ -129,6 +130,20 @@ def write_table(df: pd.DataFrame, schema: pa.Schema, path: Path, metadata: dict[
         ``df`` has a column the schema does not know, or lacks one it requires.
     """
     commit(stage_table(df, schema, path, metadata), path)
+
+
+def write_arrow(table: pa.Table, path: Path, row_group_size: int | None = None) -> None:
+    """Write an Arrow table as Parquet at ``path`` atomically (a temporary name beside it,
+    synced, renamed), in row groups of at most ``row_group_size`` rows."""
+    tmp = _temp_path(path)
+    try:
+        pq.write_table(table, tmp, row_group_size=row_group_size, compression="zstd")
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        commit(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def stage_text(path: Path, text: str) -> Path:

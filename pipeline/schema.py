@@ -25,6 +25,15 @@ from typing import Any
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
 
+from .schema_ship import (
+    HullConf,
+    HullMethod,
+    HydroConf,
+    Radiation,
+    SweepHullConf,
+    Units,
+)
+
 __all__ = [
     "Backend",
     "Config",
@@ -32,6 +41,7 @@ __all__ = [
     "MassReference",
     "Model",
     "PeakWindow",
+    "Radiation",
     "Units",
     "register",
     "unknown_key",
@@ -71,101 +81,6 @@ class PeakWindow(StrEnum):
     contact = "contact"
 
 
-class Units(StrEnum):
-    """Unit system of a ship and its loads: ``US`` (ft, slug, s, lbf) or ``SI`` (m, kg, s, N)."""
-
-    US = "US"
-    SI = "SI"
-
-
-class HullMethod(StrEnum):
-    """How a hull's hydrodynamic coefficients are computed: ``strip`` (eq. 3, strip theory of
-    Lewis sections) or ``bem`` (a 3-D panel code, Capytaine: the optional extra ``bem``)."""
-
-    strip = "strip"
-    bem = "bem"
-
-
-@dataclass
-class HullBemConf:
-    """The panel code's options (``ship.hull.bem``): the mesh of a hull built from its
-    stations, ``panels`` (hull panels, both sides, without the lid; null: the default, 1600)
-    or ``panel_size`` [length] (not both), and ``lid`` (a lid on the waterplane against
-    irregular frequencies). A hull given by its mesh (``form: mesh``) keeps its panels."""
-
-    panels: int | None = None
-    panel_size: float | None = None
-    lid: bool = True
-
-
-@dataclass
-class HullTableConf:
-    """An explicit table of sections (``ship.hull.form: table``): per station its position
-    from the stern ``x`` [length], waterline beam ``beam`` [length], draft ``draft`` [length]
-    and area coefficient ``sigma`` [-], stations in increasing ``x``."""
-
-    x: list[float] = field(default_factory=list)
-    beam: list[float] = field(default_factory=list)
-    draft: list[float] = field(default_factory=list)
-    sigma: list[float] = field(default_factory=list)
-
-
-@dataclass
-class HullConf:
-    """A hull from which strip theory computes the coefficients (eq. 3).
-
-    ``form``: ``box``, ``wigley`` or ``parametric`` (stations generated from the main
-    dimensions ``L, beam, draft`` [length] and, parametric, ``Cb, Cwp`` [-], ``LCB`` and
-    ``LCF`` [length from the stern]), ``table`` (``table``'s stations and ``L``), or ``mesh``
-    (a mesh file ``mesh`` of the immersed hull, and ``L``; panel code only).
-    ``method``: ``strip`` (eq. 3) or ``bem`` (the panel code, options ``bem``).
-    ``n``: stations of a form. ``Lg`` [length] (null: above the centre of buoyancy), ``k_yy``
-    [length] (null: 0.25 L), ``rho_w`` [mass/length^3], ``g0`` [length/s^2] (null: sea water
-    and standard gravity in the ship's units), ``KG`` [length] (null: eq. 3's waterplane
-    pitch stiffness only). ``frequency``: ``natural`` (each row at its natural frequency),
-    ``inf`` or a frequency [rad/s]."""
-
-    form: str = "parametric"
-    L: float | None = None
-    beam: float | None = None
-    draft: float | None = None
-    Cb: float | None = None
-    Cwp: float | None = None
-    LCB: float | None = None
-    LCF: float | None = None
-    n: int | None = None
-    table: HullTableConf = field(default_factory=HullTableConf)
-    Lg: float | None = None
-    k_yy: float | None = None
-    rho_w: float | None = None
-    g0: float | None = None
-    KG: float | None = None
-    frequency: Any = "natural"
-    method: HullMethod = HullMethod.strip
-    mesh: str | None = None
-    bem: HullBemConf = field(default_factory=HullBemConf)
-
-
-@dataclass
-class SweepHullConf:
-    """Sweep axes over the hull's numeric keys (``sweep.ship.hull.<key>``); ``frequency``
-    takes frequencies [rad/s] (finite numbers)."""
-
-    L: Any = None
-    beam: Any = None
-    draft: Any = None
-    Cb: Any = None
-    Cwp: Any = None
-    LCB: Any = None
-    LCF: Any = None
-    Lg: Any = None
-    k_yy: Any = None
-    rho_w: Any = None
-    g0: Any = None
-    KG: Any = None
-    frequency: Any = None
-
-
 @dataclass
 class ShipConf:
     """The hull: the coefficients of eq. (22) under the paper's symbols, and eq. (23); or a
@@ -190,6 +105,8 @@ class ShipConf:
     units: Units = Units.US
     label: str = "custom"
     hull: HullConf | None = None
+    radiation: Radiation = Radiation.constant
+    hydro: HydroConf = field(default_factory=HydroConf)
 
 
 @dataclass
@@ -218,6 +135,46 @@ class SweepShipConf:
 
 
 @dataclass
+class GearConf:
+    """A load's gear (docs/model.md, "Sprung loads"), set by ``k`` (here, on an entry or by
+    a sweep); a null takes the load case's key, then 0. Units: k [force/length], c
+    [force*time/length], m_unsprung [mass], lift [-] (the wing's share of the weight)."""
+
+    k: float | None = None
+    c: float | None = None
+    m_unsprung: float | None = None
+    lift: float | None = None
+
+
+@dataclass
+class TouchdownConf:
+    """A load arriving from the air (docs/model.md, "Sprung loads"): it touches down at ``t``
+    [s] (default 0) with its sprung mass sinking at ``sink_rate`` [length/s] (default 0)
+    relative to the deck; set when either is set (or swept)."""
+
+    t: float | None = None
+    sink_rate: float | None = None
+
+
+@dataclass
+class SweepGearConf:
+    """Sweep axes of the gear (``sweep.gear.<key>``), as the load axes."""
+
+    k: Any = None
+    c: Any = None
+    m_unsprung: Any = None
+    lift: Any = None
+
+
+@dataclass
+class SweepTouchdownConf:
+    """Sweep axes of the touch-down (``sweep.touchdown.<key>``), as the load axes."""
+
+    t: Any = None
+    sink_rate: Any = None
+
+
+@dataclass
 class DeckLoadConf:
     """One of several loads (``load.loads``); a null value takes the load case's own key of
     the same name (``load.m``, ``load.a``, ...), and a sweep axis replaces it for every load.
@@ -234,6 +191,8 @@ class DeckLoadConf:
     h: float | None = None
     driven: bool | None = None
     label: str = ""
+    gear: GearConf = field(default_factory=GearConf)
+    touchdown: TouchdownConf = field(default_factory=TouchdownConf)
 
 
 @dataclass
@@ -247,7 +206,8 @@ class LoadConf:
     these keys are the defaults of every load: ``a`` its acceleration [length/s^2],
     ``t_start`` how long it stays parked [s], ``h`` the deck's height above G [length],
     ``driven`` whether the deck pushes it along, and ``interval`` [s] delays load k
-    (from 0) by ``k * interval`` (a launch sequence)."""
+    (from 0) by ``k * interval`` (a launch sequence); ``gear`` and ``touchdown`` make every
+    load a sprung one (:class:`GearConf`, :class:`TouchdownConf`)."""
 
     model: Any = "mass"
     m: float | None = None
@@ -262,6 +222,8 @@ class LoadConf:
     h: float = 0.0
     driven: bool = False
     interval: float | None = None
+    gear: GearConf = field(default_factory=GearConf)
+    touchdown: TouchdownConf = field(default_factory=TouchdownConf)
 
 
 @dataclass
@@ -277,8 +239,11 @@ class SweepConf:
     x0: Any = None
     a: Any = None
     interval: Any = None
+    radiation: Any = None
     label: str = "custom"
     ship: SweepShipConf = field(default_factory=SweepShipConf)
+    gear: SweepGearConf = field(default_factory=SweepGearConf)
+    touchdown: SweepTouchdownConf = field(default_factory=SweepTouchdownConf)
 
 
 @dataclass

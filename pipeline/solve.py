@@ -18,9 +18,12 @@ import numpy as np
 import pandas as pd
 
 from shipmodel import METRICS, TIMESERIES, LoadCases, SolverSettings, solve
-from shipmodel.solver import DEPARTURES, LOAD_METRICS, LOAD_TIMESERIES
+from shipmodel.radiation import RadiationModel, Realisation
+from shipmodel.radiation_block import with_radiation
+from shipmodel.solver import DEPARTURES, LOAD_METRICS, LOAD_TIMESERIES, SolveResult
+from shipmodel.sprung import SPRUNG_LOAD_METRICS, SPRUNG_LOAD_SERIES, with_sprung
 
-from .expand import SHIP_COLUMNS
+from .expand import SHIP_COLUMNS, SPRUNG_LOAD_FIELDS
 
 __all__ = [
     "LOAD_COLUMNS",
@@ -41,8 +44,8 @@ METRIC_COLUMNS: tuple[str, ...] = tuple(
 ) + ("t_end",)
 SERIES_COLUMNS: tuple[str, ...] = ("tau",) + TIMESERIES + ("phase",)
 #: Solver outputs per load (``loads.parquet``, besides the loads' description).
-LOAD_COLUMNS: tuple[str, ...] = ("load",) + LOAD_METRICS
-LOAD_SERIES_COLUMNS: tuple[str, ...] = ("load", "tau", "t") + LOAD_TIMESERIES
+LOAD_COLUMNS: tuple[str, ...] = ("load",) + LOAD_METRICS + SPRUNG_LOAD_METRICS
+LOAD_SERIES_COLUMNS: tuple[str, ...] = ("load", "tau", "t") + LOAD_TIMESERIES + SPRUNG_LOAD_SERIES
 
 
 #: The per-load inputs of a chunk: ``(N, n_loads)`` arrays, the cases with fewer loads padded
@@ -58,16 +61,22 @@ LOAD_INPUTS: tuple[str, ...] = (
     "driven",
     "present",
 )
+#: The sprung loads' inputs of a chunk, ``(N, n_loads)`` (NaN: no gear, no touch-down): the
+#: load table's :data:`pipeline.expand.SPRUNG_LOAD_FIELDS`.
+SPRUNG_INPUTS: tuple[str, ...] = SPRUNG_LOAD_FIELDS
 
 
 def _load_cases(inputs: dict[str, np.ndarray]) -> LoadCases:
     """The chunk's cases for the solver, built from its arrays by the dataclass itself (the
     loads were checked when the config was loaded: each a valid DeckLoad on its ship)."""
-    return LoadCases(
+    lc = LoadCases(
         **{k: inputs[k] for k in SHIP_COLUMNS},
         M_ref=inputs["M_ref"],
         **{k: inputs[k] for k in LOAD_INPUTS},
     )
+    if all(k in inputs for k in SPRUNG_INPUTS):
+        lc = with_sprung(lc, *(inputs[k] for k in SPRUNG_INPUTS))
+    return lc
 
 
 def _metrics_ok(metrics: dict[str, np.ndarray], several: np.ndarray) -> np.ndarray:
@@ -91,7 +100,7 @@ def _empty_results(n: int, n_loads: int, tau: np.ndarray | None):
     metrics = {k: np.full(n, np.nan) for k in METRIC_COLUMNS}
     metrics["separated"] = np.zeros(n, bool)
     metrics["n_steps"] = np.zeros(n, np.int64)
-    lm = {k: np.full((n, n_loads), np.nan) for k in LOAD_METRICS}
+    lm = {k: np.full((n, n_loads), np.nan) for k in LOAD_METRICS + SPRUNG_LOAD_METRICS}
     lm["separated"] = np.zeros((n, n_loads), bool)
     lm["departure"] = np.full((n, n_loads), DEPARTURES.index("stays"), np.int8)
     series = lseries = None
@@ -100,6 +109,8 @@ def _empty_results(n: int, n_loads: int, tau: np.ndarray | None):
         series["phase"] = np.zeros((n, tau.size), np.int8)
         lseries = {k: np.full((n, n_loads, tau.size), np.nan) for k in LOAD_TIMESERIES}
         lseries["on_deck"] = np.zeros((n, n_loads, tau.size), bool)
+        for k in SPRUNG_LOAD_SERIES:
+            lseries[k] = np.full((n, n_loads, tau.size), np.nan)
     return metrics, lm, series, lseries
 
 
@@ -118,6 +129,43 @@ def _one_by_one(n: int, solve_one, store) -> tuple[np.ndarray, np.ndarray]:
     return status, message
 
 
+def _radiation_models(inputs: dict[str, Any]) -> list[RadiationModel]:
+    """The chunk's Cummins models from their arrays ``(Ah_inf, Mb, Ar, Br, Cr)``."""
+    return [
+        RadiationModel(Ah_inf=ah, Mb=mb, realisation=Realisation(ar, br, cr))
+        for ah, mb, ar, br, cr in inputs.get("radiation_models", ())
+    ]
+
+
+def _solve(cases: LoadCases, which: np.ndarray, models: list, solver, tau) -> SolveResult:
+    """:func:`shipmodel.solve` of the cases, the Cummins ones (``which >= 0``: the index of
+    their model in ``models``) with their model; each group of one model solved on its own
+    (a case's result does not depend on the cases beside it), the constant ones as ever."""
+    groups = np.unique(which)
+    if groups.size == 1:
+        k = int(groups[0])
+        return solve(cases if k < 0 else with_radiation(cases, models[k]), solver, tau)
+    parts = []
+    for k in groups:
+        idx = np.flatnonzero(which == k)
+        sub = cases.take(idx)
+        parts.append((idx, solve(sub if k < 0 else with_radiation(sub, models[k]), solver, tau)))
+    n = len(cases)
+
+    def merged(name: str) -> dict[str, np.ndarray] | None:
+        first = getattr(parts[0][1], name)
+        if first is None:
+            return None
+        out = {k: np.empty((n, *v.shape[1:]), v.dtype) for k, v in first.items()}
+        for idx, res in parts:
+            for k, v in getattr(res, name).items():
+                out[k][idx] = v
+        return out
+
+    return SolveResult(merged("metrics"), merged("load_metrics"), parts[0][1].tau,
+                       merged("series"), merged("load_series"))  # fmt: skip
+
+
 def solve_chunk(
     inputs: dict[str, np.ndarray], settings: dict[str, Any], tau: np.ndarray | None
 ) -> dict[str, Any]:
@@ -127,9 +175,12 @@ def solve_chunk(
 
     ``inputs`` holds plain arrays only: ``case_id``, the ship's columns and ``M_ref`` per
     case, ``several`` (the case comes from a several-loads experiment: its per-load rows are
-    kept, its free-phase maxima may be NaN) and the ``(N, n_loads)`` :data:`LOAD_INPUTS`.
-    :func:`shipmodel.solve` solves them all (a single load at constant speed with the
-    paper's calibration) and sets ``t_end``.
+    kept, its free-phase maxima may be NaN) and the ``(N, n_loads)`` :data:`LOAD_INPUTS`;
+    with Cummins cases, ``radiation`` (per case the index of its model in
+    ``radiation_models``, -1 for the constant model) and ``radiation_models`` (per model
+    ``(Ah_inf, Mb, Ar, Br, Cr)``). :func:`shipmodel.solve` solves them all (a single load at
+    constant speed with the paper's calibration; the Cummins cases with their model's
+    radiation states, :func:`shipmodel.radiation_block.with_radiation`) and sets ``t_end``.
 
     A failure of the whole batch falls back to one case at a time, so that only the cases
     that really fail are marked ``failed`` (with the error's message); a case's result does
@@ -139,10 +190,12 @@ def solve_chunk(
     several = np.asarray(inputs["several"], bool)
     solver = SolverSettings(**settings)
     n, n_loads = len(cases), cases.n_loads
+    which = np.asarray(inputs.get("radiation", np.full(n, -1)), np.int64)
+    models = _radiation_models(inputs)
     status = np.full(n, "ok", dtype=object)
     message = np.full(n, "", dtype=object)
     try:
-        res = solve(cases, solver, tau)
+        res = _solve(cases, which, models, solver, tau)
         metrics, lm, series, lseries = res.metrics, res.load_metrics, res.series, res.load_series
     except Exception:  # noqa: BLE001 - isolated below, case by case
         metrics, lm, series, lseries = _empty_results(n, n_loads, tau)
@@ -152,16 +205,18 @@ def solve_chunk(
             k_i = counts[i]
             for k in METRIC_COLUMNS:
                 metrics[k][i] = one.metrics[k][0]
-            for k in LOAD_METRICS:
-                lm[k][i, :k_i] = one.load_metrics[k][0, :k_i]
+            for k in LOAD_METRICS + SPRUNG_LOAD_METRICS:
+                if k in one.load_metrics:
+                    lm[k][i, :k_i] = one.load_metrics[k][0, :k_i]
             if series is not None:
                 for k in series:
                     series[k][i] = one.series[k][0]
                 for k in lseries:
-                    lseries[k][i, :k_i] = one.load_series[k][0, :k_i]
+                    if k in one.load_series:
+                        lseries[k][i, :k_i] = one.load_series[k][0, :k_i]
 
         status, message = _one_by_one(
-            n, lambda i: solve(cases.take([i]), solver, tau), store
+            n, lambda i: _solve(cases.take([i]), which[i : i + 1], models, solver, tau), store
         )
     bad = (status == "ok") & ~_metrics_ok(metrics, several)
     status[bad], message[bad] = "failed", "non-finite result"
@@ -173,8 +228,8 @@ def solve_chunk(
     if several.any():  # long tables: one row per present load (and per tau)
         ci, li = np.nonzero(cases.present & several[:, None])
         per_load = {"case_id": inputs["case_id"][ci], "load": li.astype(np.int64)}
-        for k in LOAD_METRICS:
-            per_load[k] = lm[k][ci, li]
+        for k in LOAD_METRICS + SPRUNG_LOAD_METRICS:  # NaN for rigid loads
+            per_load[k] = lm[k][ci, li] if k in lm else np.full(ci.size, np.nan)
         per_load["departure"] = np.array(DEPARTURES, dtype=object)[per_load["departure"]]
         per_load["status"] = status[ci]
         if series is not None:
@@ -185,8 +240,9 @@ def solve_chunk(
                 "tau": np.tile(tau, ci.size),
                 "t": series["t"][ci].ravel(),
             }
-            for k in LOAD_TIMESERIES:
-                long_series[k] = lseries[k][ci, li].ravel()
+            for k in LOAD_TIMESERIES + SPRUNG_LOAD_SERIES:
+                long_series[k] = (lseries[k][ci, li].ravel() if k in lseries
+                                  else np.full(ci.size * q, np.nan))  # fmt: skip
     return {"metrics": out, "series": series, "loads": per_load, "load_series": long_series}
 
 
@@ -227,6 +283,9 @@ class LoadIndex:
         }
         for k in ("m", "x0", "v0", "t_start", "h"):
             self.cols[k] = loads[k].to_numpy(float)
+        for k in SPRUNG_INPUTS:
+            if k in loads and np.isfinite(loads[k].to_numpy(float)).any():
+                self.cols[k] = loads[k].to_numpy(float)
 
     @property
     def several(self) -> np.ndarray:
@@ -251,6 +310,11 @@ class LoadIndex:
             else:
                 out[k] = np.zeros(take.shape, bool if k in ("is_mass", "driven") else float)
         out["present"] = take.copy()
+        if any(k in self.cols for k in SPRUNG_INPUTS):  # the sprung loads' (NaN: none)
+            for k in SPRUNG_INPUTS:
+                col = self.cols.get(k)
+                out[k] = np.full(take.shape, np.nan) if col is None else np.where(
+                    take, col[src], np.nan)  # fmt: skip
         one = ~several
         if one.any():
             out["is_mass"][one, 0] = part["model"].to_numpy()[one] == "mass"
@@ -261,10 +325,16 @@ class LoadIndex:
 
 
 def chunk_inputs(
-    cases: pd.DataFrame, loads: LoadIndex, rows: np.ndarray, mass_reference: str
+    cases: pd.DataFrame,
+    loads: LoadIndex,
+    rows: np.ndarray,
+    mass_reference: str,
+    radiation: dict[str, RadiationModel] | None = None,
 ) -> dict[str, np.ndarray]:
     """The inputs of :func:`solve_chunk` for the case rows ``rows`` (positions in ``cases``,
-    ``loads`` its :class:`LoadIndex`): plain arrays only, no JSON and no string but the ids."""
+    ``loads`` its :class:`LoadIndex`): plain arrays only, no JSON and no string but the ids;
+    with Cummins cases (a ``radiation_id`` column), their models' arrays from ``radiation``
+    (id -> model)."""
     part = cases.iloc[rows]
     inputs = {k: part[k].to_numpy(float) for k in SHIP_COLUMNS}
     inputs.update(
@@ -273,4 +343,13 @@ def chunk_inputs(
         several=loads.several[rows],
         **loads.padded(rows, part),
     )
+    if "radiation_id" in part and (part["radiation_id"] != "").any():
+        ids = part["radiation_id"].to_numpy(object)
+        used = sorted(set(ids) - {""})
+        pos = {k: i for i, k in enumerate(used)}
+        inputs["radiation"] = np.array([pos.get(k, -1) for k in ids], np.int64)
+        models = [(radiation or {})[k] for k in used]
+        inputs["radiation_models"] = tuple(  # type: ignore[assignment]
+            (m.Ah_inf, m.Mb, m.Ar, m.Br, m.Cr) for m in models
+        )
     return inputs

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, fields, replace
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .loads import DeckLoad, require_rigid
+from .loads import DeckLoad
 from .parameters import COEFFICIENTS, MovingLoad, ParameterError, ShipParameters
 
 __all__ = ["HULL_FIELDS", "CaseArrays", "HullArrays", "LoadCases", "validate_loads"]
@@ -115,7 +115,6 @@ class LoadCases(HullArrays):
             if not loads:
                 raise ParameterError("loads", [], "a case needs at least one load")
             for j, ld in enumerate(loads):
-                require_rigid(ld)
                 if not ld.x0 < ship.L:
                     raise ParameterError(
                         "x0", ld.x0, f"the start must be on the deck, x0 < L = {ship.L}"
@@ -127,7 +126,12 @@ class LoadCases(HullArrays):
                 flags["driven"][i, j] = ld.driven
                 flags["present"][i, j] = True
         refs = np.array([s.reference_mass(mass_reference) for s in ships], float)
-        return cls(**_hull_columns(ships), M_ref=refs, **arr, **flags, blocks=tuple(blocks))
+        out = cls(**_hull_columns(ships), M_ref=refs, **arr, **flags, blocks=tuple(blocks))
+        if any(ld.gear is not None or ld.touchdown is not None for c in cases for ld in c):
+            from .sprung import sprung_arrays, with_sprung  # it imports the solver
+
+            out = with_sprung(out, *sprung_arrays(cases, shape))
+        return out
 
     @classmethod
     def from_arrays(

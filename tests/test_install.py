@@ -69,7 +69,8 @@ def test_console_scripts_and_the_readme_own_config_example_work_from_any_folder(
     # shipstudy-run --help: the wheel's test below (the same entry point, installed)
     proc = _run([report, "--help"], work)
     assert proc.returncode == 0, proc.stderr
-    assert "study: carrier, paper" in proc.stdout and "runner: dask, local" in proc.stdout
+    assert "study: carrier, cummins, paper" in proc.stdout
+    assert "runner: dask, local" in proc.stdout
     proc = _run([run, "--cfg", "job", "sweep=speed"], work)
     assert proc.returncode == 0, proc.stderr
     cfg = yaml.safe_load(proc.stdout)
@@ -137,14 +138,22 @@ def test_a_wheel_in_a_fresh_venv_runs_a_study_from_any_folder(tmp_path):
     assert where.startswith(str(site)), where  # the wheel's code, not the checkout's
     bin_ = venv / "bin"
     proc = _run([str(bin_ / "shipstudy-run"), "--help"], work)
-    assert proc.returncode == 0 and "study: carrier, paper" in proc.stdout, proc.stderr
+    assert proc.returncode == 0 and "study: carrier, cummins, paper" in proc.stdout, proc.stderr
     assert "runner: dask, local" in proc.stdout
+    proc = _run([str(bin_ / "shipstudy-run"), "--cfg", "job", "study=paper"], work)
+    assert proc.returncode == 0, proc.stderr
+    assert yaml.safe_load(proc.stdout)["study"]["name"] == "paper"
     for cmd in _write_example(work):
         proc = _run([str(bin_ / cmd[0]), *cmd[1:]], work)
         assert proc.returncode == 0, proc.stderr
     summary = pd.read_parquet(work / "results" / "mine" / "summary.parquet")
     assert len(summary) == 5 and (summary["status"] == "ok").all()
     assert (work / "results" / "mine" / "report.html").is_file()
+    # the cache command finds the cache where the run put it (relative to this folder)
+    proc = _run([str(bin_ / "shipstudy-cache"), "info"], work)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith(f"cache {work / 'results' / '.cache'}: 1 namespace(s)")
+    assert "(installed)" in proc.stdout  # the wheel's fingerprint is the checkout's
     proc = _run([str(bin_ / "shipstudy-run"), "+sweep.vo=[1,2]", "name=bad"], work)
     assert proc.returncode == 2 and "sweep.vo=" in proc.stderr, proc.stderr
     assert not (work / "results" / "bad").exists()

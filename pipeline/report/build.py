@@ -23,11 +23,13 @@ from ..analysis import critical_speeds  # noqa: E402
 from ..fsio import atomic_write_text, remove_report_outputs  # noqa: E402
 from ..layout import REPORT_OUTPUTS  # noqa: E402
 from .conclusions import conclusions  # noqa: E402
+from .cummins import build as build_cummins_report  # noqa: E402
 from .data import StudyData  # noqa: E402
 from .figures import FAMILIES  # noqa: E402
+from .figures.paper import history_case  # noqa: E402
 from .hull import build_folder as build_hull_report  # noqa: E402
 from .render import Code, Document, Figure, Heading, Paragraph, Table, to_html, to_markdown  # noqa: E402
-from .tables import case_peaks, headers, several_cases, several_loads  # noqa: E402
+from .tables import case_peaks, headers, several_cases, several_loads, sprung_loads  # noqa: E402
 
 __all__ = ["Report", "build_report", "REPORT_OUTPUTS"]
 
@@ -197,7 +199,11 @@ def _build(data: StudyData, rep: Report, fig_dir: Path, tab_dir: Path, dpi: int)
             Heading("Critical and threshold speeds"),
             Paragraph("Speeds are v0/sqrt(L g0); the peak is normalised by z_st."),
             Table(crit, headers(crit, data)),
-            Heading("Peaks of the time-history case, mass and force"),
+            Heading(
+                "Peaks of the time-history case, mass and force"
+                if history_case(data) is not None
+                else "Peaks of one case, mass and force"
+            ),
         )
         if case:
             doc.add(Paragraph(case + "."), Table(peaks, headers(peaks, data)))
@@ -219,6 +225,19 @@ def _build(data: StudyData, rep: Report, fig_dir: Path, tab_dir: Path, dpi: int)
             ),
             Table(loads, headers(loads, data)),
         )
+        sprung = sprung_loads(data)
+        if len(sprung):
+            tables["sprung_loads"] = sprung
+            doc.add(
+                Heading("Sprung loads (landings on a gear)"),
+                Paragraph(
+                    "Per geared load: its gear stiffness and sink rate, the peak gear force "
+                    "over its weight and its time, the peak compression, the lift-offs "
+                    "(bounces) and the time in the air, and its case's peaks of heave and pitch "
+                    "(z_st, theta_st: the aircraft standing where it touches down)."
+                ),
+                Table(sprung, headers(sprung, data)),
+            )
     # ships from their hull, ship sweeps (pipeline/report/hull.py)
     hull = build_hull_report(data.folder, dpi, data.units, data.peak_window, fig_dir, tab_dir)
     for title, note, table, cols in hull.sections:
@@ -226,6 +245,13 @@ def _build(data: StudyData, rep: Report, fig_dir: Path, tab_dir: Path, dpi: int)
     figures += [Figure(n, hull.pngs[n], f"figures/{n}.png", hull.captions[n]) for n in hull.pngs]
     rep.figures.update(hull.figures), rep.captions.update(hull.captions)
     tables.update(hull.tables)
+    # studies with Cummins cases (pipeline/report/cummins.py)
+    cum = build_cummins_report(data, fig_dir, dpi)
+    for title, note, table, cols in cum.sections:
+        doc.add(Heading(title), Paragraph(note), Table(table, cols))
+    figures += [Figure(n, cum.pngs[n], f"figures/{n}.png", cum.captions[n]) for n in cum.pngs]
+    rep.figures.update(cum.figures), rep.captions.update(cum.captions)
+    tables.update(cum.tables)
     doc.add(Heading("Figures"), *figures)
     doc.add(Heading("Resolved config"), Code(data.config_yaml, "yaml"))
     for name, df in tables.items():

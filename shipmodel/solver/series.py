@@ -79,7 +79,7 @@ def _record_points(lc, rec: Records, case, t: Array, tu: Array, theta_term: bool
     quants = {}
     if lc.blocks:
         q, kin, xs = derivatives(sub, mode, t, y, terms, t0)
-        for b in lc.blocks:
+        for b in sub.blocks:
             quants.update({k: v[0] for k, v in b.quantities(sub, mode, q, xs, kin).items()})
     return y, kinematics(sub, mode, tu[:, None])[0], mode.on, P, quants
 
@@ -116,7 +116,7 @@ def series(lc, rec: Records, info: dict, t_ref, t_contact, tau: Array, theta_ter
         mode = Mode(off, off, 0.0 * sub.m)
         q, kin, xs = derivatives(sub, mode, tf[free], y[:, free], block_terms(sub, mode, tf[free]),
                                  tf[free])  # fmt: skip
-        for b in lc.blocks:
+        for b in sub.blocks:
             for k, v in b.quantities(sub, mode, q, xs, kin).items():
                 quants[k][free] = v[0]
     return _columns(lc, info, t, t_contact, inside, y, u, on, P, quants)
@@ -151,6 +151,11 @@ def _columns(lc, info, t, t_contact, inside, y, u, on, P, quants) -> tuple[dict,
         series[k] = (y[j] * nan).reshape(n_cases, q)
     ptot = (lsum(P) * nan).reshape(n_cases, q)
     weights = lsum(np.where(lc.present, lc.m, 0.0)) * lc.g0
+    w_load = lc.m * lc.g0[:, None]
+    if lc.blocks:  # a block's load whose row carries part of its mass: its whole weight
+        for b in lc.blocks:
+            w_load = b.weights(lc, w_load)
+        weights = lsum(np.where(lc.present, w_load, 0.0))
     series["P"] = ptot
     series["z_norm"] = series["z"] / info["z_st"][:, None]
     series["theta_norm"] = series["theta"] / info["theta_st"][:, None]
@@ -166,5 +171,5 @@ def _columns(lc, info, t, t_contact, inside, y, u, on, P, quants) -> tuple[dict,
         "on_deck": on,
     }
     with np.errstate(invalid="ignore", divide="ignore"):  # padding: 0 / 0
-        loads["P_ratio"] = loads["P"] / (lc.m * lc.g0[:, None])[:, :, None]
+        loads["P_ratio"] = loads["P"] / w_load[:, :, None]
     return series, loads

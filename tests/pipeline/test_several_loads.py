@@ -11,7 +11,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from pipeline.expand import SPRUNG_LOAD_FIELDS
 from pipeline.report import EXT_FIGURES, FIGURES
+from pipeline.report.figures import LANDING_FIGURES
 from pipeline.run import run_study
 from shipmodel import paper_ship
 from shipmodel.loads import DeckLoad, solve_reference_loads
@@ -25,6 +27,8 @@ SMALL_CARRIER = [
     "study.experiments.launch_acceleration.sweep.a.num=4",
     "study.experiments.launch_mass.sweep.m.num=3",
     "study.experiments.sequence_interval.sweep.interval.num=4",
+    "study.experiments.touchdown_map.sweep.touchdown.sink_rate.num=3",
+    "study.experiments.touchdown_map.sweep.gear.k=[1.0e4,2.0e4]",
     "solver.tau_num=81",
 ]
 
@@ -116,6 +120,8 @@ def test_the_carrier_study_writes_its_tables(carrier):
         "launch_acceleration",
         "launch_mass",
         "sequence_interval",
+        "touchdown_histories",
+        "touchdown_map",
     }
     assert (summary["status"] == "ok").all()
     loads = pd.read_parquet(folder / "loads.parquet")
@@ -161,17 +167,25 @@ def test_the_carrier_report_shows_the_histories_and_the_interval_sweep(carrier):
     folder, _ = carrier
     # no case of the paper's model: only the several-loads figures; the paper's and the
     # comparisons are listed as skipped, with why, in the report and on the command line
+    # (the skipped figures and their reason: the next test, on the command line's lines)
     drawn = {p.stem for p in (folder / "figures").glob("*.png")}
-    assert drawn == set(EXT_FIGURES)
-    for name in EXT_FIGURES:
+    assert drawn == set(EXT_FIGURES) | set(LANDING_FIGURES)
+    for name in EXT_FIGURES + LANDING_FIGURES:
         assert (folder / "figures" / f"{name}.png").stat().st_size > 10_000, name
     table = pd.read_csv(folder / "tables" / "several_loads.csv")
     assert set(table["experiment"]) == {
         "launch_histories",
         "landing_histories",
         "sequence_histories",
+        "touchdown_histories",
     }
+    # the landings on a gear: the history and the map
+    sprung = pd.read_csv(folder / "tables" / "sprung_loads.csv")
+    assert set(sprung["experiment"]) == {"touchdown_histories", "touchdown_map"}
+    assert len(sprung) == 1 + 3 * 2 and (sprung["load_factor"] > 1.0).all()
     md = (folder / "report.md").read_text()
+    caption = md.split("![landing_histories](", 1)[1].split("\n\n", 2)[1]  # below its image
+    assert "rigid case" in caption  # the arrested landing beside it
     assert "## Several loads (beyond the paper)" in md and "ext_peak_vs_interval" in md
     assert "The paper's conclusions" not in md and "several loads: t1" in md
     assert "- fig05_heave_history, fig06_pitch_history, fig07_contact_force, " in md
@@ -187,7 +201,8 @@ def test_the_carrier_report_command_names_the_skipped_figures_once_per_reason(ca
     per reason (the paper's and the comparisons share one), after the count."""
     _, proc = carrier
     lines = proc.stderr.strip().splitlines()
-    assert lines[0].startswith(f"[shipstudy] report: {len(EXT_FIGURES)} figures, "
+    n_figures = len(EXT_FIGURES) + len(LANDING_FIGURES)
+    assert lines[0].startswith(f"[shipstudy] report: {n_figures} figures, "
                                f"{len(FIGURES)} skipped -> ")  # fmt: skip
     assert lines[1:] == [
         f"[shipstudy]   skipped {', '.join(FIGURES)}: no case of the paper's model (one load "
@@ -295,8 +310,9 @@ def test_random_valid_load_lists_load_and_expand(drawn):
             assert getattr(ld, k) == v, k
     table, load_table = expand_cases(spec)
     assert parse_loads(table["loads"].iloc[0]) == list(loads)  # the JSON round-trips exactly
-    rows = load_table.drop(columns=["case_id", "experiment", "load"]).to_dict("records")
-    assert [DeckLoad(**r) for r in rows] == list(loads)  # and so does the load table
+    assert load_table[list(SPRUNG_LOAD_FIELDS)].isna().all().all()  # rigid loads: no gear
+    rows = load_table.drop(columns=["case_id", "experiment", "load", *SPRUNG_LOAD_FIELDS])
+    assert [DeckLoad(**r) for r in rows.to_dict("records")] == list(loads)  # and the table
 
 
 BAD_LOAD_VALUES = st.sampled_from([
