@@ -27,7 +27,7 @@ from .experiments import AXES, LOAD_AXES, is_several, one_load_experiment, sever
 from .layout import PROJECT_ROOT
 from .naming import compose_named, results_dir, study_name
 from .schema import unknown_key
-from .ships import HULL_AXES, MAX_HULLS, SHIP_AXES, Mapper, Ships, serial
+from .ships import HULL_AXES, MAX_BEM_HULLS, MAX_HULLS, SHIP_AXES, Mapper, Ships, serial
 from .spec import ExperimentSpec, LoadSpec, RunnerSpec, ShipPoint, StudySpec
 from .values import axis_len
 
@@ -125,10 +125,11 @@ def _runner(r: DictConfig) -> RunnerSpec:
     )
 
 
-def _check_size(nodes: list[_Node], max_cases: int) -> None:
-    """Refuse a study of more than ``max_cases`` cases, counted from the lengths of its axes
-    (ships times load cases, per experiment) before any axis is built or any hull computed,
-    so that a grid too large is refused in constant memory and time."""
+def _check_size(nodes: list[_Node], max_cases: int, ships: Ships) -> None:
+    """Refuse a study of more than ``max_cases`` cases, or a hull sweep of more than
+    :data:`MAX_HULLS` hulls (:data:`MAX_BEM_HULLS` by the panel code), counted from the
+    lengths of its axes (ships times load cases, per experiment) before any axis is built or
+    any hull computed, so that a grid too large is refused in constant memory and time."""
     total = 0
     for node in nodes:
         sweep, load = node.sweep, node.load
@@ -140,6 +141,24 @@ def _check_size(nodes: list[_Node], max_cases: int) -> None:
         if ship is not None and ship.get("hull") is not None:
             ship_axes += [ship.hull.get(k) for k in HULL_AXES]
         n_ships = math.prod(axis_len(v) for v in ship_axes)
+        hulls = {} if ship is None or ship.get("hull") is None else ship.hull
+        swept = {f"hull.{k}": axis_len(v) for k, v in hulls.items() if v is not None}
+        n_hulls = math.prod(swept.values())
+        sk = f"{node.key}sweep" if node.key else "sweep"
+        if ships.bem and n_hulls > MAX_BEM_HULLS:
+            raise ConfigError(
+                f"{sk}.ship.hull",
+                swept,
+                f"{n_hulls} hulls: at most {MAX_BEM_HULLS} per experiment by the panel code "
+                "(each costs about a minute)",
+            )
+        if ships.from_hull and n_hulls > MAX_HULLS:
+            raise ConfigError(
+                f"{sk}.ship.hull",
+                swept,
+                f"{n_hulls} hulls: at most {MAX_HULLS} per experiment (each costs about a "
+                "second of strip theory)",
+            )
         if any(v is not None for v in ship_axes) and n_ships * n_loads > max_cases:
             raise ConfigError(
                 "runner.max_cases",
@@ -220,13 +239,13 @@ def load_study(
         key, value, allowed = extra
         raise ConfigError(key, value, f"not a key of the schema; expected one of {allowed}")
     ships = Ships(OmegaConf.to_container(cfg.ship, resolve=True), mapper, store)
-    base = ships.point({}, "sweep")
     solver, tau = _solver(cfg.solver)
     runner = _runner(cfg.runner)
     nodes = _experiment_nodes(cfg)
-    _check_size(nodes, runner.max_cases)
+    _check_size(nodes, runner.max_cases, ships)
     if cfg.report.dpi < 150:
         raise ConfigError("report.dpi", cfg.report.dpi, "expected at least 150")
+    base = ships.point({}, "sweep")  # the study's own ship (a hull: computed here)
     mass_reference = str(cfg.mass_reference)
     radiations = Radiations(ships.raw)
     experiments = tuple(_experiment(n, ships, mass_reference, radiations) for n in nodes)

@@ -152,6 +152,26 @@ def _frame(point: ShipPoint, hd: Any, coeffs: Any, method: str) -> pd.DataFrame:
     return pd.DataFrame(frame)
 
 
+#: Strip theory's frequency tables computed in this process, by hull id: a table is a
+#: function of the hull's config node and units alone, which the id hashes (strip theory on
+#: the grid costs seconds; a table is a few kB). At most :data:`_MAX_TABLES`, the oldest
+#: dropped first. (The panel code's solutions are kept by its store.)
+_TABLES: dict[str, pd.DataFrame] = {}
+_MAX_TABLES = 32
+
+
+def _strip_table(point: ShipPoint) -> pd.DataFrame:
+    """Strip theory's eq. (3) coefficients over :func:`_grid` (computed once per hull and
+    process; a copy each time)."""
+    key = hull_id(point)
+    if key not in _TABLES:
+        hd = added_mass_damping(point.hull, _grid(point))
+        if len(_TABLES) >= _MAX_TABLES:
+            del _TABLES[next(iter(_TABLES))]
+        _TABLES[key] = _frame(point, hd, point.strip, "strip")
+    return _TABLES[key].copy()
+
+
 def _frequency_table(
     point: ShipPoint, store: DiskStore | None = None, mapper: Any = None
 ) -> pd.DataFrame:
@@ -160,8 +180,7 @@ def _frequency_table(
     again, its frequencies spread by ``mapper``)."""
     parts = []
     if point.strip is not None:
-        hd = added_mass_damping(point.hull, _grid(point))
-        parts.append(_frame(point, hd, point.strip, "strip"))
+        parts.append(_strip_table(point))
     if point.bem is not None:
         opts = {k: v for k, v in (point.hull_config.get("bem") or {}).items() if v is not None}
         mesh = panel_mesh(point.hull, **opts)

@@ -26,31 +26,18 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
 
 from .schema_ship import (
-    HullBemConf,
     HullConf,
     HullMethod,
-    HullTableConf,
     HydroConf,
-    HydroFitConf,
     Radiation,
-    ShipConf,
     SweepHullConf,
-    SweepShipConf,
     Units,
 )
 
 __all__ = [
     "Backend",
     "Config",
-    "HullBemConf",
-    "HullConf",
     "HullMethod",
-    "HullTableConf",
-    "HydroConf",
-    "HydroFitConf",
-    "ShipConf",
-    "SweepHullConf",
-    "SweepShipConf",
     "MassReference",
     "Model",
     "PeakWindow",
@@ -92,6 +79,59 @@ class PeakWindow(StrEnum):
 
     overall = "overall"
     contact = "contact"
+
+
+@dataclass
+class ShipConf:
+    """The hull: the coefficients of eq. (22) under the paper's symbols, and eq. (23); or a
+    ``hull`` from which strip theory computes them (eq. 3), when the coefficients are null."""
+
+    a: float | None = None
+    b: float | None = None
+    c: float | None = None
+    d: float | None = None
+    e: float | None = None
+    g: float | None = None
+    A: float | None = None
+    B: float | None = None
+    C: float | None = None
+    D: float | None = None
+    E: float | None = None
+    G: float | None = None
+    L: float | None = None
+    Lg: float | None = None
+    g0: float | None = None
+    displacement: float | None = None
+    units: Units = Units.US
+    label: str = "custom"
+    hull: HullConf | None = None
+    radiation: Radiation = Radiation.constant
+    hydro: HydroConf = field(default_factory=HydroConf)
+
+
+@dataclass
+class SweepShipConf:
+    """Sweep axes over the ship (``sweep.ship.<key>``): each ``null``, a list or
+    ``{start, stop, num}``, as the load axes. The coefficient keys sweep a ship given by its
+    coefficients; ``hull.<key>`` sweeps a ship given by its hull."""
+
+    a: Any = None
+    b: Any = None
+    c: Any = None
+    d: Any = None
+    e: Any = None
+    g: Any = None
+    A: Any = None
+    B: Any = None
+    C: Any = None
+    D: Any = None
+    E: Any = None
+    G: Any = None
+    L: Any = None
+    Lg: Any = None
+    g0: Any = None
+    displacement: Any = None
+    hull: SweepHullConf = field(default_factory=lambda: SweepHullConf())
 
 
 @dataclass

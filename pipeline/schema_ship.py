@@ -1,6 +1,9 @@
-"""Structured-config schema of the ship (part of :mod:`pipeline.schema`, which re-exports every
-name): its units, its twelve coefficients or its hull (strip theory or the panel code), and
-its radiation model and frequency data. Defaults and enumerations, once; no range checks.
+"""The ship's part of the structured-config schema (:mod:`pipeline.schema`): the unit system,
+the radiation model, the hull (its form, its hydrodynamics method and the panel code's mesh
+keys, a hull sweep's axes) and the hull's frequency-domain data (``ship.hydro``).
+
+A leaf: it imports no pipeline module; :mod:`pipeline.schema` builds the whole schema on it and
+re-exports every name (split off when the schema passed the 500 lines of a module).
 """
 
 from __future__ import annotations
@@ -17,9 +20,7 @@ __all__ = [
     "HydroConf",
     "HydroFitConf",
     "Radiation",
-    "ShipConf",
     "SweepHullConf",
-    "SweepShipConf",
     "Units",
 ]
 
@@ -152,56 +153,3 @@ class HydroConf:
     file: str | None = None
     k_yy: float | None = None
     fit: HydroFitConf = field(default_factory=HydroFitConf)
-
-
-@dataclass
-class ShipConf:
-    """The hull: the coefficients of eq. (22) under the paper's symbols, and eq. (23); or a
-    ``hull`` from which strip theory computes them (eq. 3), when the coefficients are null."""
-
-    a: float | None = None
-    b: float | None = None
-    c: float | None = None
-    d: float | None = None
-    e: float | None = None
-    g: float | None = None
-    A: float | None = None
-    B: float | None = None
-    C: float | None = None
-    D: float | None = None
-    E: float | None = None
-    G: float | None = None
-    L: float | None = None
-    Lg: float | None = None
-    g0: float | None = None
-    displacement: float | None = None
-    units: Units = Units.US
-    label: str = "custom"
-    hull: HullConf | None = None
-    radiation: Radiation = Radiation.constant
-    hydro: HydroConf = field(default_factory=HydroConf)
-
-
-@dataclass
-class SweepShipConf:
-    """Sweep axes over the ship (``sweep.ship.<key>``): each ``null``, a list or
-    ``{start, stop, num}``, as the load axes. The coefficient keys sweep a ship given by its
-    coefficients; ``hull.<key>`` sweeps a ship given by its hull."""
-
-    a: Any = None
-    b: Any = None
-    c: Any = None
-    d: Any = None
-    e: Any = None
-    g: Any = None
-    A: Any = None
-    B: Any = None
-    C: Any = None
-    D: Any = None
-    E: Any = None
-    G: Any = None
-    L: Any = None
-    Lg: Any = None
-    g0: Any = None
-    displacement: Any = None
-    hull: SweepHullConf = field(default_factory=lambda: SweepHullConf())

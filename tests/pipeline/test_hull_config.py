@@ -15,6 +15,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from pipeline.config import PROJECT_ROOT, SHIP_AXES, ConfigError
+from pipeline.report import build_report
 from pipeline.run import run_study
 from pipeline.tables import hull_frequencies_schema, hull_sections_schema, summary_schema
 from shipmodel.strip import Hull
@@ -117,6 +118,7 @@ def test_a_table_hull_runs():
     assert spec.hull.hull.form == "table" and spec.ship.Lg == pytest.approx(9.6, rel=1e-12)
 
 
+@pytest.mark.slow
 def test_bad_hulls_through_the_cli_exit_2_and_write_nothing(tmp_path):
     for bad, start in (
         ("ship.hull.draft=-1.0", "ship.hull.draft=-1.0: "),
@@ -147,6 +149,7 @@ def test_a_hull_key_on_a_coefficient_ship_is_one_line_exit_2(tmp_path, override,
     assert not tmp_path.exists() or not any(tmp_path.iterdir())
 
 
+@pytest.mark.slow
 def test_a_hull_sweep_equals_the_hulls_run_one_by_one(tmp_path):
     over = ["ship=table1_hull", *INF, *SMALL]
     swept = run_study(
@@ -189,6 +192,7 @@ def test_a_hull_sweeps_report_shows_every_hull_or_says_which_one_and_why(tmp_pat
     assert "no experiment keeps time series: this is the first case with both models" in md
 
 
+@pytest.mark.slow
 def test_a_fixed_hull_sweep_is_the_ship_given_by_its_coefficients(tmp_path):
     """Oracle: the twelve coefficients strip theory computed, given as a plain ship (exactly,
     as their repr), give the same cases, ids and metrics."""
@@ -202,6 +206,30 @@ def test_a_fixed_hull_sweep_is_the_ship_given_by_its_coefficients(tmp_path):
     pd.testing.assert_frame_equal(hull[coeff.columns], coeff, check_exact=True)
 
 
+@pytest.mark.slow
+def test_a_hulls_frequency_table_is_computed_once_per_process(monkeypatch):
+    """hull_frequencies.parquet's table is a function of the hull's config node (its id):
+    strip theory on the grid runs once per hull; a copy is returned each time."""
+    import pipeline.hull as hull_mod
+
+    calls = []
+    real = hull_mod.added_mass_damping
+    monkeypatch.setattr(hull_mod, "_TABLES", {})
+    monkeypatch.setattr(hull_mod, "added_mass_damping", lambda *a: calls.append(a) or real(*a))
+    spec = spec_for(["ship=table1_hull", *INF])
+    hull_mod.hull_outputs(spec)
+    freqs = hull_mod.hull_outputs(spec)[1][1]  # (name, table, schema) of hull_frequencies
+    assert len(calls) == 1
+    freqs["b"] = -1.0  # the caller's copy
+    again = hull_mod.hull_outputs(spec)[1][1]
+    assert len(calls) == 1 and (again["b"] >= 0).all()
+    other = spec_for(["ship=table1_hull", *INF, "ship.hull.beam=3.0"])
+    wide = hull_mod.hull_outputs(other)[1][1]
+    assert len(calls) == 2 and wide["hull_id"].iloc[0] != again["hull_id"].iloc[0]
+    assert not wide["a"].equals(again["a"])
+
+
+@pytest.mark.slow
 def test_the_hull_tables_carry_units(tmp_path):
     res = run_study(
         spec_for([f"results_dir={tmp_path}", "ship=table1_hull", *INF, *SMALL, "name=t"])
@@ -247,7 +275,8 @@ def _readme_make_lines() -> list[str]:
 @pytest.mark.slow
 def test_the_readme_hull_examples_run_through_make(tmp_path):
     """The README's two ``make run`` hull examples, as written, with small grids appended (and
-    the report of the first through ``make report``)."""
+    the report of the first through ``make report``, of the second in process: one report
+    process is the target's test)."""
     lines = _readme_make_lines()
     assert lines == [
         "make run ARGS='ship=table1_hull study=paper'",
@@ -256,7 +285,9 @@ def test_the_readme_hull_examples_run_through_make(tmp_path):
     ]
     small = {
         0: f" results_dir={tmp_path} study.experiments.speed_sweep.sweep.v0_norm.num=20"
-        " study.experiments.mass_ratio_sweep.sweep.v0_norm.num=20",
+        " study.experiments.mass_ratio_sweep.sweep.v0_norm.num=20"
+        " study.experiments.speed_mass_ratio_map.sweep.v0_norm.num=12"
+        " study.experiments.speed_mass_ratio_map.sweep.mass_ratio.num=10",
         1: f" results_dir={tmp_path} sweep.v0_norm.num=20",
     }
     folders, runs = [], []
@@ -290,10 +321,7 @@ def test_the_readme_hull_examples_run_through_make(tmp_path):
     # to the station quadrature's residual (1e-4 at 41 stations, Hull.parametric)
     cgG = eq22.set_index("coefficient").loc[["c", "g", "G"], "ratio"]
     np.testing.assert_allclose(cgG, 1.0, rtol=1e-3)
-    proc = subprocess.run(
-        ["make", "report", runs[1]], cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900
-    )
-    assert proc.returncode == 0, proc.stderr
+    build_report(sweep)  # the second's report in process: make report is the first's
     peaks = pd.read_csv(sweep / "tables" / "ship_sweep_main.csv")
     assert sorted(peaks["hull_beam"].unique()) == [2.2, 2.7, 3.2]
     assert set(peaks["model"]) == {"mass", "force"}

@@ -46,6 +46,7 @@ def _deck_loads(rows: pd.DataFrame) -> list[DeckLoad]:
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "overrides",
     [

@@ -84,13 +84,16 @@ HYDRA_ERRORS = [
 ]
 # A handful through the real command line (exit code, one line, nothing written); every one
 # of BAD_INPUTS + HYDRA_ERRORS is checked in-process below, by the functions the CLI calls.
+#: Through the real command line, one of each way the CLI says a bad input (a value checked
+#: by pipeline.config after composition; a composition error from check_command_line's
+#: composition, the closed schema's ``+`` key, a missing option), alternately by ``python -m``
+#: and the console script. Every entry of BAD_INPUTS + HYDRA_ERRORS goes through the same two
+#: code paths in process above (config_error); a process costs ~2.5 CPU-s.
 CLI_SAMPLE = [
     (["load.m=-1"], "load.m"),  # a value (pipeline.config)
-    (["sweep=speed", "runner.max_cases=100"], "runner.max_cases"),
-    (["runner.backend=mpi"], "runner.backend"),  # an enumeration (composition)
     (["+sweep.vo=[1,2]"], "sweep.vo"),  # the closed schema
-    (["load.mass=10"], "load.mass"),
-    (["ship=titanic"], "ship=titanic"),
+    (["runner.backend=mpi"], "runner.backend"),  # an enumeration (composition)
+    (["ship=titanic"], "ship=titanic"),  # a missing option
 ]
 
 
@@ -132,6 +135,7 @@ def test_bad_input_gives_one_line_naming_its_key(overrides, key):
     assert line.startswith(key if "=" in key else f"{key}="), line
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("i", range(len(CLI_SAMPLE)), ids=[" ".join(o) for o, _ in CLI_SAMPLE])
 def test_bad_input_on_the_command_line_exits_2_with_one_line_and_writes_nothing(bad_runs, i):
     results, proc = bad_runs[i]
@@ -144,6 +148,7 @@ def test_bad_input_on_the_command_line_exits_2_with_one_line_and_writes_nothing(
     assert not results.exists()
 
 
+@pytest.mark.slow
 def test_a_failing_case_is_recorded_and_the_others_complete(tmp_path):
     # a crawling load needs more steps than solver.max_steps: valid input, failing numerics
     proc = run_cli(
@@ -166,23 +171,16 @@ def test_a_failing_case_is_recorded_and_the_others_complete(tmp_path):
 
 @pytest.mark.slow
 def test_a_killed_run_leaves_earlier_results_and_the_rerun_reuses_its_cache(tmp_path):
+    from pipeline.run import execute
+
     common = [f"results_dir={tmp_path}", "name=killed", "runner.progress=false"]
-    first = run_cli([*common, "sweep=speed", "sweep.v0_norm.num=50"])
-    assert first.returncode == 0, first.stderr
+    assert execute(spec_for([*common, "sweep=speed", "sweep.v0_norm.num=50"])) == 0
     before = pd.read_parquet(tmp_path / "killed" / "summary.parquet")
 
-    big = [
-        *common,
-        "sweep=speed",
-        "sweep.v0_norm.num=6000",
-        "sweep.mass_ratio=[0.03,0.06,0.1]",
-        "load.m=null",
-        "runner.chunk_size=256",
-    ]
     cache = tmp_path / ".cache"
     seen = set(cache.rglob("*.parquet"))
     proc = subprocess.Popen(
-        [sys.executable, "-m", "pipeline.run", *big],
+        [sys.executable, "-m", "pipeline.run", *common, *STOPPED],
         cwd=PROJECT_ROOT,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
@@ -192,7 +190,7 @@ def test_a_killed_run_leaves_earlier_results_and_the_rerun_reuses_its_cache(tmp_
     while time.monotonic() < deadline and proc.poll() is None:
         if len(set(cache.rglob("*.parquet")) - seen) >= 2:  # it has stored solved chunks
             break
-        time.sleep(0.05)
+        time.sleep(0.01)
     assert proc.poll() is None, "the run finished before it could be killed"
     os.killpg(proc.pid, signal.SIGKILL)  # the runner and its workers
     proc.wait()
@@ -200,12 +198,12 @@ def test_a_killed_run_leaves_earlier_results_and_the_rerun_reuses_its_cache(tmp_
 
     after = pd.read_parquet(tmp_path / "killed" / "summary.parquet")
     pd.testing.assert_frame_equal(after, before, check_exact=True)
-    rerun = run_cli(big)
-    assert rerun.returncode == 0, rerun.stderr
-    last = rerun.stderr.strip().splitlines()[-1]
-    cached = int(last.split(" solved, ")[1].split(" cached")[0])
-    assert cached >= 256, last
-    assert len(pd.read_parquet(tmp_path / "killed" / "summary.parquet")) == 36000
+    rerun = execute(spec_for([*common, *STOPPED]))
+    assert rerun == 0
+    log = (tmp_path / "killed" / "run.log").read_text().strip().splitlines()[-1]
+    cached = int(log.split(" solved, ")[1].split(" cached")[0])
+    assert cached >= STOPPED_CHUNK, log
+    assert len(pd.read_parquet(tmp_path / "killed" / "summary.parquet")) == STOPPED_CASES
     assert not list((tmp_path / "killed").glob(".*.tmp"))
 
 
@@ -262,6 +260,7 @@ CONFIG_SETTINGS = settings(
 )
 
 
+@pytest.mark.slow
 @CONFIG_SETTINGS
 @given(valid_overrides())
 def test_random_valid_configs_load(overrides):
@@ -269,6 +268,7 @@ def test_random_valid_configs_load(overrides):
     assert spec.n_cases >= 1
 
 
+@pytest.mark.slow
 @CONFIG_SETTINGS
 @given(valid_overrides(), INVALID_MUTATIONS)
 def test_random_invalid_configs_raise_the_validation_error(overrides, bad):
@@ -359,6 +359,7 @@ def test_a_changed_solver_source_changes_the_fingerprint(tmp_path, monkeypatch):
     assert compute((("fakesolver", None),)) != before
 
 
+@pytest.mark.slow
 def test_a_changed_solver_fingerprint_never_reuses_the_cache(tmp_path, monkeypatch):
     import pipeline.cache as cache
 
@@ -372,6 +373,7 @@ def test_a_changed_solver_fingerprint_never_reuses_the_cache(tmp_path, monkeypat
 # --- faults ------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_an_unreadable_cache_chunk_is_moved_aside_and_solved_again(tmp_path):
     args = [
         f"results_dir={tmp_path}",
@@ -421,6 +423,7 @@ def several_results(tmp_path_factory):
     return results
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "name", ["summary.parquet", "timeseries.parquet", "loads.parquet", "load_timeseries.parquet"]
 )
@@ -453,6 +456,7 @@ def _snapshot(folder):
     return {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("target", ["summary", "timeseries"])
 def test_disk_full_leaves_the_previous_results_intact(tmp_path, monkeypatch, capsys, target):
     from pipeline.run import EXIT_WRITE, execute
@@ -474,6 +478,7 @@ def test_disk_full_leaves_the_previous_results_intact(tmp_path, monkeypatch, cap
     assert not [p for p in folder.iterdir() if p.name.startswith((".run", ".summary", ".time"))]
 
 
+@pytest.mark.slow
 def test_the_run_leaves_numpy_error_handling_as_it_found_it(tmp_path):
     # the command line's own module run in a fresh interpreter, then numpy's error state
     code = (
@@ -523,6 +528,7 @@ SMALL_GRID = ["sweep.v0_norm={start:0.05,stop:3.0,num:40}", "sweep.mass_ratio=[0
               "load.m=null", "runner.cache=false", "name=groups"]  # fmt: skip
 
 
+@pytest.mark.slow
 def test_summary_in_many_row_groups_equals_one(tmp_path, monkeypatch):
     import pipeline.run
 
@@ -541,8 +547,14 @@ def test_summary_in_many_row_groups_equals_one(tmp_path, monkeypatch):
 
 # --- concurrent runs, Ctrl-C: real processes ----------------------------------------------------
 
-BIG = ["sweep=speed", "sweep.v0_norm.num=6000", "sweep.mass_ratio=[0.03,0.06,0.1]",
-       "load.m=null", "runner.chunk_size=256", "runner.progress=false"]  # fmt: skip
+# A run stopped mid-solve: 6,000 cases (2 models x 3 ratios x 1,000 speeds) in chunks of 32
+# (188 chunks, about two seconds of solving after the second chunk is stored: long enough to
+# be stopped while it solves; where a signal must find it mid-run it is frozen with SIGSTOP
+# first, so that no timing decides the outcome), small enough that a rerun costs little.
+STOPPED_CASES, STOPPED_CHUNK = 6000, 32
+STOPPED = ["sweep=speed", "sweep.v0_norm.num=1000", "sweep.mass_ratio=[0.03,0.06,0.1]",
+           "load.m=null", f"runner.chunk_size={STOPPED_CHUNK}",
+           "runner.progress=false"]  # fmt: skip
 
 
 def _start(args, **kw):
@@ -563,55 +575,66 @@ def _wait_for(predicate, proc, timeout=120.0):
     while time.monotonic() < deadline and proc.poll() is None:
         if predicate():
             return True
-        time.sleep(0.05)
+        time.sleep(0.01)
     return False
 
 
 @pytest.mark.slow
 def test_a_second_run_of_the_same_name_is_refused_while_the_first_writes(tmp_path):
+    from pipeline.run import execute
+
     common = [f"results_dir={tmp_path}", "name=busy"]
-    first = _start([*common, *BIG, "runner.n_jobs=1", "runner.cache=false"])
+    first = _start([*common, *STOPPED, "runner.n_jobs=1", "runner.cache=false"])
     lock = tmp_path / ".locks" / "busy.lock"
     assert _wait_for(lambda: lock.exists() and lock.read_text().startswith("run pid"), first)
-    second = run_cli([*common, "runner.n_jobs=1"])
-    assert first.poll() is None, "the first run ended before the second started"
+    os.kill(first.pid, signal.SIGSTOP)  # it holds the lock, frozen, while the second tries
+    try:
+        assert first.poll() is None, "the first run ended before the second started"
+        second = run_cli([*common, "runner.n_jobs=1"])
+    finally:
+        os.kill(first.pid, signal.SIGCONT)
     lines = second.stderr.strip().splitlines()
     assert second.returncode == 4 and len(lines) == 1, second.stderr
     assert "another run is writing" in lines[0] and f"pid {first.pid}" in lines[0]
     assert first.wait(timeout=300) == 0, first.stderr.read()
     first.stderr.close()
-    assert len(pd.read_parquet(tmp_path / "busy" / "summary.parquet")) == 36000
-    assert "36000 cases" in (tmp_path / "busy" / "run.log").read_text()  # not the second's log
+    assert len(pd.read_parquet(tmp_path / "busy" / "summary.parquet")) == STOPPED_CASES
+    assert f"{STOPPED_CASES} cases" in (tmp_path / "busy" / "run.log").read_text()  # its own log
     # the lock goes with the process: the next run proceeds
-    assert run_cli([*common, "runner.n_jobs=1"]).returncode == 0
+    assert execute(spec_for([*common, "runner.n_jobs=1"])) == 0
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_ctrl_c_keeps_the_cache_stops_the_workers_and_says_how_to_resume(tmp_path, sig):
+    from pipeline.run import execute
+
     psutil = pytest.importorskip("psutil")
     common = [f"results_dir={tmp_path}", "name=stop"]
-    assert run_cli([*common, "sweep=speed", "sweep.v0_norm.num=20"]).returncode == 0
+    spec = spec_for([*common, "sweep=speed", "sweep.v0_norm.num=20", "runner.n_jobs=1"])
+    assert execute(spec) == 0
     before = _snapshot(tmp_path / "stop")
     cache = tmp_path / ".cache"
     seen = set(cache.rglob("*.parquet"))
-    proc = _start([*common, *BIG])
+    proc = _start([*common, *STOPPED])
     assert _wait_for(lambda: len(set(cache.rglob("*.parquet")) - seen) >= 2, proc)
+    os.kill(proc.pid, signal.SIGSTOP)  # frozen mid-run: the signal below finds it solving
     workers = psutil.Process(proc.pid).children(recursive=True)
-    assert workers, "no worker processes"
     os.kill(proc.pid, sig)  # the parent only: the workers must be stopped by it
+    os.kill(proc.pid, signal.SIGCONT)
+    assert workers, "no worker processes"
     err = proc.communicate(timeout=60)[1]
     assert proc.returncode == 128 + sig, err
     lines = err.strip().splitlines()
     assert "Traceback" not in err and lines[-1].startswith("shipstudy: interrupted: "), err
-    kept = int(lines[-1].split("interrupted: ")[1].split(" of 36000")[0])
-    assert kept >= 256 and "run the same command again to resume" in lines[-1]
+    kept = int(lines[-1].split("interrupted: ")[1].split(f" of {STOPPED_CASES}")[0])
+    assert kept >= STOPPED_CHUNK and "run the same command again to resume" in lines[-1]
     gone = psutil.wait_procs(workers, timeout=10)[1]
     assert not gone, f"workers left running: {gone}"
     after = _snapshot(tmp_path / "stop")
     assert after["summary.parquet"] == before["summary.parquet"]
-    rerun = run_cli([*common, *BIG])
-    assert rerun.returncode == 0, rerun.stderr
+    assert execute(spec_for([*common, *STOPPED])) == 0  # the rerun resumes
     # at least what the line said (a chunk stored as the signal arrived may not be counted)
-    cached = int(rerun.stderr.splitlines()[-1].split(" solved, ")[1].split(" cached")[0])
-    assert cached >= kept
+    log = (tmp_path / "stop" / "run.log").read_text().strip().splitlines()[-1]
+    cached = int(log.split(" solved, ")[1].split(" cached")[0])
+    assert cached >= kept, log

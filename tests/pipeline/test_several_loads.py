@@ -5,13 +5,14 @@ one constant-speed load to the paper's model, and reproducibility across runners
 from __future__ import annotations
 
 import json
+import shutil
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from pipeline.expand import SPRUNG_LOAD_FIELDS
-from pipeline.report import EXT_FIGURES, FIGURES, build_report
+from pipeline.report import EXT_FIGURES, FIGURES
 from pipeline.report.figures import LANDING_FIGURES
 from pipeline.run import run_study
 from shipmodel import paper_ship
@@ -83,6 +84,7 @@ def test_bad_several_loads_values_name_their_key(overrides, key):
     assert line is not None and line.startswith(f"{key}="), line
 
 
+@pytest.mark.slow
 def test_a_bad_load_on_the_command_line_exits_2_and_writes_nothing(results):
     proc = run_cli(["load=carrier_launch", "load.loads.0.x0=30", f"results_dir={results}"])
     assert proc.returncode == 2
@@ -95,13 +97,17 @@ def test_a_bad_load_on_the_command_line_exits_2_and_writes_nothing(results):
 
 @pytest.fixture(scope="module")
 def carrier(tmp_path_factory):
+    """The small carrier study and its report through the command line (``make run`` and
+    ``make report`` with ``study=carrier``), once for the tests below."""
     results = tmp_path_factory.mktemp("carrier")
     proc = run_cli([*SMALL_CARRIER, f"results_dir={results}"])
     assert proc.returncode == 0, proc.stderr
-    folder = results / "carrier"
-    return folder, proc
+    report = run_cli([*SMALL_CARRIER, f"results_dir={results}"], module="pipeline.report")
+    assert report.returncode == 0, report.stderr
+    return results / "carrier", report
 
 
+@pytest.mark.slow
 def test_the_carrier_study_writes_its_tables(carrier):
     folder, proc = carrier
     for name in ("summary", "timeseries", "loads", "load_timeseries"):
@@ -133,6 +139,7 @@ def test_the_carrier_study_writes_its_tables(carrier):
     assert seq["n_loads"] == 3 and seq["m"] == pytest.approx(30.0)
 
 
+@pytest.mark.slow
 def test_the_carrier_series_match_the_reference_solver(carrier):
     """The pipeline's launch-sequence series against DOP853 at rtol 1e-12 (an independent
     route through shipmodel.loads), per load."""
@@ -155,41 +162,44 @@ def test_the_carrier_series_match_the_reference_solver(carrier):
         np.testing.assert_allclose(p, ref.P[k], rtol=0, atol=1e-8 * 10.0 * SHIP.g0)
 
 
+@pytest.mark.slow
 def test_the_carrier_report_shows_the_histories_and_the_interval_sweep(carrier):
     folder, _ = carrier
-    rep = build_report(folder)
     # no case of the paper's model: only the several-loads figures; the paper's and the
     # comparisons are listed as skipped, with why, in the report and on the command line
-    assert set(rep.figures) == set(EXT_FIGURES) | set(LANDING_FIGURES)
-    assert set(rep.skipped) == set(FIGURES)
-    assert set(rep.skipped.values()) == {
-        "no case of the paper's model (one load at constant speed from t = 0)"
-    }
+    # (the skipped figures and their reason: the next test, on the command line's lines)
+    drawn = {p.stem for p in (folder / "figures").glob("*.png")}
+    assert drawn == set(EXT_FIGURES) | set(LANDING_FIGURES)
     for name in EXT_FIGURES + LANDING_FIGURES:
         assert (folder / "figures" / f"{name}.png").stat().st_size > 10_000, name
-    table = rep.tables["several_loads"]
+    table = pd.read_csv(folder / "tables" / "several_loads.csv")
     assert set(table["experiment"]) == {
         "launch_histories",
         "landing_histories",
         "sequence_histories",
         "touchdown_histories",
     }
-    sprung = rep.tables["sprung_loads"]  # the landings on a gear: the history and the map
+    # the landings on a gear: the history and the map
+    sprung = pd.read_csv(folder / "tables" / "sprung_loads.csv")
     assert set(sprung["experiment"]) == {"touchdown_histories", "touchdown_map"}
     assert len(sprung) == 1 + 3 * 2 and (sprung["load_factor"] > 1.0).all()
-    assert "rigid case" in rep.captions["landing_histories"]  # the arrested landing beside it
     md = (folder / "report.md").read_text()
+    caption = md.split("![landing_histories](", 1)[1].split("\n\n", 2)[1]  # below its image
+    assert "rigid case" in caption  # the arrested landing beside it
     assert "## Several loads (beyond the paper)" in md and "ext_peak_vs_interval" in md
     assert "The paper's conclusions" not in md and "several loads: t1" in md
     assert "- fig05_heave_history, fig06_pitch_history, fig07_contact_force, " in md
+    reason = "no case of the paper's model (one load at constant speed from t = 0)"
+    skipped = [ln for ln in md.splitlines() if ln.startswith("- ") and ": skipped, " in ln]
+    listed = {n for ln in skipped for n in ln[2:].split(": skipped, ")[0].split(", ")}
+    assert listed == set(FIGURES) and {ln.split(": skipped, ")[1] for ln in skipped} == {reason}
 
 
+@pytest.mark.slow
 def test_the_carrier_report_command_names_the_skipped_figures_once_per_reason(carrier):
     """``make report ARGS='study=carrier'``'s command: the figures it cannot draw on one line
     per reason (the paper's and the comparisons share one), after the count."""
-    folder, _ = carrier
-    proc = run_cli([*SMALL_CARRIER, f"results_dir={folder.parent}"], module="pipeline.report")
-    assert proc.returncode == 0, proc.stderr
+    _, proc = carrier
     lines = proc.stderr.strip().splitlines()
     n_figures = len(EXT_FIGURES) + len(LANDING_FIGURES)
     assert lines[0].startswith(f"[shipstudy] report: {n_figures} figures, "
@@ -200,12 +210,19 @@ def test_the_carrier_report_command_names_the_skipped_figures_once_per_reason(ca
     ]
 
 
-def test_a_rerun_of_the_carrier_study_solves_nothing(carrier):
+@pytest.mark.slow
+def test_a_rerun_of_the_carrier_study_solves_nothing(carrier, tmp_path):
+    """The command line's run again, in process on a copy (the compose API finds the folder
+    and the cache of the command line's run)."""
+    from pipeline.run import execute
+
     folder, _ = carrier
-    proc = run_cli([*SMALL_CARRIER, f"results_dir={folder.parent}"])
-    assert proc.returncode == 0
-    assert "(0 solved, " in proc.stderr.splitlines()[-1]
-    loads = pd.read_parquet(folder / "loads.parquet")
+    shutil.copytree(folder.parent, tmp_path, dirs_exist_ok=True)
+    spec = spec_for([*SMALL_CARRIER, f"results_dir={tmp_path}"])
+    assert spec.folder == tmp_path / folder.name and execute(spec) == 0
+    last = (spec.folder / "run.log").read_text().strip().splitlines()[-1]
+    assert "(0 solved, " in last, last
+    loads = pd.read_parquet(spec.folder / "loads.parquet")
     assert (loads["status"] == "ok").all()
 
 
@@ -281,6 +298,7 @@ SEVERAL_SETTINGS = settings(
 )
 
 
+@pytest.mark.slow
 @SEVERAL_SETTINGS
 @given(load_entries())
 def test_random_valid_load_lists_load_and_expand(drawn):
@@ -303,6 +321,7 @@ BAD_LOAD_VALUES = st.sampled_from([
 ])  # fmt: skip
 
 
+@pytest.mark.slow
 @SEVERAL_SETTINGS
 @given(load_entries(), BAD_LOAD_VALUES, st.integers(0, 2))
 def test_a_bad_value_in_any_entry_names_that_entry(drawn, bad, which):
@@ -317,6 +336,7 @@ def test_a_bad_value_in_any_entry_names_that_entry(drawn, bad, which):
     assert line.split("=")[0] in (f"load.loads.{k}.{key}", f"load.loads.{k}.v0"), line
 
 
+@pytest.mark.slow
 def test_a_several_loads_case_that_cannot_be_solved_fails_alone(results):
     """A launch interval of 3000 s leaves the later aircraft parked while the hull's transient
     decays (about 2,200 steps in all; the parked rest is one exact step), more than
@@ -342,6 +362,7 @@ def test_a_several_loads_case_that_cannot_be_solved_fails_alone(results):
     assert "(1 solved, 1 cached, 1 failed)" in again.stderr.splitlines()[-1]
 
 
+@pytest.mark.slow
 def test_a_case_beyond_the_step_budget_fails_alone_within_seconds(results):
     """Issue #13: a gentle catapult (a = 1e-4 ft/s^2, leaving after about 590 s) needs more
     steps over its run than solver.max_steps=10000: it fails alone with its message, exit 3,
