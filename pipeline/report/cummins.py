@@ -11,7 +11,6 @@ experiment that keeps them, and a table of how much the peaks change and where.
 
 from __future__ import annotations
 
-import io
 from pathlib import Path
 
 import matplotlib
@@ -22,7 +21,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from .data import StudyData  # noqa: E402
-from .hull import HullReport  # noqa: E402
+from .hull import HullReport, save_figure  # noqa: E402
 
 __all__ = ["build", "change_table"]
 
@@ -36,18 +35,6 @@ _CONSTANT = {
     "Ah": {"11": ("a", 1.0), "12": ("d", -1.0), "21": ("D", -1.0), "22": ("A", 1.0)},
 }
 _ROW_OMEGA = {"11": "omega_heave", "12": "omega_heave", "21": "omega_pitch", "22": "omega_pitch"}
-
-
-def _save(rep: HullReport, fig, name: str, caption: str, fig_dir: Path, dpi: int) -> None:
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    rep.pngs[name] = buf.getvalue()
-    (fig_dir / f"{name}.png").write_bytes(rep.pngs[name])
-    fig.savefig(fig_dir / f"{name}.pdf")
-    plt.close(fig)
-    rep.figures[name] = [fig_dir / f"{name}.png", fig_dir / f"{name}.pdf"]
-    rep.captions[name] = caption
 
 
 def _curves(curves: pd.DataFrame, models: pd.DataFrame, summary: pd.DataFrame, rid: str,
@@ -173,9 +160,9 @@ def build(data: StudyData, fig_dir: Path, dpi: int = 150) -> HullReport:
             for qty, what in (("Kr", "retardation function Kr(t)"), ("Bh", "damping Bh(w)"),
                               ("Ah", "added mass Ah(w) (without the body's inertia)")):  # fmt: skip
                 fig = _curves(curves, models, data.radiation, rid, qty)
-                _save(rep, fig, f"cummins_{qty}{tag}", f"The Cummins model {rid}: the {what}, "
-                      "its data and its state-space fit; squares: the constant model's "
-                      "coefficient at its row's frequency", fig_dir, dpi)  # fmt: skip
+                save_figure(rep, fig, f"cummins_{qty}{tag}", f"The Cummins model {rid}: the {what}, "
+                            "its data and its state-space fit; squares: the constant model's "
+                            "coefficient at its row's frequency", fig_dir, dpi)  # fmt: skip
         order = models.drop_duplicates("radiation_id").drop(
             columns=["pole", "pole_real", "pole_imag", "M_inf", "Mb", "Ar", "Br", "Cr"]
         )
@@ -184,13 +171,13 @@ def build(data: StudyData, fig_dir: Path, dpi: int = 150) -> HullReport:
                              "(errors relative to each entry's scale).", order, None))  # fmt: skip
     fig = _peaks(data)
     if fig is not None:
-        _save(rep, fig, "cummins_peaks", "Peaks over the speed sweep, constant (black) "
-              "against Cummins (red) radiation; solid: moving mass, dashed: moving force",
-              fig_dir, dpi)  # fmt: skip
+        save_figure(rep, fig, "cummins_peaks", "Peaks over the speed sweep, constant (black) "
+                    "against Cummins (red) radiation; solid: moving mass, dashed: moving force",
+                    fig_dir, dpi)  # fmt: skip
     fig = _histories(data)
     if fig is not None:
-        _save(rep, fig, "cummins_histories", "Time histories with constant (black) and "
-              "Cummins (red) radiation; solid: moving mass, dashed: moving force", fig_dir, dpi)
+        save_figure(rep, fig, "cummins_histories", "Time histories with constant (black) and "
+                    "Cummins (red) radiation; solid: moving mass, dashed: moving force", fig_dir, dpi)
     changes = change_table(data.radiation)
     if len(changes):
         rep.tables["cummins_changes"] = changes

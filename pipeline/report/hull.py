@@ -244,7 +244,11 @@ class HullReport:
     )
 
 
-def _save(rep: HullReport, fig: plt.Figure, name: str, caption: str, fig_dir: Path, dpi: int):
+def save_figure(
+    rep: HullReport, fig: plt.Figure, name: str, caption: str, fig_dir: Path, dpi: int
+) -> None:
+    """Save ``fig`` as ``name``.png and .pdf in ``fig_dir`` and record it, with its caption, in
+    ``rep``."""
     fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
@@ -320,26 +324,26 @@ def build(
             "strip")  # fmt: skip
         by = dict(tuple(freqs.groupby("method"))) if "method" in freqs else {"strip": freqs}
         name = METHOD_LABELS.get(method, method)
-        _save(rep, fig_frequencies(by.get(method, freqs), units), "hull_frequencies",
+        save_figure(rep, fig_frequencies(by.get(method, freqs), units), "hull_frequencies",
               f"a, b, A, B against frequency by {name}, the study's own hull; dots: the "
               "frequencies the coefficients were taken at", fig_dir, dpi)  # fmt: skip
         if len(by) > 1 and len(rows):
             r = rows.iloc[0]
             for key, fig_name in _METHOD_FIGURES.items():
-                _save(rep, fig_method_coefficient(freqs, key, units, float(r["L"]),
+                save_figure(rep, fig_method_coefficient(freqs, key, units, float(r["L"]),
                                                   float(r["g0"])),
                       fig_name, f"{key}(w) of the study's own hull by strip theory and by the "
                       "panel code; dots: each method's frequencies used; dotted "
                       "horizontal lines: the panel code's w = inf", fig_dir, dpi)  # fmt: skip
         if sections is not None and len(sections) and (sections["hull_id"] == own).any():
-            _save(rep, fig_sections(sections[sections["hull_id"] == own], units),
+            save_figure(rep, fig_sections(sections[sections["hull_id"] == own], units),
                   "hull_sections", "m'(x'), N'(x') and B1(x') along the study's own hull",
                   fig_dir, dpi)  # fmt: skip
         if len(rows) and units == "US":
             _eq22_section(rep, rows.iloc[0], units, coeffs, own)
     for exp, key, peaks in ship_sweep_peaks(summary, peak_window):
         name = f"ship_sweep_{exp}"
-        _save(rep, fig_ship_sweep(peaks, key, units), name,
+        save_figure(rep, fig_ship_sweep(peaks, key, units), name,
               f"experiment {exp}: peaks against the swept {key}", fig_dir, dpi)  # fmt: skip
         rep.tables[name] = peaks
         note = (
