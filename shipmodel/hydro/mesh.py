@@ -33,7 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import PchipInterpolator
 
 from ..parameters import ParameterError
-from .strip import DEFAULT_WATER, Hull, lewis_coefficients, lewis_scale
+from .strip import DEFAULT_WATER, CentreOfGravity, Hull, lewis_coefficients, lewis_scale
 
 __all__ = [
     "DEFAULT_PANELS",
@@ -506,7 +506,7 @@ def check_closed(
 
 
 @dataclass(frozen=True, eq=False)
-class MeshHull:
+class MeshHull(CentreOfGravity):
     """A hull given by a mesh of its immersed part (capytaine's axes: ``x`` forward, ``y`` to
     port, ``z`` up, the waterplane ``z = 0``; the stern at the mesh's smallest ``x``).
 
@@ -665,16 +665,6 @@ class MeshHull:
     def draft(self) -> float:
         """Deepest draft [length]."""
         return -float(np.min(self.vertices[:, 2]))
-
-    @property
-    def lg(self) -> float:
-        """G from the stern [length]: ``Lg`` if given, else the LCB."""
-        return self.lcb if self.Lg is None else float(self.Lg)
-
-    @property
-    def lg_from_lcb(self) -> bool:
-        """Whether :attr:`lg` is the LCB (``Lg`` not given)."""
-        return self.Lg is None
 
     @property
     def waterplane_area(self) -> float:

@@ -477,8 +477,26 @@ def _quad(y: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]
     return np.asarray(integrate.simpson(y, x=x, axis=-1))
 
 
+class CentreOfGravity:
+    """G of a hull geometry (:class:`Hull`, :class:`shipmodel.hydro.mesh.MeshHull`): its
+    ``Lg`` field when given, else its ``lcb``."""
+
+    Lg: float | None
+    lcb: float
+
+    @property
+    def lg(self) -> float:
+        """G from the stern [length]: ``Lg`` if given, else the LCB."""
+        return self.lcb if self.Lg is None else float(self.Lg)
+
+    @property
+    def lg_from_lcb(self) -> bool:
+        """Whether :attr:`lg` is the LCB (``Lg`` not given)."""
+        return self.Lg is None
+
+
 @dataclass(frozen=True)
-class Hull:
+class Hull(CentreOfGravity):
     """A hull described by its sections, for eq. (3).
 
     Attributes
@@ -642,16 +660,6 @@ class Hull:
     def lcb(self) -> float:
         """Longitudinal centre of buoyancy from the stern ``int S x dx / nabla`` [length]."""
         return float(_quad(self.area * self.stations, self.stations)) / self.volume
-
-    @property
-    def lg(self) -> float:
-        """G from the stern [length]: ``Lg`` if given, else the LCB."""
-        return self.lcb if self.Lg is None else float(self.Lg)
-
-    @property
-    def lg_from_lcb(self) -> bool:
-        """Whether :attr:`lg` is the LCB (``Lg`` not given)."""
-        return self.Lg is None
 
     @property
     def x_prime(self) -> NDArray[np.float64]:
