@@ -125,6 +125,22 @@ def _runner(r: DictConfig) -> RunnerSpec:
     )
 
 
+def _check_theta_term(solver: SolverSettings, experiments: tuple[ExperimentSpec, ...]) -> None:
+    """Eq. (16)'s ``h theta theta''`` term is derived for loads fixed to the deck only: a
+    load on a gear or touching down refuses it (as the solver does) before anything runs."""
+    if not solver.theta_term:
+        return
+    for e in experiments:
+        for loads in e.load_sets:
+            if any(ld.gear is not None or ld.touchdown is not None for ld in loads):
+                where = f"experiment {e.name!r}" if e.key else "the load case"
+                raise ConfigError(
+                    "solver.theta_term", True,
+                    f"eq. (16)'s term is not derived for loads on a gear or touching down "
+                    f"({where} has one); set solver.theta_term=false",
+                )  # fmt: skip
+
+
 def _check_size(nodes: list[_Node], max_cases: int, ships: Ships) -> None:
     """Refuse a study of more than ``max_cases`` cases, or a hull sweep of more than
     :data:`MAX_HULLS` hulls (:data:`MAX_BEM_HULLS` by the panel code), counted from the
@@ -249,6 +265,7 @@ def load_study(
     mass_reference = str(cfg.mass_reference)
     radiations = Radiations(ships.raw)
     experiments = tuple(_experiment(n, ships, mass_reference, radiations) for n in nodes)
+    _check_theta_term(solver, experiments)
     return StudySpec(
         name=_name(cfg),
         results_dir=results_dir(cfg, project_root),

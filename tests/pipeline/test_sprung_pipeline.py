@@ -51,6 +51,7 @@ def test_the_gear_and_touchdown_keys_reach_the_loads():
         (["sweep.gear.lift=[0.5,2.0]"], "sweep.gear.lift"),
         (["load.loads.0.gear.k=-3"], "load.loads.0.gear.k"),
         (["load.gear.k=null", "load.gear.c=10"], "load.gear.c"),
+        (["solver.theta_term=true"], "solver.theta_term"),  # eq. (16)'s term: rigid loads only
     ],
 )
 def test_bad_sprung_values_name_their_key(overrides, key):
