@@ -33,7 +33,7 @@ import pyarrow.parquet as pq
 from omegaconf import ListConfig
 
 from shipmodel import ParameterError
-from shipmodel.hydro import hydrodynamics
+from shipmodel.hydro import HydroStore, hydrodynamics, panel_mesh
 from shipmodel.model import natural_frequencies
 from shipmodel.radiation import (
     COLUMNS,
@@ -80,7 +80,7 @@ RADIATION_COLUMNS: tuple[str, ...] = (
 )  # fmt: skip
 #: The panel code's grid for a radiation model: as many frequencies as strip theory's, from a
 #: fifth of the lower natural frequency to eight times the higher (or the mesh's limit).
-_BEM_LOW, _BEM_HIGH = 0.2, 8.0
+_BEM_LOW, _BEM_HIGH, _BEM_FREQUENCIES = 0.2, 8.0, 40
 _ID_PERSON = b"shipstudy-rad-1"
 _CASE_PERSON = b"shipstudy-case-r"
 
@@ -167,22 +167,31 @@ def _body(point: ShipPoint, hydro: dict[str, Any]) -> tuple[float, float]:
     return mass, float(k_yy) ** 2 * mass
 
 
-def _hull_data(point: ShipPoint):
-    """The radiation data of a ship's hull by its method."""
+def _hull_data(point: ShipPoint, store: HydroStore | None = None):
+    """The radiation data of a ship's hull by its method: strip theory on its default grid,
+    or the panel code on 40 frequencies from ``0.2`` times the lower natural frequency to
+    ``8`` times the higher one or the highest the mesh resolves, whichever is lower (above it
+    a panel solution is noise, and :func:`shipmodel.radiation.retardation`'s tail takes over),
+    and at infinity; ``store`` keeps the panel code's solutions (a rerun solves nothing)."""
     hull, cfg = point.hull, point.hull_config
     method = str(cfg.get("method") or "strip")
     if method == "strip":
         return radiation_data(hydrodynamics(hull, default_frequencies(hull)))
-    w_lo, w_hi = natural_frequencies(point.ship)
-    grid = np.r_[np.geomspace(_BEM_LOW * float(w_lo), _BEM_HIGH * float(w_hi), 40), math.inf]
     bem = dict(cfg.get("bem") or {})
     opts = {k: bem[k] for k in ("panels", "panel_size", "lid") if bem.get(k) is not None}
-    return radiation_data(hydrodynamics(hull, grid, method="bem", **opts))
+    mesh = panel_mesh(hull, **opts)
+    w_lo, w_hi = natural_frequencies(point.ship)
+    top = min(_BEM_HIGH * float(w_hi), mesh.max_frequency(float(hull.g0)))
+    grid = np.r_[np.geomspace(_BEM_LOW * float(w_lo), top, _BEM_FREQUENCIES), math.inf]
+    return radiation_data(hydrodynamics(hull, grid, method="bem", mesh=mesh, store=store))
 
 
-def radiation_for(point: ShipPoint, hydro: dict[str, Any]) -> RadiationRun:
+def radiation_for(
+    point: ShipPoint, hydro: dict[str, Any], store: HydroStore | None = None
+) -> RadiationRun:
     """The fitted model of a ship (``hydro``: the ``ship.hydro`` node as plain containers):
-    from ``ship.hydro.file`` when set, else from its hull.
+    from ``ship.hydro.file`` when set, else from its hull (``store``: where the panel code
+    keeps its solutions, None: in memory).
 
     Raises
     ------
@@ -193,6 +202,7 @@ def radiation_for(point: ShipPoint, hydro: dict[str, Any]) -> RadiationRun:
     """
     fit = _fit_settings(hydro)
     text = hydro.get("file")
+    source = ""
     try:
         if text:
             table = _read_table(str(text))
@@ -201,8 +211,8 @@ def radiation_for(point: ShipPoint, hydro: dict[str, Any]) -> RadiationRun:
                                              source=str(text))  # fmt: skip
             source = str(text)
         elif point.hull is not None:
-            data = _hull_data(point)
             source = str(point.hull_config.get("method") or "strip")
+            data = _hull_data(point, store)
         else:
             raise ConfigError("ship.radiation", "cummins", "the Cummins equation needs "
                               "frequency data: a ship given by its hull (ship.hull) or a table "
@@ -212,6 +222,11 @@ def radiation_for(point: ShipPoint, hydro: dict[str, Any]) -> RadiationRun:
         key = err.key if err.key in FIT_KEYS else "max_order"
         raise ConfigError(f"ship.hydro.fit.{key}", err.value, str(err)) from None
     except RadiationDataError as err:
+        if not text and source == "bem":  # the mesh limits the panel code's frequencies
+            panels = (point.hull_config.get("bem") or {}).get("panels")
+            raise ConfigError("ship.hull.bem.panels", panels, f"{err}; the panel code's data "
+                              "end at the highest frequency the mesh resolves: a finer mesh "
+                              "(more panels) reaches higher") from None  # fmt: skip
         where = "ship.hydro.file" if text else "ship.hull"
         raise ConfigError(where, text or err.value, str(err)) from None
     except ParameterError as err:
@@ -236,12 +251,14 @@ def _file_stamp(text: str) -> str:
 class Radiations:
     """The radiation models of a study's experiments: the axis of each (``sweep.radiation``,
     else ``ship.radiation``), and the Cummins model of each ship, fitted once per distinct hull
-    or table (``ship``: the ``ship`` node as plain containers)."""
+    or table (``ship``: the ``ship`` node as plain containers; ``store``: where the panel code
+    keeps its solutions, as for the hull's coefficients)."""
 
-    def __init__(self, ship: dict[str, Any]) -> None:
+    def __init__(self, ship: dict[str, Any], store: HydroStore | None = None) -> None:
         self.default = str(ship.get("radiation") or "constant")
         self.hydro = dict(ship.get("hydro") or {})
         self.memo = _MEMO
+        self.store = store
 
     def axis(self, value: Any, sk: str) -> tuple[str, ...]:
         """The radiation models of an experiment: ``sweep.radiation`` (a name or a list of
@@ -269,7 +286,7 @@ class Radiations:
             if key not in self.memo:
                 if len(self.memo) >= _MEMO_SIZE:
                     self.memo.pop(next(iter(self.memo)))
-                self.memo[key] = radiation_for(p, self.hydro)
+                self.memo[key] = radiation_for(p, self.hydro, self.store)
             out.append(replace(p, radiation=self.memo[key]))
         return tuple(out)
 
