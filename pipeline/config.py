@@ -263,7 +263,7 @@ def load_study(
         raise ConfigError("report.dpi", cfg.report.dpi, "expected at least 150")
     base = ships.point({}, "sweep")  # the study's own ship (a hull: computed here)
     mass_reference = str(cfg.mass_reference)
-    radiations = Radiations(ships.raw, ships.store)
+    radiations = Radiations(ships.raw, ships.store, mapper)
     experiments = tuple(_experiment(n, ships, mass_reference, radiations) for n in nodes)
     _check_theta_term(solver, experiments)
     return StudySpec(

@@ -51,6 +51,7 @@ from shipmodel.radiation import (
 
 from .errors import ConfigError
 from .layout import RADIATION_FILES
+from .ships import Mapper, serial
 from .spec import ShipPoint, StudySpec
 from .tables import radiation_curves_schema, radiation_models_schema
 
@@ -254,11 +255,14 @@ class Radiations:
     or table (``ship``: the ``ship`` node as plain containers; ``store``: where the panel code
     keeps its solutions, as for the hull's coefficients)."""
 
-    def __init__(self, ship: dict[str, Any], store: HydroStore | None = None) -> None:
+    def __init__(
+        self, ship: dict[str, Any], store: HydroStore | None = None, mapper: Mapper = serial
+    ) -> None:
         self.default = str(ship.get("radiation") or "constant")
         self.hydro = dict(ship.get("hydro") or {})
         self.memo = _MEMO
         self.store = store
+        self.mapper = mapper
 
     def axis(self, value: Any, sk: str) -> tuple[str, ...]:
         """The radiation models of an experiment: ``sweep.radiation`` (a name or a list of
@@ -273,22 +277,49 @@ class Radiations:
             raise ConfigError(f"{sk}.radiation", value, allowed)
         return tuple(str(v) for v in items)
 
+    def _key(self, p: ShipPoint) -> str:
+        node = p.hull_config if p.hull is not None else {
+            k: v for k, v in vars(p.ship).items() if isinstance(v, int | float | str)
+        }  # fmt: skip
+        key = json.dumps([node, p.ship.units, self.hydro], sort_keys=True, default=repr)
+        if self.hydro.get("file"):  # a table: its bytes, not its name
+            key += _file_stamp(str(self.hydro["file"]))
+        return key
+
     def attach(self, points: tuple[ShipPoint, ...]) -> tuple[ShipPoint, ...]:
-        """The ships with their Cummins models (:func:`radiation_for`), each fitted once."""
-        out = []
-        for p in points:
-            node = p.hull_config if p.hull is not None else {
-                k: v for k, v in vars(p.ship).items() if isinstance(v, int | float | str)
-            }  # fmt: skip
-            key = json.dumps([node, p.ship.units, self.hydro], sort_keys=True, default=repr)
-            if self.hydro.get("file"):  # a table: its bytes, not its name
-                key += _file_stamp(str(self.hydro["file"]))
-            if key not in self.memo:
+        """The ships with their Cummins models (:func:`radiation_for`), each fitted once: the
+        models not fitted yet in this process through the mapper (a hull sweep's over the
+        run's workers); the first that fails, in the ships' order, raises its ConfigError."""
+        keys = [self._key(p) for p in points]
+        fitted = {k: self.memo[k] for k in keys if k in self.memo}
+        todo = {k: p for k, p in zip(keys, points, strict=True) if k not in fitted}
+        if todo:
+            jobs = [(p, self.hydro, self.store) for p in todo.values()]
+            results = self.mapper(fits_or_errors, jobs)
+            for result in results:
+                if not isinstance(result, RadiationRun):
+                    raise ConfigError(*result)
+            fitted.update(zip(todo, results, strict=True))
+            for k in todo:
                 if len(self.memo) >= _MEMO_SIZE:
                     self.memo.pop(next(iter(self.memo)))
-                self.memo[key] = radiation_for(p, self.hydro, self.store)
-            out.append(replace(p, radiation=self.memo[key]))
-        return tuple(out)
+                self.memo[k] = fitted[k]
+        return tuple(replace(p, radiation=fitted[k]) for k, p in zip(keys, points, strict=True))
+
+
+def fits_or_errors(
+    jobs: list[tuple[ShipPoint, dict[str, Any], HydroStore | None]],
+) -> list[RadiationRun | tuple[str, Any, str]]:
+    """:func:`radiation_for` of each ``(point, hydro, store)`` (in any process): the model, or
+    the ConfigError's ``(key, value, allowed)`` (returned, not raised, so that it crosses a
+    process boundary intact)."""
+    out: list[RadiationRun | tuple[str, Any, str]] = []
+    for point, hydro, store in jobs:
+        try:
+            out.append(radiation_for(point, hydro, store))
+        except ConfigError as err:
+            out.append((err.key, err.value, err.allowed))
+    return out
 
 
 def radiation_columns(run: RadiationRun | None, n: int) -> dict[str, np.ndarray]:

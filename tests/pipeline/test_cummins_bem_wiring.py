@@ -1,6 +1,6 @@
-"""The Cummins model of a hull solved by the panel code (``ship.hull.method=bem``,
-``ship.radiation=cummins``): which frequencies the panel code is asked for, where its
-solutions are kept, and what a mesh too coarse for the model says.
+"""How the Cummins models of hulls are made: by the panel code (``ship.hull.method=bem``,
+``ship.radiation=cummins``), which frequencies it is asked for, where its solutions are kept,
+and what a mesh too coarse for the model says; a hull sweep's models over the run's workers.
 
 The panel code itself is replaced by strip theory at the frequencies it is asked for (a
 stand-in with the same output; a real panel solve of 40 frequencies at a mesh fine enough
@@ -14,6 +14,8 @@ stand-in's data at that grid.
 from __future__ import annotations
 
 import math
+import pickle
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -27,6 +29,9 @@ from shipmodel.hydro import Hull, hydrodynamics, panel_mesh
 from shipmodel.model import natural_frequencies
 from shipmodel.radiation import radiation_data, radiation_model
 from shipmodel.strip import strip_coefficients
+from tests.pipeline.conftest import config_error, spec_for
+
+SMALL = ["sweep.v0_norm={start:0.2,stop:2.0,num:3}", "runner.progress=false"]
 
 
 @pytest.fixture
@@ -83,3 +88,27 @@ def test_a_mesh_too_coarse_for_the_model_names_the_panels_key(panel_calls):
     assert np.max(omegas[np.isfinite(omegas)]) == pytest.approx(
         panel_mesh(hull, panels=100).max_frequency(hull.g0), rel=1e-12
     )
+
+
+def test_a_hull_sweeps_models_are_fitted_over_the_mapper_once_each(monkeypatch):
+    """Each distinct hull's model once, all in one call of the mapper (the run's workers),
+    equal to the model fitted here, serially, on the same hull; a hull whose fit fails names
+    its key, as the serial path does."""
+    monkeypatch.setattr(pipeline.cummins, "_MEMO", {})
+    calls: list[int] = []
+
+    def recording(fn, jobs):  # here, but every job and result as a worker would see it
+        calls.append(sum(1 for job in jobs if isinstance(job[0], ShipPoint)))
+        return pickle.loads(pickle.dumps(fn(pickle.loads(pickle.dumps(list(jobs))))))
+
+    over = ["ship=table1_hull", "ship.radiation=cummins", "sweep.ship.hull.beam=[2.4,2.8]", *SMALL]
+    spec = spec_for(over, mapper=recording)
+    points = spec.experiments[0].ships
+    assert [p.values["hull.beam"] for p in points] == [2.4, 2.8]
+    assert calls[-1] == 2  # the two hulls' fits in one call, after the hulls' own
+    assert points[0].radiation.id != points[1].radiation.id
+    want = radiation_for(replace(points[1], radiation=None), {})
+    assert points[1].radiation.id == want.id  # the digest of M_inf and the realisation
+    np.testing.assert_array_equal(points[1].radiation.model.Ar, want.model.Ar)
+    bad = config_error([*over, "ship.hydro.fit.max_order=2"])
+    assert bad is not None and bad.startswith("ship.hydro.fit.max_order="), bad
