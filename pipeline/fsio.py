@@ -72,9 +72,9 @@ def commit(tmp: Path, path: Path) -> None:
     _sync_folder(path.parent)
 
 
-def _check_columns(df: pd.DataFrame, schema: pa.Schema) -> None:
-    extra = set(df.columns) - set(schema.names)
-    missing = set(schema.names) - set(df.columns)
+def _check_columns(df: pd.DataFrame | pa.Table, schema: pa.Schema) -> None:
+    names = set(df.column_names if isinstance(df, pa.Table) else df.columns)
+    extra, missing = names - set(schema.names), set(schema.names) - names
     if extra or missing:
         raise ValueError(
             "columns do not match the schema: "
@@ -82,34 +82,51 @@ def _check_columns(df: pd.DataFrame, schema: pa.Schema) -> None:
         )
 
 
-def _to_arrow(df: pd.DataFrame, schema: pa.Schema, metadata: dict[str, str]) -> pa.Table:
-    _check_columns(df, schema)
-    table = pa.Table.from_pandas(df[schema.names], schema=schema, preserve_index=False)
+def _to_arrow(
+    df: pd.DataFrame | pa.Table, schema: pa.Schema, metadata: dict[str, str]
+) -> pa.Table:
+    if isinstance(df, pa.Table):  # already Arrow (the run's summary): its columns, in order
+        _check_columns(df, schema)
+        table = df.select(schema.names).cast(schema)
+    else:
+        _check_columns(df, schema)
+        table = pa.Table.from_pandas(df[schema.names], schema=schema, preserve_index=False)
     return table.replace_schema_metadata({**(schema.metadata or {}), **metadata})
 
 
+def _dictionary_columns(schema: pa.Schema) -> list[str]:
+    """The columns worth dictionary-encoding: text (few distinct values: experiment, model,
+    status); trying it on a float column (nearly all values distinct, or one value, which
+    zstd packs as small) cost a third of the summary's write."""
+    return [
+        f.name for f in schema if pa.types.is_string(f.type) or pa.types.is_dictionary(f.type)
+    ]
+
+
 def stage_table(
-    parts: pd.DataFrame | Iterable[pd.DataFrame],
+    parts: pd.DataFrame | pa.Table | Iterable[pd.DataFrame | pa.Table],
     schema: pa.Schema,
     path: Path,
     metadata: dict[str, str],
 ) -> Path:
-    """Write ``parts`` (a frame, or frames written one row group after another, so that the
-    whole table is never in memory) as Parquet to a temporary file beside ``path``, synced
-    to disk, and return its name; :func:`commit` renames it to ``path``. The temporary file
-    is removed if anything fails (a full disk: ``OSError`` with ``errno.ENOSPC``).
+    """Write ``parts`` (a frame or an Arrow table, or several written one row group after
+    another, so that the whole table is never in memory) as Parquet to a temporary file
+    beside ``path``, synced to disk, and return its name; :func:`commit` renames it to
+    ``path``. The temporary file is removed if anything fails (a full disk: ``OSError`` with
+    ``errno.ENOSPC``). Text columns are dictionary-encoded, numbers not.
 
     Raises
     ------
     ValueError
-        A frame has a column the schema does not know, or lacks one it requires.
+        A part has a column the schema does not know, or lacks one it requires.
     """
-    if isinstance(parts, pd.DataFrame):
+    if isinstance(parts, pd.DataFrame | pa.Table):
         parts = [parts]
     tmp = _temp_path(path)
     try:
         full = schema.with_metadata({**(schema.metadata or {}), **metadata})
-        with pq.ParquetWriter(tmp, full, compression="zstd") as writer:
+        dictionary = _dictionary_columns(schema)
+        with pq.ParquetWriter(tmp, full, compression="zstd", use_dictionary=dictionary) as writer:
             for df in parts:
                 writer.write_table(_to_arrow(df, schema, metadata))
         with open(tmp, "rb+") as fh:

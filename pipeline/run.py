@@ -294,11 +294,8 @@ def _write_results(
 
     # the summary first: its row groups are written as the cases arrive (the solve runs
     # while it is staged); the other tables are complete once it is
-    stage(
-        "summary.parquet",
-        solved.summary_parts(),
-        summary_schema(units, hull="hull_id" in table, radiation="radiation" in table),
-    )
+    columns = summary_schema(units, hull="hull_id" in table, radiation="radiation" in table)
+    stage("summary.parquet", solved.summary_parts(columns), columns)
     counts = solved.counts
     for _, row in solved.failed.head(10).iterrows():
         log.warning("case %s failed: %s", row["case_id"], row["message"])

@@ -28,15 +28,23 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.compute as pc
 
-from shipmodel import PHASES, TIMESERIES
-
 from . import solve
 from .cache import ResultCache
+from .chunks import (
+    LOAD_SERIES_SCHEMA,
+    LOADS_SCHEMA,
+    SERIES_SCHEMA,
+    by_value,
+    case_id_bytes,
+    metrics_table,
+    pack,
+    series_frame,
+    solve_packed,
+)
 from .progress import Progress
 from .ships import Mapper
-from .solve import LOAD_COLUMNS, LOAD_SERIES_COLUMNS, SERIES_COLUMNS, LoadIndex, chunk_inputs
+from .solve import LoadIndex, chunk_inputs
 from .spec import StudySpec
-from .tables import load_series_schema, loads_schema, timeseries_schema
 from .windows import METRICS_SCHEMA, Window, chunk_slices, first_occurrences, plan
 
 __all__ = [
@@ -103,44 +111,10 @@ def _backend(spec: StudySpec):
             cluster.close()
 
 
-_TIMESERIES = timeseries_schema("US")
-SERIES_SCHEMA = pa.schema(
-    [_TIMESERIES.field("case_id")] + [_TIMESERIES.field(k) for k in SERIES_COLUMNS]
-)
-
-
-def _load_cache_schemas() -> tuple[pa.Schema, pa.Schema]:
-    loads, series = loads_schema("US"), load_series_schema("US")
-    return (
-        pa.schema([loads.field(k) for k in ("case_id",) + LOAD_COLUMNS + ("status",)]),
-        pa.schema([series.field(k) for k in ("case_id",) + LOAD_SERIES_COLUMNS]),
-    )
-
-
-LOADS_SCHEMA, LOAD_SERIES_SCHEMA = _load_cache_schemas()
-
 #: A run with at most this many cases to solve solves them in this process: starting the
 #: workers (seconds, when they are not running yet) or even handing a warm worker a chunk
 #: and collecting it (tens of ms) would cost more than the second core saves.
 PARENT_CASES = 32
-
-
-def _arrow(arrays: dict[str, np.ndarray], schema: pa.Schema, rows: np.ndarray) -> pa.Table:
-    """The ``rows`` (a mask) of a chunk's arrays as an Arrow table of ``schema`` (straight
-    from numpy: no DataFrame in between)."""
-    cols = [pa.array(arrays[f.name][rows], type=f.type) for f in schema]
-    return pa.Table.from_arrays(cols, schema=schema)
-
-
-def _series_frame(
-    case_id: np.ndarray, tau: np.ndarray, series: dict[str, np.ndarray]
-) -> pd.DataFrame:
-    n, q = series["z"].shape
-    df = {"case_id": np.repeat(case_id, q), "tau": np.tile(tau, n)}
-    for k in TIMESERIES:
-        df[k] = series[k].ravel()
-    df["phase"] = pd.Categorical.from_codes(series["phase"].ravel(), categories=list(PHASES))
-    return pd.DataFrame(df)
 
 
 class Interrupted(KeyboardInterrupt):
@@ -241,12 +215,8 @@ class Solving:
         self.n_todo = sum(
             int(r.size) for w in self.windows for r, _, _ in w.tasks
         )  # chunks hold distinct first occurrences
-        # which window each chunk belongs to: by its first case's id
-        self.owner = {
-            self.ids[int(r[0])].as_py(): k
-            for k, w in enumerate(self.windows)
-            for r, _, _ in w.tasks
-        }
+        # which window each chunk belongs to: by its first case's row
+        self.owner = {int(r[0]): k for k, w in enumerate(self.windows) for r, _, _ in w.tasks}
         dup = ~self.first
         self.dup_ids = pc.unique(ids.filter(pa.array(dup))) if dup.any() else None
         self.counts = {"solved": self.n_todo, "cached": self.n_cases - self.n_todo, "failed": 0}
@@ -278,21 +248,30 @@ class Solving:
             out += [(rows[sl], tau, is_several) for sl in chunk_slices(len(rows), size, workers)]
         return out
 
-    def _tasks(self) -> Iterator[tuple]:
+    def _tasks(self, here: bool) -> Iterator[tuple]:
         """The chunks to solve, window by window, built one at a time (joblib draws them as
-        workers free up), so that the inputs of every chunk are never all in memory."""
+        workers free up), so that the inputs of every chunk are never all in memory; packed
+        (:func:`pipeline.chunks.pack`), the chunk solver pickled once for worker processes."""
         radiation = {k: run.model for k, run in self.spec.radiation_runs.items()}
-        table, index, ref = self.table, self.load_index, self.spec.mass_reference
+        index, ref = self.load_index, self.spec.mass_reference
+        columns = {k: self.table[k].to_numpy() for k in self.table.columns}  # views
+        fn = solve.solve_chunk  # looked up here: a test may replace it
+        if not here and self.spec.runner.backend != "threading":
+            fn = by_value(fn)
         for w in self.windows:
             for rows, tau, _ in w.tasks:
-                inputs = chunk_inputs(table, index, rows, ref, radiation)
-                yield (solve.solve_chunk, inputs, tau)  # looked up here: a test may replace it
+                key = len(self.chunk_rows)
+                self.chunk_rows.append(rows)
+                ids = case_id_bytes(self.ids.take(pa.array(rows)))
+                inputs = chunk_inputs(columns, index, rows, ref, radiation)
+                yield (fn, pack(inputs, key, ids), tau)
 
     # --- the solve --------------------------------------------------------------------------
 
-    def summary_parts(self) -> Iterator[pd.DataFrame]:
-        """The summary, window by window, in the case table's order, each as soon as it and
-        those before it are complete; the cases are solved meanwhile.
+    def summary_parts(self, schema: pa.Schema) -> Iterator[pa.Table]:
+        """The summary (tables of ``schema``: :func:`pipeline.tables.summary_schema`), window
+        by window, in the case table's order, each as soon as it and those before it are
+        complete; the cases are solved meanwhile.
 
         Raises
         ------
@@ -304,16 +283,18 @@ class Solving:
         try:
             if not self.planned:
                 self._plan()
+            self.schema = schema
             yield from self._solve()
         except KeyboardInterrupt:
             raise self.interrupted() from None
 
-    def _solve(self) -> Iterator[pd.DataFrame]:
+    def _solve(self) -> Iterator[pa.Table]:
         spec, settings = self.spec, asdict(self.spec.solver)
         self.next = 0
         self.earlier: list[pa.Table] = []
         self.failed_parts: list[pd.DataFrame] = []
         self.load_chunks: list[dict[str, np.ndarray]] = []
+        self.chunk_rows: list[np.ndarray] = []  # table rows of each chunk dispatched
         self.results = None
         here = self.n_todo <= PARENT_CASES and spec.runner.backend != "dask"
         if not self.n_todo:
@@ -329,7 +310,7 @@ class Solving:
             contextlib.nullcontext() if here else _backend(spec),
             Progress(self.n_todo, say, show=spec.runner.progress) as progress,
         ):
-            tasks = self._tasks()
+            tasks = self._tasks(here)
             if here:
                 log.info(
                     "solving the %d case(s) in this process (at most %d: starting workers "
@@ -337,10 +318,10 @@ class Solving:
                     self.n_todo,
                     PARENT_CASES,
                 )
-                self.results = (fn(inputs, settings, tau) for fn, inputs, tau in tasks)
+                self.results = (solve_packed(fn, p, settings, tau) for fn, p, tau in tasks)
             else:  # dispatching starts here: the cached windows are written meanwhile
                 self.results = joblib.Parallel(return_as="generator_unordered")(
-                    joblib.delayed(fn)(inputs, settings, tau) for fn, inputs, tau in tasks
+                    joblib.delayed(solve_packed)(fn, p, settings, tau) for fn, p, tau in tasks
                 )
             yield from self._ready()
             for res in self.results:
@@ -354,6 +335,8 @@ class Solving:
     def _take(self, res: dict[str, Any]) -> int:
         """Store one solved chunk and hand its metrics to its window; its number of cases."""
         spec, m = self.spec, res["metrics"]
+        rows = self.chunk_rows[res["key"]]
+        ids = self.ids.take(pa.array(rows))
         ok = m["status"] == "ok"
         self.counts["failed"] += int((~ok).sum())
         # the per-load rows and the series first: a cached summary row implies them
@@ -365,26 +348,29 @@ class Solving:
                 lsdf = pd.DataFrame(res["load_series"])  # rows per (case, load), tau innermost
                 self.ls_cache.store(lsdf[np.repeat(l_ok, spec.tau.size)], LOAD_SERIES_SCHEMA)
                 self.lseries_parts.append(lsdf)
+        if res["series"] is not None or not ok.all():
+            m["case_id"] = ids.to_numpy(zero_copy_only=False)
         if res["series"] is not None:
-            sdf = _series_frame(m["case_id"], spec.tau, res["series"])
+            sdf = series_frame(m["case_id"], spec.tau, res["series"])
             self.s_cache.store(sdf[np.repeat(ok, spec.tau.size)], SERIES_SCHEMA)
             self.series_parts.append(sdf)
-        metrics = _arrow(m, METRICS_SCHEMA, np.ones(ok.size, bool))
+        metrics = metrics_table(m, ids)
         if ok.any():
             self.m_cache.store_table(metrics.filter(pa.array(ok)) if not ok.all() else metrics)
         if not ok.all():
             self.failed_parts.append(pd.DataFrame(m)[~ok])
-        w = self.windows[self.owner[str(m["case_id"][0])]]
+        w = self.windows[self.owner[int(rows[0])]]
         w.arrived.append(metrics)
         w.remaining -= 1
         return int(ok.size)
 
-    def _ready(self) -> Iterator[pd.DataFrame]:
-        """The complete windows next in order, as summary frames."""
+    def _ready(self) -> Iterator[pa.Table]:
+        """The complete windows next in order, as summary tables."""
         while self.next < len(self.windows) and self.windows[self.next].complete:
             w = self.windows[self.next]
             earlier = pa.concat_tables(self.earlier) if self.earlier else None
-            frame, metrics = w.frame(self.table, self.m_cache, earlier, self.spec.mass_reference)
+            ref = self.spec.mass_reference
+            frame, metrics = w.frame(self.table, self.m_cache, earlier, ref, self.schema)
             if self.dup_ids is not None:  # kept for the later rows of the same cases
                 keep = pc.is_in(metrics["case_id"], value_set=self.dup_ids)
                 if pc.any(keep).as_py():

@@ -11,7 +11,9 @@ case's status.
 
 from __future__ import annotations
 
+import functools
 import logging
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -246,12 +248,12 @@ def solve_chunk(
     return {"metrics": out, "series": series, "loads": per_load, "load_series": long_series}
 
 
-def _reference_mass(part: pd.DataFrame, mass_reference: str) -> np.ndarray:
+def _reference_mass(part: Mapping[str, np.ndarray], mass_reference: str) -> np.ndarray:
     """M of each case from its own ship's columns (a ship sweep changes it): ``a``, or
     ``displacement / g0``, as ShipParameters.reference_mass."""
     if mass_reference == "virtual":
-        return part["a"].to_numpy(float)
-    return part["displacement"].to_numpy(float) / part["g0"].to_numpy(float)
+        return np.asarray(part["a"], float)
+    return np.asarray(part["displacement"], float) / np.asarray(part["g0"], float)
 
 
 class LoadIndex:
@@ -287,13 +289,14 @@ class LoadIndex:
             if k in loads and np.isfinite(loads[k].to_numpy(float)).any():
                 self.cols[k] = loads[k].to_numpy(float)
 
-    @property
+    @functools.cached_property
     def several(self) -> np.ndarray:
-        """The case rows with rows in the load table (the several-loads experiments')."""
+        """The case rows with rows in the load table (the several-loads experiments'); made
+        once (each chunk's inputs take theirs)."""
         return self.count > 0
 
-    def padded(self, rows: np.ndarray, part: pd.DataFrame) -> dict[str, np.ndarray]:
-        """:data:`LOAD_INPUTS` of the case rows ``rows`` (``part`` their frame) as
+    def padded(self, rows: np.ndarray, part: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """:data:`LOAD_INPUTS` of the case rows ``rows`` (``part`` their columns) as
         ``(len(rows), n_loads)`` arrays, ``n_loads`` the most loads of one of them; a case of
         the paper's model has its load in column 0, from its row (constant speed from
         ``t = 0``, not driven)."""
@@ -317,34 +320,41 @@ class LoadIndex:
                     take, col[src], np.nan)  # fmt: skip
         one = ~several
         if one.any():
-            out["is_mass"][one, 0] = part["model"].to_numpy()[one] == "mass"
+            out["is_mass"][one, 0] = np.asarray(part["model"])[one] == "mass"
             for k in ("m", "x0", "v0"):
-                out[k][one, 0] = part[k].to_numpy(float)[one]
+                out[k][one, 0] = np.asarray(part[k], float)[one]
             out["present"][one, 0] = True
         return out
 
 
+#: The case table's columns that :func:`chunk_inputs` reads.
+_CHUNK_COLUMNS: tuple[str, ...] = SHIP_COLUMNS + (
+    "displacement", "case_id", "model", "m", "x0", "v0", "radiation_id"
+)  # fmt: skip
+
+
 def chunk_inputs(
-    cases: pd.DataFrame,
+    cases: pd.DataFrame | Mapping[str, np.ndarray],
     loads: LoadIndex,
     rows: np.ndarray,
     mass_reference: str,
     radiation: dict[str, RadiationModel] | None = None,
 ) -> dict[str, np.ndarray]:
     """The inputs of :func:`solve_chunk` for the case rows ``rows`` (positions in ``cases``,
-    ``loads`` its :class:`LoadIndex`): plain arrays only, no JSON and no string but the ids;
-    with Cummins cases (a ``radiation_id`` column), their models' arrays from ``radiation``
-    (id -> model)."""
-    part = cases.iloc[rows]
-    inputs = {k: part[k].to_numpy(float) for k in SHIP_COLUMNS}
+    the case table or its columns as arrays; ``loads`` its :class:`LoadIndex`): plain arrays
+    only, no JSON and no string but the ids; with Cummins cases (a ``radiation_id`` column),
+    their models' arrays from ``radiation`` (id -> model). Only the columns used are taken
+    (not the table's rows: a wide table of 10^6 cases costs nothing more)."""
+    part = {k: np.asarray(cases[k])[rows] for k in _CHUNK_COLUMNS if k in cases}
+    inputs = {k: np.asarray(part[k], float) for k in SHIP_COLUMNS}
     inputs.update(
         M_ref=_reference_mass(part, mass_reference),
-        case_id=part["case_id"].to_numpy(object),
+        case_id=part["case_id"].astype(object),
         several=loads.several[rows],
         **loads.padded(rows, part),
     )
     if "radiation_id" in part and (part["radiation_id"] != "").any():
-        ids = part["radiation_id"].to_numpy(object)
+        ids = part["radiation_id"].astype(object)
         used = sorted(set(ids) - {""})
         pos = {k: i for i, k in enumerate(used)}
         inputs["radiation"] = np.array([pos.get(k, -1) for k in ids], np.int64)

@@ -6,8 +6,9 @@ one row group of ``summary.parquet``. Planning a window (:func:`plan`) looks its
 the cache (the first occurrence of each case: a case of several experiments is solved once)
 and splits those to solve into chunks: a window's chunks are dispatched together, so that
 windows complete nearly in order, and each window's summary is written as soon as it and
-those before it are complete (:meth:`Window.frame`). Memory therefore follows the windows in
-flight, not the study; the cached rows of a window are read only when it is written.
+those before it are complete (:meth:`Window.frame`, in Arrow, in the summary's schema). Memory
+therefore follows the windows in flight, not the study; the cached rows of a window are read
+only when it is written.
 
 No process is started here, and nothing is solved: :mod:`pipeline.runner` does that.
 """
@@ -78,6 +79,7 @@ class Window:
     tasks: list[tuple[np.ndarray, np.ndarray | None, bool]]
     remaining: int = 0
     arrived: list[pa.Table] = field(default_factory=list)
+    ids: pa.Array = field(default_factory=lambda: pa.array([], pa.string()))  # its rows' ids
 
     @property
     def complete(self) -> bool:
@@ -89,15 +91,21 @@ class Window:
         cache: ResultCache,
         earlier: pa.Table | None,
         mass_reference: str,
-    ) -> tuple[pd.DataFrame, pa.Table]:
-        """The window's summary rows (the case table's columns and every case's metrics, in
-        the table's order) and its metrics as an Arrow table; ``earlier`` holds the metrics of
-        cases whose first occurrence was in an earlier window. Frees what the window held.
+        schema: pa.Schema,
+    ) -> tuple[pa.Table, pa.Table]:
+        """The window's summary rows as an Arrow table of ``schema`` (the case table's columns
+        and every case's metrics, in the table's order; a float NaN as a null, as pandas
+        writes it) and its metrics; ``earlier`` holds the metrics of cases whose first
+        occurrence was in an earlier window. Each row's metrics are found by ``case_id`` in
+        Arrow, the last of a case's rows if it has several (no DataFrame between). Frees
+        what the window held.
 
         Raises
         ------
         RuntimeError
             A case's metrics are nowhere (a cached chunk became unreadable during the run).
+        ValueError
+            The columns do not match ``schema``.
         """
         parts = [t.select(METRICS_SCHEMA.names) for t in self.arrived]
         if len(self.cached):
@@ -110,14 +118,46 @@ class Window:
         metrics = (
             pa.concat_tables(parts) if parts else METRICS_SCHEMA.empty_table()
         ).combine_chunks()
-        part = table.iloc[self.lo : self.hi].drop(columns=["timeseries"])
-        m = metrics.to_pandas().drop_duplicates("case_id", keep="last", ignore_index=True)
-        out = part.merge(m, on="case_id", how="left")
-        if out["status"].isna().any():
-            lost = out.loc[out["status"].isna(), "case_id"].iloc[0]
+        n, ids = metrics.num_rows, self.ids
+        last = metrics["case_id"].take(pa.array(np.arange(n - 1, -1, -1)))  # the last wins
+        at = pc.index_in(ids, value_set=last)
+        if at.null_count:
+            lost = ids.filter(pc.is_null(at))[0].as_py()
             raise RuntimeError(f"the result of case {lost} went missing during the run")
-        out["mass_reference"] = mass_reference
+        found = metrics.take(pa.array((n - 1) - at.to_numpy(zero_copy_only=False)))
+        names = [c for c in table.columns if c not in ("timeseries", "case_id")]
+        _check_columns({"case_id", "mass_reference", *names, *METRICS_SCHEMA.names}, schema)
+        head = pa.Table.from_pandas(
+            table.iloc[self.lo : self.hi][names],
+            schema=pa.schema([schema.field(c) for c in names]),
+            preserve_index=False,
+        )
+        cols = {c: head.column(c) for c in names}
+        cols["case_id"] = pa.chunked_array([ids], pa.string())
+        for name in METRICS_SCHEMA.names[1:]:
+            cols[name] = _nan_as_null(found.column(name))
+        cols["mass_reference"] = pa.chunked_array(
+            [pa.nulls(len(ids), pa.string()).fill_null(mass_reference)]
+        )
+        out = pa.Table.from_arrays([cols[c] for c in schema.names], schema=schema)
         return out, metrics
+
+
+def _check_columns(names: set[str], schema: pa.Schema) -> None:
+    extra, missing = names - set(schema.names), set(schema.names) - names
+    if extra or missing:
+        raise ValueError(
+            "columns do not match the schema: "
+            f"unexpected {sorted(extra)}, missing {sorted(missing)}"
+        )
+
+
+def _nan_as_null(column: pa.ChunkedArray) -> pa.ChunkedArray:
+    """A float column's NaN as nulls (what ``pa.Table.from_pandas`` makes of them)."""
+    if not pa.types.is_floating(column.type):
+        return column
+    nan = pc.is_nan(column)
+    return pc.if_else(nan, pa.scalar(None, column.type), column) if pc.any(nan).as_py() else column
 
 
 def plan(
@@ -147,5 +187,7 @@ def plan(
         cached = located.take(use[located.positions])
         todo = fw[~use]
         tasks = groups_of(todo) if todo.size else []
-        out.append(Window(lo, hi, cached, ids.take(pa.array(fw[use])), tasks, remaining=len(tasks)))
+        held_ids = ids.take(pa.array(fw[use]))
+        window = Window(lo, hi, cached, held_ids, tasks, len(tasks), ids=ids.slice(lo, hi - lo))
+        out.append(window)
     return out
