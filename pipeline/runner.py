@@ -45,7 +45,7 @@ from .progress import Progress
 from .ships import Mapper
 from .solve import LoadIndex, chunk_inputs
 from .spec import StudySpec
-from .windows import METRICS_SCHEMA, Window, chunk_slices, first_occurrences, plan
+from .windows import METRICS_SCHEMA, Window, chunk_slices, first_occurrences, order_keys, plan
 
 __all__ = [
     "Interrupted",
@@ -172,7 +172,8 @@ class Solving:
         self.ls_cache = ResultCache(root, "load_series", solver, spec.tau, enabled=on)
         # the ids as one Arrow array (no Python object per case: 10^6 cases stay small)
         self.ids = pa.array(table["case_id"], pa.string())
-        self.first = first_occurrences(self.ids)
+        self.keys = order_keys(self.ids)  # sorted as the ids
+        self.first = first_occurrences(self.ids, self.keys)
         self.load_index = LoadIndex(table, loads)
         self.windows: list[Window] = []
         self.planned = False
@@ -231,7 +232,10 @@ class Solving:
         yet large enough to amortise the solver's per-group overhead; as many chunks as a
         multiple of the workers."""
         spec = self.spec
-        order = todo[pc.sort_indices(self.ids.take(pa.array(todo))).to_numpy()]
+        if self.keys is not None:
+            order = todo[np.argsort(self.keys[todo], kind="stable")]
+        else:
+            order = todo[pc.sort_indices(self.ids.take(pa.array(todo))).to_numpy()]
         w, sev = self.wants_s[order], self.load_index.several[order]
         groups = [
             (order[~w & ~sev], None, False),

@@ -28,7 +28,7 @@ from .cache.keys import Located, case_keys
 from .solve import METRIC_COLUMNS
 from .tables import summary_schema
 
-__all__ = ["METRICS_SCHEMA", "Window", "first_occurrences", "plan", "chunk_slices"]
+__all__ = ["METRICS_SCHEMA", "Window", "first_occurrences", "order_keys", "plan", "chunk_slices"]
 
 # The cache's summary rows: the summary's own fields (units do not matter there: the cache
 # holds the solver's numbers, whatever the unit system).
@@ -55,12 +55,26 @@ def chunk_slices(n: int, size: int, workers: int = 1) -> Iterator[slice]:
         lo = hi
 
 
-def first_occurrences(ids: pa.Array) -> np.ndarray:
+def order_keys(ids: pa.Array) -> np.ndarray | None:
+    """The ids' 64-bit keys, unsigned: sorted as the ids are as text (16 hex digits each), and
+    sorted or counted much faster; None for ids that are not case ids (a hand-made table)."""
+    try:
+        return case_keys(ids).view(np.uint64)
+    except ValueError:
+        return None
+
+
+def first_occurrences(ids: pa.Array, keys: np.ndarray | None = None) -> np.ndarray:
     """Which rows hold the first occurrence of their case id (a case of two experiments is in
-    the table twice), as a boolean array; counted on the ids' 64-bit keys, not as strings."""
-    if pc.count_distinct(ids).as_py() == len(ids):
+    the table twice), as a boolean array; counted on the ids' 64-bit keys (``keys``:
+    :func:`order_keys`), not as strings."""
+    keys = order_keys(ids) if keys is None else keys
+    if keys is None:  # not case ids: as text
+        _, first = np.unique(np.asarray(ids.to_pylist(), dtype=object), return_index=True)
+    else:
+        _, first = np.unique(keys, return_index=True)
+    if first.size == len(ids):
         return np.ones(len(ids), bool)
-    _, first = np.unique(case_keys(ids), return_index=True)
     out = np.zeros(len(ids), bool)
     out[first] = True
     return out

@@ -7,6 +7,7 @@ rows of a time series, one a load): the index gives the first row and the count.
 
 from __future__ import annotations
 
+import binascii
 from collections.abc import Iterable
 from dataclasses import dataclass
 
@@ -33,10 +34,12 @@ def case_keys(case_ids: pa.Array | pa.ChunkedArray) -> np.ndarray:
     if case_ids.null_count or not pc.all(pc.equal(pc.utf8_length(case_ids), 16)).as_py():
         bad = case_ids.filter(pc.invert(pc.equal(pc.utf8_length(case_ids), 16)))
         raise ValueError(f"not a case id (16 hex digits): {bad[0] if len(bad) else None!r}")
-    text = "".join(case_ids.to_pylist())
+    # the ids' characters straight from the Arrow buffers: no Python string per id
+    start = int(np.frombuffer(case_ids.buffers()[1], np.int32, 1, case_ids.offset * 4)[0])
+    text = memoryview(case_ids.buffers()[2])[start : start + 16 * n]
     try:
-        raw = bytes.fromhex(text)
-    except ValueError:
+        raw = binascii.unhexlify(text)
+    except (binascii.Error, ValueError):
         raise ValueError("not a case id (16 hex digits) among the ids") from None
     return np.frombuffer(raw, ">i8").astype(np.int64)
 
