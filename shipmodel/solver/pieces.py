@@ -16,6 +16,7 @@ from .arith import contact_force_gain, distinct_rows, step_exponential
 from .blocks import Terms, block_terms
 from .equations import Mode, first_order, mode_at, rate, take
 from .kernels import KERNELS
+from .kernels.states import longest
 from .settings import SolverError
 from .steps import GENERAL, PAPER, interp_spacing, rk_spacing, step_count
 
@@ -23,8 +24,11 @@ Array = NDArray[np.float64]
 
 #: The kernels' codes in the plan and the records (their names in
 #: :data:`shipmodel.solver.kernels.KERNELS`).
-KERNEL_CODES: tuple[str, ...] = ("exact", "maps", "rk")
-EXACT, MAPS, RK = 0, 1, 2
+KERNEL_CODES: tuple[str, ...] = ("exact", "maps", "rk", "states")
+EXACT, MAPS, RK, STATES = 0, 1, 2, 3
+#: ``auto`` steps the state (``states``) instead of building step maps (``maps``) from this
+#: size of the state on (a block's states; the paper's model, ``d = 4``, keeps the maps).
+STATES_FROM = 5
 
 
 def constant(lc, mode: Mode, theta_term: bool, terms: Terms | None) -> NDArray[np.bool_]:
@@ -50,14 +54,17 @@ def constant(lc, mode: Mode, theta_term: bool, terms: Terms | None) -> NDArray[n
 
 def kernel_codes(lc, mode: Mode, theta_term: bool, kernel: str, terms=None):
     """The kernel of each piece (:data:`KERNEL_CODES`) for the option ``kernel``
-    (:data:`shipmodel.solver.kernels.OPTIONS`)."""
+    (:data:`shipmodel.solver.kernels.OPTIONS`): ``auto`` steps a linear piece with moving
+    masses by its maps without blocks, as states with them (:data:`STATES_FROM`; a long
+    piece by its maps again, :func:`piece_steps`)."""
     const = constant(lc, mode, theta_term, terms)
     linear = np.ones(len(lc), bool)
     if theta_term:
         linear = ~(mode.on & lc.is_mass & (lc.h != 0)).any(axis=1)
-    nonconst = np.where(linear, MAPS, RK) if kernel != "rk" else np.full(len(lc), RK)
-    if kernel == "maps":
-        return np.where(linear, MAPS, RK)
+    stepper = STATES if 4 + lc.n_extra >= STATES_FROM else MAPS
+    nonconst = np.where(linear, stepper, RK) if kernel != "rk" else np.full(len(lc), RK)
+    if kernel in ("maps", "states"):
+        return np.where(linear, MAPS if kernel == "maps" else STATES, RK)
     return np.where(const, EXACT, nonconst)
 
 
@@ -132,6 +139,8 @@ def piece_steps(lc, plan: Plan, rows, tc, tn, status, theta_term, kernel):
         sel = code == c
         x[sel] = KERNELS[name].spacing(plan.x_step[rows], plan.x_exact[rows])[sel]
     n = step_count(rho * (tn - tc), x, plan.min_steps)
+    if kernel == "auto":  # a long piece's steps by their maps (the piece's own choice)
+        code = np.where((code == STATES) & (n > longest(4 + lc.n_extra)), MAPS, code)
     contact = plan.paper[rows] & (tc == 0) & mode.on.any(axis=1)
     return mode, terms, code, np.where(contact, plan.n_paper[rows], n)
 

@@ -3,8 +3,9 @@
 ``rho h`` [rad] of its steps (``spacing``, from the integrator's and the interpolation's) and
 solves the groups ``(n, g)`` of a :class:`Round` to their samples (``solve``): ``exact``
 (constant coefficients: the matrix exponential and the polynomial particular solution),
-``maps`` (linear, time-dependent: the vectorised DOP853 step maps and a scan) and ``rk`` (the
-DOP853 loop with its dense output, for eq. 16's term). A kernel with ``hermite`` leaves the
+``maps`` (linear, time-dependent: the vectorised DOP853 step maps and a scan), ``states``
+(the same DOP853 steps on the state, for a state with blocks) and ``rk`` (the DOP853 loop
+with its dense output, for eq. 16's term). A kernel with ``hermite`` leaves the
 refinement to the driver (derivatives from the equations at its samples).
 """
 
@@ -167,12 +168,16 @@ def hermite_dense(rd: Round, g: NDArray[np.int64], smp: Samples, h: Array) -> Sa
 from .exact import ExactKernel  # noqa: E402
 from .maps import MapsKernel  # noqa: E402
 from .rk import RKKernel  # noqa: E402
+from .states import StatesKernel  # noqa: E402
 
 #: The kernels by name.
-KERNELS: dict[str, PieceKernel] = {k.name: k for k in (ExactKernel(), MapsKernel(), RKKernel())}
+KERNELS: dict[str, PieceKernel] = {
+    k.name: k for k in (ExactKernel(), MapsKernel(), RKKernel(), StatesKernel())
+}
 #: The choices of ``kernel`` (:func:`shipmodel.solver.solve`): ``auto`` takes ``exact`` for
-#: constant coefficients, ``maps`` for equations linear in the state and ``rk`` only for eq.
-#: (16)'s term; ``maps`` takes the step maps for every linear piece, constant or not; ``rk``
-#: the DOP853 loop for every piece with moving masses (the last two for tests and
-#: convergence studies).
-OPTIONS: tuple[str, ...] = ("auto", "maps", "rk")
+#: constant coefficients, for equations linear in the state ``maps`` without blocks and
+#: ``states`` with them (:func:`shipmodel.solver.pieces.kernel_codes`), and ``rk`` only for
+#: eq. (16)'s term; ``maps`` (``states``) takes the step maps (the state stepping) for every
+#: linear piece, constant or not; ``rk`` the DOP853 loop for every piece with moving masses
+#: (the last three for tests and convergence studies).
+OPTIONS: tuple[str, ...] = ("auto", "maps", "rk", "states")

@@ -1,0 +1,235 @@
+"""The ``states`` kernel: pieces linear in the state with blocks of extra states, stepped as
+states (not as step maps).
+
+The same DOP853 steps as :mod:`shipmodel.solver.kernels.maps` (the same groups side by side,
+longest first, the same stage times), but each step advances the state itself,
+``K_i = A(t_i) y_i + b(t_i)``, ``y_i = y + h sum_j a_ij K_j``, ``y_{k+1} = y + h sum_i b_i
+K_i``, sequentially over the steps and vectorised over the pieces still stepping. For a
+linear system this is the step map applied to the state, ``Phi_k [y, 1]``, equal to rounding;
+its work per stage is the products of the nonzero coefficients with the state, where the map
+costs ``O(d^2 (d + 1))``: for ``d = 20`` (a radiation block of order 16) some 50 times fewer.
+
+The acceleration rows (time-dependent: ``M`` with masses moving) are formed at every stage of
+a block of steps at once, as the maps kernel forms them; the blocks' own rows ``[Xq, Xv, Ax,
+fx]`` are applied per piece from their constant coefficients (a term constant in the piece:
+one product per stage; ``Ax`` by its nonzero diagonals, the radiation realisation's 1 x 1 and
+2 x 2 blocks) and only their time-dependent columns are formed per stage. Every sum runs in a
+fixed order (``np.add.accumulate``, sequential whatever the shapes), so a piece's numbers do
+not depend on the pieces beside it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.integrate import DOP853
+
+from ..dop853 import N_STAGES, NODES
+from ..equations import coefficient_polynomials, take
+from . import PieceKernel, Round, Run, Samples, hermite_dense
+from .maps import stage_rows
+
+Array = NDArray[np.float64]
+
+#: (step, piece) entries whose stage coefficients are formed at once.
+_SPAN = 4096
+
+
+def longest(d: int) -> int:
+    """The most steps of a piece that ``auto`` gives this kernel, for a state of ``d``
+    (:func:`shipmodel.solver.pieces.piece_steps`; a longer piece goes by its maps): the
+    kernel's steps follow one another, each about a fixed cost (its ~150 numpy passes), where
+    the maps of a piece's steps are built side by side at ``~d^2 (d + 1)`` products each;
+    measured on the Cummins and landing sweeps (docs/model.md, "Numerical methods"). The
+    choice is the piece's own, so a case's numbers do not depend on the cases beside it."""
+    return int(_LONGEST * (d / 20.0) ** 3)
+
+
+#: :func:`longest` at ``d = 20`` (the Table 1 hull's radiation of order 16).
+_LONGEST = 256
+
+
+class StatesKernel(PieceKernel):
+    """DOP853 at a fixed step on the state, every group of a round together (docstring of
+    :mod:`shipmodel.solver.kernels.states`); its steps meet both the integrator's and the
+    interpolation's spacing, as the maps kernel's."""
+
+    name = "states"
+
+    def spacing(self, x_rk, x_int):
+        return np.minimum(x_rk, x_int)
+
+    def solve(self, rd: Round, plan) -> list[Samples]:
+        run = Run(rd, plan)
+        active, n_max = run.active, int(run.n[0])
+        step_at = np.concatenate([[0], np.cumsum(active)])
+        col = np.arange(step_at[-1]) - np.repeat(step_at[:-1], active)
+        k_of = np.repeat(np.arange(n_max), active)
+        t_k, t_0, h_k = run.ts[k_of, col], run.ts[0, col], run.h[col]
+        sub, sm = take(rd.lc, run.g), take(rd.mode, run.g)
+        terms = None if rd.terms is None else rd.terms.take(run.g)
+        polys = coefficient_polynomials(sub, sm, rd.t0[run.g])
+        for j in (1, 2, 4):  # M12, M21, Cd12 negated (as the maps kernel)
+            polys[j] = [-x for x in polys[j]]
+        d, width = rd.y0.shape[0], run.g.size
+        rows = _BlockRows(terms, d) if d > 4 else None
+        Y = np.empty((n_max + 1, d, width))
+        Y[0] = rd.y0[:, run.g]
+        work = _Work(d, width, rows)
+        lo0 = hi0 = 0
+        coef = varying = None
+        for k in range(n_max):
+            a, e0 = int(active[k]), int(step_at[k])
+            if step_at[k + 1] > hi0:  # the stage coefficients of the next steps
+                k1 = max(k + 1, int(np.searchsorted(step_at, e0 + _SPAN, "right")) - 1)
+                lo0, hi0 = e0, int(step_at[min(k1, n_max)])
+                c = col[lo0:hi0]
+                st = t_k[None, lo0:hi0] + NODES[:, None] * h_k[None, lo0:hi0]
+                s = st - t_0[lo0:hi0]
+                coef = stage_rows(sub, polys, terms, c, s, d, accel_only=True)
+                varying = None if rows is None else rows.varying(c, s)
+            ents = slice(e0 - lo0, e0 - lo0 + a)
+            vk = None if varying is None else varying[..., ents]
+            _step(Y[k, :, :a], run.h[:a], coef[..., ents], vk, rows, work, a, Y[k + 1, :, :a])
+        out = []
+        for p, (n, g) in enumerate(plan):
+            cols = slice(run.start[p], run.start[p] + g.size)
+            smp = Samples(run.ts[: n + 1, cols], Y[: n + 1, :, cols].copy())
+            out.append(hermite_dense(rd, g, smp, run.h[cols]) if rd.dense else smp)
+        return out
+
+
+class _Work:
+    """The scratch arrays of the steps (sliced to the pieces stepping)."""
+
+    def __init__(self, d: int, width: int, rows) -> None:
+        self.K = np.empty((N_STAGES, d, width))
+        self.T = np.empty((N_STAGES, d, width))  # the weighted stages
+        self.S = np.empty((d + 1, width))  # the stage state, augmented with 1
+        self.S[d] = 1.0
+        self.acc = np.empty((d + 1, 2, width))  # the acceleration rows' products
+        self.blk = None
+        if rows is not None:  # zeros where a shifted diagonal has no entry: never written
+            self.blk = np.zeros((max(rows.n_terms, 1), d - 4, width))
+
+
+#: The DOP853 tableau's rows (stage i: its weights on stages 0 .. i - 1) and the solution's.
+_A_ROWS = [np.asarray(DOP853.A[i, :i], float)[:, None, None] for i in range(N_STAGES)]
+_B_ROW = np.asarray(DOP853.B, float)[:, None, None]
+
+
+def _sum(terms, out) -> None:
+    """``sum_j terms[j]`` into ``out`` in the order of ``j``: ``np.add.reduce`` over the
+    leading axis adds its rows in order while the rest of the array holds two entries or more
+    (a lone entry would make the summed axis the inner one, summed pairwise from eight terms
+    on); every caller's rows are at least two, or its terms fewer than eight."""
+    np.add.reduce(terms, axis=0, out=out)
+
+
+def _step(y, h, coef, varying, rows, w: _Work, a: int, out) -> None:
+    """One DOP853 step of the states ``y (d, a)`` into ``out``: ``coef (N_STAGES, 2, d + 1,
+    a)`` the acceleration rows at the stages, ``varying`` the blocks' time-dependent columns
+    there (or None). A zero weight of the tableau adds an exact zero."""
+    d = y.shape[0]
+    K, T, S, acc = w.K[:, :, :a], w.T[:, :, :a], w.S[:, :a], w.acc[:, :, :a]
+    acc_t = acc.transpose(1, 0, 2)
+    for i in range(N_STAGES):
+        if i == 0:
+            S[:d] = y
+        else:
+            np.multiply(K[:i], _A_ROWS[i], out=T[:i])
+            _sum(T[:i], S[:d])
+            S[:d] *= h
+            S[:d] += y
+        Ki = K[i]
+        Ki[0:2] = S[2:4]
+        np.multiply(coef[i], S, out=acc_t)
+        _sum(acc, Ki[2:4])
+        if rows is not None:
+            rows.apply(S, None if varying is None else varying[i], w, a, Ki[4:])
+    np.multiply(K, _B_ROW, out=T)
+    _sum(T, out)
+    out *= h
+    out += y
+
+
+class _BlockRows:
+    """The blocks' rows ``x' = Xq q + Xv q' + Ax x + fx`` of a run's pieces, split into the
+    terms constant in every piece (the columns of ``Xq``, ``Xv``, ``fx`` that are nonzero
+    somewhere, and the nonzero diagonals of ``Ax``) and the time-dependent columns, formed at
+    the stages (:meth:`varying`)."""
+
+    def __init__(self, terms, d: int) -> None:
+        nx = d - 4
+        self.terms, self.nx, self.d = terms, nx, d
+        # per column of [q, q', x, 1]: its coefficients (p, nx, W)
+        by_col = [terms.Xq[:, :, j] for j in range(2)] + [terms.Xv[:, :, j] for j in range(2)]
+        self.dense: list[tuple[int, Array]] = []  # (column, (nx, W)) constant
+        self.vary: list[int] = []  # the time-dependent columns
+        for j, c in enumerate(by_col + [terms.fx]):
+            col = j if j < 4 else d
+            if c.shape[0] > 1 and c[1:].any():
+                self.vary.append(col)
+            elif c[0].any():
+                self.dense.append((col, c[0]))
+        ax = terms.Ax
+        self.diags: list[tuple[int, Array]] = []  # (offset, (nx, W)) of the constant Ax
+        if ax.shape[0] > 1 and ax[1:].any():
+            self.vary += list(range(4, d))
+        else:
+            a0 = ax[0]
+            r = np.arange(nx)
+            for o in range(-(nx - 1), nx):
+                ok = (r + o >= 0) & (r + o < nx)
+                dg = np.zeros((nx, a0.shape[-1]))
+                dg[ok] = a0[r[ok], r[ok] + o]
+                if dg.any():
+                    self.diags.append((o, dg))
+        self.o_max = max([abs(o) for o, _ in self.diags], default=0)
+        self.n_terms = len(self.dense) + len(self.diags) + len(self.vary)
+
+    def varying(self, c, s) -> Array | None:
+        """The time-dependent columns at the stage offsets ``s (N_STAGES, E)`` [s] of the
+        entries whose pieces are ``c``: ``(N_STAGES, nx, n_vary, E)``, or None."""
+        if not self.vary:
+            return None
+        from ..blocks import poly_at
+
+        t = self.terms.take(c)
+        parts = []
+        for col in self.vary:
+            if col < 2:
+                a = t.Xq[:, :, col]
+            elif col < 4:
+                a = t.Xv[:, :, col - 2]
+            elif col < self.d:
+                a = t.Ax[:, :, col - 4]
+            else:
+                a = t.fx
+            parts.append(np.moveaxis(poly_at(a, s), 1, 0))  # (N_STAGES, nx, E)
+        return np.stack(parts, axis=2)
+
+    def apply(self, S, varying, w: _Work, a: int, out) -> None:
+        """``x'`` at a stage state ``S (d + 1, a)`` into ``out (nx, a)``: every term's
+        product into the scratch, then their sum in order."""
+        nx, m = self.nx, 0
+        blk = w.blk[:, :, :a]
+        for col, c in self.dense:
+            np.multiply(c[:, :a], S[col], out=blk[m])
+            m += 1
+        x = S[4 : self.d]
+        for o, dg in self.diags:
+            if o == 0:
+                np.multiply(dg[:, :a], x, out=blk[m])
+            elif o > 0:
+                np.multiply(dg[: nx - o, :a], x[o:], out=blk[m, : nx - o])
+            else:
+                np.multiply(dg[-o:, :a], x[: nx + o], out=blk[m, -o:])
+            m += 1
+        for v, col in enumerate(self.vary):
+            np.multiply(varying[:, v], S[col], out=blk[m])
+            m += 1
+        if m <= 1:
+            out[...] = blk[0]
+        else:
+            _sum(blk[:m], out)
