@@ -169,14 +169,18 @@ def poly_at(c: Array, s: Array, order: int = 0) -> Array:
     shape = np.broadcast_shapes(c.shape[1:], np.shape(s))
     if order >= p:
         return np.zeros(shape)
-    k = np.arange(order, p)
-    w = np.ones(p - order)
-    for i in range(order):
-        w *= k - i
-    d = c[order:] * w.reshape((-1,) + (1,) * (c.ndim - 1))
+    if order:
+        k = np.arange(order, p)
+        w = np.ones(p - order)
+        for i in range(order):
+            w *= k - i
+        d = c[order:] * w.reshape((-1,) + (1,) * (c.ndim - 1))
+    else:  # the weights are ones: the coefficients themselves
+        d = c
     total = np.broadcast_to(d[-1], shape).copy()
-    for j in range(p - order - 2, -1, -1):
-        total = total * s + d[j]
+    for j in range(p - order - 2, -1, -1):  # in place: the same products and sums
+        total *= s
+        total += d[j]
     return total
 
 

@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..loads import stop_times
 from ..model import stiffness_entries, undamped_frequencies
 from .arith import damping_norm, solve2
-from .blocks import TERM_NAMES, Terms
+from .blocks import TERM_NAMES, Terms, poly_at
 
 Array = NDArray[np.float64]
 
@@ -328,41 +328,77 @@ def derivatives(lc, mode: Mode, t: Array, y: Array, terms: Terms | None = None, 
 
 
 def _term_derivatives(terms: Terms, s: Array) -> list[dict]:
-    """The blocks' terms and their first three derivatives at ``s``."""
-    return [terms.at(s, j) for j in range(4)]
+    """The blocks' terms and their first three derivatives at ``s``, by name: None where a
+    derivative vanishes (its order at least the term's number of powers), a term constant in
+    its piece as a broadcast view of its coefficients (the values :func:`poly_at` gives)."""
+    out = []
+    for j in range(4):
+        at = {}
+        for name, a in zip(TERM_NAMES, terms._all(), strict=True):
+            if a is None or j >= a.shape[0]:
+                at[name] = None
+            elif a.shape[0] == 1:
+                at[name] = a[0].reshape(a.shape[1:-1] + (1,) * (np.ndim(s) - 1) + a.shape[-1:])
+            else:
+                at[name] = poly_at(a, s, j)
+        out.append(at)
+    return out
+
+
+def _mat(a: Array | None, v) -> Array | None:
+    """Every row of ``a (rows, cols, ...)`` times the vector ``v``, summed over the columns in
+    order (:func:`_rows` for all the rows at once, the same sums); None when ``a`` is None."""
+    if a is None or not a.shape[1]:  # none, or a block without states of its own
+        return None
+    total = a[:, 0] * v[0]
+    for c in range(1, a.shape[1]):
+        total = total + a[:, c] * v[c]
+    return total
+
+
+def _plus(x, y):
+    """``x + y``, a None term left out."""
+    if x is None:
+        return y
+    return x if y is None else x + y
 
 
 def _block_leibniz(tb: list[dict], k: int, q: list, xs: list, r1, r2):
     """The blocks' terms of the ``k``-th derivative of the q-equations added to ``r``:
-    ``dF^(k) - sum_j C(k,j) [Cx^(j) x^(k-j) + dK^(j) q^(k-j) + dCd^(j) q^(1+k-j)]``."""
+    ``dF^(k) - sum_j C(k,j) [Cx^(j) x^(k-j) + dK^(j) q^(k-j) + dCd^(j) q^(1+k-j)]`` (a
+    vanishing derivative's terms left out: they add exact zeros)."""
     out = [r1, r2]
-    for r in range(2):
-        for j in range(k + 1):
-            d = tb[j]
-            f = _rows(d["Cx"], r, xs[k - j])
-            for name, v in (("dK", q[k - j]), ("dCd", q[1 + k - j])):
-                if d[name] is not None:
-                    f = f + _rows(d[name], r, v)
-            out[r] = out[r] - _BINOM[k][j] * f
-        if tb[k]["dF"] is not None:
+    for j in range(k + 1):
+        d = tb[j]
+        f = _mat(d["Cx"], xs[k - j])
+        f = _plus(f, _mat(d["dK"], q[k - j]))
+        f = _plus(f, _mat(d["dCd"], q[1 + k - j]))
+        if f is not None:
+            for r in range(2):
+                out[r] = out[r] - _BINOM[k][j] * f[r]
+    if tb[k]["dF"] is not None:
+        for r in range(2):
             out[r] = out[r] + tb[k]["dF"][r]
     return out[0], out[1]
 
 
 def _state_leibniz(tb: list[dict], k: int, q: list, xs: list) -> Array:
-    """``x^(k+1)`` from the derivatives up to ``q^(k+1)``, ``x^(k)``."""
+    """``x^(k+1)`` from the derivatives up to ``q^(k+1)``, ``x^(k)``, every row at once (a
+    vanishing derivative's terms left out)."""
     if not xs[0].shape[0]:
         return xs[0]
-    rows = []
-    for i in range(xs[0].shape[0]):
-        total = 0.0
-        for j in range(k + 1):
-            d = tb[j]
-            term = _rows(d["Ax"], i, xs[k - j]) + _rows(d["Xq"], i, q[k - j])
-            term = term + _rows(d["Xv"], i, q[1 + k - j])
-            total = total + _BINOM[k][j] * term
-        rows.append(total + tb[k]["fx"][i])
-    return np.stack(rows)
+    total = None
+    for j in range(k + 1):
+        d = tb[j]
+        term = _plus(_plus(_mat(d["Ax"], xs[k - j]), _mat(d["Xq"], q[k - j])),
+                     _mat(d["Xv"], q[1 + k - j]))  # fmt: skip
+        if term is not None:
+            term = _BINOM[k][j] * term
+            total = term if total is None else total + term
+    total = _plus(total, tb[k]["fx"])
+    if total is None:
+        return np.zeros_like(xs[0])
+    return np.broadcast_to(total, xs[0].shape).copy()
 
 
 def force_derivatives(lc, mode: Mode, q, kin, xs=None) -> list[Array]:
