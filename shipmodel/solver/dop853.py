@@ -39,6 +39,7 @@ def step_maps_into(
     out: Array,
     scale: Array | None = None,
     scratch: tuple[Array, Array, Array] | None = None,
+    blocks=None,
 ) -> Array:
     """The DOP853 step maps of a block of steps, written into ``out``.
 
@@ -54,6 +55,10 @@ def step_maps_into(
     scratch : flat work arrays of at least ``N_STAGES * out.size``, ``out.size`` and
         ``out.size`` entries, reused from block to block by a caller that builds many (a fresh
         large array costs its page faults again); None allocates them
+    blocks : None, or a callable ``blocks(i, rs, x, out)`` that writes the rows of the blocks'
+        states of ``K_i`` (``out (d - 4, d + 1, *E)``) from the rows ``rs`` of ``S_i`` (``x``:
+        its rows of the blocks' states): ``coef`` then holds the two acceleration rows alone
+        (``(N_STAGES, 2, d + 1, *E)``), the blocks' rows sparse and constant in their piece
 
     Returns
     -------
@@ -72,7 +77,11 @@ def step_maps_into(
         if i == 0:  # S_0 = I: K_0 = s A(x_0) itself
             Ki[0:2] = 0.0
             Ki[0, 2] = Ki[1, 3] = 1.0 if scale is None else scale
-            if scale is None:
+            if blocks is not None:  # S_0 = I: the rows of A themselves
+                Ki[2:4] = G
+                eye = np.eye(d + 1)[:d, :, None]
+                blocks(i, tuple(eye), eye[4:], Ki[4:])
+            elif scale is None:
                 Ki[2:] = G
             else:
                 np.multiply(G, scale, out=Ki[2:])
@@ -90,13 +99,17 @@ def step_maps_into(
             S[4:] *= h
             for r in range(4, d):
                 S[r, r] += 1.0
-        # K_i's rows 2 to d - 1 at once: sum_j (row j of S_i) G_j, then the constant
+        # K_i's rows 2 to d - 1 at once: sum_j (row j of S_i) G_j, then the constant (with
+        # blocks: the acceleration rows so, the blocks' own rows by theirs)
         rs = (S[0], S[1], Ki[0], Ki[1], *S[4:])
-        np.multiply(rs[0][None], G[:, 0, None], out=Ki[2:])
+        hi = d if blocks is None else 4
+        np.multiply(rs[0][None], G[:, 0, None], out=Ki[2:hi])
         for j in range(1, d):
-            np.multiply(rs[j][None], G[:, j, None], out=tmp[2:])
-            Ki[2:] += tmp[2:]
-        Ki[2:, d] += G[:, d]
+            np.multiply(rs[j][None], G[:, j, None], out=tmp[2:hi])
+            Ki[2:hi] += tmp[2:hi]
+        Ki[2:hi, d] += G[:, d]
+        if blocks is not None:
+            blocks(i, rs, S[4:], Ki[4:])
         if scale is not None:
             Ki *= scale
     if out.flags.c_contiguous:

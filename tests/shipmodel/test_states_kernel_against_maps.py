@@ -11,10 +11,12 @@ bounces, several loads, a launch, a loss of contact, an unsprung impact: events 
 each kernel's samples) and the paper's model (``d = 4``). Tolerances, per quantity of the
 results (every metric, per-load metric, series and per-load series), against its largest
 magnitude over the batch: values 1e-11 (measured at most 4e-15 on the radiation cases and the
-paper's, 6.3e-14 on the landings: rounding, amplified a little by the events' roots); the
+paper's, 7e-14 on the landings: rounding, amplified a little by the events' roots); the
 times of the extrema (``t_*``, ``tau_*``, which a flat peak defines only to the square root
 of its value's rounding) 1e-8 (measured 1e-14, and 5.2e-12 for a gear force's peak); counts,
-flags and step numbers exactly. ``auto`` with its
+flags and step numbers exactly; the time of a contact force's minimum only where that
+minimum is not zero (a bouncing wheel's is zero at each lift-off, to rounding: which one is
+reported is rounding's choice). ``auto`` with its
 choice per piece (:func:`shipmodel.solver.kernels.states.longest`) gives a case alone what it
 gives in a batch, bit for bit.
 """
@@ -103,6 +105,9 @@ def test_states_equal_the_maps_to_rounding(name):
             continue
         np.testing.assert_array_equal(np.isnan(got), np.isnan(want), err_msg=key)
         ok = np.isfinite(want)
+        if key == "metrics/tau_P_min":  # a minimum of zero (to rounding) is reached at every
+            # lift-off of a bouncing wheel: its time is any of them, rounding picks one
+            ok &= np.abs(maps["metrics/P_min_ratio"]) > 1e-12
         if not ok.any():
             continue
         scale = max(float(np.abs(want[ok]).max()), 1e-300)

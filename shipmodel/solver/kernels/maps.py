@@ -11,6 +11,7 @@ from ..blocks import poly_at
 from ..dop853 import N_STAGES, NODES, step_maps_into
 from ..equations import coefficient_polynomials, take
 from . import PieceKernel, Round, Run, Samples, hermite_dense
+from .rows import BlockRows
 
 Array = NDArray[np.float64]
 
@@ -91,16 +92,37 @@ def build_maps(sub, polys, terms, col, times, d: int) -> Array:
     size = d * (d + 1) * block
     scratch = (np.empty(N_STAGES * size), np.empty(size), np.empty(size))
     span = _COEF_BLOCKS * block
+    sparse = terms is not None and d > 4  # the blocks' rows by their own terms
+    tmp = np.empty((d - 4, d + 1, block)) if sparse else None
     for lo0 in range(0, n_e, span):
         hi0 = min(n_e, lo0 + span)
         # the stage times as the DOP853 loop forms them, as offsets from the piece's start
         st = t_k[None, lo0:hi0] + NODES[:, None] * h_k[None, lo0:hi0]
-        coef = stage_rows(sub, polys, terms, col[lo0:hi0], st - t_0[lo0:hi0], d)
+        c, s = col[lo0:hi0], st - t_0[lo0:hi0]
+        coef = stage_rows(sub, polys, terms, c, s, d, accel_only=sparse)
+        rows = varying = None
+        if sparse:
+            rows = BlockRows(terms.take(c), d)
+            varying = rows.varying(np.arange(c.size), s)
         for lo in range(lo0, hi0, block):
             hi = min(hi0, lo + block)
-            part = coef[..., lo - lo0 : hi - lo0]
-            step_maps_into(part, h_k[lo:hi], phi[:, :, lo:hi], scratch=scratch)
+            part = slice(lo - lo0, hi - lo0)
+            fn = None
+            if sparse:
+                fn = _block_stage(rows, varying, tmp[..., : hi - lo], part)
+            step_maps_into(coef[..., part], h_k[lo:hi], phi[:, :, lo:hi], scratch=scratch,
+                           blocks=fn)  # fmt: skip
     return phi
+
+
+def _block_stage(rows, varying, tmp, part):
+    """:func:`step_maps_into`'s ``blocks``: the rows of the blocks' states of a stage."""
+
+    def fn(i, rs, x, out):
+        v = None if varying is None else varying[i][..., part]
+        rows.apply_maps(rs, x, v, out, tmp, part)
+
+    return fn
 
 
 def stage_rows(lc, polys, terms, c, s, d: int, accel_only: bool = False):

@@ -28,6 +28,7 @@ from ..dop853 import N_STAGES, NODES
 from ..equations import coefficient_polynomials, take
 from . import PieceKernel, Round, Run, Samples, hermite_dense
 from .maps import stage_rows
+from .rows import BlockRows, sum_rows
 
 Array = NDArray[np.float64]
 
@@ -72,7 +73,7 @@ class StatesKernel(PieceKernel):
         for j in (1, 2, 4):  # M12, M21, Cd12 negated (as the maps kernel)
             polys[j] = [-x for x in polys[j]]
         d, width = rd.y0.shape[0], run.g.size
-        rows = _BlockRows(terms, d) if d > 4 else None
+        rows = BlockRows(terms, d) if d > 4 else None
         Y = np.empty((n_max + 1, d, width))
         Y[0] = rd.y0[:, run.g]
         work = _Work(d, width, rows)
@@ -118,14 +119,6 @@ _A_ROWS = [np.asarray(DOP853.A[i, :i], float)[:, None, None] for i in range(N_ST
 _B_ROW = np.asarray(DOP853.B, float)[:, None, None]
 
 
-def _sum(terms, out) -> None:
-    """``sum_j terms[j]`` into ``out`` in the order of ``j``: ``np.add.reduce`` over the
-    leading axis adds its rows in order while the rest of the array holds two entries or more
-    (a lone entry would make the summed axis the inner one, summed pairwise from eight terms
-    on); every caller's rows are at least two, or its terms fewer than eight."""
-    np.add.reduce(terms, axis=0, out=out)
-
-
 def _step(y, h, coef, varying, rows, w: _Work, a: int, out) -> None:
     """One DOP853 step of the states ``y (d, a)`` into ``out``: ``coef (N_STAGES, 2, d + 1,
     a)`` the acceleration rows at the stages, ``varying`` the blocks' time-dependent columns
@@ -138,98 +131,16 @@ def _step(y, h, coef, varying, rows, w: _Work, a: int, out) -> None:
             S[:d] = y
         else:
             np.multiply(K[:i], _A_ROWS[i], out=T[:i])
-            _sum(T[:i], S[:d])
+            sum_rows(T[:i], S[:d])
             S[:d] *= h
             S[:d] += y
         Ki = K[i]
         Ki[0:2] = S[2:4]
         np.multiply(coef[i], S, out=acc_t)
-        _sum(acc, Ki[2:4])
+        sum_rows(acc, Ki[2:4])
         if rows is not None:
             rows.apply(S, None if varying is None else varying[i], w, a, Ki[4:])
     np.multiply(K, _B_ROW, out=T)
-    _sum(T, out)
+    sum_rows(T, out)
     out *= h
     out += y
-
-
-class _BlockRows:
-    """The blocks' rows ``x' = Xq q + Xv q' + Ax x + fx`` of a run's pieces, split into the
-    terms constant in every piece (the columns of ``Xq``, ``Xv``, ``fx`` that are nonzero
-    somewhere, and the nonzero diagonals of ``Ax``) and the time-dependent columns, formed at
-    the stages (:meth:`varying`)."""
-
-    def __init__(self, terms, d: int) -> None:
-        nx = d - 4
-        self.terms, self.nx, self.d = terms, nx, d
-        # per column of [q, q', x, 1]: its coefficients (p, nx, W)
-        by_col = [terms.Xq[:, :, j] for j in range(2)] + [terms.Xv[:, :, j] for j in range(2)]
-        self.dense: list[tuple[int, Array]] = []  # (column, (nx, W)) constant
-        self.vary: list[int] = []  # the time-dependent columns
-        for j, c in enumerate(by_col + [terms.fx]):
-            col = j if j < 4 else d
-            if c.shape[0] > 1 and c[1:].any():
-                self.vary.append(col)
-            elif c[0].any():
-                self.dense.append((col, c[0]))
-        ax = terms.Ax
-        self.diags: list[tuple[int, Array]] = []  # (offset, (nx, W)) of the constant Ax
-        if ax.shape[0] > 1 and ax[1:].any():
-            self.vary += list(range(4, d))
-        else:
-            a0 = ax[0]
-            r = np.arange(nx)
-            for o in range(-(nx - 1), nx):
-                ok = (r + o >= 0) & (r + o < nx)
-                dg = np.zeros((nx, a0.shape[-1]))
-                dg[ok] = a0[r[ok], r[ok] + o]
-                if dg.any():
-                    self.diags.append((o, dg))
-        self.o_max = max([abs(o) for o, _ in self.diags], default=0)
-        self.n_terms = len(self.dense) + len(self.diags) + len(self.vary)
-
-    def varying(self, c, s) -> Array | None:
-        """The time-dependent columns at the stage offsets ``s (N_STAGES, E)`` [s] of the
-        entries whose pieces are ``c``: ``(N_STAGES, nx, n_vary, E)``, or None."""
-        if not self.vary:
-            return None
-        from ..blocks import poly_at
-
-        t = self.terms.take(c)
-        parts = []
-        for col in self.vary:
-            if col < 2:
-                a = t.Xq[:, :, col]
-            elif col < 4:
-                a = t.Xv[:, :, col - 2]
-            elif col < self.d:
-                a = t.Ax[:, :, col - 4]
-            else:
-                a = t.fx
-            parts.append(np.moveaxis(poly_at(a, s), 1, 0))  # (N_STAGES, nx, E)
-        return np.stack(parts, axis=2)
-
-    def apply(self, S, varying, w: _Work, a: int, out) -> None:
-        """``x'`` at a stage state ``S (d + 1, a)`` into ``out (nx, a)``: every term's
-        product into the scratch, then their sum in order."""
-        nx, m = self.nx, 0
-        blk = w.blk[:, :, :a]
-        for col, c in self.dense:
-            np.multiply(c[:, :a], S[col], out=blk[m])
-            m += 1
-        x = S[4 : self.d]
-        for o, dg in self.diags:
-            if o == 0:
-                np.multiply(dg[:, :a], x, out=blk[m])
-            elif o > 0:
-                np.multiply(dg[: nx - o, :a], x[o:], out=blk[m, : nx - o])
-            else:
-                np.multiply(dg[-o:, :a], x[: nx + o], out=blk[m, -o:])
-            m += 1
-        for v, col in enumerate(self.vary):
-            np.multiply(varying[:, v], S[col], out=blk[m])
-            m += 1
-        if m <= 1:
-            out[...] = blk[0]
-        else:
-            _sum(blk[:m], out)
