@@ -21,10 +21,14 @@ def sum_rows(terms: Array, out: Array) -> None:
 
 
 class BlockRows:
-    """The blocks' rows ``x' = Xq q + Xv q' + Ax x + fx`` of a run's pieces, split into the
-    terms constant in every piece (the columns of ``Xq``, ``Xv``, ``fx`` that are nonzero
+    """The blocks' rows ``x' = Xq q + Xv q' + Ax x + fx`` of a run's pieces (or of the
+    entries of a block of step maps), split by the terms' shapes into the terms constant in
+    a piece (one power of ``s``: the columns of ``Xq``, ``Xv``, ``fx`` that are nonzero
     somewhere, and the nonzero diagonals of ``Ax``) and the time-dependent columns, formed at
-    the stages (:meth:`varying`)."""
+    the stages (:meth:`varying`). The order of the sums (constant columns, diagonals by
+    offset, time-dependent columns) follows from the shapes alone, so a piece's numbers do
+    not depend on the pieces beside it; a term left out is zero for every piece here, and
+    would add exact zeros."""
 
     def __init__(self, terms, d: int) -> None:
         nx = d - 4
@@ -52,7 +56,6 @@ class BlockRows:
                 dg[ok] = a0[r[ok], r[ok] + o]
                 if dg.any():
                     self.diags.append((o, dg))
-        self.o_max = max([abs(o) for o, _ in self.diags], default=0)
         self.n_terms = len(self.dense) + len(self.diags) + len(self.vary)
 
     def varying(self, c, s) -> Array | None:

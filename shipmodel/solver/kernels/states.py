@@ -7,14 +7,15 @@ longest first, the same stage times), but each step advances the state itself,
 K_i``, sequentially over the steps and vectorised over the pieces still stepping. For a
 linear system this is the step map applied to the state, ``Phi_k [y, 1]``, equal to rounding;
 its work per stage is the products of the nonzero coefficients with the state, where the map
-costs ``O(d^2 (d + 1))``: for ``d = 20`` (a radiation block of order 16) some 50 times fewer.
+costs ``O(d^2 (d + 1))``: for ``d = 20`` (a radiation block of order 16) some 30 times fewer
+(12 stages of ~220 products a piece against ~8,400).
 
 The acceleration rows (time-dependent: ``M`` with masses moving) are formed at every stage of
 a block of steps at once, as the maps kernel forms them; the blocks' own rows ``[Xq, Xv, Ax,
 fx]`` are applied per piece from their constant coefficients (a term constant in the piece:
 one product per stage; ``Ax`` by its nonzero diagonals, the radiation realisation's 1 x 1 and
 2 x 2 blocks) and only their time-dependent columns are formed per stage. Every sum runs in a
-fixed order (``np.add.accumulate``, sequential whatever the shapes), so a piece's numbers do
+fixed order (:func:`shipmodel.solver.kernels.rows.sum_rows`), so a piece's numbers do
 not depend on the pieces beside it.
 """
 
