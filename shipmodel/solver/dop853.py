@@ -74,17 +74,8 @@ def step_maps_into(
     S, tmp = scratch[1][:size].reshape(shape), scratch[2][:size].reshape(shape)
     for i in range(N_STAGES):
         G, Ki = coef[i], ks[i]
-        if i == 0:  # S_0 = I: K_0 = s A(x_0) itself
-            Ki[0:2] = 0.0
-            Ki[0, 2] = Ki[1, 3] = 1.0 if scale is None else scale
-            if blocks is not None:  # S_0 = I: the rows of A themselves
-                Ki[2:4] = G
-                eye = np.eye(d + 1)[:d, :, None]
-                blocks(i, tuple(eye), eye[4:], Ki[4:])
-            elif scale is None:
-                Ki[2:] = G
-            else:
-                np.multiply(G, scale, out=Ki[2:])
+        if i == 0:
+            _first_stage(G, Ki, scale, blocks)
             continue
         # S_i by parts: rows 2-3 straight into K_i's rows 0-1 (the velocity rows of A copy
         # them), rows 0-1 (whose stage terms are the K_j's rows 0-1) and the blocks' rows
@@ -121,3 +112,19 @@ def step_maps_into(
     for r in range(d):
         out[r, r] += 1.0
     return out
+
+
+def _first_stage(G: Array, K0: Array, scale: Array | None, blocks) -> None:
+    """``K_0 = s A(x_0)`` itself (``S_0 = I``) into ``K0``, from the rows ``G`` below the
+    first two (with ``blocks``: the acceleration rows, and the blocks' rows from theirs)."""
+    d = K0.shape[0]
+    K0[0:2] = 0.0
+    K0[0, 2] = K0[1, 3] = 1.0 if scale is None else scale
+    if blocks is not None:
+        eye = np.eye(d + 1)[:d, :, None]
+        K0[2:4] = G
+        blocks(0, tuple(eye), eye[4:], K0[4:])
+    elif scale is None:
+        K0[2:] = G
+    else:
+        np.multiply(G, scale, out=K0[2:])
