@@ -357,6 +357,32 @@ def bench_sprung(repeats: int) -> dict:
     }
 
 
+def bench_sprung_runner(n_landings: int) -> dict:
+    """The landing sweep through the whole run stage (``run_study``, 2 workers, no cache):
+    ``load=carrier_landing sweep=landing`` with 10 aircraft masses (5 to 20 slug) x the sweep's
+    5 gear stiffnesses x ``n_landings / 50`` sink rates (0 to 4.95 ft/s): issue #24's 10^4-case
+    throughput target by default. One run, no warm-up (it would double the part's minutes;
+    the pool's start is a user's cost too)."""
+    from pipeline.config import compose_study
+    from pipeline.run import run_study
+
+    n_sink = max(1, round(n_landings / 50))
+    masses = ",".join(f"{m:.6g}" for m in np.linspace(5.0, 20.0, 10))
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = compose_study([f"results_dir={tmp}", "name=bench_sprung_runner",
+                              "load=carrier_landing", "sweep=landing", f"sweep.m=[{masses}]",
+                              f"sweep.touchdown.sink_rate.num={n_sink}", "runner.n_jobs=2",
+                              "runner.cache=false", "runner.progress=false"])  # fmt: skip
+        t = time.perf_counter()
+        run_study(spec)
+        t = time.perf_counter() - t
+    return {
+        "sprung_runner_cases": spec.n_cases,
+        "sprung_runner_wall_s": t,
+        "sprung_runner_cases_per_s": spec.n_cases / t,
+    }
+
+
 def bench_loads_runner(n_interval: int, n_side: int, repeats: int) -> dict:
     """Several loads through the whole run stage (``run_study``, 2 workers, no cache): the
     launch-sequence interval sweep (3 driven masses) of ``n_interval`` intervals, the same
@@ -583,6 +609,7 @@ TARGETS = {
     "loads_batch_us_per_case": ("<=", 500),
     "loads_runner_cases_per_s": (">=", 3000),
     "sprung_over_loads_batch": ("<=", 2.0),
+    "sprung_runner_cases_per_s": (">=", 2000),
     "bem_table1_31_frequencies_s": ("<=", 60),
     "bem_table1_cached_s": ("<=", 1),
     "cummins_fit_s": ("<=", 1),
@@ -594,7 +621,7 @@ TARGETS = {
 #: The parts of the benchmark, in order (``--only`` picks some).
 PARTS = (
     "solver", "series", "runner", "large", "1e6", "study", "loads", "loads_runner", "sprung",
-    "bem", "cummins", "cache",
+    "sprung_runner", "bem", "cummins", "cache",
 )  # fmt: skip
 
 
@@ -619,6 +646,7 @@ def main() -> None:
     ap.add_argument(
         "--cache-other", type=int, default=1_000_000, help="unrelated cases in the cache part"
     )
+    ap.add_argument("--landings", type=int, default=10_000, help="cases of the landing sweep")
     ap.add_argument("--cache-lookup", type=int, default=100_000, help="cases of its lookup")
     ap.add_argument(
         "--cache-study", default="study=paper", help="its study (overrides, space-separated)"
@@ -640,6 +668,7 @@ def main() -> None:
         "loads": lambda: bench_loads(args.repeats),
         "loads_runner": lambda: bench_loads_runner(240, args.loads_side, max(1, args.repeats // 2)),
         "sprung": lambda: bench_sprung(args.repeats),
+        "sprung_runner": lambda: bench_sprung_runner(args.landings),
         "bem": bench_bem,
         "cummins": lambda: bench_cummins(args.speeds, args.repeats),
         "cache": lambda: bench_cache(
