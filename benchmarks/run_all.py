@@ -366,7 +366,7 @@ def bench_sprung_runner(n_landings: int) -> dict:
     from pipeline.config import compose_study
     from pipeline.run import run_study
 
-    n_sink = max(1, round(n_landings / 50))
+    n_sink = max(2, round(n_landings / 50))  # a range of one point needs start == stop
     masses = ",".join(f"{m:.6g}" for m in np.linspace(5.0, 20.0, 10))
     with tempfile.TemporaryDirectory() as tmp:
         spec = compose_study([f"results_dir={tmp}", "name=bench_sprung_runner",

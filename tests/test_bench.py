@@ -32,6 +32,8 @@ FIELDS = (
     "cummins_us_per_case",
     "cummins_over_batch",
     "cummins_runner_cases_per_s",
+    "sprung_runner_cases_per_s",
+    "sprung_runner_wall_s",
     "cache_lookup_s_per_1e5",
     "cache_study_cached_s",
     "cache_study_cached_full_s",
@@ -45,8 +47,9 @@ FIELDS = (
 def test_make_bench_writes_its_fields(tmp_path):
     out = tmp_path / "bench" / "bench.json"
     args = (
-        "--only solver series runner large loads loads_runner cummins cache --speeds 200 "
-        "--subsample 3 --repeats 1 --loads-side 6 --large 50 --cache-other 4000 "
+        "--only solver series runner large loads loads_runner sprung_runner cummins cache "
+        "--speeds 200 --subsample 3 --repeats 1 --loads-side 6 --large 50 --landings 100 "
+        "--cache-other 4000 "
         f"--cache-lookup 1000 --cache-study 'sweep=speed sweep.v0_norm.num=30' --out {out}"
     )
     run = subprocess.run(
@@ -72,8 +75,10 @@ def test_make_bench_writes_its_fields(tmp_path):
         assert ("ok" in line) != ("MISSED" in line), line
     assert not list(out.parent.glob("*.tmp"))  # written through a temporary name
     assert bench["cache_study_cases"] == 60 and bench["cache_lookup_cases"] == 1000
+    assert bench["sprung_runner_cases"] == 100  # 10 masses x 5 gears x 2 sink rates
     # each part says when it starts and ends
-    for part in ("solver", "series", "runner", "large", "loads", "loads_runner", "cache"):
+    for part in ("solver", "series", "runner", "large", "loads", "loads_runner", "sprung_runner",
+                 "cache"):
         assert f"[bench] {part}: started" in run.stderr
         assert f"[bench] {part}: done in " in run.stderr
 
