@@ -47,8 +47,10 @@ def longest(d: int) -> int:
     return int(_LONGEST * (d / 20.0) ** 3)
 
 
-#: :func:`longest` at ``d = 20`` (the Table 1 hull's radiation of order 16).
-_LONGEST = 256
+#: :func:`longest` at ``d = 20`` (the Table 1 hull's radiation of order 16): the best of 256,
+#: 512 and 1,024 on its 2,000-speed sweep (the runner's chunks are 2,048 cases), as good as
+#: 256 on 400 speeds.
+_LONGEST = 512
 
 
 class StatesKernel(PieceKernel):
