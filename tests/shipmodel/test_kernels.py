@@ -30,6 +30,8 @@ rounding); no failure in 80 random draws.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, example, given, settings
@@ -96,9 +98,11 @@ def _metric_errors(a, b, i: int, n: int) -> dict[str, float]:
             continue  # no free phase when a load stays: NaN for both
         out[k] = abs(x - y) / _metric_scale(k, ref)
     for k in ("P_min_ratio", "P_max_ratio"):
-        out[f"load {k}"] = float(
-            np.max(np.abs(a.load_metrics[k][i, :n] - b.load_metrics[k][i, :n]))
-        )
+        x, y = a.load_metrics[k][i, :n], b.load_metrics[k][i, :n]
+        if not np.array_equal(np.isnan(x), np.isnan(y)):
+            out[f"load {k}"] = np.inf
+            continue  # NaN for both: a load without contact (it leaves the deck at t = 0)
+        out[f"load {k}"] = float(np.max(np.abs(x - y), where=~np.isnan(y), initial=0.0))
     out["separated"] = 0.0 if np.array_equal(
         a.load_metrics["separated"][i, :n], b.load_metrics["separated"][i, :n]
     ) else np.inf  # fmt: skip
@@ -209,10 +213,20 @@ _FLAT_START = (
 )  # fmt: skip
 
 
+# found by hypothesis: a mass that loses contact at t = 0 (moving aft from 16.2 ft at 24.9
+# ft/s beside a braking driven mass): no contact phase, P_max_ratio NaN for both kernels
+_LEAVES_AT_ONCE = (
+    replace(_FLAT_START[0], b=106.7),
+    [DL("mass", 10.275, 16.2, v0=-24.864432428672085, h=1.0),
+     DL("mass", 30.825, 14.4, v0=24.864432428672085, a=-257.6, h=3.0, driven=True)],
+)  # fmt: skip
+
+
 @pytest.mark.slow
 @_RANDOM
 @given(mixtures())
 @example(_FLAT_START)
+@example(_LEAVES_AT_ONCE)
 def test_random_mixtures_through_the_step_maps_and_the_dopri_loop_agree(case):
     """Random mixtures with at least one moving mass: ``"maps"`` against ``"rk"`` within
     rtol at rtol 1e-6, 1e-8, 1e-10."""
