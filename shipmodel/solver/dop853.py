@@ -39,6 +39,7 @@ def step_maps_into(
     out: Array,
     scale: Array | None = None,
     scratch: tuple[Array, Array, Array] | None = None,
+    blocks=None,
 ) -> Array:
     """The DOP853 step maps of a block of steps, written into ``out``.
 
@@ -54,6 +55,10 @@ def step_maps_into(
     scratch : flat work arrays of at least ``N_STAGES * out.size``, ``out.size`` and
         ``out.size`` entries, reused from block to block by a caller that builds many (a fresh
         large array costs its page faults again); None allocates them
+    blocks : None, or a callable ``blocks(i, rs, x, out)`` that writes the rows of the blocks'
+        states of ``K_i`` (``out (d - 4, d + 1, *E)``) from the rows ``rs`` of ``S_i`` (``x``:
+        its rows of the blocks' states): ``coef`` then holds the two acceleration rows alone
+        (``(N_STAGES, 2, d + 1, *E)``), the blocks' rows sparse and constant in their piece
 
     Returns
     -------
@@ -69,13 +74,8 @@ def step_maps_into(
     S, tmp = scratch[1][:size].reshape(shape), scratch[2][:size].reshape(shape)
     for i in range(N_STAGES):
         G, Ki = coef[i], ks[i]
-        if i == 0:  # S_0 = I: K_0 = s A(x_0) itself
-            Ki[0:2] = 0.0
-            Ki[0, 2] = Ki[1, 3] = 1.0 if scale is None else scale
-            if scale is None:
-                Ki[2:] = G
-            else:
-                np.multiply(G, scale, out=Ki[2:])
+        if i == 0:
+            _first_stage(G, Ki, scale, blocks)
             continue
         # S_i by parts: rows 2-3 straight into K_i's rows 0-1 (the velocity rows of A copy
         # them), rows 0-1 (whose stage terms are the K_j's rows 0-1) and the blocks' rows
@@ -90,13 +90,17 @@ def step_maps_into(
             S[4:] *= h
             for r in range(4, d):
                 S[r, r] += 1.0
-        # K_i's rows 2 to d - 1 at once: sum_j (row j of S_i) G_j, then the constant
+        # K_i's rows 2 to d - 1 at once: sum_j (row j of S_i) G_j, then the constant (with
+        # blocks: the acceleration rows so, the blocks' own rows by theirs)
         rs = (S[0], S[1], Ki[0], Ki[1], *S[4:])
-        np.multiply(rs[0][None], G[:, 0, None], out=Ki[2:])
+        hi = d if blocks is None else 4
+        np.multiply(rs[0][None], G[:, 0, None], out=Ki[2:hi])
         for j in range(1, d):
-            np.multiply(rs[j][None], G[:, j, None], out=tmp[2:])
-            Ki[2:] += tmp[2:]
-        Ki[2:, d] += G[:, d]
+            np.multiply(rs[j][None], G[:, j, None], out=tmp[2:hi])
+            Ki[2:hi] += tmp[2:hi]
+        Ki[2:hi, d] += G[:, d]
+        if blocks is not None:
+            blocks(i, rs, S[4:], Ki[4:])
         if scale is not None:
             Ki *= scale
     if out.flags.c_contiguous:
@@ -108,3 +112,19 @@ def step_maps_into(
     for r in range(d):
         out[r, r] += 1.0
     return out
+
+
+def _first_stage(G: Array, K0: Array, scale: Array | None, blocks) -> None:
+    """``K_0 = s A(x_0)`` itself (``S_0 = I``) into ``K0``, from the rows ``G`` below the
+    first two (with ``blocks``: the acceleration rows, and the blocks' rows from theirs)."""
+    d = K0.shape[0]
+    K0[0:2] = 0.0
+    K0[0, 2] = K0[1, 3] = 1.0 if scale is None else scale
+    if blocks is not None:
+        eye = np.eye(d + 1)[:d, :, None]
+        K0[2:4] = G
+        blocks(0, tuple(eye), eye[4:], K0[4:])
+    elif scale is None:
+        K0[2:] = G
+    else:
+        np.multiply(G, scale, out=K0[2:])
