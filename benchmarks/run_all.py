@@ -4,7 +4,9 @@ memory on a large grid, and the whole paper study's wall time.
 Prints a table and writes ``results/bench/bench.json``; see the README's "Performance" section
 for what each field means. ``--only`` runs some parts: their fields replace those of an
 earlier ``bench.json``, whose other fields stay (``measured`` gives the time each part was
-last measured). Each part says on stderr when it starts and ends.
+last measured). Each part says on stderr when it starts and ends. ``--quick`` runs every part on
+the smallest workloads that still write all its fields (for the test suite, which checks the
+fields and not their values: its figures are not measurements).
 """
 
 from __future__ import annotations
@@ -138,7 +140,10 @@ def bench_series(n_speeds: int, repeats: int) -> dict:
     return {"batch_series_us_per_case": t / len(cases) * 1e6}
 
 
-def bench_runner(repeats: int) -> dict:
+def bench_runner(repeats: int, n_speeds: int = 2000) -> dict:
+    """The whole run stage (``run_study``, two workers, no cache) on the speed sweep of
+    ``n_speeds`` speeds (the default: ``sweep=speed`` as it is), mass and force at m/M = 0.06;
+    the median over ``repeats``."""
     from pipeline.config import compose_study
     from pipeline.run import run_study
 
@@ -148,6 +153,7 @@ def bench_runner(repeats: int) -> dict:
                 f"results_dir={tmp}",
                 "name=bench",
                 "sweep=speed",
+                f"sweep.v0_norm.num={n_speeds}",
                 "load.m=null",
                 "sweep.mass_ratio=[0.06]",
                 "runner.n_jobs=2",
@@ -275,14 +281,14 @@ def bench_1e6() -> dict:
     }
 
 
-def bench_loads(repeats: int, n_ref: int = 3) -> dict:
+def bench_loads(repeats: int, n_ref: int = 3, n_interval: int = 240, n_speeds: int = 1000) -> dict:
     """Several loads: the launch-sequence interval sweep (3 driven loads per case) through
     ``solve``, against the per-case ``solve_ivp`` reference of ``shipmodel.loads``
-    at the same target (rtol 1e-8) for speed and at rtol 1e-12 for the error of the series;
-    and the paper's speed sweep with the several-loads calibration (``general=True``), one
-    core."""
+    at the same target (rtol 1e-8) for speed and at rtol 1e-12 for the error of the series
+    (``n_ref`` of the ``n_interval`` cases); and the paper's speed sweep (``n_speeds`` speeds,
+    mass and force) with the several-loads calibration (``general=True``), one core."""
     ship = paper_ship()
-    intervals = np.linspace(0.1, 3.0, 240)
+    intervals = np.linspace(0.1, 3.0, n_interval)
     cases = [
         [
             DeckLoad("mass", 10.0, 2.0, a=20.0, t_start=0.5 + k * iv, h=1.0, driven=True)
@@ -295,7 +301,7 @@ def bench_loads(repeats: int, n_ref: int = 3) -> dict:
     t_batch = _median_time(lambda: solve(lc, tau=tau), max(1, repeats // 2))
     # the paper's speed sweep (2,000 cases, mass and force) with the several-loads
     # calibration: its rounds mix 16 to 725 steps, which the launch sweep's do not
-    v0 = np.linspace(0.02, 4.0, 1000) * np.sqrt(ship.L * ship.g0)
+    v0 = np.linspace(0.02, 4.0, n_speeds) * np.sqrt(ship.L * ship.g0)
     sweep = [[DeckLoad(model, 0.06 * ship.a, 0.0, v0=v)] for model in ("mass", "force") for v in v0]
     lg = LoadCases.from_cases(ship, sweep)
     t_general = _median_time(lambda: solve(lg, general=True), max(1, repeats // 2))
@@ -310,7 +316,8 @@ def bench_loads(repeats: int, n_ref: int = 3) -> dict:
         ref = solve_reference_loads(ship, cases[i], rtol=1e-12, times=times)
         err = max(err, float(np.max(np.abs(res.series["z"][i] - ref.z)) / abs(ref.z_st)))
     return {
-        "loads_workload": "launch sequence, 3 driven masses, 240 intervals 0.1..3 s, 81 samples",
+        "loads_workload": f"launch sequence, 3 driven masses, {n_interval} intervals 0.1..3 s, "
+        "81 samples",
         "loads_cases": len(cases),
         "loads_batch_us_per_case": t_batch / len(cases) * 1e6,
         "loads_general_us_per_case": t_general / len(sweep) * 1e6,
@@ -320,23 +327,24 @@ def bench_loads(repeats: int, n_ref: int = 3) -> dict:
     }
 
 
-def bench_sprung(repeats: int) -> dict:
+def bench_sprung(repeats: int, quick: bool = False) -> dict:
     """Sprung loads (#24): the carrier landing (touch-down on a gear, arrested, driven) over
     12 sink rates x 5 gear stiffnesses x 4 masses (240 cases, 81 samples) through ``solve``,
     timed alternately with the launch-sequence sweep of :func:`bench_loads` (its
-    ``loads_batch_us_per_case``) in the same process, one core: the target is a ratio."""
+    ``loads_batch_us_per_case``) in the same process, one core: the target is a ratio.
+    ``quick``: 2 sink rates x 1 stiffness x 1 mass against 2 launches."""
     ship = paper_ship()
     landings = [
         [DeckLoad("mass", m, 0.5, v0=25.0, a=-30.0, h=1.0, driven=True,
                   gear=dict(k=k, c=360.0), touchdown=dict(t=0.0, sink_rate=vs))]
-        for m in (5.0, 10.0, 15.0, 20.0)
-        for k in (5.0e3, 1.0e4, 2.0e4, 4.0e4, 8.0e4)
-        for vs in np.linspace(0.0, 4.95, 12)
+        for m in ((10.0,) if quick else (5.0, 10.0, 15.0, 20.0))
+        for k in ((2.0e4,) if quick else (5.0e3, 1.0e4, 2.0e4, 4.0e4, 8.0e4))
+        for vs in np.linspace(0.0, 4.95, 2 if quick else 12)
     ]  # fmt: skip
     launches = [
         [DeckLoad("mass", 10.0, 2.0, a=20.0, t_start=0.5 + k * iv, h=1.0, driven=True)
          for k in range(3)]
-        for iv in np.linspace(0.1, 3.0, 240)
+        for iv in np.linspace(0.1, 3.0, 2 if quick else 240)
     ]  # fmt: skip
     tau = np.linspace(0.0, 2.0, 81)
     ls, ll = LoadCases.from_cases(ship, landings), LoadCases.from_cases(ship, launches)
@@ -348,7 +356,9 @@ def bench_sprung(repeats: int) -> dict:
     us_s = float(np.median(t_s)) / len(landings) * 1e6
     us_l = float(np.median(t_l)) / len(launches) * 1e6
     return {
-        "sprung_workload": "carrier landing on a gear, 12 sink rates x 5 k x 4 masses, 81 samples",
+        "sprung_workload": "carrier landing on a gear, "
+        + ("2 sink rates x 1 k x 1 mass" if quick else "12 sink rates x 5 k x 4 masses")
+        + ", 81 samples",
         "sprung_cases": len(landings),
         "sprung_us_per_case": us_s,
         "sprung_loads_batch_us_per_case": us_l,
@@ -598,16 +608,53 @@ PARTS = (
 )  # fmt: skip
 
 
+#: The sizes of the workloads: (default, with ``--quick``). A size given on the command line
+#: is used as given, with or without ``--quick``. ``--quick``'s runs have at most 32 cases
+#: (``pipeline.runner.PARENT_CASES``): they are solved in the run's process, no worker is
+#: started (the few CPU-s of their imports would be most of a quick bench).
+SIZES = {
+    "speeds": (2000, 20),
+    "subsample": (50, 2),
+    "repeats": (5, 1),
+    "large": (10_000, 3),
+    "loads_side": (100, 5),
+    "cache_other": (1_000_000, 2000),
+    "cache_lookup": (100_000, 100),
+    "cache_study": ("study=paper", "sweep=speed sweep.v0_norm.num=10"),
+}
+#: The fixed workloads of some parts: (default, with ``--quick``).
+QUICK_FIXED = {
+    "runner_speeds": (2000, 10),  # the runner's speed sweep (sweep=speed as it is)
+    "runner_repeats": (3, 1),  # at least, with --repeats
+    "loads_interval": (240, 6),  # the launch-sequence sweep of the loads part
+    "loads_speeds": (1000, 20),  # its paper speed sweep (general=True)
+    "loads_ref": (3, 1),  # its cases against the reference
+    "loads_runner_interval": (240, 3),  # the loads runner's sequence (x10 for _large)
+}
+
+
+def _sizes(args: argparse.Namespace) -> dict:
+    """The fixed workloads' sizes (the full ones, or those of ``--quick``), and the sizes
+    not given on the command line set in ``args``."""
+    pick = 1 if args.quick else 0
+    for k, values in SIZES.items():
+        if getattr(args, k) is None:
+            setattr(args, k, values[pick])
+    return {k: v[pick] for k, v in QUICK_FIXED.items()}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--speeds", type=int, default=2000, help="speeds of the sweep (>= 2000)")
-    ap.add_argument("--subsample", type=int, default=50, help="speeds timed with solve_ivp")
-    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--speeds", type=int, help="speeds of the sweep (>= 2000; default 2000)")
+    ap.add_argument("--subsample", type=int, help="speeds timed with solve_ivp (default 50)")
+    ap.add_argument("--repeats", type=int, help="repeats of each timing (default 5)")
+    ap.add_argument("--large", type=int, help="speeds of the large grid (x10 cases; 10,000)")
+    ap.add_argument("--loads-side", type=int, help="a and m values of the carrier sweep (100)")
     ap.add_argument(
-        "--large", type=int, default=10_000, help="speeds of the large grid (x10 cases)"
-    )
-    ap.add_argument(
-        "--loads-side", type=int, default=100, help="a and m values of the carrier sweep"
+        "--quick",
+        action="store_true",
+        help="the smallest workloads that still write every field of the parts run, e.g. "
+        "--speeds 20 (the test suite's: its figures are not measurements)",
     )
     ap.add_argument(
         "--only",
@@ -616,15 +663,14 @@ def main() -> None:
         default=list(PARTS),
         help="run only these parts (their fields replace those in bench.json, the rest stay)",
     )
+    ap.add_argument("--cache-other", type=int, help="unrelated cases in the cache part (10^6)")
+    ap.add_argument("--cache-lookup", type=int, help="cases of its lookup (10^5)")
     ap.add_argument(
-        "--cache-other", type=int, default=1_000_000, help="unrelated cases in the cache part"
-    )
-    ap.add_argument("--cache-lookup", type=int, default=100_000, help="cases of its lookup")
-    ap.add_argument(
-        "--cache-study", default="study=paper", help="its study (overrides, space-separated)"
+        "--cache-study", help="its study (overrides, space-separated; default study=paper)"
     )
     ap.add_argument("--out", type=Path, default=PROJECT_ROOT / "results" / "bench" / "bench.json")
     args = ap.parse_args()
+    fixed = _sizes(args)
     out: dict = {
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python "
         f"{platform.python_version()}",
@@ -633,13 +679,19 @@ def main() -> None:
     parts = {
         "solver": lambda: bench_solver(args.speeds, args.subsample, args.repeats),
         "series": lambda: bench_series(args.speeds, args.repeats),
-        "runner": lambda: bench_runner(max(3, args.repeats // 2)),
+        "runner": lambda: bench_runner(
+            max(fixed["runner_repeats"], args.repeats // 2), fixed["runner_speeds"]
+        ),
         "large": lambda: bench_large(args.large),
         "1e6": bench_1e6,
         "study": bench_study,
-        "loads": lambda: bench_loads(args.repeats),
-        "loads_runner": lambda: bench_loads_runner(240, args.loads_side, max(1, args.repeats // 2)),
-        "sprung": lambda: bench_sprung(args.repeats),
+        "loads": lambda: bench_loads(
+            args.repeats, fixed["loads_ref"], fixed["loads_interval"], fixed["loads_speeds"]
+        ),
+        "loads_runner": lambda: bench_loads_runner(
+            fixed["loads_runner_interval"], args.loads_side, max(1, args.repeats // 2)
+        ),
+        "sprung": lambda: bench_sprung(args.repeats, args.quick),
         "bem": bench_bem,
         "cummins": lambda: bench_cummins(args.speeds, args.repeats),
         "cache": lambda: bench_cache(

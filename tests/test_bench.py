@@ -1,6 +1,8 @@
-"""``make bench`` as a user runs it (small sizes: the full bench takes minutes and its figures
-are measurements, not assertions): it exits 0, prints the field table with the targets, and
-writes ``bench.json`` atomically with the fields that readers of it depend on."""
+"""``make bench`` as a user runs it, once, on its smallest workloads (``--quick``: the full bench
+takes minutes and its figures are measurements, not assertions): it exits 0, prints the field
+table with the targets, writes ``bench.json`` atomically with the fields that readers of it
+depend on, and merges them into an earlier ``bench.json`` (the fields of the parts not run
+stay)."""
 
 from __future__ import annotations
 
@@ -38,17 +40,35 @@ FIELDS = (
     "cache_study_full_ratio",
     "peak_rss_mb_large",
     "parent_cpu_share_large",
+    "sprung_us_per_case",
+    "sprung_loads_batch_us_per_case",
+    "sprung_over_loads_batch",
 )
 
 
+#: The parts run by the test: all but ``1e6`` and ``study`` (full-size runs by definition: 10^6
+#: cases, the paper study) and ``bem`` (the panel code on its default mesh, tens of CPU-s even
+#: at one frequency; its solves are tested in tests/shipmodel/test_bem_*.py).
+PARTS = ("solver", "series", "runner", "large", "loads", "loads_runner", "sprung", "cummins",
+         "cache")  # fmt: skip
+
+
 @pytest.mark.slow
-def test_make_bench_writes_its_fields(tmp_path):
+def test_make_bench_writes_its_fields_and_merges_them_into_bench_json(tmp_path):
+    """One ``make bench ARGS='--quick --only ...'`` over an earlier ``bench.json``: its parts'
+    fields are written (a given size, ``--cache-lookup``, overrides ``--quick``'s), those of
+    a part not run (``study``) are kept and marked "(an earlier run)" in the table (issue
+    #26: a partial run replaced the 52 fields with its 30)."""
     out = tmp_path / "bench" / "bench.json"
-    args = (
-        "--only solver series runner large loads loads_runner cummins cache --speeds 200 "
-        "--subsample 3 --repeats 1 --loads-side 6 --large 50 --cache-other 4000 "
-        f"--cache-lookup 1000 --cache-study 'sweep=speed sweep.v0_norm.num=30' --out {out}"
-    )
+    out.parent.mkdir()
+    earlier = {
+        "machine": "an earlier machine",
+        "study_wall_s": 42.0,  # a part not run now: kept
+        "batch_series_us_per_case": -1.0,  # a part run now: replaced
+        "measured": {"study": "2025-01-01T00:00:00", "series": "2025-01-01T00:00:00"},
+    }
+    out.write_text(json.dumps(earlier))
+    args = f"--quick --only {' '.join(PARTS)} --cache-lookup 200 --out {out}"
     run = subprocess.run(
         ["make", "bench", f"ARGS={args}"],
         cwd=PROJECT_ROOT,
@@ -65,44 +85,22 @@ def test_make_bench_writes_its_fields(tmp_path):
         bench["loads_runner_cases_per_s_sequence_1e4"], bench["loads_runner_cases_per_s_carrier"]
     )
     assert bench["loads_runner_cases_per_s"] == slower
-    assert bench["loads_runner_cases_carrier"] == bench["loads_runner_cases_sequence_1e4"] == 36
+    assert bench["loads_runner_cases_carrier"] == bench["loads_runner_cases_sequence_1e4"] == 25
     # the table names every target with its verdict
     for k in ("speedup_vs_solve_ivp", "loads_batch_us_per_case", "loads_runner_cases_per_s"):
         line = next(x for x in run.stdout.splitlines() if x.startswith(k + " "))
         assert ("ok" in line) != ("MISSED" in line), line
     assert not list(out.parent.glob("*.tmp"))  # written through a temporary name
-    assert bench["cache_study_cases"] == 60 and bench["cache_lookup_cases"] == 1000
+    assert bench["cache_study_cases"] == 20 and bench["cache_lookup_cases"] == 200
+    assert bench["sprung_cases"] == 2 and bench["sprung_bounces_max"] >= 0
+    # merged: the part not run keeps its field and time, the parts run replace theirs
+    assert bench["study_wall_s"] == 42.0 and bench["measured"]["study"] == "2025-01-01T00:00:00"
+    assert bench["batch_series_us_per_case"] > 0
+    assert bench["measured"]["series"] != "2025-01-01T00:00:00"
+    assert bench["machine"] != "an earlier machine"
+    line = next(x for x in run.stdout.splitlines() if x.startswith("study_wall_s "))
+    assert line.endswith("(an earlier run)")
     # each part says when it starts and ends
-    for part in ("solver", "series", "runner", "large", "loads", "loads_runner", "cache"):
+    for part in PARTS:
         assert f"[bench] {part}: started" in run.stderr
         assert f"[bench] {part}: done in " in run.stderr
-
-
-def test_a_partial_bench_merges_its_fields_into_bench_json(tmp_path):
-    """``make bench ARGS='--only ...'`` replaces the fields of the parts it runs and keeps the
-    others (issue #26: a partial run replaced the 52 fields with its 30)."""
-    out = tmp_path / "bench.json"
-    earlier = {
-        "machine": "an earlier machine",
-        "speedup_vs_solve_ivp": 460.0,
-        "batch_series_us_per_case": -1.0,
-        "measured": {"solver": "2025-01-01T00:00:00", "series": "2025-01-01T00:00:00"},
-    }
-    out.write_text(json.dumps(earlier))
-    run = subprocess.run(
-        ["make", "bench", f"ARGS=--only series --speeds 20 --repeats 1 --out {out}"],
-        cwd=PROJECT_ROOT,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    assert run.returncode == 0, run.stderr[-2000:]
-    bench = json.loads(out.read_text())
-    assert bench["speedup_vs_solve_ivp"] == 460.0  # another part's: kept
-    assert bench["batch_series_us_per_case"] > 0  # this part's: replaced
-    assert bench["machine"] != "an earlier machine"
-    assert bench["measured"]["solver"] == "2025-01-01T00:00:00"
-    assert bench["measured"]["series"] != "2025-01-01T00:00:00"
-    line = next(x for x in run.stdout.splitlines() if x.startswith("speedup_vs_solve_ivp "))
-    assert line.endswith("(an earlier run)")
-    assert "[bench] series: started" in run.stderr and "[bench] series: done in " in run.stderr
