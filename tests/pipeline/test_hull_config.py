@@ -119,15 +119,13 @@ def test_a_table_hull_runs():
 
 
 @pytest.mark.slow
-def test_bad_hulls_through_the_cli_exit_2_and_write_nothing(tmp_path):
-    for bad, start in (
-        ("ship.hull.draft=-1.0", "ship.hull.draft=-1.0: "),
-        ("ship.hull.Cb=0.99", "ship.hull.Cb=0.99: "),
-    ):
-        proc = run_cli([f"results_dir={tmp_path}", "ship=table1_hull", *INF, bad])
-        assert proc.returncode == 2, proc.stderr
-        (line,) = proc.stderr.strip().splitlines()
-        assert line.startswith(f"shipstudy: invalid configuration: {start}"), line
+def test_a_bad_hull_through_the_cli_exits_2_and_writes_nothing(tmp_path):
+    """One through the command line (a process costs ~2.5 CPU-s): every bad hull of
+    :func:`test_bad_hulls_are_named_by_their_key` takes the same path in process."""
+    proc = run_cli([f"results_dir={tmp_path}", "ship=table1_hull", *INF, "ship.hull.Cb=0.99"])
+    assert proc.returncode == 2, proc.stderr
+    (line,) = proc.stderr.strip().splitlines()
+    assert line.startswith("shipstudy: invalid configuration: ship.hull.Cb=0.99: "), line
     assert not tmp_path.exists() or not any(tmp_path.iterdir())
 
 
@@ -173,8 +171,6 @@ def test_a_hull_sweeps_report_shows_every_hull_or_says_which_one_and_why(tmp_pat
     Fig. 8 and the figures drawn from its sweep draw one hull and say which (its beam, of
     how many) and where every hull is; a study without time series gets no "time-history
     case": the peaks' section says which case it shows and why."""
-    from pipeline.report import build_report
-
     over = ["ship=table1_hull", *INF, *SMALL, "name=rep", "sweep.ship.hull.beam=[2.4,2.8]"]
     res = run_study(spec_for([f"results_dir={tmp_path}", *over]))
     rep = build_report(res.folder)
@@ -182,6 +178,9 @@ def test_a_hull_sweeps_report_shows_every_hull_or_says_which_one_and_why(tmp_pat
     assert sorted(zip(crit["model"], crit["hull_beam"], strict=True)) == [
         ("force", 2.4), ("force", 2.8), ("mass", 2.4), ("mass", 2.8)
     ]  # fmt: skip
+    peaks = pd.read_csv(res.folder / "tables" / "ship_sweep_main.csv")
+    assert sorted(peaks["hull_beam"].unique()) == [2.4, 2.8]
+    assert set(peaks["model"]) == {"mass", "force"}
     md = (res.folder / "report.md").read_text()
     assert "| experiment | model | mass_ratio [-] | x0 [ft] | hull_beam [ft] |" in md
     one = "the first of its 2 ships (hull_beam = 2.4 ft): the models are compared on one ship"
@@ -274,41 +273,38 @@ def _readme_make_lines() -> list[str]:
 
 @pytest.mark.slow
 def test_the_readme_hull_examples_run_through_make(tmp_path):
-    """The README's two ``make run`` hull examples, as written, with small grids appended (and
-    the report of the first through ``make report``, of the second in process: one report
-    process is the target's test)."""
+    """The README's two ``make run`` hull examples, as written, on coarse grids (3 speeds:
+    what is checked is the hull's way through make, its tables and the report's hull
+    sections; the figures of the paper's grids are tests/pipeline/test_report.py's): the
+    first through ``make run`` and ``make report`` (the make targets' test with a hull), the
+    second, a hull sweep, through the command line's own path in process
+    (:func:`pipeline.run.execute`; the make targets are the first's, a hull sweep's report
+    is :func:`test_a_hull_sweeps_report_shows_every_hull_or_says_which_one_and_why`'s)."""
+    from pipeline.run import execute
+
     lines = _readme_make_lines()
     assert lines == [
         "make run ARGS='ship=table1_hull study=paper'",
         'make run ARGS="ship=table1_hull sweep=speed '
         "'sweep.ship.hull.beam={start:2.2,stop:3.2,num:21}'\"",
     ]
-    small = {
-        0: f" results_dir={tmp_path} study.experiments.speed_sweep.sweep.v0_norm.num=20"
-        " study.experiments.mass_ratio_sweep.sweep.v0_norm.num=20"
-        " study.experiments.speed_mass_ratio_map.sweep.v0_norm.num=12"
-        " study.experiments.speed_mass_ratio_map.sweep.mass_ratio.num=10",
-        1: f" results_dir={tmp_path} sweep.v0_norm.num=20",
-    }
-    folders, runs = [], []
-    for i, line in enumerate(lines):
-        make, target, args = shlex.split(line)
-        args += small[i]
-        if i == 1:
-            args = args.replace("num:21", "num:3")
-        proc = subprocess.run(
-            [make, target, args], cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900
-        )
-        assert proc.returncode == 0, proc.stderr
-        folders.append(Path(re.search(r"cases -> (\S+)", proc.stderr).group(1)))
-        runs.append(args)
-    paper, sweep = folders
+    make, target, args = shlex.split(lines[0])
+    assert (make, target) == ("make", "run")
+    args += (
+        f" results_dir={tmp_path} study.experiments.speed_sweep.sweep.v0_norm.num=3"
+        " study.experiments.mass_ratio_sweep.sweep.v0_norm.num=3"
+        " study.experiments.speed_mass_ratio_map.sweep.v0_norm.num=2"
+        " study.experiments.speed_mass_ratio_map.sweep.mass_ratio.num=2"
+    )  # 32 cases to solve: in the run's process (pipeline.runner.PARENT_CASES), no workers
+    proc = subprocess.run(
+        [make, target, args], cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900
+    )
+    assert proc.returncode == 0, proc.stderr
+    paper = Path(re.search(r"cases -> (\S+)", proc.stderr).group(1))
     summary = pd.read_parquet(paper / "summary.parquet")
     assert (summary["hull_form"] == "parametric").all() and summary["hull_beam"].eq(2.592).all()
-    beams = pd.read_parquet(sweep / "summary.parquet")
-    assert sorted(beams["hull_beam"].unique()) == [2.2, 2.7, 3.2]
     proc = subprocess.run(
-        ["make", "report", runs[0]], cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900
+        ["make", "report", args], cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900
     )
     assert proc.returncode == 0, proc.stderr
     report = (paper / "report.md").read_text()
@@ -321,7 +317,13 @@ def test_the_readme_hull_examples_run_through_make(tmp_path):
     # to the station quadrature's residual (1e-4 at 41 stations, Hull.parametric)
     cgG = eq22.set_index("coefficient").loc[["c", "g", "G"], "ratio"]
     np.testing.assert_allclose(cgG, 1.0, rtol=1e-3)
-    build_report(sweep)  # the second's report in process: make report is the first's
-    peaks = pd.read_csv(sweep / "tables" / "ship_sweep_main.csv")
-    assert sorted(peaks["hull_beam"].unique()) == [2.2, 2.7, 3.2]
-    assert set(peaks["model"]) == {"mass", "force"}
+    # the second: its overrides as written (ARGS split by the recipe's shell: shlex), 3 beams
+    make, target, args = shlex.split(lines[1])
+    assert args.startswith("ARGS=")
+    over = [*shlex.split(args[5:].replace("num:21", "num:3")), "sweep.v0_norm.num=5"]
+    spec = spec_for([*over, f"results_dir={tmp_path}", "runner.progress=false"])
+    assert execute(spec) == 0
+    beams = pd.read_parquet(spec.folder / "summary.parquet")
+    assert sorted(beams["hull_beam"].unique()) == [2.2, 2.7, 3.2]
+    assert (beams["status"] == "ok").all() and len(beams) == 3 * 5 * 2
+    # a hull sweep's report (its peaks per hull): test_a_hull_sweeps_report_shows_every_hull_...
