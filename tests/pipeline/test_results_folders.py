@@ -3,6 +3,7 @@ report that refuses files of two runs."""
 
 from __future__ import annotations
 
+import functools
 import re
 import shlex
 import shutil
@@ -33,6 +34,13 @@ def _readme_runs() -> list[list[str]]:
     return runs
 
 
+@functools.cache
+def _composed(args: tuple[str, ...]) -> DictConfig:
+    """``compose_cfg(args)``, once per process: the README's examples are composed by two
+    tests of this file (one xdist worker: ``--dist loadfile``). Read it, never change it."""
+    return compose_cfg(list(args))
+
+
 def _run_id(path) -> str:
     return pq.read_schema(path).metadata[b"shipstudy.run_id"].decode()
 
@@ -41,7 +49,7 @@ def _run_id(path) -> str:
 def test_the_readme_examples_get_one_folder_per_configuration():
     runs = _readme_runs()
     assert len(runs) >= 10
-    cfgs = [compose_cfg(args) for args in runs]
+    cfgs = [_composed(tuple(args)) for args in runs]
     for i, (a, ca) in enumerate(zip(runs, cfgs, strict=True)):
         for b, cb in zip(runs[i + 1 :], cfgs[i + 1 :], strict=True):
             same_config = config_digest(ca) == config_digest(cb)
@@ -55,14 +63,14 @@ def test_the_readme_examples_get_one_folder_per_configuration():
 
 #: A README example's ranges are run with at most this many points: what is checked is that
 #: each example composes, runs with every case ok and lands in a folder of its own (a range of
-#: 2,000 speeds solves like one of 12; the full sizes cost the suite about a minute).
-COARSE = 12
+#: 2,000 speeds solves like one of 4; the full sizes cost the suite about a minute).
+COARSE = 4
 
 
 def _coarse(args: list[str]) -> list[str]:
     """Overrides that cut every ``{start, stop, num}`` range of the example's sweeps (the
     top-level sweep and each experiment's) to at most :data:`COARSE` points."""
-    cfg = compose_cfg(args)
+    cfg = _composed(tuple(args))
     sweeps = [("sweep", cfg.sweep)]
     if cfg.study is not None:
         experiments = cfg.study.experiments.items()
@@ -82,8 +90,8 @@ def test_coarse_cuts_every_range_and_only_ranges():
     ]
     assert _coarse(["sweep.v0=[5,10,20]"]) == []
     paper = _coarse(["study=paper"])
-    assert "study.experiments.speed_sweep.sweep.v0_norm.num=12" in paper
-    assert "study.experiments.speed_mass_ratio_map.sweep.mass_ratio.num=12" in paper
+    assert f"study.experiments.speed_sweep.sweep.v0_norm.num={COARSE}" in paper
+    assert f"study.experiments.speed_mass_ratio_map.sweep.mass_ratio.num={COARSE}" in paper
 
 
 @pytest.mark.slow  # every single-run example of the README, its ranges coarse: ~20 s
@@ -93,15 +101,18 @@ def test_every_readme_run_example_runs_as_written(tmp_path):
     :func:`pipeline.run.execute`; the CLI itself is run by the tests of the examples' kinds)
     into one results_dir, as in a checkout: exit 0, every case ok, each in the folder its name
     predicts and none in another's (the Dask example on a local cluster,
-    ``runner.address=null``, as the README offers). The folders of the examples as written
-    are those of :func:`test_the_readme_examples_get_one_folder_per_configuration`."""
+    ``runner.address=null``, as the README offers, of one worker: a Dask worker process costs
+    ~2 CPU-s to start, and the runner's key does not name the folder). The folders of the
+    examples as written are those of
+    :func:`test_the_readme_examples_get_one_folder_per_configuration`."""
     from pipeline.run import execute
 
     runs = _readme_runs()
     assert len(runs) >= 14
     folders = set()
     for args in runs:
-        args = [a.replace("tcp://scheduler:8786", "null") for a in args]
+        if "runner.address=tcp://scheduler:8786" in args:
+            args = [a.replace("tcp://scheduler:8786", "null") for a in args] + ["runner.n_jobs=1"]
         args += _coarse(args)
         spec = spec_for([*args, f"results_dir={tmp_path}", "runner.progress=false"])
         assert execute(spec) == 0, args
@@ -287,7 +298,7 @@ def test_multirun_jobs_read_as_one_table(readme_multirun):
     assert not (readme_multirun / "multirun").exists()
 
 
-@pytest.mark.slow  # three more short runs through the CLI
+@pytest.mark.slow  # two more multiruns through the CLI
 def test_a_second_multirun_of_a_name_leaves_no_job_of_the_first(readme_multirun, tmp_path):
     """The README's multirun run twice with fewer values: the job the second did not write
     and the index of the first's reports are gone, and it says so; a multirun that stops on
@@ -311,8 +322,11 @@ def test_a_second_multirun_of_a_name_leaves_no_job_of_the_first(readme_multirun,
     assert "did not write" not in bad.stderr
     assert set(jobs) <= {p.name for p in parent.iterdir()}
     # a single run of the same name replaces the multirun's jobs
-    single = run_cli(common)
-    assert single.returncode == 0, single.stderr
+    # (in process: the command line's own path, pipeline.run.execute; the CLI's single runs
+    # of a name are tested above)
+    from pipeline.run import execute
+
+    assert execute(spec_for(common)) == 0
     assert {p.name for p in parent.iterdir()} == {"summary.parquet", "config.yaml", "run.log"}
 
 
