@@ -196,54 +196,24 @@ def check_force_metrics(m: Measured) -> None:
 
 
 # --- random mixtures ------------------------------------------------------------------------
-# Each example costs one oracle run (~0.3-1 s: DOP853 at rtol 1e-12, per case) and six batch
-# solves; 4 examples per claim keep this file's default run near 20 s on one core. The slow
-# test below draws 20 more and checks every claim on each.
-FAST = settings(
-    max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow]
-)  # fmt: skip
+# Each draw costs one oracle run (~0.3-1 s: DOP853 at rtol 1e-12, per case) and six batch
+# solves, which measure every claim at once: so each draw is held to all three claims (24
+# draws per claim, as when each claim drew its own 4 and a fourth test 20 more for all three:
+# 32 oracle runs then, 24 now).
 
 
-@FAST
+@settings(max_examples=24, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(mixtures())
-def test_random_mixtures_hold_states_and_forces_to_rtol(case):
+def test_random_mixtures_hold_every_accuracy_target(case):
     """Series of z, theta and every load's contact force on 121 times of tau in [0, 2]
     within rtol of their scales (the largest |z| and |theta| of the oracle over the run,
     which is the static response up to the dynamic amplification; each load's weight) at
-    rtol 1e-6, 1e-8, 1e-10."""
-    m = measure(*case)
-    assume(not m.grazing)
-    check_states(m)
-
-
-@FAST
-@given(mixtures())
-def test_random_mixtures_hold_every_metric_to_1e_6(case):
-    """At rtol 1e-8 and 1e-10: every case metric (extrema in the contact and the free phase,
-    contact-force extremes, quasi-static envelope, static state, t1), each load's departure
-    or loss-of-contact instant, and the instants of the heave and pitch extrema (the oracle's
-    state there equals the extremum) within 1e-6 of their scales; the same losses of
-    contact."""
-    m = measure(*case)
-    assume(not m.grazing)
-    check_metrics(m)
-
-
-@FAST
-@given(mixtures())
-def test_random_mixtures_hold_contact_force_metrics_to_10_rtol(case):
-    """Each load's P_min_ratio and P_max_ratio within 10 rtol of the oracle's at rtol 1e-6,
-    1e-8 and 1e-11."""
-    m = measure(*case)
-    assume(not m.grazing)
-    check_force_metrics(m)
-
-
-@pytest.mark.slow
-@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(mixtures())
-def test_more_random_mixtures_hold_every_accuracy_target(case):
-    """The three claims above on 20 more draws (about 20 s on one core)."""
+    rtol 1e-6, 1e-8, 1e-10; at rtol 1e-8 and 1e-10 every case metric (extrema in the
+    contact and the free phase, contact-force extremes, quasi-static envelope, static state,
+    t1), each load's departure or loss-of-contact instant, and the instants of the heave and
+    pitch extrema (the oracle's state there equals the extremum) within 1e-6 of their scales,
+    with the same losses of contact; each load's P_min_ratio and P_max_ratio within 10 rtol
+    of the oracle's at rtol 1e-6, 1e-8 and 1e-11."""
     m = measure(*case)
     assume(not m.grazing)
     check_states(m)
