@@ -162,11 +162,15 @@ def test_a_failing_case_is_recorded_and_the_others_complete(tmp_path):
     assert math.isnan(bad["z_max_norm"])
     good = df[df["v0"] != 1e-9]
     assert (good["status"] == "ok").all() and good["z_max_norm"].notna().all()
-    # the failed case is not cached: a rerun tries it again
-    again = run_cli(
+    # the failed case is not cached: a rerun tries it again (in process: the command line's
+    # own path, pipeline.run.execute; its exit code 3, its last line in run.log)
+    from pipeline.run import execute
+
+    again = spec_for(
         [f"results_dir={tmp_path}", "name=fails", "load=moving_mass", "sweep.v0=[1.0e-9,5,20]"]
     )
-    assert "(1 solved, 2 cached, 1 failed)" in again.stderr
+    assert execute(again) == 3
+    assert "(1 solved, 2 cached, 1 failed)" in (again.folder / "run.log").read_text()
 
 
 @pytest.mark.slow
@@ -186,12 +190,8 @@ def test_a_killed_run_leaves_earlier_results_and_the_rerun_reuses_its_cache(tmp_
         stderr=subprocess.PIPE,
         start_new_session=True,
     )
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and proc.poll() is None:
-        if len(set(cache.rglob("*.parquet")) - seen) >= 2:  # it has stored solved chunks
-            break
-        time.sleep(0.01)
-    assert proc.poll() is None, "the run finished before it could be killed"
+    stored = _frozen_when(lambda: len(set(cache.rglob("*.parquet")) - seen) >= 2, proc)
+    assert stored, "the run finished before it stored two chunks"  # frozen mid-run
     os.killpg(proc.pid, signal.SIGKILL)  # the runner and its workers
     proc.wait()
     assert proc.returncode == -signal.SIGKILL
@@ -423,11 +423,32 @@ def several_results(tmp_path_factory):
     return results
 
 
+RESULTS_FILES = [
+    "summary.parquet", "timeseries.parquet", "loads.parquet", "load_timeseries.parquet"
+]  # fmt: skip
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    "name", ["summary.parquet", "timeseries.parquet", "loads.parquet", "load_timeseries.parquet"]
-)
-def test_report_of_an_unreadable_file_names_it_and_the_run_command(several_results, tmp_path, name):
+@pytest.mark.parametrize("name", RESULTS_FILES)
+def test_an_unreadable_results_file_is_named_and_no_report_built(several_results, tmp_path, name):
+    """In process, every results file: the error the command line turns into its line."""
+    from pipeline.fsio import ResultsFileError
+    from pipeline.report import build_report
+
+    folder = tmp_path / "two"
+    shutil.copytree(several_results / "two", folder)
+    _corrupt(folder / name)
+    with pytest.raises(ResultsFileError) as info:
+        build_report(folder)
+    assert info.value.path == folder / name and "\n" not in str(info.value)
+    assert not (folder / "report.md").exists() and not (folder / "figures").exists()
+
+
+@pytest.mark.slow
+def test_report_of_an_unreadable_file_names_it_and_the_run_command(several_results, tmp_path):
+    """Through the command line (one file: a process costs ~2.5 CPU-s; each file's error is
+    the test above's): one line naming the file, exit 2, and the run command."""
+    name = RESULTS_FILES[-1]  # the last read: a report that got that far writes nothing
     folder = tmp_path / "two"
     shutil.copytree(several_results / "two", folder)
     _corrupt(folder / name)
@@ -570,11 +591,18 @@ def _start(args, **kw):
     )
 
 
-def _wait_for(predicate, proc, timeout=120.0):
+def _frozen_when(predicate, proc, timeout=120.0) -> bool:
+    """Wait until ``predicate()`` holds for the running ``proc``, and leave it frozen there
+    (SIGSTOP; the caller sends SIGCONT or SIGKILL). The predicate is checked with the process
+    stopped, so that it cannot run on (to the end of its run, on a loaded machine where this
+    process waits for a core) between the check and the stop: no timing decides the outcome.
+    False if it ended first or the timeout passed."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline and proc.poll() is None:
-        if predicate():
+        os.kill(proc.pid, signal.SIGSTOP)
+        if predicate() and proc.poll() is None:
             return True
+        os.kill(proc.pid, signal.SIGCONT)
         time.sleep(0.01)
     return False
 
@@ -586,8 +614,8 @@ def test_a_second_run_of_the_same_name_is_refused_while_the_first_writes(tmp_pat
     common = [f"results_dir={tmp_path}", "name=busy"]
     first = _start([*common, *STOPPED, "runner.n_jobs=1", "runner.cache=false"])
     lock = tmp_path / ".locks" / "busy.lock"
-    assert _wait_for(lambda: lock.exists() and lock.read_text().startswith("run pid"), first)
-    os.kill(first.pid, signal.SIGSTOP)  # it holds the lock, frozen, while the second tries
+    # it holds the lock, frozen, while the second tries
+    assert _frozen_when(lambda: lock.exists() and lock.read_text().startswith("run pid"), first)
     try:
         assert first.poll() is None, "the first run ended before the second started"
         second = run_cli([*common, "runner.n_jobs=1"])
@@ -617,8 +645,8 @@ def test_ctrl_c_keeps_the_cache_stops_the_workers_and_says_how_to_resume(tmp_pat
     cache = tmp_path / ".cache"
     seen = set(cache.rglob("*.parquet"))
     proc = _start([*common, *STOPPED])
-    assert _wait_for(lambda: len(set(cache.rglob("*.parquet")) - seen) >= 2, proc)
-    os.kill(proc.pid, signal.SIGSTOP)  # frozen mid-run: the signal below finds it solving
+    # frozen mid-run: the signal below finds it solving
+    assert _frozen_when(lambda: len(set(cache.rglob("*.parquet")) - seen) >= 2, proc)
     workers = psutil.Process(proc.pid).children(recursive=True)
     os.kill(proc.pid, sig)  # the parent only: the workers must be stopped by it
     os.kill(proc.pid, signal.SIGCONT)
