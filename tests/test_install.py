@@ -58,7 +58,7 @@ def _write_example(folder: Path) -> list[list[str]]:
 
 def test_console_scripts_and_the_readme_own_config_example_work_from_any_folder(tmp_path):
     """The console scripts of the dev install, started in a folder outside the checkout:
-    ``--help`` of the report's (the run's: the wheel's test), ``--cfg job``, then the README's
+    ``--help`` of the report's (the run's and ``--cfg job``: the wheel's test), then the README's
     own-config example as written (``--config-dir``: the run and its report) and the run
     again with ``hydra.searchpath`` (its cases from the cache). The results go to a temporary
     folder (in a checkout a relative ``results_dir`` would land in the project); nothing else
@@ -71,10 +71,7 @@ def test_console_scripts_and_the_readme_own_config_example_work_from_any_folder(
     assert proc.returncode == 0, proc.stderr
     assert "study: carrier, cummins, paper" in proc.stdout
     assert "runner: dask, local" in proc.stdout
-    proc = _run([run, "--cfg", "job", "sweep=speed"], work)
-    assert proc.returncode == 0, proc.stderr
-    cfg = yaml.safe_load(proc.stdout)
-    assert cfg["sweep"]["label"] == "speed" and cfg["runner"]["backend"] == "loky"
+    # shipstudy-run --cfg job: the wheel's test below
     commands = _write_example(work)
     out = tmp_path / "results"
     assert [c[0] for c in commands] == ["shipstudy-run", "shipstudy-report"]

@@ -11,7 +11,8 @@ import socket
 
 from omegaconf import OmegaConf
 
-from tests.pipeline.conftest import run_cli
+from pipeline.run import execute
+from tests.pipeline.conftest import run_cli, spec_for
 
 FEW = ["sweep=speed", "sweep.v0_norm.num=5", "runner.progress=false"]
 
@@ -37,8 +38,9 @@ def test_an_unreachable_scheduler_is_named_exit_5_and_a_cached_run_contacts_none
     assert "nothing was solved" in line and "cannot write" not in proc.stderr
     assert "Traceback" not in proc.stderr
     assert not (tmp_path / "d" / "summary.parquet").exists()
-    # solved here, then the same cases "on Dask": all cached, no scheduler needed
-    assert run_cli([*args, "runner.n_jobs=1"]).returncode == 0
+    # solved here (in process: the command line's own path), then the same cases "on Dask"
+    # through the command line: all cached, no scheduler needed
+    assert execute(spec_for([*args, "runner.n_jobs=1"])) == 0
     again = run_cli([*args, *dask])
     assert again.returncode == 0, again.stderr
     assert f"every case is in the cache: no Dask scheduler contacted ({address})" in again.stderr

@@ -358,8 +358,14 @@ def test_a_several_loads_case_that_cannot_be_solved_fails_alone(results):
     assert "max_steps=1000" in bad["message"].iloc[0] and np.isnan(bad["z_max_norm"].iloc[0])
     loads = pd.read_parquet(results / "failing" / "loads.parquet")
     assert set(loads.loc[loads["case_id"] == bad["case_id"].iloc[0], "status"]) == {"failed"}
-    again = run_cli(args)
-    assert "(1 solved, 1 cached, 1 failed)" in again.stderr.splitlines()[-1]
+    # the rerun in process (the command line's own path, pipeline.run.execute): the failed
+    # case is tried again, the other comes from the cache
+    from pipeline.run import execute
+
+    again = spec_for(args)
+    assert execute(again) == 3
+    last = (again.folder / "run.log").read_text().strip().splitlines()[-1]
+    assert "(1 solved, 1 cached, 1 failed)" in last, last
 
 
 @pytest.mark.slow
