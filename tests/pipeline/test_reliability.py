@@ -249,14 +249,18 @@ def valid_overrides(draw):
     return o
 
 
-INVALID_MUTATIONS = st.sampled_from([
+#: Each invalid value, added to a drawn valid config: every one is tried (a parameter each),
+#: on one drawn config (the valid configs' variety is the test above's).
+INVALID_MUTATIONS = [
     "load.m=-1.0", "load.v0=0.0", "load.x0=19.2", "load.x0=-0.5", "ship.Lg=0.0",
     "ship.Lg=19.2", "ship.a=nan", "sweep.v0=[]", "sweep.v0={start:3,stop:1,num:3}",
     "sweep.v0={start:1,stop:3,num:0}", "load.model=boat", "mass_reference=hull",
     "runner.n_jobs=0", "solver.rtol=-1.0", "load.m=x", "load.unknown=1", "sweep.m=[0]",
-])  # fmt: skip
+]  # fmt: skip
+#: 20 draws of valid_overrides (a composition each, ~0.2 CPU-s): each of its options (the
+#: booleans, three models, two mass references) has a chance of about 1/3 or more a draw.
 CONFIG_SETTINGS = settings(
-    max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+    max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow]
 )
 
 
@@ -269,9 +273,10 @@ def test_random_valid_configs_load(overrides):
 
 
 @pytest.mark.slow
-@CONFIG_SETTINGS
-@given(valid_overrides(), INVALID_MUTATIONS)
-def test_random_invalid_configs_raise_the_validation_error(overrides, bad):
+@pytest.mark.parametrize("bad", INVALID_MUTATIONS)
+@settings(max_examples=1, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(overrides=valid_overrides())
+def test_random_invalid_configs_raise_the_validation_error(bad, overrides):
     key = bad.split("=")[0]
     overrides = [o for o in overrides if not o.startswith(key + "=")] + [bad]
     if key == "sweep.v0":
