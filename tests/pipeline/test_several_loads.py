@@ -293,8 +293,10 @@ def load_entries(draw):
     return [f"load.loads={text}", "load.v0=null", "load.model=mass"], expected
 
 
+#: 20 draws (a composition each, ~0.2 CPU-s): each entry's kind (one of four) and each
+#: boolean is drawn with a chance of 1/4 or more an entry, one to three entries a draw.
 SEVERAL_SETTINGS = settings(
-    max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+    max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow]
 )
 
 
@@ -315,16 +317,18 @@ def test_random_valid_load_lists_load_and_expand(drawn):
     assert [DeckLoad(**r) for r in rows.to_dict("records")] == list(loads)  # and the table
 
 
-BAD_LOAD_VALUES = st.sampled_from([
+#: Each bad value is tried (a parameter each), in a drawn entry of a drawn valid list.
+BAD_LOAD_VALUES = [
     ("m", "-1.0"), ("m", "nan"), ("x0", "19.2"), ("x0", "-0.1"), ("a", "inf"), ("h", "nan"),
     ("t_start", "-1.0"), ("model", "boat"), ("mass_ratio", "0.0"),
-])  # fmt: skip
+]  # fmt: skip
 
 
 @pytest.mark.slow
-@SEVERAL_SETTINGS
-@given(load_entries(), BAD_LOAD_VALUES, st.integers(0, 2))
-def test_a_bad_value_in_any_entry_names_that_entry(drawn, bad, which):
+@pytest.mark.parametrize("bad", BAD_LOAD_VALUES, ids=["=".join(b) for b in BAD_LOAD_VALUES])
+@settings(max_examples=2, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(drawn=load_entries(), which=st.integers(0, 2))
+def test_a_bad_value_in_any_entry_names_that_entry(bad, drawn, which):
     overrides, expected = drawn
     k = which % len(expected)
     key, value = bad
