@@ -12,7 +12,9 @@ from __future__ import annotations
 
 import re
 import shlex
+import shutil
 import subprocess
+import time
 from pathlib import Path
 
 import numpy as np
@@ -40,12 +42,21 @@ def write_gdf(path: Path, vertices: np.ndarray, faces: np.ndarray, isy: int = 1)
     return path
 
 
+@pytest.fixture(scope="module")
+def solved_store(tmp_path_factory) -> Path:
+    """Where the first test below keeps the panel code's solutions of the Table 1 hull at
+    100 panels (``<results_dir>/.cache``): the README example's run reads them from a copy,
+    as a user's second run would (the solves through the command line: ~7 CPU-s)."""
+    return tmp_path_factory.mktemp("bem_results")
+
+
 def test_a_bem_run_carries_the_panel_codes_coefficients_and_a_rerun_solves_nothing(
-    tmp_path, monkeypatch
+    monkeypatch, solved_store
 ):
-    store = DiskStore(tmp_path / "results" / ".cache" / "bem")
+    store = DiskStore(solved_store / ".cache" / "bem")
     # one worker: here (the sweep below takes the workers' path)
-    over = [f"results_dir={tmp_path / 'results'}", *BEM, *SMALL, "name=bem", "runner.n_jobs=1"]
+    over = [f"results_dir={solved_store}", *BEM, *SMALL, "name=bem", "runner.n_jobs=1"]
+    started = time.time() - 1.0  # the file system's stamps are coarser than time.time()
     spec = spec_for(over, store=store)
     res = run_study(spec)
     # the oracle: shipmodel.hydro on the same hull, its own store
@@ -64,7 +75,7 @@ def test_a_bem_run_carries_the_panel_codes_coefficients_and_a_rerun_solves_nothi
     assert coeffs.loc["bem", "A"] == want.ship.A and coeffs.loc["bem", "panels"] == want.panels
     assert coeffs.loc["strip", "c"] == coeffs.loc["bem", "c"]  # the waterplane's, both
     files = sorted(store.folder.glob("*.npz"))
-    assert len(files) == 1
+    assert len(files) == 1 and files[0].stat().st_mtime >= started  # solved by this run
 
     # a rerun reads every frequency from the store: the solver must not be called
     def no_solve(*args, **kwargs):
@@ -208,18 +219,25 @@ def _readme_bem_lines() -> list[str]:
 
 
 @pytest.mark.slow
-def test_the_readme_panel_code_example_runs_through_make(tmp_path):
+def test_the_readme_panel_code_example_runs_through_make(tmp_path, solved_store):
     """The README's ``make run`` of the Table 1 hull by the panel code, as written, with small
-    grids and a coarse mesh appended. Its report is built in process by the run test above
-    (the panel code's figures and table); ``make report`` is tested on the strip-theory hull's
-    example (test_hull_config.py): a paper report in a process costs ~20 CPU-s."""
+    grids and a coarse mesh appended; the panel code's solutions of that hull and mesh in the
+    results' store when the first test of this file has run (a copy of its store: the run
+    reads them, as a second run does; the panel code's solves are that test's and the hull
+    sweep's, in workers). Its report is built in process by the run test above (the panel
+    code's figures and table); ``make report`` is tested on the strip-theory hull's example
+    (test_hull_config.py): a paper report in a process costs ~20 CPU-s."""
     (line,) = _readme_bem_lines()
     assert line == "make run ARGS='ship=table1_hull ship.hull.method=bem study=paper'"
     make, target, args = shlex.split(line)
+    if (solved_store / ".cache" / "bem").is_dir():  # the panel code's store only
+        shutil.copytree(solved_store / ".cache" / "bem", tmp_path / ".cache" / "bem")
     args += (f" results_dir={tmp_path} ship.hull.bem.panels=100"
-             " study.experiments.speed_sweep.sweep.v0_norm.num=10"
-             " study.experiments.mass_ratio_sweep.sweep.v0_norm.num=10"
-             " study.experiments.speed_mass_ratio_map.sweep.v0_norm.num=10")  # fmt: skip
+             " study.experiments.speed_sweep.sweep.v0_norm.num=3"
+             " study.experiments.mass_ratio_sweep.sweep.v0_norm.num=3"
+             " study.experiments.speed_mass_ratio_map.sweep.v0_norm.num=2"
+             " study.experiments.speed_mass_ratio_map.sweep.mass_ratio.num=2"
+             )  # 32 cases to solve: in the run's process (PARENT_CASES), no workers  # fmt: skip
     proc = subprocess.run([make, target, args], cwd=PROJECT_ROOT, capture_output=True,
                           text=True, timeout=1200)  # fmt: skip
     assert proc.returncode == 0, proc.stderr
