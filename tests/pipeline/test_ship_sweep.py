@@ -13,7 +13,7 @@ import pytest
 from pipeline.config import ConfigError
 from pipeline.run import run_study
 from shipmodel import paper_ship
-from tests.pipeline.conftest import run_cli, spec_for
+from tests.pipeline.conftest import config_error, run_cli, spec_for
 
 SPEEDS = ["sweep.v0_norm={start:0.1,stop:3.0,num:12}", "runner.n_jobs=1", "runner.cache=false"]
 METRICS = ["z_st", "theta_st", "z_max_norm", "theta_absmax_norm", "P_min_ratio", "t_end"]
@@ -124,25 +124,32 @@ def test_bad_ship_sweeps_are_named_by_their_key(overrides, key):
 def test_an_unknown_ship_sweep_key_fails_through_the_cli(tmp_path):
     proc = run_cli([f"results_dir={tmp_path}", "sweep.ship.foo=[1,2]"])
     assert proc.returncode != 0 and "sweep.ship.foo" in proc.stderr
-    bad = run_cli([f"results_dir={tmp_path}", "sweep.ship.a=[164.4,-1.0]"])
-    assert bad.returncode == 2
-    assert bad.stderr.strip().splitlines() == [
-        "shipstudy: invalid configuration: sweep.ship.a=-1.0: the mass matrix must be "
-        "positive definite (a > 0)"
-    ]
     assert not tmp_path.exists() or not any(tmp_path.iterdir())
+    # a bad swept value: the command line's line, in process (the CLI prints it after
+    # "shipstudy: invalid configuration: ", exit 2: tests/pipeline/test_reliability.py)
+    assert config_error([f"results_dir={tmp_path}", "sweep.ship.a=[164.4,-1.0]"]) == (
+        "sweep.ship.a=-1.0: the mass matrix must be positive definite (a > 0)"
+    )
+
+
+@pytest.fixture(scope="module")
+def damping_sweep(tmp_path_factory):
+    """The README's ``sweep.ship.b`` example on 12 speeds, run and reported once for the two
+    report tests below."""
+    from pipeline.report import build_report
+
+    results = tmp_path_factory.mktemp("damping")
+    res = run_study(
+        spec_for([f"results_dir={results}", *SPEEDS, "name=damp", "sweep.ship.b=[80,106.7,130]"])
+    )
+    return res, build_report(res.folder)
 
 
 @pytest.mark.slow
-def test_the_report_draws_the_peaks_against_the_swept_key(tmp_path):
+def test_the_report_draws_the_peaks_against_the_swept_key(damping_sweep):
     """Oracle: the peaks computed here from the summary with pandas (max over speeds of the
     larger of the contact and free maxima, per model and b)."""
-    from pipeline.report import build_report
-
-    res = run_study(
-        spec_for([f"results_dir={tmp_path}", *SPEEDS, "name=rep", "sweep.ship.b=[80,130]"])
-    )
-    rep = build_report(res.folder)
+    res, rep = damping_sweep
     assert rep.figures["ship_sweep_main"][0].stat().st_size > 10_000
     peaks = rep.tables["ship_sweep_main"].set_index(["model", "b"])
     s = res.summary
@@ -171,7 +178,7 @@ def test_the_ship_sweep_headers_carry_the_units_of_the_swept_key():
 
 
 @pytest.mark.slow
-def test_a_ship_sweep_is_no_mass_ratio_sweep_in_the_report(tmp_path):
+def test_a_ship_sweep_is_no_mass_ratio_sweep_in_the_report(tmp_path, damping_sweep):
     """Sweeping the heave inertia a changes m/M = m/a with the ship, not with the load: the
     report draws no Fig. 9 and no m/M map of it and tests no mass-ratio claim on it (they
     would compare ships); it pairs each ship's mass with its own force (the README's
@@ -195,9 +202,7 @@ def test_a_ship_sweep_is_no_mass_ratio_sweep_in_the_report(tmp_path):
     assert sorted(k["model"] for k, _ in groups) == ["force", "mass"]
     assert {k["a"] for k, _ in groups} == {a[0]}
     # b leaves m/M alone: the mass is paired with the force of its own ship, 12 speeds each
-    res_b = run_study(spec_for([f"results_dir={tmp_path}", *SPEEDS, "name=damp",
-                                "sweep.ship.b=[80,106.7,130]"]))  # fmt: skip
-    rep_b = build_report(res_b.folder)
+    res_b, rep_b = damping_sweep
     share = rep_b.tables["conclusions"].set_index("conclusion").loc[
         "Moving-force maxima exceed moving-mass maxima", "value"
     ]
@@ -207,5 +212,8 @@ def test_a_ship_sweep_is_no_mass_ratio_sweep_in_the_report(tmp_path):
     assert sorted(crit.loc[crit["model"] == "mass", "b"]) == [80.0, 106.7, 130.0]
     md = (res_b.folder / "report.md").read_text()
     assert "| x0 [ft] | b [lbf s/ft] | v_crit_norm [-] |" in md
+    # one ship: no ship column (the report's table is analysis.critical_speeds of its data)
+    from pipeline.analysis import critical_speeds
+
     plain = run_study(spec_for([f"results_dir={tmp_path}", *SPEEDS, "name=plain"]))
-    assert "b" not in build_report(plain.folder).tables["critical_speeds"]  # one ship: no column
+    assert "b" not in critical_speeds(StudyData(plain.folder).summary)
