@@ -97,11 +97,14 @@ def test_a_bad_load_on_the_command_line_exits_2_and_writes_nothing(results):
 
 @pytest.fixture(scope="module")
 def carrier(tmp_path_factory):
-    """The small carrier study and its report through the command line (``make run`` and
-    ``make report`` with ``study=carrier``), once for the tests below."""
+    """The small carrier study, run in process by the command line's own path
+    (:func:`pipeline.run.execute`; the run's command line is tested by the README's and the
+    reliability tests), and its report through the command line (``make report
+    ARGS='study=carrier'``: its lines are tested below), once for the tests below."""
+    from pipeline.run import execute
+
     results = tmp_path_factory.mktemp("carrier")
-    proc = run_cli([*SMALL_CARRIER, f"results_dir={results}"])
-    assert proc.returncode == 0, proc.stderr
+    assert execute(spec_for([*SMALL_CARRIER, f"results_dir={results}"])) == 0
     report = run_cli([*SMALL_CARRIER, f"results_dir={results}"], module="pipeline.report")
     assert report.returncode == 0, report.stderr
     return results / "carrier", report
