@@ -25,11 +25,11 @@ lint: install ## ruff check
 
 test: install ## ruff, then the whole pytest suite (two workers; PYTEST_ARGS='-n 0' for one), slowest listed
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile --durations=20 $(PYTEST_ARGS)
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile --no-loadscope-reorder --durations=20 $(PYTEST_ARGS)
 
 check: install ## the inner loop: ruff, then the suite without its slow-marked tests
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not slow" --durations=10 $(PYTEST_ARGS)
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile --no-loadscope-reorder -m "not slow" --durations=10 $(PYTEST_ARGS)
 
 study: install ## run the full paper study (study=paper), then its report
 	$(BIN)/python -m pipeline.run study=paper $(ARGS)

@@ -12,6 +12,13 @@ inherited by every process a test starts (the command line, ``make``, the joblib
 matrices of strip theory oversubscribe them (measured on the Table 1 hull's natural
 frequencies, loaded machine: 3.1 CPU-s and 9.9 s with OpenBLAS's default threads, 0.4 CPU-s and
 1.3 s with one).
+
+``make test`` runs the files on two workers, a file at a time (``--dist loadfile``), in the
+order :func:`pytest_collection_modifyitems` gives them with ``--no-loadscope-reorder``: the
+most expensive first (:data:`HEAVY_FIRST`, measured), then the rest in their usual order, so
+that the workers end together rather than one waiting for the other's last long file
+(xdist's own order, by the number of tests in a file, put the few-test expensive files -- the
+wheel, ``make bench``, the panel code's convergence -- last).
 """
 
 import os
@@ -24,3 +31,40 @@ from hypothesis import settings  # noqa: E402 (after the thread counts, before n
 settings.register_profile("ci", derandomize=True, print_blob=True)
 if os.environ.get("CI"):
     settings.load_profile("ci")
+
+
+#: Test files in the order of their cost (CPU-s, and wall time where they wait on worker
+#: processes), most expensive first, measured on 2026-12-18 (the figures: README, "The test
+#: suite"). A new expensive file belongs here; a file not listed runs after these.
+HEAVY_FIRST = (
+    "tests/pipeline/test_reliability.py",
+    "tests/pipeline/test_results_folders.py",
+    "tests/pipeline/test_several_loads.py",
+    "tests/shipmodel/test_bem_convergence.py",
+    "tests/test_install.py",
+    "tests/shipmodel/test_step_rule_mixtures.py",
+    "tests/shipmodel/test_loads_batch.py",
+    "tests/pipeline/test_hull_bem.py",
+    "tests/pipeline/test_report.py",
+    "tests/pipeline/test_config.py",
+    "tests/pipeline/test_hull_config.py",
+    "tests/test_bench.py",
+    "tests/pipeline/test_ship_sweep.py",
+    "tests/pipeline/test_dask_runs.py",
+    "tests/pipeline/test_runner.py",
+    "tests/pipeline/test_cummins_pipeline.py",
+    "tests/shipmodel/test_kernels.py",
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    """The files of :data:`HEAVY_FIRST` first, in its order; the order within a file and of
+    the other files is kept."""
+    rank = {name: i for i, name in enumerate(HEAVY_FIRST)}
+    root = config.rootpath
+
+    def key(item):
+        name = item.path.relative_to(root).as_posix() if item.path.is_relative_to(root) else ""
+        return rank.get(name, len(rank))
+
+    items.sort(key=key)  # stable: the collection order within equal keys
