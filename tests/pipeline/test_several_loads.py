@@ -97,11 +97,14 @@ def test_a_bad_load_on_the_command_line_exits_2_and_writes_nothing(results):
 
 @pytest.fixture(scope="module")
 def carrier(tmp_path_factory):
-    """The small carrier study and its report through the command line (``make run`` and
-    ``make report`` with ``study=carrier``), once for the tests below."""
+    """The small carrier study, run in process by the command line's own path
+    (:func:`pipeline.run.execute`; the run's command line is tested by the README's and the
+    reliability tests), and its report through the command line (``make report
+    ARGS='study=carrier'``: its lines are tested below), once for the tests below."""
+    from pipeline.run import execute
+
     results = tmp_path_factory.mktemp("carrier")
-    proc = run_cli([*SMALL_CARRIER, f"results_dir={results}"])
-    assert proc.returncode == 0, proc.stderr
+    assert execute(spec_for([*SMALL_CARRIER, f"results_dir={results}"])) == 0
     report = run_cli([*SMALL_CARRIER, f"results_dir={results}"], module="pipeline.report")
     assert report.returncode == 0, report.stderr
     return results / "carrier", report
@@ -293,8 +296,10 @@ def load_entries(draw):
     return [f"load.loads={text}", "load.v0=null", "load.model=mass"], expected
 
 
+#: 20 draws (a composition each, ~0.2 CPU-s): each entry's kind (one of four) and each
+#: boolean is drawn with a chance of 1/4 or more an entry, one to three entries a draw.
 SEVERAL_SETTINGS = settings(
-    max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+    max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow]
 )
 
 
@@ -315,16 +320,18 @@ def test_random_valid_load_lists_load_and_expand(drawn):
     assert [DeckLoad(**r) for r in rows.to_dict("records")] == list(loads)  # and the table
 
 
-BAD_LOAD_VALUES = st.sampled_from([
+#: Each bad value is tried (a parameter each), in a drawn entry of a drawn valid list.
+BAD_LOAD_VALUES = [
     ("m", "-1.0"), ("m", "nan"), ("x0", "19.2"), ("x0", "-0.1"), ("a", "inf"), ("h", "nan"),
     ("t_start", "-1.0"), ("model", "boat"), ("mass_ratio", "0.0"),
-])  # fmt: skip
+]  # fmt: skip
 
 
 @pytest.mark.slow
-@SEVERAL_SETTINGS
-@given(load_entries(), BAD_LOAD_VALUES, st.integers(0, 2))
-def test_a_bad_value_in_any_entry_names_that_entry(drawn, bad, which):
+@pytest.mark.parametrize("bad", BAD_LOAD_VALUES, ids=["=".join(b) for b in BAD_LOAD_VALUES])
+@settings(max_examples=2, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(drawn=load_entries(), which=st.integers(0, 2))
+def test_a_bad_value_in_any_entry_names_that_entry(bad, drawn, which):
     overrides, expected = drawn
     k = which % len(expected)
     key, value = bad
@@ -358,8 +365,14 @@ def test_a_several_loads_case_that_cannot_be_solved_fails_alone(results):
     assert "max_steps=1000" in bad["message"].iloc[0] and np.isnan(bad["z_max_norm"].iloc[0])
     loads = pd.read_parquet(results / "failing" / "loads.parquet")
     assert set(loads.loc[loads["case_id"] == bad["case_id"].iloc[0], "status"]) == {"failed"}
-    again = run_cli(args)
-    assert "(1 solved, 1 cached, 1 failed)" in again.stderr.splitlines()[-1]
+    # the rerun in process (the command line's own path, pipeline.run.execute): the failed
+    # case is tried again, the other comes from the cache
+    from pipeline.run import execute
+
+    again = spec_for(args)
+    assert execute(again) == 3
+    last = (again.folder / "run.log").read_text().strip().splitlines()[-1]
+    assert "(1 solved, 1 cached, 1 failed)" in last, last
 
 
 @pytest.mark.slow
