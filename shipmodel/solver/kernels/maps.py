@@ -38,17 +38,8 @@ class MapsKernel(PieceKernel):
 
     def solve(self, rd: Round, plan) -> list[Samples]:
         run = Run(rd, plan)
-        active, n_max = run.active, int(run.n[0])
-        # entry (k, c): step k of the run's column c, step-major over the leading runs
-        step_at = np.concatenate([[0], np.cumsum(active)])
-        col = np.arange(step_at[-1]) - np.repeat(step_at[:-1], active)
-        k_of = np.repeat(np.arange(n_max), active)
-        t_k, t_0, h_k = run.ts[k_of, col], run.ts[0, col], run.h[col]
-        sub, sm = take(rd.lc, run.g), take(rd.mode, run.g)
-        terms = None if rd.terms is None else rd.terms.take(run.g)
-        polys = coefficient_polynomials(sub, sm, rd.t0[run.g])
-        for j in (1, 2, 4):  # M12, M21, Cd12 negated (exactly: Horner's sums change sign)
-            polys[j] = [-x for x in polys[j]]
+        active = run.active
+        step_at, col, t_k, t_0, h_k, sub, terms, polys = linear_entries(rd, run)
         d = rd.y0.shape[0]
         phi = build_maps(sub, polys, terms, col, (t_k, t_0, h_k), d)
         # the scan, every group at once: sample k + 1 of the active[k] leading columns
@@ -65,6 +56,26 @@ class MapsKernel(PieceKernel):
             out.append(hermite_dense(rd, g, smp, run.h[run.start[p] : run.start[p] + g.size])
                        if rd.dense else smp)  # fmt: skip
         return out
+
+
+def linear_entries(rd: Round, run: Run):
+    """The (step, piece) entries of a run of linear pieces, step-major over the leading runs
+    (entry ``e``: step ``k`` of the run's column ``col[e]``, the entries of step ``k`` from
+    ``step_at[k]``), their steps' starts ``t_k``, pieces' starts ``t_0`` and lengths ``h_k``
+    [s], and the run's cases ``sub``, block ``terms`` and coefficient polynomials ``polys``
+    (M12, M21 and Cd12 negated: exactly, Horner's sums change sign), as the ``maps`` and
+    ``states`` kernels take them."""
+    active, n_max = run.active, int(run.n[0])
+    step_at = np.concatenate([[0], np.cumsum(active)])
+    col = np.arange(step_at[-1]) - np.repeat(step_at[:-1], active)
+    k_of = np.repeat(np.arange(n_max), active)
+    t_k, t_0, h_k = run.ts[k_of, col], run.ts[0, col], run.h[col]
+    sub, sm = take(rd.lc, run.g), take(rd.mode, run.g)
+    terms = None if rd.terms is None else rd.terms.take(run.g)
+    polys = coefficient_polynomials(sub, sm, rd.t0[run.g])
+    for j in (1, 2, 4):
+        polys[j] = [-x for x in polys[j]]
+    return step_at, col, t_k, t_0, h_k, sub, terms, polys
 
 
 def scan_maps(phi: Array, step_at, active, Y: Array, state_at) -> None:

@@ -26,9 +26,8 @@ from numpy.typing import NDArray
 from scipy.integrate import DOP853
 
 from ..dop853 import N_STAGES, NODES
-from ..equations import coefficient_polynomials, take
 from . import PieceKernel, Round, Run, Samples, hermite_dense
-from .maps import stage_rows
+from .maps import linear_entries, stage_rows
 from .rows import BlockRows, sum_rows
 
 Array = NDArray[np.float64]
@@ -66,15 +65,7 @@ class StatesKernel(PieceKernel):
     def solve(self, rd: Round, plan) -> list[Samples]:
         run = Run(rd, plan)
         active, n_max = run.active, int(run.n[0])
-        step_at = np.concatenate([[0], np.cumsum(active)])
-        col = np.arange(step_at[-1]) - np.repeat(step_at[:-1], active)
-        k_of = np.repeat(np.arange(n_max), active)
-        t_k, t_0, h_k = run.ts[k_of, col], run.ts[0, col], run.h[col]
-        sub, sm = take(rd.lc, run.g), take(rd.mode, run.g)
-        terms = None if rd.terms is None else rd.terms.take(run.g)
-        polys = coefficient_polynomials(sub, sm, rd.t0[run.g])
-        for j in (1, 2, 4):  # M12, M21, Cd12 negated (as the maps kernel)
-            polys[j] = [-x for x in polys[j]]
+        step_at, col, t_k, t_0, h_k, sub, terms, polys = linear_entries(rd, run)
         d, width = rd.y0.shape[0], run.g.size
         rows = BlockRows(terms, d) if d > 4 else None
         Y = np.empty((n_max + 1, d, width))
