@@ -68,17 +68,27 @@ LOAD_INPUTS: tuple[str, ...] = (
 SPRUNG_INPUTS: tuple[str, ...] = SPRUNG_LOAD_FIELDS
 
 
-def _load_cases(inputs: dict[str, np.ndarray]) -> LoadCases:
+def _load_cases(inputs: dict[str, np.ndarray]) -> tuple[LoadCases, tuple | None]:
     """The chunk's cases for the solver, built from its arrays by the dataclass itself (the
-    loads were checked when the config was loaded: each a valid DeckLoad on its ship)."""
+    loads were checked when the config was loaded: each a valid DeckLoad on its ship), as
+    rigid loads, and their sprung loads' arrays (:data:`SPRUNG_INPUTS`; None without)."""
     lc = LoadCases(
         **{k: inputs[k] for k in SHIP_COLUMNS},
         M_ref=inputs["M_ref"],
         **{k: inputs[k] for k in LOAD_INPUTS},
     )
     if all(k in inputs for k in SPRUNG_INPUTS):
-        lc = with_sprung(lc, *(inputs[k] for k in SPRUNG_INPUTS))
-    return lc
+        return lc, tuple(np.asarray(inputs[k]) for k in SPRUNG_INPUTS)
+    return lc, None
+
+
+def _sprung_counts(lc: LoadCases, sprung: tuple | None) -> np.ndarray:
+    """Each case's number of sprung loads (a gear or a touch-down): the size of its block."""
+    if sprung is None:
+        return np.zeros(len(lc), np.int64)
+    k, _, _, _, t, sink_rate = sprung
+    on = np.isfinite(k) | np.isfinite(t) | np.isfinite(sink_rate)
+    return (on & lc.present).sum(axis=1)
 
 
 def _metrics_ok(metrics: dict[str, np.ndarray], several: np.ndarray) -> np.ndarray:
@@ -139,19 +149,27 @@ def _radiation_models(inputs: dict[str, Any]) -> list[RadiationModel]:
     ]
 
 
-def _solve(cases: LoadCases, which: np.ndarray, models: list, solver, tau) -> SolveResult:
-    """:func:`shipmodel.solve` of the cases, the Cummins ones (``which >= 0``: the index of
-    their model in ``models``) with their model; each group of one model solved on its own
-    (a case's result does not depend on the cases beside it), the constant ones as ever."""
-    groups = np.unique(which)
-    if groups.size == 1:
-        k = int(groups[0])
-        return solve(cases if k < 0 else with_radiation(cases, models[k]), solver, tau)
-    parts = []
-    for k in groups:
-        idx = np.flatnonzero(which == k)
-        sub = cases.take(idx)
-        parts.append((idx, solve(sub if k < 0 else with_radiation(sub, models[k]), solver, tau)))
+def _solve(
+    cases: LoadCases, which: np.ndarray, models: list, solver, tau, sprung: tuple | None = None
+) -> SolveResult:
+    """:func:`shipmodel.solve` of the cases (rigid loads, ``sprung`` their sprung loads'
+    arrays), the Cummins ones (``which >= 0``: the index of their model in ``models``) with
+    their model; each group of one model and one number of sprung loads solved on its own,
+    so that a case's state, and with it its result, does not depend on the cases beside it
+    (a block's size is its batch's largest)."""
+
+    def one(idx: np.ndarray | None, k: int) -> SolveResult:
+        sub = cases if idx is None else cases.take(idx)
+        if sprung is not None:
+            sub = with_sprung(sub, *(a if idx is None else a[idx] for a in sprung))
+        return solve(sub if k < 0 else with_radiation(sub, models[k]), solver, tau)
+
+    keys = np.stack([np.asarray(which, np.int64), _sprung_counts(cases, sprung)], axis=1)
+    groups, inverse = np.unique(keys, axis=0, return_inverse=True)
+    if len(groups) == 1:
+        return one(None, int(groups[0, 0]))
+    parts = [(idx, one(idx, int(g[0])))
+             for i, g in enumerate(groups) for idx in [np.flatnonzero(inverse.ravel() == i)]]
     n = len(cases)
 
     def merged(name: str) -> dict[str, np.ndarray] | None:
@@ -188,7 +206,7 @@ def solve_chunk(
     that really fail are marked ``failed`` (with the error's message); a case's result does
     not depend on the others in its batch, so the fallback changes nothing for the rest.
     """
-    cases = _load_cases(inputs)
+    cases, sprung = _load_cases(inputs)
     several = np.asarray(inputs["several"], bool)
     solver = SolverSettings(**settings)
     n, n_loads = len(cases), cases.n_loads
@@ -197,7 +215,7 @@ def solve_chunk(
     status = np.full(n, "ok", dtype=object)
     message = np.full(n, "", dtype=object)
     try:
-        res = _solve(cases, which, models, solver, tau)
+        res = _solve(cases, which, models, solver, tau, sprung)
         metrics, lm, series, lseries = res.metrics, res.load_metrics, res.series, res.load_series
     except Exception:  # noqa: BLE001 - isolated below, case by case
         metrics, lm, series, lseries = _empty_results(n, n_loads, tau)
@@ -218,7 +236,10 @@ def solve_chunk(
                         lseries[k][i, :k_i] = one.load_series[k][0, :k_i]
 
         status, message = _one_by_one(
-            n, lambda i: _solve(cases.take([i]), which[i : i + 1], models, solver, tau), store
+            n,
+            lambda i: _solve(cases.take([i]), which[i : i + 1], models, solver, tau,
+                             None if sprung is None else tuple(a[i : i + 1] for a in sprung)),
+            store,
         )
     bad = (status == "ok") & ~_metrics_ok(metrics, several)
     status[bad], message[bad] = "failed", "non-finite result"

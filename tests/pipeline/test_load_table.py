@@ -241,3 +241,31 @@ def test_no_json_is_parsed_in_the_worker_path(tmp_path, monkeypatch):
         for k in LOAD_INPUTS:
             assert inputs[k].shape == (len(inputs["case_id"]), 3), k
     assert len(result.loads) == 6 and result.load_timeseries is not None
+
+
+def test_a_case_gets_the_same_numbers_whatever_sprung_loads_share_its_chunk(tmp_path):
+    """Rigid launches and landings on a gear in one chunk: each case bit for bit what it
+    gets in a chunk of its own (a sprung block is as large as its
+    batch's most sprung case, so the chunk is solved in groups of one number of sprung loads;
+    solved together, a rigid launch beside a landing moved by ~1e-16)."""
+    parts = [
+        expand_cases(spec_for([f"results_dir={tmp_path}", *o]))
+        for o in (
+            ["load=carrier_launch", "load.model=mass", "sweep.a=[15.0,30.0]"],
+            ["load=carrier_landing", "sweep.touchdown.sink_rate=[0.0,3.3]"],
+        )
+    ]
+    cases = pd.concat([p.cases for p in parts], ignore_index=True)
+    loads = pd.concat([p.loads for p in parts], ignore_index=True)
+    index = LoadIndex(cases, loads)
+    settings, tau = vars(SolverSettings()), np.linspace(0.0, 2.0, 9)
+    rows = np.arange(len(cases))
+    whole = solve_chunk(chunk_inputs(cases, index, rows, "virtual"), settings, tau)
+    assert list(whole["metrics"]["status"]) == ["ok"] * len(cases)
+    assert np.isfinite(whole["loads"]["gear_force_max"]).sum() == 2  # the landings' gears
+    for i in rows:
+        alone = solve_chunk(chunk_inputs(cases, index, rows[i : i + 1], "virtual"), settings, tau)
+        _assert_same({k: v[i : i + 1] for k, v in whole["metrics"].items()}, alone["metrics"],
+                     METRIC_COLUMNS)  # fmt: skip
+        _assert_same({k: v[i : i + 1] for k, v in whole["series"].items()}, alone["series"],
+                     alone["series"])  # fmt: skip
