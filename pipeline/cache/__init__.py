@@ -38,8 +38,10 @@ log = logging.getLogger("shipstudy")
 
 #: The modules whose source makes up the solver's fingerprint: every ``.py`` file of these
 #: packages (recursively) and these single modules of the pipeline (the chunk solver sets
-#: ``t_end`` and the status of a case).
-SOLVER_SOURCES: tuple[tuple[str, str | None], ...] = (("shipmodel", None), ("pipeline", "solve.py"))
+#: ``t_end`` and the status of a case; the chunks' packing makes the solver's inputs).
+SOLVER_SOURCES: tuple[tuple[str, str | None], ...] = (
+    ("shipmodel", None), ("pipeline", "solve.py"), ("pipeline", "chunks.py")
+)  # fmt: skip
 
 
 def _source_files(package: str, only: str | None) -> list[tuple[str, bytes]]:

@@ -332,7 +332,8 @@ def _documented_fingerprint() -> str:
     """The README's definition, from the files on disk."""
     files = sorted(
         (str(p.relative_to(PROJECT_ROOT)), p)
-        for p in [*(PROJECT_ROOT / "shipmodel").rglob("*.py"), PROJECT_ROOT / "pipeline/solve.py"]
+        for p in [*(PROJECT_ROOT / "shipmodel").rglob("*.py"), PROJECT_ROOT / "pipeline/solve.py",
+                  PROJECT_ROOT / "pipeline/chunks.py"]  # fmt: skip
         if "__pycache__" not in p.parts
     )
     h = hashlib.sha256()
