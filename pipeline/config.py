@@ -23,7 +23,14 @@ from shipmodel import ParameterError, SolverSettings
 from .bem_store import DiskStore
 from .cummins import Radiations
 from .errors import ConfigError
-from .experiments import AXES, LOAD_AXES, is_several, one_load_experiment, several_experiment
+from .experiments import (
+    AXES,
+    LOAD_AXES,
+    is_several,
+    one_load_experiment,
+    sets_sprung,
+    several_experiment,
+)  # fmt: skip
 from .layout import PROJECT_ROOT
 from .naming import compose_named, results_dir, study_name
 from .schema import unknown_key
@@ -125,20 +132,20 @@ def _runner(r: DictConfig) -> RunnerSpec:
     )
 
 
-def _check_theta_term(solver: SolverSettings, experiments: tuple[ExperimentSpec, ...]) -> None:
+def _check_theta_term(solver: SolverSettings, nodes: list[_Node]) -> None:
     """Eq. (16)'s ``h theta theta''`` term is derived for loads fixed to the deck only: a
-    load on a gear or touching down refuses it (as the solver does) before anything runs."""
+    load on a gear or touching down refuses it (as the solver does), from the config alone,
+    before any hull is computed or case built."""
     if not solver.theta_term:
         return
-    for e in experiments:
-        for loads in e.load_sets:
-            if any(ld.gear is not None or ld.touchdown is not None for ld in loads):
-                where = f"experiment {e.name!r}" if e.key else "the load case"
-                raise ConfigError(
-                    "solver.theta_term", True,
-                    f"eq. (16)'s term is not derived for loads on a gear or touching down "
-                    f"({where} has one); set solver.theta_term=false",
-                )  # fmt: skip
+    for n in nodes:
+        if sets_sprung(n.load, n.sweep):
+            where = f"experiment {n.name!r}" if n.key else "the load case"
+            raise ConfigError(
+                "solver.theta_term", True,
+                f"eq. (16)'s term is not derived for loads on a gear or touching down "
+                f"({where} has one); set solver.theta_term=false",
+            )  # fmt: skip
 
 
 def _check_size(nodes: list[_Node], max_cases: int, ships: Ships) -> None:
@@ -258,6 +265,7 @@ def load_study(
     solver, tau = _solver(cfg.solver)
     runner = _runner(cfg.runner)
     nodes = _experiment_nodes(cfg)
+    _check_theta_term(solver, nodes)
     _check_size(nodes, runner.max_cases, ships)
     if cfg.report.dpi < 150:
         raise ConfigError("report.dpi", cfg.report.dpi, "expected at least 150")
@@ -265,7 +273,6 @@ def load_study(
     mass_reference = str(cfg.mass_reference)
     radiations = Radiations(ships.raw, ships.store, mapper)
     experiments = tuple(_experiment(n, ships, mass_reference, radiations) for n in nodes)
-    _check_theta_term(solver, experiments)
     return StudySpec(
         name=_name(cfg),
         results_dir=results_dir(cfg, project_root),

@@ -130,6 +130,13 @@ def _keeps_series(sweep: DictConfig, axes_raw: dict, timeseries: Any) -> bool:
     return (not swept) if timeseries is None else bool(timeseries)
 
 
+def sets_sprung(load: DictConfig, sweep: DictConfig) -> bool:
+    """Whether a load case (its node, any entry of its ``loads``) or its sweep sets a gear or
+    a touch-down key: read from the config alone, before any ship or case is built."""
+    entries = list(load.loads) if load.loads else []
+    return _sprung_set(load) or _sprung_set(sweep) or any(_sprung_set(e) for e in entries)
+
+
 def is_several(load: DictConfig, sweep: DictConfig) -> bool:
     """Several-loads mode: a ``loads`` list, or a key only the extension knows."""
     return (

@@ -52,6 +52,10 @@ def test_the_gear_and_touchdown_keys_reach_the_loads():
         (["load.loads.0.gear.k=-3"], "load.loads.0.gear.k"),
         (["load.gear.k=null", "load.gear.c=10"], "load.gear.c"),
         (["solver.theta_term=true"], "solver.theta_term"),  # eq. (16)'s term: rigid loads only
+        (["load=carrier_launch", "solver.theta_term=true", "load.loads.0.gear.k=2e4"],
+         "solver.theta_term"),  # a gear on one entry of the loads list
+        (["load=carrier_launch", "solver.theta_term=true", "sweep.touchdown.sink_rate=[0,1]"],
+         "solver.theta_term"),  # a touch-down swept
     ],
 )
 def test_bad_sprung_values_name_their_key(overrides, key):
