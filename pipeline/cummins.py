@@ -168,6 +168,12 @@ def _body(point: ShipPoint, hydro: dict[str, Any]) -> tuple[float, float]:
     return mass, float(k_yy) ** 2 * mass
 
 
+def _bem_options(point: ShipPoint) -> dict[str, Any]:
+    """The panel code's mesh options of a hull's ``ship.hull.bem`` node (those set)."""
+    bem = dict(point.hull_config.get("bem") or {})
+    return {k: bem[k] for k in ("panels", "panel_size", "lid") if bem.get(k) is not None}
+
+
 def _hull_data(point: ShipPoint, store: HydroStore | None = None):
     """The radiation data of a ship's hull by its method: strip theory on its default grid,
     or the panel code on 40 frequencies from ``0.2`` times the lower natural frequency to
@@ -178,9 +184,7 @@ def _hull_data(point: ShipPoint, store: HydroStore | None = None):
     method = str(cfg.get("method") or "strip")
     if method == "strip":
         return radiation_data(hydrodynamics(hull, default_frequencies(hull)))
-    bem = dict(cfg.get("bem") or {})
-    opts = {k: bem[k] for k in ("panels", "panel_size", "lid") if bem.get(k) is not None}
-    mesh = panel_mesh(hull, **opts)
+    mesh = panel_mesh(hull, **_bem_options(point))
     w_lo, w_hi = natural_frequencies(point.ship)
     top = min(_BEM_HIGH * float(w_hi), mesh.max_frequency(float(hull.g0)))
     grid = np.r_[np.geomspace(_BEM_LOW * float(w_lo), top, _BEM_FREQUENCIES), math.inf]
@@ -223,11 +227,13 @@ def radiation_for(
         key = err.key if err.key in FIT_KEYS else "max_order"
         raise ConfigError(f"ship.hydro.fit.{key}", err.value, str(err)) from None
     except RadiationDataError as err:
-        if not text and source == "bem":  # the mesh limits the panel code's frequencies
-            panels = (point.hull_config.get("bem") or {}).get("panels")
-            raise ConfigError("ship.hull.bem.panels", panels, f"{err}; the panel code's data "
-                              "end at the highest frequency the mesh resolves: a finer mesh "
-                              "(more panels) reaches higher") from None  # fmt: skip
+        if not text and source == "bem" and "not decayed" in str(err):  # the mesh's limit
+            panels = panel_mesh(point.hull, **_bem_options(point)).panels
+            given = _bem_options(point).get("panels", panels)  # the default mesh: its count
+            raise ConfigError("ship.hull.bem.panels", given,
+                              f"{err}; the panel code's data end at the highest frequency the "
+                              f"mesh ({panels} panels) resolves: a finer mesh (more panels) "
+                              "reaches higher") from None  # fmt: skip
         where = "ship.hydro.file" if text else "ship.hull"
         raise ConfigError(where, text or err.value, str(err)) from None
     except ParameterError as err:

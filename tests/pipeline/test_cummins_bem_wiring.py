@@ -82,6 +82,8 @@ def test_a_mesh_too_coarse_for_the_model_names_the_panels_key(panel_calls):
         radiation_for(_point(100), {})
     line = str(err.value)
     assert line.startswith("ship.hull.bem.panels=100: "), line
+    mesh = panel_mesh(Hull.table1(), panels=100)  # 120 panels: the mesh the line names
+    assert f"mesh ({mesh.panels} panels)" in line
     assert "finer mesh" in line and "\n" not in line
     ((omegas, _),) = panel_calls
     hull = Hull.table1()
