@@ -27,6 +27,7 @@ import pyarrow.parquet as pq
 from .layout import REPORT_OUTPUTS
 
 __all__ = [
+    "check_columns",
     "write_table",
     "write_arrow",
     "stage_table",
@@ -72,8 +73,10 @@ def commit(tmp: Path, path: Path) -> None:
     _sync_folder(path.parent)
 
 
-def _check_columns(df: pd.DataFrame | pa.Table, schema: pa.Schema) -> None:
-    names = set(df.column_names if isinstance(df, pa.Table) else df.columns)
+def check_columns(names: Iterable[str], schema: pa.Schema) -> None:
+    """Raise ValueError unless ``names`` are exactly the schema's columns (naming the
+    unexpected and the missing ones)."""
+    names = set(names)
     extra, missing = names - set(schema.names), set(schema.names) - names
     if extra or missing:
         raise ValueError(
@@ -86,10 +89,10 @@ def _to_arrow(
     df: pd.DataFrame | pa.Table, schema: pa.Schema, metadata: dict[str, str]
 ) -> pa.Table:
     if isinstance(df, pa.Table):  # already Arrow (the run's summary): its columns, in order
-        _check_columns(df, schema)
+        check_columns(df.column_names, schema)
         table = df.select(schema.names).cast(schema)
     else:
-        _check_columns(df, schema)
+        check_columns(df.columns, schema)
         table = pa.Table.from_pandas(df[schema.names], schema=schema, preserve_index=False)
     return table.replace_schema_metadata({**(schema.metadata or {}), **metadata})
 

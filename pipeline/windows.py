@@ -25,6 +25,7 @@ import pyarrow.compute as pc
 
 from .cache import ResultCache
 from .cache.keys import Located, case_keys
+from .fsio import check_columns
 from .solve import METRIC_COLUMNS
 from .tables import summary_schema
 
@@ -140,7 +141,7 @@ class Window:
             raise RuntimeError(f"the result of case {lost} went missing during the run")
         found = metrics.take(pa.array((n - 1) - at.to_numpy(zero_copy_only=False)))
         names = [c for c in table.columns if c not in ("timeseries", "case_id")]
-        _check_columns({"case_id", "mass_reference", *names, *METRICS_SCHEMA.names}, schema)
+        check_columns({"case_id", "mass_reference", *names, *METRICS_SCHEMA.names}, schema)
         head = pa.Table.from_pandas(
             table.iloc[self.lo : self.hi][names],
             schema=pa.schema([schema.field(c) for c in names]),
@@ -155,15 +156,6 @@ class Window:
         )
         out = pa.Table.from_arrays([cols[c] for c in schema.names], schema=schema)
         return out, metrics
-
-
-def _check_columns(names: set[str], schema: pa.Schema) -> None:
-    extra, missing = names - set(schema.names), set(schema.names) - names
-    if extra or missing:
-        raise ValueError(
-            "columns do not match the schema: "
-            f"unexpected {sorted(extra)}, missing {sorted(missing)}"
-        )
 
 
 def _nan_as_null(column: pa.ChunkedArray) -> pa.ChunkedArray:
