@@ -638,7 +638,8 @@ PARTS = (
 #: The sizes of the workloads: (default, with ``--quick``). A size given on the command line
 #: is used as given, with or without ``--quick``. ``--quick``'s runs have at most 32 cases
 #: (``pipeline.runner.PARENT_CASES``): they are solved in the run's process, no worker is
-#: started (the few CPU-s of their imports would be most of a quick bench).
+#: started (the few CPU-s of their imports would be most of a quick bench); but the landings
+#: of ``sprung_runner`` (at least 10 masses x 5 gears x 2 sink rates, on two workers).
 SIZES = {
     "speeds": (2000, 20),
     "subsample": (50, 2),

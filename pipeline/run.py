@@ -182,7 +182,7 @@ def _light_workers() -> None:
     """Send this package's functions to the workers by value (cloudpickle, which loky and Dask
     pickle with), so that a worker imports what the chunk solver uses (numpy, scipy,
     :mod:`shipmodel`) and not what the package imports besides (pandas, pyarrow, Hydra):
-    about 110 MB less per worker. The function is pickled for each chunk (a few ms)."""
+    about 110 MB less per worker. The function is pickled once a run (``pipeline.chunks``)."""
     import importlib
 
     for name in ("joblib.externals.cloudpickle", "cloudpickle"):

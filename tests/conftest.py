@@ -34,8 +34,8 @@ if os.environ.get("CI"):
 
 
 #: Test files in the order of their cost (CPU-s, and wall time where they wait on worker
-#: processes), most expensive first, measured on 2026-12-18 (the figures: README, "The test
-#: suite"). A new expensive file belongs here; a file not listed runs after these.
+#: processes), most expensive first, measured on 2026-12-18 (each file run alone, CPU-s of
+#: its process tree). A new expensive file belongs here; a file not listed runs after these.
 HEAVY_FIRST = (
     "tests/pipeline/test_reliability.py",
     "tests/pipeline/test_results_folders.py",

@@ -121,6 +121,8 @@ def _first_stage(G: Array, K0: Array, scale: Array | None, blocks) -> None:
     K0[0:2] = 0.0
     K0[0, 2] = K0[1, 3] = 1.0 if scale is None else scale
     if blocks is not None:
+        if scale is not None:  # no caller scales a system with blocks: not implemented
+            raise NotImplementedError("step maps with blocks and a scale")
         eye = np.eye(d + 1)[:d, :, None]
         K0[2:4] = G
         blocks(0, tuple(eye), eye[4:], K0[4:])
