@@ -269,3 +269,7 @@ def test_a_case_gets_the_same_numbers_whatever_sprung_loads_share_its_chunk(tmp_
                      METRIC_COLUMNS)  # fmt: skip
         _assert_same({k: v[i : i + 1] for k, v in whole["series"].items()}, alone["series"],
                      alone["series"])  # fmt: skip
+        for table in ("loads", "load_series"):  # the per-load rows, the gears' among them
+            mine = whole[table]["case_id"] == alone[table]["case_id"][0]
+            _assert_same({k: v[mine] for k, v in whole[table].items()}, alone[table],
+                         alone[table])  # fmt: skip
