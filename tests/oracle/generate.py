@@ -25,7 +25,6 @@ The runs (the first part of every key, ``{run}/{rtol}/{kind}/{name}``):
 from __future__ import annotations
 
 import argparse
-import subprocess
 import warnings
 from pathlib import Path
 
@@ -34,6 +33,7 @@ import numpy as np
 from shipmodel import CaseArrays, MovingLoad, SolverSettings, paper_ship, solve_batch
 from shipmodel.loads import DeckLoad
 from shipmodel.loads_batch import LoadCases, solve_loads_batch
+from tests.oracle.store import write_oracle
 
 SHIP = paper_ship()
 OUT = Path(__file__).with_name("solver_oracle.npz")
@@ -98,14 +98,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--commit", help="the commit whose code computes the oracle")
     args = ap.parse_args()
-    commit = args.commit or subprocess.run(
-        ["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True
-    ).stdout.strip()
-    arrays = compute()
-    tmp = OUT.with_suffix(".tmp.npz")
-    np.savez_compressed(tmp, commit=np.array(commit), **arrays)
-    tmp.replace(OUT)
-    print(f"wrote {OUT} ({len(arrays)} arrays, commit {commit[:10]})")
+    write_oracle(OUT, compute(), args.commit)
 
 
 if __name__ == "__main__":

@@ -27,7 +27,6 @@ hydrostatics are used) are stored with the sets that need them.
 from __future__ import annotations
 
 import math
-import subprocess
 from dataclasses import asdict
 from pathlib import Path
 
@@ -46,6 +45,7 @@ from shipmodel.reference_cummins import (
     solve_reference_cummins,
 )
 from shipmodel.strip import Hull, strip_coefficients
+from tests.oracle.store import write_oracle
 from tests.shipmodel.test_radiation_closed_forms import AH_INF, MB, exact_realisation
 
 OUT = Path(__file__).with_name("cummins_reference.npz")
@@ -137,14 +137,7 @@ def compute() -> dict[str, np.ndarray]:
 
 
 def main() -> None:
-    commit = subprocess.run(
-        ["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True
-    ).stdout.strip()
-    arrays = compute()
-    tmp = OUT.with_suffix(".tmp.npz")
-    np.savez_compressed(tmp, commit=np.array(commit), **arrays)
-    tmp.replace(OUT)
-    print(f"wrote {OUT} ({len(arrays)} arrays, commit {commit[:10]})")
+    write_oracle(OUT, compute())
 
 
 if __name__ == "__main__":

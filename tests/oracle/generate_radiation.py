@@ -13,13 +13,13 @@ strip theory gives, at one frequency and at ``inf``.
 
 from __future__ import annotations
 
-import subprocess
 from pathlib import Path
 
 import numpy as np
 
 from shipmodel.radiation import COLUMNS, default_frequencies
 from shipmodel.strip import Hull, added_mass_damping
+from tests.oracle.store import write_oracle
 
 OUT = Path(__file__).with_name("radiation_table1.npz")
 
@@ -36,14 +36,7 @@ def compute() -> dict[str, np.ndarray]:
 
 
 def main() -> None:
-    commit = subprocess.run(
-        ["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True
-    ).stdout.strip()
-    arrays = compute()
-    tmp = OUT.with_suffix(".tmp.npz")
-    np.savez_compressed(tmp, commit=np.array(commit), **arrays)
-    tmp.replace(OUT)
-    print(f"wrote {OUT} ({len(arrays)} arrays, commit {commit[:10]})")
+    write_oracle(OUT, compute())
 
 
 if __name__ == "__main__":

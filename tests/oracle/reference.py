@@ -14,12 +14,12 @@ references do not depend on it); the file records the commit it came from.
 
 from __future__ import annotations
 
-import subprocess
 from pathlib import Path
 
 import numpy as np
 
 from shipmodel import COEFFICIENTS, MovingLoad, ShipParameters, solve_reference
+from tests.oracle.store import write_oracle
 from tests.strategies import random_cases
 
 OUT = Path(__file__).with_name("reference.npz")
@@ -76,14 +76,7 @@ def reference_metrics(
 
 
 def main() -> None:
-    commit = subprocess.run(
-        ["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True
-    ).stdout.strip()
-    arrays = compute()
-    tmp = OUT.with_suffix(".tmp.npz")
-    np.savez_compressed(tmp, commit=np.array(commit), rtol=np.array(RTOL), **arrays)
-    tmp.replace(OUT)
-    print(f"wrote {OUT} ({len(arrays)} arrays, commit {commit[:10]})")
+    write_oracle(OUT, {"rtol": np.array(RTOL), **compute()})
 
 
 if __name__ == "__main__":
