@@ -89,8 +89,8 @@ def case_id_bytes(ids: pa.Array) -> np.ndarray:
 
 
 def _uniform(a: np.ndarray) -> bool:
-    """Every element of ``a`` has the same bits (so -0.0 and 0.0 differ, and NaN never
-    is)."""
+    """Every element of ``a`` has the same bits (so -0.0 and 0.0 differ, and NaNs count as
+    one value only when their bits are the same: restored bit for bit either way)."""
     flat = a.reshape(-1)
     if flat.dtype.kind not in "biuf" or flat.dtype.itemsize not in (1, 2, 4, 8):
         return False
