@@ -128,15 +128,52 @@ def unpack(packed: dict[str, Any]) -> dict[str, Any]:
     return inputs
 
 
+#: The most cases the batch solver is given at once (several-loads cases: half of it, as
+#: their solver keeps every step of a case): a worker's memory, whatever the chunk's size.
+#: A chunk of more is solved in batches of it one after another, and its results joined: a
+#: case's result does not depend on its batch, so they are the same bit for bit.
+SOLVE_ROWS = 2048
+
+
+def _batches(inputs: dict[str, Any]) -> list[dict[str, Any]]:
+    """``inputs`` cut into consecutive batches of at most :data:`SOLVE_ROWS` cases (every
+    per-case array sliced along its first axis; the Cummins models, per model, shared)."""
+    n = len(inputs["case_id"])
+    size = SOLVE_ROWS // 2 if np.asarray(inputs["several"]).any() else SOLVE_ROWS
+    if n <= size:
+        return [inputs]
+    out = []
+    for lo in range(0, n, size):
+        part = {k: v for k, v in inputs.items()}
+        for k, v in inputs.items():
+            if isinstance(v, np.ndarray) and v.ndim and v.shape[0] == n:
+                part[k] = v[lo : lo + size]
+        out.append(part)
+    return out
+
+
+def _joined(parts: list[dict[str, Any]]) -> dict[str, Any]:
+    """The results of consecutive batches as one chunk's: every array of each table joined
+    along its first axis (cases, or the long tables' rows, which follow the cases; a batch
+    without several-loads cases has no per-load rows: None)."""
+    if len(parts) == 1:
+        return parts[0]
+    out: dict[str, Any] = {}
+    for name in parts[0]:
+        have = [p[name] for p in parts if p[name] is not None]
+        out[name] = {k: np.concatenate([t[k] for t in have]) for k in have[0]} if have else None
+    return out
+
+
 def solve_packed(
     fn: Callable | bytes, packed: dict[str, Any], settings: dict[str, Any], tau
 ) -> dict[str, Any]:
     """In the worker: ``fn`` (the chunk solver, or it pickled by :func:`by_value`) on the
-    unpacked inputs; its result with ``key`` added and the metrics' ``case_id`` left out
-    (the parent has them)."""
+    unpacked inputs, :data:`SOLVE_ROWS` cases at a time; its result with ``key`` added and
+    the metrics' ``case_id`` left out (the parent has them)."""
     if isinstance(fn, bytes):
         fn = pickle.loads(fn)  # noqa: S301 - the parent's own pickle of its own function
-    res = fn(unpack(packed), settings, tau)
+    res = _joined([fn(part, settings, tau) for part in _batches(unpack(packed))])
     res["metrics"].pop("case_id", None)
     res["key"] = packed["key"]
     return res

@@ -297,7 +297,10 @@ class RunnerConf:
     ----------
     backend : joblib backend (:class:`Backend`)
     n_jobs : parallel workers
-    chunk_size : cases per task; each worker runs the batch solver on a chunk
+    chunk_size : cases per task (several-loads cases: half of it); a worker runs the batch
+        solver on a chunk 2,048 cases at a time (:data:`pipeline.chunks.SOLVE_ROWS`), so
+        that its memory does not grow with the chunk, while the run's own process handles
+        fewer, larger chunks (its time per chunk, not per case, is what a chunk costs it)
     cache : reuse solved cases (keyed by the case inputs and the solver settings)
     progress : progress bar on stderr (only when it is a terminal)
     max_cases : refuse larger studies unless raised
@@ -306,7 +309,7 @@ class RunnerConf:
 
     backend: Backend = Backend.loky
     n_jobs: int = 2
-    chunk_size: int = 2048
+    chunk_size: int = 8192
     cache: bool = True
     progress: bool = True
     max_cases: int = 1_000_000

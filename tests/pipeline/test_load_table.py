@@ -13,9 +13,12 @@ import json
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 import pytest
 
+import pipeline.chunks as chunks
 import pipeline.solve as solve_mod
+from pipeline.chunks import case_id_bytes, pack, solve_packed
 from pipeline.expand import DECK_LOAD_FIELDS, LOAD_TABLE_COLUMNS, expand_cases, loads_json
 from pipeline.run import run_study
 from pipeline.solve import LOAD_INPUTS, METRIC_COLUMNS, LoadIndex, chunk_inputs, solve_chunk
@@ -273,3 +276,40 @@ def test_a_case_gets_the_same_numbers_whatever_sprung_loads_share_its_chunk(tmp_
             mine = whole[table]["case_id"] == alone[table]["case_id"][0]
             _assert_same({k: v[mine] for k, v in whole[table].items()}, alone[table],
                          alone[table])  # fmt: skip
+
+
+def test_a_chunk_of_more_than_solve_rows_is_solved_in_batches_with_the_same_numbers(
+    tmp_path, monkeypatch
+):
+    """A worker solves a chunk larger than ``chunks.SOLVE_ROWS`` that many cases at a time
+    (several-loads chunks half of it), one batch after another: every table it returns (the
+    metrics, the series, the per-load rows and series) equals, bit for bit, what the chunk
+    solver gives on the whole chunk at once (a case's result does not depend on its batch)."""
+    mixed, mixed_loads, _ = _mixed_cases(tmp_path)
+    sweep = expand_cases(spec_for([f"results_dir={tmp_path}", "sweep=speed",
+                                   "sweep.v0_norm.num=5"]))  # fmt: skip
+    settings, tau = vars(SolverSettings()), np.linspace(0.0, 2.0, 9)
+    sizes: list[int] = []
+
+    def counting(inputs, s, t):
+        sizes.append(len(inputs["case_id"]))
+        return solve_chunk(inputs, s, t)
+
+    monkeypatch.setattr(chunks, "SOLVE_ROWS", 4)
+    for cases, loads, batches in ((sweep.cases, sweep.loads, [4, 4, 2]),
+                                  (mixed, mixed_loads, [2, 2, 2])):  # fmt: skip
+        assert len(cases) == sum(batches)
+        inputs = chunk_inputs(cases, LoadIndex(cases, loads), np.arange(len(cases)), "virtual")
+        whole = solve_chunk(inputs, settings, tau)
+        sizes.clear()
+        ids = case_id_bytes(pa.array(cases["case_id"], pa.string()))
+        got = solve_packed(counting, pack(inputs, 7, ids), settings, tau)
+        assert sizes == batches and got["key"] == 7
+        for table in ("metrics", "series", "loads", "load_series"):
+            if whole[table] is None:
+                assert got[table] is None, table
+                continue
+            keys = [k for k in whole[table] if (table, k) != ("metrics", "case_id")]
+            assert sorted(got[table]) == sorted(keys), table
+            _assert_same(got[table], whole[table], keys)
+        assert list(got["metrics"]["status"]) == ["ok"] * len(cases)
