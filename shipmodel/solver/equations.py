@@ -341,13 +341,50 @@ def _term_derivatives(terms: Terms, s: Array) -> list[dict]:
                 at[name] = a[0].reshape(a.shape[1:-1] + (1,) * (np.ndim(s) - 1) + a.shape[-1:])
             else:
                 at[name] = poly_at(a, s, j)
+        if at["Ax"] is not None and terms.Ax.shape[0] == 1:
+            at["Ax"] = _diagonals(at["Ax"])
         out.append(at)
     return out
 
 
+class _Diagonals(tuple):
+    """A constant square term by its nonzero diagonals: ``(offset, (nx, ...))`` pairs by
+    offset (a radiation realisation's 1 x 1 and 2 x 2 blocks: three of them)."""
+
+
+def _diagonals(a: Array) -> _Diagonals:
+    """The nonzero diagonals of ``a (nx, nx, ...)`` (entry ``r`` of offset ``o``: ``a[r, r +
+    o]``, zero where ``r + o`` is outside), by offset."""
+    nx = a.shape[0]
+    r = np.arange(nx)
+    out = []
+    for o in range(-(nx - 1), nx):
+        ok = (r + o >= 0) & (r + o < nx)
+        dg = np.zeros((nx, *a.shape[2:]))
+        dg[ok] = a[r[ok], r[ok] + o]
+        if dg.any():
+            out.append((o, dg))
+    return _Diagonals(out)
+
+
+def _diag_mat(a: _Diagonals, v) -> Array:
+    """:func:`_mat` of a term given by its diagonals: each row's products added in the order
+    of the columns (the diagonals' offsets), as :func:`_mat` adds them with exact zeros
+    between them: the same sums, with the products of the nonzero diagonals alone."""
+    nx = v.shape[0]
+    total = np.zeros(np.broadcast_shapes(a[0][1].shape if a else (nx,), v.shape))
+    for o, dg in a:
+        lo, hi = max(0, -o), min(nx, nx - o)
+        total[lo:hi] += dg[lo:hi] * v[lo + o : hi + o]
+    return total
+
+
 def _mat(a: Array | None, v) -> Array | None:
     """Every row of ``a (rows, cols, ...)`` times the vector ``v``, summed over the columns in
-    order (:func:`_rows` for all the rows at once, the same sums); None when ``a`` is None."""
+    order (:func:`_rows` for all the rows at once, the same sums); None when ``a`` is None;
+    ``a`` given by its diagonals (:class:`_Diagonals`): :func:`_diag_mat`."""
+    if isinstance(a, _Diagonals):
+        return _diag_mat(a, v) if a else None
     if a is None or not a.shape[1]:  # none, or a block without states of its own
         return None
     total = a[:, 0] * v[0]
