@@ -105,6 +105,7 @@ def build_maps(sub, polys, terms, col, times, d: int) -> Array:
     span = _COEF_BLOCKS * block
     sparse = terms is not None and d > 4  # the blocks' rows by their own terms
     tmp = np.empty((d - 4, d + 1, block)) if sparse else None
+    piece_rows = BlockRows(terms, d) if sparse else None
     for lo0 in range(0, n_e, span):
         hi0 = min(n_e, lo0 + span)
         # the stage times as the DOP853 loop forms them, as offsets from the piece's start
@@ -113,8 +114,8 @@ def build_maps(sub, polys, terms, col, times, d: int) -> Array:
         coef = stage_rows(sub, polys, terms, c, s, d, accel_only=sparse)
         rows = varying = None
         if sparse:
-            rows = BlockRows(terms.take(c), d)
-            varying = rows.varying(np.arange(c.size), s)
+            rows = piece_rows.take(c)
+            varying = piece_rows.varying(c, s)
         for lo in range(lo0, hi0, block):
             hi = min(hi0, lo + block)
             part = slice(lo - lo0, hi - lo0)
@@ -139,7 +140,8 @@ def _block_stage(rows, varying, tmp, part):
 def stage_rows(lc, polys, terms, c, s, d: int, accel_only: bool = False):
     """The rows of ``A`` below the first two (:func:`step_maps_into`'s ``coef``) at the
     stage offsets ``s (N_STAGES, E)`` [s] of the entries whose cases are ``c``; with
-    ``accel_only`` the two acceleration rows alone (the ``states`` kernel's)."""
+    ``accel_only`` the two acceleration rows alone (the ``states`` kernel's); ``terms`` are
+    the pieces' (taken at ``c`` here)."""
     m11, nm12, nm21, m22, nc12, c22, f1, f2 = (horner([x[c] for x in p], s) for p in polys)
     det = m11 * m22 - nm12 * nm21
     i11, i12, i21, i22 = m22 / det, nm12 / det, nm21 / det, m11 / det
@@ -153,32 +155,34 @@ def stage_rows(lc, polys, terms, c, s, d: int, accel_only: bool = False):
         np.subtract(ia * nc12, ib * c22, out=coef[:, r, 3])
         np.add(ia * f1, ib * f2, out=coef[:, r, d])
     if terms is not None:
-        _block_rows(terms.take(c), s, (i11, i12, i21, i22), coef, d, accel_only)
+        _block_rows(terms, c, s, (i11, i12, i21, i22), coef, d, accel_only)
     return coef
 
 
-def _terms_at(terms, s, names) -> dict:
-    """The terms ``names`` at ``s (N_STAGES, E)``: a term constant in its piece (one power)
-    as a broadcast view ``(*rows, 1, E)`` of its coefficients (the values
-    :func:`shipmodel.solver.blocks.poly_at` gives, without their copy per stage)."""
+def _terms_at(terms, c, s, names) -> dict:
+    """The terms ``names`` of the entries whose pieces are ``c (E,)`` at ``s (N_STAGES, E)``
+    (only these terms taken at ``c``: a realisation's ``Ax`` is ``nx^2`` a piece): a term
+    constant in its piece (one power) as a broadcast view ``(*rows, 1, E)`` of its
+    coefficients (the values :func:`shipmodel.solver.blocks.poly_at` gives, without their
+    copy per stage)."""
     out = {}
     for name in names:
         a = getattr(terms, name)
         if a is None:
             out[name] = None
         elif a.shape[0] == 1:
-            out[name] = a[0][..., None, :]
+            out[name] = np.take(a[0], c, axis=-1)[..., None, :]
         else:
-            out[name] = poly_at(a, s)
+            out[name] = poly_at(np.take(a, c, axis=-1), s)
     return out
 
 
-def _block_rows(terms, s, inv, coef, d: int, accel_only: bool = False) -> None:
+def _block_rows(terms, c, s, inv, coef, d: int, accel_only: bool = False) -> None:
     """The blocks' part of the stage rows: ``-M^-1 (dK, dCd, Cx)`` and ``M^-1 dF`` added to
     the acceleration rows, and (unless ``accel_only``) the blocks' own rows ``[Xq, Xv, Ax,
     fx]``."""
     names = ("Cx", "dK", "dCd", "dF") + (() if accel_only else ("Xq", "Xv", "Ax", "fx"))
-    at = _terms_at(terms, s, names)
+    at = _terms_at(terms, c, s, names)
     i11, i12, i21, i22 = inv
     for r, (ia, ib) in enumerate(((i11, i12), (i21, i22))):
         for name, lo in (("dK", 0), ("dCd", 2)):

@@ -4,6 +4,8 @@ state) and the ``maps`` kernel (on a stage matrix)."""
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -63,7 +65,7 @@ class BlockRows:
         entries whose pieces are ``c``: ``(N_STAGES, nx, n_vary, E)``, or None."""
         if not self.vary:
             return None
-        t = self.terms.take(c)
+        t = self.terms
         parts = []
         for col in self.vary:
             if col < 2:
@@ -74,8 +76,19 @@ class BlockRows:
                 a = t.Ax[:, :, col - 4]
             else:
                 a = t.fx
+            a = np.take(a, c, axis=-1)  # this column alone at the entries
             parts.append(np.moveaxis(poly_at(a, s), 1, 0))  # (N_STAGES, nx, E)
         return np.stack(parts, axis=2)
+
+    def take(self, c) -> BlockRows:
+        """The rows of the entries whose pieces are ``c (E,)`` (the maps kernel's steps): the
+        same terms in the same order, their coefficients taken at ``c`` (the time-dependent
+        columns: :meth:`varying` of this object, with ``c``)."""
+        out = copy.copy(self)
+        out.dense = [(col, v[:, c]) for col, v in self.dense]
+        out.diags = [(o, v[:, c]) for o, v in self.diags]
+        out.terms = None
+        return out
 
     def apply(self, S, varying, w, a: int, out) -> None:
         """``x'`` at a stage state ``S (d + 1, a)`` into ``out (nx, a)``: every term's
