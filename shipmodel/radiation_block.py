@@ -22,10 +22,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .cases import LoadCases
+from .model import stiffness_entries, undamped_frequencies
 from .radiation import RadiationModel
 from .solver.blocks import StateBlock, Terms
 
-__all__ = ["PAD_RATE", "RadiationBlock", "radiation_block", "with_radiation"]
+__all__ = [
+    "PAD_RATE", "STABLE_FRACTION", "RadiationBlock", "modal_residues", "radiation_block",
+    "step_rates", "with_radiation",
+]  # fmt: skip
 
 Array = NDArray[np.float64]
 
@@ -33,16 +37,26 @@ Array = NDArray[np.float64]
 #: ``x' = -PAD_RATE x``, ``x(0) = 0``, not excited (zero ``Br``) and not seen (zero ``Cr``).
 PAD_RATE = 1.0
 
+#: The least step rate of a mode as a fraction of its pole's modulus (:func:`step_rates`):
+#: at the step rule's largest ``rho h`` (0.7 rad) every pole keeps ``|lambda h| <= 2``,
+#: inside DOP853's region of absolute stability (``|R(z)| <= 1`` for ``|z| <= 3.5``,
+#: ``Re z <= 0``).
+STABLE_FRACTION = 0.35
+#: A realisation whose eigenvectors are worse conditioned than this keeps its poles' moduli
+#: as its step rate (its modal residues would not be trustworthy).
+_MAX_COND = 1e8
+
 
 class RadiationBlock(StateBlock):
     """The radiation states ``xr`` of N cases: ``Ar (n, n, N)`` [1/s], ``Br (n, 2, N)``,
     ``Cr (2, n, N)`` (``Cr Br`` in the units of the hull's damping, ``Kr(t) = Cr exp(Ar t)
     Br``), ``n`` the largest order of the cases' models (the others padded with decoupled
-    states, :data:`PAD_RATE`)."""
+    states, :data:`PAD_RATE`); ``step_rate (N,)`` [1/s] the rate the step rule takes
+    (:meth:`rate`; :func:`step_rates`), by default the fastest pole's modulus ``rho``."""
 
     quantity_names: tuple[str, ...] = ()
 
-    def __init__(self, Ar: Array, Br: Array, Cr: Array) -> None:
+    def __init__(self, Ar: Array, Br: Array, Cr: Array, step_rate: Array | None = None) -> None:
         Ar, Br, Cr = (np.asarray(v, dtype=float) for v in (Ar, Br, Cr))
         n = Ar.shape[0]
         if Ar.shape[:2] != (n, n) or Br.shape[:2] != (n, 2) or Cr.shape[:2] != (2, n):
@@ -56,14 +70,20 @@ class RadiationBlock(StateBlock):
         eig = np.linalg.eigvals(np.moveaxis(Ar, -1, 0)) if n else np.zeros((Ar.shape[2], 0))
         #: the fastest rate of the states per case [1/s] (the largest pole's modulus)
         self.rho = np.abs(eig).max(axis=1, initial=0.0)
+        #: the rate [1/s] per case that the step rule takes for the states (:meth:`rate`)
+        self.step_rate = self.rho if step_rate is None else np.asarray(step_rate, dtype=float)
+        if self.step_rate.shape != self.rho.shape:
+            raise ValueError(
+                f"RadiationBlock: step_rate {self.step_rate.shape} for {self.rho.size} cases"
+            )
 
     def __len__(self) -> int:
         return int(self.Ar.shape[2])
 
     def take(self, idx) -> RadiationBlock:
         out = copy.copy(self)
-        out.Ar, out.Br, out.Cr, out.rho = (
-            np.take(v, idx, axis=-1) for v in (self.Ar, self.Br, self.Cr, self.rho)
+        out.Ar, out.Br, out.Cr, out.rho, out.step_rate = (
+            np.take(v, idx, axis=-1) for v in (self.Ar, self.Br, self.Cr, self.rho, self.step_rate)
         )
         return out
 
@@ -83,13 +103,17 @@ class RadiationBlock(StateBlock):
         )
 
     def rate(self, lc, mode, t: Array) -> Array:
-        """The largest pole's modulus [1/s], at every ``t``."""
-        return np.broadcast_to(self.rho, np.shape(t))
+        """The step rate ``step_rate`` [1/s] (by default the largest pole's modulus), at
+        every ``t``."""
+        return np.broadcast_to(self.step_rate, np.shape(t))
 
 
-def radiation_block(models: Sequence[RadiationModel]) -> RadiationBlock:
+def radiation_block(
+    models: Sequence[RadiationModel], step_rate: Array | None = None
+) -> RadiationBlock:
     """The block of N cases, one :class:`RadiationModel` each (the same object may repeat),
-    padded to the largest order with decoupled states ``x' = -PAD_RATE x``."""
+    padded to the largest order with decoupled states ``x' = -PAD_RATE x``; ``step_rate``
+    (N,) [1/s] as :class:`RadiationBlock` takes it."""
     if not models:
         raise ValueError("radiation_block: no models")
     nx = max(m.order for m in models)
@@ -104,7 +128,61 @@ def radiation_block(models: Sequence[RadiationModel]) -> RadiationBlock:
         br[:k], cr[:, :k] = m.Br, m.Cr
         distinct[id(m)] = (ar, br, cr)
     parts = [distinct[id(m)] for m in models]
-    return RadiationBlock(*(np.stack([p[i] for p in parts], axis=-1) for i in range(3)))
+    stacked = (np.stack([p[i] for p in parts], axis=-1) for i in range(3))
+    return RadiationBlock(*stacked, step_rate=step_rate)
+
+
+def modal_residues(model: RadiationModel) -> tuple[Array, Array] | None:
+    """The poles ``lambda_k`` [1/s] of a realisation and its modal residues ``R_k (n, 2, 2)``
+    (complex: ``Kr(t) = Cr exp(Ar t) Br = sum_k R_k exp(lambda_k t)``, ``R_k = (Cr v_k) (w_k
+    Br)``, ``v_k``, ``w_k`` its right and left eigenvectors), or None if the eigenvectors are
+    worse conditioned than ``1e8`` (or there are no states)."""
+    lam, V = np.linalg.eig(model.Ar)
+    if not lam.size or np.linalg.cond(V) > _MAX_COND:
+        return None
+    W = np.linalg.inv(V)
+    return lam, (model.Cr @ V).T[:, :, None] * (W @ model.Br)[:, None, :]
+
+
+def step_rates(models: Sequence[RadiationModel], cases: LoadCases) -> Array:
+    """The step rate [1/s] of each case's radiation states: the modulus of each pole
+    weighted by the mode's share of the hull's response, the largest over the modes.
+
+    A mode's state ``x_k`` is forced by the hull's velocity, ``|x_k| <= |w_k Br| |q'| /
+    |Re lambda_k|``, and reaches the hull only through its force ``Cr v_k x_k``; with
+    ``|q'| ~ w_h |q|`` (``w_h`` the higher undamped frequency of the hull at ``M_inf``
+    [rad/s]) against the restoring force ``~ M_inf w_h^2 |q|``, an error of ``x_k`` reaches
+    the hull's states scaled by the share ``s_k = max_ij |R_k[i, j]| / (|Re lambda_k| w_h
+    sqrt(M_ii M_jj))`` (``M = M_inf``). The step rule's error model ``C (rho h)^8`` for the
+    mode, times its share, is the model at ``rho_k = |lambda_k| s_k^(1/8)``: the step rate is
+    ``max_k |lambda_k| min(1, max(s_k^(1/8), STABLE_FRACTION))`` (:data:`STABLE_FRACTION`:
+    every pole inside DOP853's region of stability), and at least ``STABLE_FRACTION *
+    PAD_RATE`` for the padding states. A realisation with ill-conditioned eigenvectors keeps
+    its poles' moduli."""
+    K = [np.asarray(k, dtype=float) for k in stiffness_entries(cases)]
+    out = np.full(len(cases), STABLE_FRACTION * PAD_RATE)
+    groups: dict[int, list[int]] = {}
+    for i, m in enumerate(models):
+        groups.setdefault(id(m), []).append(i)
+    for idx in groups.values():
+        m, idx = models[idx[0]], np.asarray(idx)
+        modes = modal_residues(m)
+        if modes is None:
+            rate = np.abs(np.linalg.eigvals(m.Ar)).max(initial=0.0)
+            out[idx] = np.maximum(out[idx], rate)
+            continue
+        lam, residue = modes
+        M = m.M_inf
+        ones = np.ones(idx.size)
+        _, w_h = undamped_frequencies(tuple(x * ones for x in M.ravel()), [k[idx] for k in K])
+        scale = np.sqrt(np.outer(np.diag(M), np.diag(M)))  # (2, 2)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            share = (np.abs(residue) / scale).max(axis=(1, 2))[:, None] / (
+                np.abs(lam.real)[:, None] * w_h[None, :]
+            )  # (modes, cases)
+        frac = np.clip(np.nan_to_num(share, nan=1.0, posinf=1.0) ** 0.125, STABLE_FRACTION, 1.0)
+        out[idx] = np.maximum(out[idx], (np.abs(lam)[:, None] * frac).max(axis=0))
+    return out
 
 
 def with_radiation(
@@ -128,5 +206,5 @@ def with_radiation(
         cases,
         a=m_inf[0, 0].copy(), d=-m_inf[0, 1], D=-m_inf[1, 0], A=m_inf[1, 1].copy(),
         b=zero, e=zero.copy(), E=zero.copy(), B=zero.copy(),
-        blocks=tuple(cases.blocks) + (radiation_block(models),),
+        blocks=tuple(cases.blocks) + (radiation_block(models, step_rates(models, cases)),),
     )  # fmt: skip
