@@ -2,8 +2,15 @@
 
 Oracles: invariances of the one driver (a case alone and padded by a companion case with more
 loads, bit for bit; its two step calibrations, to rtol), the per-case DOP853 reference of
-:mod:`shipmodel.loads` at rtol 1e-12, the static equilibrium of the loaded hull, and the
-hand-derived moment ``m h a`` of a driven load on a locked (very stiff) hull.
+:mod:`shipmodel.loads` at rtol 1e-12 (1e-13 for the accuracy targets), the static equilibrium
+of the loaded hull, and the hand-derived moment ``m h a`` of a driven load on a locked (very
+stiff) hull.
+
+The reference's series are computed once and stored (``tests/oracle/loads_reference.npz``,
+``python -m tests.oracle.generate_loads``; about 15 CPU-s); each test checks that its cases
+and sample times are the stored ones, and
+:func:`test_the_stored_references_are_what_the_reference_solver_gives` reruns the reference
+on one case of each set.
 """
 
 from __future__ import annotations
@@ -15,8 +22,8 @@ import pytest
 
 from shipmodel import METRICS, CaseArrays, LoadCases, SolverSettings, paper_ship, solve, solve_batch
 from shipmodel.loads import DeckLoad as DL
-from shipmodel.loads import solve_reference_loads
 from shipmodel.solver import DEPARTURES
+from tests.oracle import generate_loads
 
 SHIP = paper_ship()
 TAU = np.linspace(0.0, 2.0, 161)
@@ -47,6 +54,27 @@ PATHS = {
     ],
     "free_rolling": [DL("mass", 30.0, 2.0, a=25.0, t_start=0.3, h=3.0)],
 }
+
+
+class _Stored:
+    """A stored reference run (:mod:`tests.oracle.generate_loads`) with the attributes of
+    :class:`shipmodel.loads.LoadsResult` that the tests read."""
+
+    def __init__(self, arrays: dict[str, np.ndarray]):
+        self.t, self.z, self.theta, self.P = (arrays[k] for k in ("t", "z", "theta", "P"))
+        self.z_st, self.theta_st = float(arrays["z_st"]), float(arrays["theta_st"])
+        self.separated = arrays["separated"].tolist()
+        self.t_sep, self.t_leave = arrays["t_sep"], arrays["t_leave"]
+
+
+def _reference(name: str, case: str, loads: list[DL], metrics, i: int) -> _Stored:
+    """The stored reference of ``case`` in set ``name``, sampled where the test samples the
+    batch solver's case ``i``: its ``t1`` and ``t_end`` must still be the stored ones (to
+    rounding: they are kinematics and the free window, not integrated)."""
+    got = generate_loads.stored(f"{name}/{case}", loads)
+    for k in ("t1", "t_end"):
+        np.testing.assert_allclose(metrics[k][i], got[k], rtol=1e-12, err_msg=(name, case, k))
+    return _Stored(got)
 
 
 def _single_cases(extra: list[list[DL]] | None = None) -> LoadCases:
@@ -101,7 +129,7 @@ def test_the_several_loads_calibration_agrees_with_the_paper_models_own():
 @pytest.mark.parametrize("theta_term", [False, True])
 def test_every_path_against_the_reference_solver(theta_term):
     """Series, contact forces, losses of contact and departures of each kind of case against
-    DOP853 at rtol 1e-12, per case: within 1e-8 of their scales."""
+    DOP853 at rtol 1e-12 (stored), per case: within 1e-8 of their scales."""
     names = list(PATHS)
     res = solve(
         LoadCases.from_cases(SHIP, list(PATHS.values())),
@@ -112,11 +140,8 @@ def test_every_path_against_the_reference_solver(theta_term):
     for i, name in enumerate(names):
         loads = PATHS[name]
         n = len(loads)
-        t = TAU * res.metrics["t1"][i]
-        t = t[t <= res.metrics["t_end"][i]]
-        ref = solve_reference_loads(
-            SHIP, loads, t_end=res.metrics["t_end"][i], rtol=1e-12, times=t, theta_term=theta_term
-        )
+        ref = _reference(f"paths{int(theta_term)}", name, loads, res.metrics, i)
+        t = ref.t
         q = t.size
         z_scale, th_scale = abs(ref.z_st), abs(ref.theta_st)
         np.testing.assert_allclose(res.series["z"][i, :q], ref.z, rtol=0, atol=1e-8 * z_scale)
@@ -149,21 +174,19 @@ def test_the_refined_extrema_match_a_dense_reference():
     dense (20001-sample) reference series: within the sampling error, 1e-6."""
     loads = PATHS["sequence"]
     res = solve(LoadCases.from_cases(SHIP, [loads]))
-    t_c = res.metrics["t1"][0]
-    # the contact forces jump where a catapult starts (sample both sides) and end where a load
-    # departs (sample that instant, which counts as contact)
-    jumps = np.array([ld.t_start for ld in loads])
-    leave = res.load_metrics["t_leave"][0]
-    times = np.union1d(np.linspace(0, t_c, 20001), np.r_[jumps - 1e-10, jumps + 1e-10, leave])
-    ref = solve_reference_loads(SHIP, loads, rtol=1e-12, times=times)
-    assert res.metrics["z_max_norm"][0] == pytest.approx(ref.z.max() / ref.z_st, abs=1e-6)
-    th = ref.theta / ref.theta_st
-    assert res.metrics["theta_min_norm"][0] == pytest.approx(th.min(), abs=1e-6)
-    for i, ld in enumerate(loads):
-        on = ref.P[i] != 0
-        ratio = ref.P[i][on] / (ld.m * SHIP.g0)
-        assert res.load_metrics["P_max_ratio"][0, i] == pytest.approx(ratio.max(), abs=1e-6)
-        assert res.load_metrics["P_min_ratio"][0, i] == pytest.approx(ratio.min(), abs=1e-6)
+    # the stored extremes over the contact phase (tests.oracle.generate_loads.dense_times: the
+    # contact forces jump where a catapult starts, sampled both sides, and end where a load
+    # departs, that instant sampled, which counts as contact), sampled to the solver's t1 and
+    # departures: they must be the stored ones
+    ref = generate_loads.stored("dense", loads)
+    np.testing.assert_allclose(res.metrics["t1"][0], ref["t1"], rtol=1e-12)
+    np.testing.assert_allclose(res.load_metrics["t_leave"][0], ref["t_leave"], rtol=1e-12)
+    assert res.metrics["z_max_norm"][0] == pytest.approx(float(ref["z_max_norm"]), abs=1e-6)
+    assert res.metrics["theta_min_norm"][0] == pytest.approx(float(ref["theta_min_norm"]), abs=1e-6)
+    lm = res.load_metrics
+    for i in range(len(loads)):
+        assert lm["P_max_ratio"][0, i] == pytest.approx(ref["P_max_ratio"][i], abs=1e-6)
+        assert lm["P_min_ratio"][0, i] == pytest.approx(ref["P_min_ratio"][i], abs=1e-6)
 
 
 def test_two_half_loads_at_one_place_and_speed_are_one_load():
@@ -272,21 +295,15 @@ def test_a_case_does_not_depend_on_its_batch(name):
 @pytest.mark.slow
 def test_every_path_meets_each_accuracy_target():
     """At rtol 1e-6, 1e-8 and 1e-10, the states and the contact forces of every kind of case
-    stay within rtol of their scales (the reference: DOP853 at rtol 1e-13). This is the
+    stay within rtol of their scales (the reference: DOP853 at rtol 1e-13, stored). This is the
     calibration of the step rule in shipmodel.loads_batch, held as a test."""
-    tau = np.linspace(0.0, 2.0, 121)
+    tau = generate_loads.SETS["targets"][1]
     cases = LoadCases.from_cases(SHIP, list(PATHS.values()))
-    refs = {}
     for rtol in (1e-6, 1e-8, 1e-10):
         res = solve(cases, SolverSettings(rtol=rtol), tau=tau)
         for i, (name, loads) in enumerate(PATHS.items()):
-            t = tau * res.metrics["t1"][i]
-            t = t[t <= res.metrics["t_end"][i]]
-            if name not in refs:
-                refs[name] = solve_reference_loads(
-                    SHIP, loads, t_end=res.metrics["t_end"][i], rtol=1e-13, times=t
-                )
-            ref, q = refs[name], t.size
+            ref = _reference("targets", name, loads, res.metrics, i)
+            q = ref.t.size
             w = SHIP.g0 * max(ld.m for ld in loads)
             err = max(
                 np.max(np.abs(res.series["z"][i, :q] - ref.z)) / abs(ref.z_st),
@@ -324,16 +341,14 @@ def _random_cases(n: int, seed: int) -> list[list[DL]]:
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2])
 def test_random_cases_against_the_reference_solver(seed):
-    """Random mixtures in one padded batch, each case against DOP853 at rtol 1e-12: states
+    """Random mixtures in one padded batch, each case against DOP853 at rtol 1e-12 (stored): states
     and contact forces within 1e-7 of their scales, the same losses of contact."""
     cases = _random_cases(10, seed)
-    tau = np.linspace(0.0, 2.0, 61)
+    tau = generate_loads.SETS[f"random{seed}"][1]
     res = solve(LoadCases.from_cases(SHIP, cases), tau=tau)
     for i, loads in enumerate(cases):
-        t = tau * res.metrics["t1"][i]
-        t = t[t <= res.metrics["t_end"][i]]
-        ref = solve_reference_loads(SHIP, loads, t_end=res.metrics["t_end"][i], rtol=1e-12, times=t)
-        q, n = t.size, len(loads)
+        ref = _reference(f"random{seed}", str(i), loads, res.metrics, i)
+        q, n = ref.t.size, len(loads)
         np.testing.assert_allclose(res.series["z"][i, :q], ref.z, atol=1e-7 * abs(ref.z_st))
         np.testing.assert_allclose(
             res.series["theta"][i, :q], ref.theta, atol=1e-7 * abs(ref.theta_st)
@@ -364,3 +379,24 @@ def test_normalised_results_do_not_depend_on_the_unit_system():
     np.testing.assert_allclose(metric.metrics["tau_z_max"], us.metrics["tau_z_max"], rtol=1e-6)
     np.testing.assert_allclose(metric.metrics["t1"], us.metrics["t1"], rtol=1e-12)
     np.testing.assert_allclose(metric.metrics["z_st"], us.metrics["z_st"] * FT, rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("name", "case"), [("paths1", "launch"), ("targets", "landing"), ("random1", "3")]
+)
+def test_the_stored_references_are_what_the_reference_solver_gives(name, case):
+    """A case of the stored sets (each kind: 1e-12 with eq. 16's term, 1e-13, a random
+    mixture) rerun by the reference solver as the generator runs it
+    (tests/oracle/generate_loads.py): every array equal to the stored one within 1e-11 of its
+    scale (the same code on the same inputs: bit for bit on one machine; 1e-11 leaves room for
+    another BLAS or libm's rounding, a thousandth of the 1e-8 the tests hold the solver to)."""
+    fresh = generate_loads.compute_set(name, only=case)
+    loads = generate_loads.cases(name)[case]
+    kept = generate_loads.stored(f"{name}/{case}", loads)
+    assert {k[len(case) + 1 :] for k in fresh} == set(kept)
+    for k, v in fresh.items():
+        k = k[len(case) + 1 :]
+        v, w = np.asarray(v, float), np.asarray(kept[k], float)
+        finite = np.abs(w[np.isfinite(w)])
+        scale = finite.max() if finite.size else 0.0
+        np.testing.assert_allclose(v, w, rtol=0, atol=1e-11 * scale, equal_nan=True, err_msg=k)
