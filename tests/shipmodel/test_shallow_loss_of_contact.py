@@ -47,6 +47,7 @@ from shipmodel.loads import (
 )
 from shipmodel.model import stiffness_entries
 from shipmodel.reference import first_loss_of_contact
+from tests.oracle import generate_shallow
 
 SHIP = paper_ship()
 V_REF = math.sqrt(SHIP.L * SHIP.g0)  # [ft/s]
@@ -113,16 +114,31 @@ def _brute_force(loads: list[DeckLoad], max_step: float = 5e-4) -> float:
     return float(sol.t_events[0][0]) if sol.t_events[0].size else math.nan
 
 
-@pytest.fixture(scope="module")
-def brute() -> dict[str, float]:
-    """The brute force's loss of contact [s] of each case (NaN: none)."""
-    cases = {
+def brute_cases() -> dict[str, list[DeckLoad]]:
+    """The cases of the brute force: the dips and the slower cases that keep contact."""
+    return {
         "one": _one(V_DIP),
         "one_attached": _one(V_ATTACHED),
         "two": _two(V_DIP_TWO),
         "two_attached": _two(V_ATTACHED_TWO),
     }
-    return {name: _brute_force(loads) for name, loads in cases.items()}
+
+
+@pytest.fixture(scope="module")
+def brute() -> dict[str, float]:
+    """The brute force's loss of contact [s] of each case (NaN: none), computed once and
+    stored (``python -m tests.oracle.generate_shallow``: 6 CPU-s);
+    :func:`test_the_stored_brute_force_is_what_it_gives` reruns it on one case."""
+    return generate_shallow.stored(SHIP, brute_cases())
+
+
+@pytest.mark.slow
+def test_the_stored_brute_force_is_what_it_gives(brute):
+    """The brute force rerun on the one-load dip equals the stored crossing within a thousandth
+    of the tolerance it is compared with (TAU_TOL_REF in tau; the same code: bit for bit on one
+    machine)."""
+    t1 = SHIP.L / V_DIP  # the load's passage from the stern [s]
+    assert abs(_brute_force(_one(V_DIP)) - brute["one"]) <= 1e-3 * TAU_TOL_REF * t1
 
 
 # --- the search on functions whose dips are known --------------------------------------------
