@@ -111,3 +111,45 @@ def mixtures(draw, max_loads: int = 4, spread: float = 0.3, model: str | None = 
     ship = draw(ships(spread))
     n = draw(st.integers(1, max_loads))
     return ship, [draw(deck_loads(ship, model=model)) for _ in range(n)]
+
+
+
+def random_mixtures(n: int, seed: int, max_loads: int = 4, spread: float = 0.3):
+    """``n`` draws of :func:`mixtures` from a seeded generator instead of Hypothesis (for a
+    stored oracle: the same draws every run): a ship with every coefficient within
+    +-``spread`` of the paper's and 1 to ``max_loads`` loads, each drawn over the ranges of
+    :func:`deck_loads` (motions and models uniform), as ``(ship, [DeckLoad, ...])``."""
+    from shipmodel.loads import DeckLoad
+
+    rng = np.random.default_rng(seed)
+
+    def u(lo: float, hi: float) -> float:
+        return float(rng.uniform(lo, hi))
+
+    def sign() -> float:
+        return -1.0 if rng.random() < 0.5 else 1.0
+
+    out = []
+    for _ in range(n):
+        ship = perturbed_ship({k: u(1 - spread, 1 + spread) for k in COEFFICIENTS})
+        v_ref = float(np.sqrt(ship.L * ship.g0))
+        g_scale = ship.g0 / 32.2
+        loads = []
+        for _ in range(int(rng.integers(1, max_loads + 1))):
+            motion = MOTIONS[int(rng.integers(len(MOTIONS)))]
+            model = "mass" if rng.random() < 0.5 else "force"
+            x0 = u(0.05, 0.85) * ship.L
+            kw: dict = dict(h=u(0.1, 3.0) * ship.L / 19.2, driven=bool(rng.random() < 0.5))
+            if motion == "constant":
+                kw["v0"] = sign() * u(0.08, 1.6) * v_ref
+            elif motion == "take_off":
+                kw.update(v0=u(0.0, 0.4) * v_ref, a=u(5.0, 40.0) * g_scale)
+            elif motion == "roll_out":
+                v0 = u(0.4, 1.2) * v_ref
+                stop = u(0.1, 0.95) * (ship.L - x0)  # where it parks, from x0 [ft]
+                kw.update(v0=v0, a=-(v0 * v0) / (2.0 * stop))
+            else:
+                kw.update(t_start=u(0.1, 2.0), a=sign() * u(5.0, 40.0) * g_scale)
+            loads.append(DeckLoad(model, u(0.01, 0.2) * ship.a, x0, **kw))
+        out.append((ship, loads))
+    return out

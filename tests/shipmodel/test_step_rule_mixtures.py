@@ -12,9 +12,17 @@ error, below 1e-12 of the quantity's scale).
 
 The calibration cases' states and forces at rtol 1e-6, 1e-8, 1e-10 are held by
 ``test_loads_batch.py::test_every_path_meets_each_accuracy_target``; this file adds their
-metrics, and random mixtures (Hypothesis: 1-4 loads, masses and forces, every kind of motion,
-``h > 0``, driven or not, ships within +-30 % of eq. 22 in every coefficient) for states,
-forces and metrics.
+metrics, and random mixtures (1-4 loads, masses and forces, every kind of motion, ``h > 0``,
+driven or not, ships within +-30 % of eq. 22 in every coefficient) for states, forces and
+metrics.
+
+The oracle of the calibration cases, of 24 seeded random mixtures
+(:func:`tests.strategies.random_mixtures`) and of the heavy fast loads is computed once and
+stored (``tests/oracle/mixtures_reference.npz``, ``python -m tests.oracle.generate_mixtures``:
+about 45 CPU-s), with the oracle's state around the batch solver's extrema for the check of
+their instants (the oracle is run here whenever the solver's instant leaves its stored
+window); three more mixtures are drawn by Hypothesis on every run and judged against the
+oracle run then, and one stored case is recomputed and compared with its stored arrays.
 
 Measured on 80 random draws while writing this (worst over the draws): states and forces
 0.004, 0.022, 0.13 rtol at rtol 1e-6, 1e-8, 1e-10 (the last is the oracle's own error: the
@@ -44,6 +52,7 @@ from shipmodel import (
     solve_reference,
 )
 from shipmodel.loads import DeckLoad
+from tests.oracle import generate_mixtures
 from tests.oracle.reference import reference_metrics as stored_reference_metrics
 from tests.shipmodel.reference_metrics import reference_metrics
 from tests.shipmodel.test_loads_batch import PATHS
@@ -109,9 +118,26 @@ class Measured:
     grazing: bool = False
 
 
-def measure(ship, loads: list[DeckLoad], general: bool = False) -> Measured:
-    """Solve one case by :func:`shipmodel.solve` at every rtol (``general``: through the
-    several-loads integrator even if it is one constant-speed load) and by the oracle once."""
+@dataclass
+class Oracle:
+    """The oracle of one case: its series on the test's times (``z`` [ft], ``theta`` [rad],
+    ``P`` [lbf] per load), its metrics and per-load metrics (as
+    :class:`tests.shipmodel.reference_metrics.ReferenceRun`'s), and its ``z`` and ``theta``
+    at the instants of the batch solver's extrema (``at``, see :func:`instants`)."""
+
+    z: np.ndarray
+    theta: np.ndarray
+    P: np.ndarray
+    metrics: dict
+    load_metrics: dict
+    at_z: np.ndarray
+    at_theta: np.ndarray
+
+
+def solve_all(ship, loads: list[DeckLoad], general: bool = False) -> dict:
+    """The case solved by :func:`shipmodel.solve` at every rtol of :data:`ALL_RTOLS`
+    (``general``: through the several-loads integrator even if it is one constant-speed
+    load)."""
     cases = LoadCases.from_cases(ship, [loads])
     res = {
         r: solve(cases, SolverSettings(rtol=r), tau=TAU, general=general)
@@ -121,29 +147,60 @@ def measure(ship, loads: list[DeckLoad], general: bool = False) -> Measured:
     for r in ALL_RTOLS:  # the kinematic time scale and the run do not depend on rtol
         assert res[r].metrics["t1"][0] == m0["t1"][0]
         assert res[r].metrics["t_end"][0] == m0["t_end"][0]
+    return res
+
+
+def instants(res: dict) -> tuple[float, float, np.ndarray, np.ndarray]:
+    """``t1``, ``t_end`` [s], the series' times and, for each rtol of :data:`METRIC_RTOLS`,
+    the instants [s] of the batch solver's heave and pitch extrema (their instants are
+    metrics too: the oracle's state there must be the extremum, to the metric tolerance)."""
+    m0 = res[ALL_RTOLS[0]].metrics
     t1, t_end = float(m0["t1"][0]), float(m0["t_end"][0])
     t = TAU * t1
     t = t[t <= t_end]
-    # the oracle's state where the batch solver puts its extrema (their instants are metrics
-    # too: the state there must be the extremum, to the metric tolerance)
-    instants = ("tau_z_max", "tau_theta_absmax")
-    at = np.array([res[r].metrics[k][0] * t1 for r in METRIC_RTOLS for k in instants])
+    keys = ("tau_z_max", "tau_theta_absmax")
+    at = np.array([res[r].metrics[k][0] * t1 for r in METRIC_RTOLS for k in keys])
+    return t1, t_end, t, at
+
+
+def live_oracle(ship, loads: list[DeckLoad], t_end: float, t: np.ndarray, at: np.ndarray):
+    """The oracle run now (:func:`tests.shipmodel.reference_metrics.reference_metrics`)."""
     ref = reference_metrics(ship, loads, t_end, times=t, extra=at, rtol=REF_RTOL)
-    s, rm, rl = ref.series, ref.metrics, ref.load_metrics
-    n, q = len(loads), t.size
+    s = ref.series
+    return Oracle(s.z, s.theta, s.P, ref.metrics, ref.load_metrics, ref.at.z, ref.at.theta)
+
+
+def measure(ship, loads: list[DeckLoad], general: bool = False, stored: str | None = None):
+    """Solve one case at every rtol and judge it against the oracle: the stored one of case
+    ``stored`` (``set/case`` of ``tests/oracle/mixtures_reference.npz``) if given and if the
+    batch solver's extrema lie within its stored windows, else the oracle run now."""
+    res = solve_all(ship, loads, general)
+    t1, t_end, t, at = instants(res)
+    oracle = None
+    if stored is not None:
+        oracle = generate_mixtures.stored_oracle(stored, ship, loads, t1, t_end, at)
+    if oracle is None:
+        oracle = live_oracle(ship, loads, t_end, t, at)
+    return judge(res, oracle, ship, loads, t1)
+
+
+def judge(res: dict, ref: Oracle, ship, loads: list[DeckLoad], t1: float) -> Measured:
+    """What the solutions ``res`` (by rtol) give against the oracle."""
+    rm, rl = ref.metrics, ref.load_metrics
+    n, q = len(loads), ref.z.size
     out = Measured()
     out.grazing = any(
         not sep and p < GRAZE for sep, p in zip(rl["separated"], rl["P_min_ratio"], strict=True)
     )
-    z_scale, th_scale = np.max(np.abs(s.z)), np.max(np.abs(s.theta))
+    z_scale, th_scale = np.max(np.abs(ref.z)), np.max(np.abs(ref.theta))
     weight = np.array([ld.m * ship.g0 for ld in loads])[:, None]
     gone = np.where(rl["separated"], rl["t_sep"], rl["t_leave"])
     for r in ALL_RTOLS:
         b = res[r]
         err = max(
-            np.max(np.abs(b.series["z"][0, :q] - s.z)) / z_scale,
-            np.max(np.abs(b.series["theta"][0, :q] - s.theta)) / th_scale,
-            np.max(np.abs(b.load_series["P"][0, :n, :q] - s.P) / weight),
+            np.max(np.abs(b.series["z"][0, :q] - ref.z)) / z_scale,
+            np.max(np.abs(b.series["theta"][0, :q] - ref.theta)) / th_scale,
+            np.max(np.abs(b.load_series["P"][0, :n, :q] - ref.P) / weight),
         )
         out.state[r] = float(err / r)
         lm = b.load_metrics
@@ -166,7 +223,7 @@ def measure(ship, loads: list[DeckLoad], general: bool = False) -> Measured:
         out.metrics[r] = errs
     k = 0
     for r in METRIC_RTOLS:
-        zt, tht = ref.at.z[k] / rm["z_st"], ref.at.theta[k + 1] / rm["theta_st"]
+        zt, tht = ref.at_z[k] / rm["z_st"], ref.at_theta[k + 1] / rm["theta_st"]
         k += 2
         # abs: the oracle's state there above its own maximum would be the oracle's fault
         out.metrics[r]["tau_z_max"] = abs(rm["z_max_norm"] - zt) / _metric_scale("z_max_norm", rm)
@@ -196,15 +253,18 @@ def check_force_metrics(m: Measured) -> None:
 
 
 # --- random mixtures ------------------------------------------------------------------------
-# Each draw costs one oracle run (~0.3-1 s: DOP853 at rtol 1e-12, per case) and six batch
-# solves, which measure every claim at once: so each draw is held to all three claims (24
-# draws per claim, as when each claim drew its own 4 and a fourth test 20 more for all three:
-# 32 oracle runs then, 24 now).
+# Each draw costs one oracle run (~0.3-1 s: DOP853 at rtol 1e-12, per case, two or three
+# times) and six batch solves, which measure every claim at once: so each draw is held to all
+# three claims. The oracle of RANDOM[0] seeded draws is stored (tests/oracle/
+# generate_mixtures.py); LIVE_DRAWS more are drawn by Hypothesis and judged against the oracle
+# run now (new draws on every local run; the oracle's own code path kept live).
+
+RANDOM_DRAWS = generate_mixtures.cases("random")
+LIVE_DRAWS = 3
 
 
-@settings(max_examples=24, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(mixtures())
-def test_random_mixtures_hold_every_accuracy_target(case):
+@pytest.mark.parametrize("case", list(RANDOM_DRAWS))
+def test_stored_random_mixtures_hold_every_accuracy_target(case):
     """Series of z, theta and every load's contact force on 121 times of tau in [0, 2]
     within rtol of their scales (the largest |z| and |theta| of the oracle over the run,
     which is the static response up to the dynamic amplification; each load's weight) at
@@ -213,7 +273,23 @@ def test_random_mixtures_hold_every_accuracy_target(case):
     t1), each load's departure or loss-of-contact instant, and the instants of the heave and
     pitch extrema (the oracle's state there equals the extremum) within 1e-6 of their scales,
     with the same losses of contact; each load's P_min_ratio and P_max_ratio within 10 rtol
-    of the oracle's at rtol 1e-6, 1e-8 and 1e-11."""
+    of the oracle's at rtol 1e-6, 1e-8 and 1e-11. The draws of
+    :func:`tests.strategies.random_mixtures` (the ranges of ``mixtures``) against the stored
+    oracle; a draw with a load that only grazes zero is not judged (as below), and none of
+    the stored seed's does."""
+    ship, loads, _ = RANDOM_DRAWS[case]
+    m = measure(ship, loads, stored=f"random/{case}")
+    assert not m.grazing, "a grazing draw: pick another seed in tests/oracle/generate_mixtures"
+    check_states(m)
+    check_metrics(m)
+    check_force_metrics(m)
+
+
+@settings(max_examples=LIVE_DRAWS, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(mixtures())
+def test_random_mixtures_hold_every_accuracy_target(case):
+    """As above, on draws of the Hypothesis strategy ``mixtures``, against the oracle run
+    now."""
     m = measure(*case)
     assume(not m.grazing)
     check_states(m)
@@ -221,12 +297,30 @@ def test_random_mixtures_hold_every_accuracy_target(case):
     check_force_metrics(m)
 
 
+def test_the_stored_oracle_is_what_the_oracle_gives():
+    """One stored case (the calibration case ``stern``) recomputed as the generator computes
+    it: every array within 1e-11 of its scale (the same code on the same inputs: bit for bit
+    on one machine; 1e-11 leaves room for another BLAS or libm's rounding, far below the
+    1e-6 and 1e-8 rtol the tests judge with)."""
+    ship, loads, general = generate_mixtures.cases("paths")["stern"]
+    fresh = generate_mixtures.compute_case(ship, loads, general)
+    with np.load(generate_mixtures.OUT) as f:
+        kept = {k[len("paths/stern/") :]: f[k] for k in f.files if k.startswith("paths/stern/")}
+    assert set(fresh) == set(kept)
+    for k, v in fresh.items():
+        v, w = np.asarray(v, float), np.asarray(kept[k], float)
+        finite = np.abs(w[np.isfinite(w)])
+        scale = finite.max() if finite.size else 0.0
+        np.testing.assert_allclose(v, w, rtol=0, atol=1e-11 * scale, equal_nan=True, err_msg=k)
+
+
 # --- the calibration cases --------------------------------------------------------------------
 
 
 @pytest.fixture(scope="module")
 def calibration() -> dict[str, Measured]:
-    return {name: measure(SHIP, loads) for name, loads in PATHS.items()}
+    """The calibration cases against their stored oracle."""
+    return {name: measure(SHIP, loads, stored=f"paths/{name}") for name, loads in PATHS.items()}
 
 
 @pytest.mark.parametrize("name", list(PATHS))
@@ -310,9 +404,10 @@ def test_one_heavy_fast_load_holds_contact_force_metrics_to_10_rtol(name):
 def test_heavy_fast_loads_through_the_several_loads_integrator_hold_every_target(name):
     """The same heavy fast loads through the several-loads integrator (``general=True``),
     whose step rule budgets the whole run: states and forces within rtol, every metric within
-    1e-6, contact-force metrics within 10 rtol, against the several-loads oracle."""
-    ship, load, _ = HEAVY_FAST[name]
-    m = measure(ship, [DeckLoad("mass", load.m, load.x0, load.v0)], general=True)
+    1e-6, contact-force metrics within 10 rtol, against the several-loads oracle (stored:
+    ``DeckLoad("mass", m, x0, v0)`` of HEAVY_FAST's load)."""
+    ship, loads, general = generate_mixtures.cases("heavy")[name]
+    m = measure(ship, loads, general=general, stored=f"heavy/{name}")
     check_states(m)
     check_metrics(m)
     check_force_metrics(m)
