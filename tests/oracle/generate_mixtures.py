@@ -44,7 +44,7 @@ SCRIPT = "tests.oracle.generate_mixtures"
 #: the random draws: (number, seed) of tests.strategies.random_mixtures
 RANDOM = (24, 20261218)
 HALF_WIDTH = 0.01  # [s] the windows around the solver's extrema
-SPACING = 1e-4  # [s] their samples
+SPACING = 2e-4  # [s] their samples
 #: the Hermite interpolant's largest error between the samples allowed here, of the scale
 HERMITE_TOL = 1e-10
 
@@ -68,10 +68,15 @@ def cases(name: str) -> dict[str, tuple]:
 
 
 def _windows(at: np.ndarray, t_end: float) -> list[np.ndarray]:
-    """A window of 2 HALF_WIDTH around each instant, moved inside [0, t_end] at an end."""
+    """A window of 2 HALF_WIDTH around each instant (one for instants within HALF_WIDTH / 2
+    of an earlier one: the same extremum at two rtols), moved inside [0, t_end] at an end."""
     n = int(round(2 * HALF_WIDTH / SPACING)) + 1
-    return [np.linspace(lo, lo + 2 * HALF_WIDTH, n)
-            for lo in np.clip(at - HALF_WIDTH, 0.0, t_end - 2 * HALF_WIDTH)]  # fmt: skip
+    centres: list[float] = []
+    for c in at:
+        if all(abs(c - x) > 0.5 * HALF_WIDTH for x in centres):
+            centres.append(float(c))
+    starts = np.clip(np.array(centres) - HALF_WIDTH, 0.0, t_end - 2 * HALF_WIDTH)
+    return [np.linspace(lo, lo + 2 * HALF_WIDTH, n) for lo in starts]
 
 
 def compute_case(ship, loads: list[DeckLoad], general: bool) -> dict[str, np.ndarray]:
