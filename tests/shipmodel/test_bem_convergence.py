@@ -3,13 +3,14 @@
 Oracle: ``tests/oracle/bem_reference.json``, the Table 1 and Wigley hulls solved on meshes of
 4800 hull panels (three times ``DEFAULT_PANELS``, 0.58 times the panel size), written once by
 ``tests/oracle/bem_reference.py`` (about fifteen minutes). The test solves the default mesh at the
-same frequencies (``w sqrt(L/g0)`` from 1 to 6 for Table 1; 2, 3, 5 for the Wigley hull) and
-holds it to the reference within 2 %: ``a`` and ``A`` (hull plus added inertia) pointwise, the
-added parts ``a - rho_w nabla`` and ``A - k_yy^2 rho_w nabla`` and the damping ``b``, ``B``
-relative to each one's largest value over the frequencies (the damping falls to a few per
-cent of its peak at the high end, where its relative error grows), and the couplings
-``d, e, D, E`` relative to ``sqrt(A33 A55)`` and ``sqrt(B33 B55)``. This is the one slow
-test of the panel code (about a minute on two loaded cores). It also holds the README's table
+same frequencies (``w sqrt(L/g0)`` from 2 to 6 for Table 1, see :data:`CHECKED`; 2, 3, 5 for
+the Wigley hull) and holds it to the reference within 2 %: ``a`` and ``A`` (hull plus added
+inertia) pointwise, the added parts ``a - rho_w nabla`` and ``A - k_yy^2 rho_w nabla`` and
+the damping ``b``, ``B`` relative to each one's largest value over the frequencies (the
+damping falls to a few per cent of its peak at the high end, where its relative error
+grows), and the couplings ``d, e, D, E`` relative to ``sqrt(A33 A55)`` and
+``sqrt(B33 B55)``. This is the one slow test of the panel code (about 20 CPU-s, in this
+process). It also holds the README's table
 of strip theory against the panel code at ``w sqrt(L/g0) = 2, 3, 5`` to what it computes.
 """
 
@@ -29,6 +30,12 @@ from shipmodel.strip import added_mass_damping
 pytest.importorskip("capytaine", reason="the optional extra 'bem' (Capytaine) is not installed")
 
 REFERENCE = Path(__file__).parents[1] / "oracle" / "bem_reference.json"
+#: The frequencies ``w sqrt(L/g0)`` of the reference solved here, per hull. Table 1's
+#: reference also holds 1, left out: the longest waves (``lambda = 2 pi L`` there) are the
+#: best resolved by the panels, and its errors were the smallest of the six (measured
+#: 2026-12-18: at most 0.6 % at 1, against 1.5 % at 3 and 1.0 % at 4, the largest; 0.7 % at
+#: 6, the shortest waves, kept); each frequency costs ~2.2 CPU-s of panel solves.
+CHECKED = {"table1": (2.0, 3.0, 4.0, 5.0, 6.0), "wigley": (2.0, 3.0, 5.0)}
 
 
 @pytest.mark.slow
@@ -40,9 +47,14 @@ def test_the_default_mesh_agrees_with_three_times_the_panels_within_two_percent(
     for name, hull in hulls().items():
         ref = {k: np.asarray(v, dtype=float) for k, v in ref_all[name].items()
                if isinstance(v, list)}  # fmt: skip
+        keep = np.isin(ref["w_sqrt_L_g"], CHECKED[name])
+        assert keep.sum() == len(CHECKED[name]), (name, ref["w_sqrt_L_g"])
+        ref = {k: v[keep] for k, v in ref.items()}
         omega = ref["w_sqrt_L_g"] / math.sqrt(hull.L / hull.g0)
         np.testing.assert_allclose(omega, ref["omega"], rtol=1e-14)
-        got = hydrodynamics(hull, omega, method="bem", n_jobs=2)
+        # in this process: the workers' path is tested by test_bem_kinematics_and_symmetry,
+        # and two workers cost ~8 CPU-s more than the solves themselves (their imports)
+        got = hydrodynamics(hull, omega, method="bem", n_jobs=1)
         assert got.panels * 2.5 < ref_all[name]["panels"]
         mass, inertia = hull.rho_w * hull.volume, hull.k_yy**2 * hull.rho_w * hull.volume
         for k in ("a", "A"):
