@@ -27,6 +27,7 @@ from scipy import special
 
 from shipmodel import ParameterError, lewis_coefficients, lewis_contour, section_coefficients
 from shipmodel.hydro import strip as strip_module  # the implementation (shipmodel.strip re-exports)
+from tests.oracle import generate_sections
 
 RHO, G0 = 1025.0, 9.81
 
@@ -82,15 +83,17 @@ def test_an_accepted_lewis_form_is_a_simple_contour_below_the_waterline(bt, sigm
     assert np.all(y >= -1e-12) and np.all(z >= -1e-12)
     seg = np.stack([y, z], axis=-1)
     p, r = seg[:-1], np.diff(seg, axis=0)
-    for i in range(0, len(p), 7):  # a sample of segments against all others
-        for j in range(i + 2, len(p)):
-            denom = r[i, 0] * r[j, 1] - r[i, 1] * r[j, 0]
-            if abs(denom) < 1e-15:
-                continue
-            d = p[j] - p[i]
-            t = (d[0] * r[j, 1] - d[1] * r[j, 0]) / denom
-            u = (d[0] * r[i, 1] - d[1] * r[i, 0]) / denom
-            assert not (0 < t < 1 and 0 < u < 1), f"segments {i} and {j} cross"
+    # every segment i against every later segment j but its neighbour (arrays (i, j)): they
+    # cross where p_i + t r_i = p_j + u r_j with 0 < t, u < 1
+    pi_, ri, pj, rj = p[:, None], r[:, None], p[None, :], r[None, :]
+    denom = ri[..., 0] * rj[..., 1] - ri[..., 1] * rj[..., 0]
+    d = pj - pi_
+    pairs = np.triu(np.ones(denom.shape, bool), k=2) & (np.abs(denom) >= 1e-15)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (d[..., 0] * rj[..., 1] - d[..., 1] * rj[..., 0]) / denom
+        u = (d[..., 0] * ri[..., 1] - d[..., 1] * ri[..., 0]) / denom
+    cross = pairs & (0 < t) & (t < 1) & (0 < u) & (u < 1)
+    assert not cross.any(), f"segments cross: {np.argwhere(cross)[:3].tolist()}"
 
 
 def _lewis_bounds(h0):
@@ -205,30 +208,61 @@ def _panel_coefficients(beam, draft, sigma, omega, rho, g0, n_panels=(128, 256))
     return 2 * out[1] - out[0]
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("kr", [0.1, 0.5, 1.0, 1.5])
-def test_semicircle_at_finite_frequency_agrees_with_a_panel_method(kr):
-    # Oracle: the panel method above. Tolerance 1e-3: the panel method's extrapolated error,
-    # measured as at most 2.5e-4 between the (128, 256) and (256, 512) extrapolations over
-    # these frequencies (the multipole series is converged to about 1e-7 here).
+SEMICIRCLE_KR = (0.1, 0.5, 1.0, 1.5)
+LEWIS_PANEL_FORMS = ((2.5, 0.9), (0.8, 0.75), (3.5, 0.6))
+LEWIS_KB = (0.3, 1.0)
+
+
+def _semicircle(kr: float) -> tuple[float, float, float, float]:
     radius = 1.3
-    omega = np.sqrt(kr * G0 / radius)
-    m, n = section_coefficients(2 * radius, radius, np.pi / 4, omega, RHO, G0)
-    m_ref, n_ref = _panel_coefficients(2 * radius, radius, np.pi / 4, omega, RHO, G0)
-    assert_allclose([m, n], [m_ref, n_ref], rtol=1e-3)
+    return 2 * radius, radius, np.pi / 4, float(np.sqrt(kr * G0 / radius))
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize(("bt", "sigma"), [(2.5, 0.9), (0.8, 0.75), (3.5, 0.6)])
-@pytest.mark.parametrize("kb", [0.3, 1.0])
-def test_lewis_forms_at_finite_frequency_agree_with_a_panel_method(bt, sigma, kb):
-    # Oracle and tolerance as for the semicircle (measured differences at most 2.6e-4).
+def _lewis(bt: float, sigma: float, kb: float) -> tuple[float, float, float, float]:
     draft = 0.8
     beam = bt * draft
-    omega = np.sqrt(kb / (beam / 2) * G0)
-    m, n = section_coefficients(beam, draft, sigma, omega, RHO, G0)
-    m_ref, n_ref = _panel_coefficients(beam, draft, sigma, omega, RHO, G0)
+    return beam, draft, sigma, float(np.sqrt(kb / (beam / 2) * G0))
+
+
+def panel_cases() -> dict[str, tuple[float, float, float, float]]:
+    """The sections the panel method solves: name -> (beam, draft, sigma, omega)."""
+    out = {f"semicircle/{kr:g}": _semicircle(kr) for kr in SEMICIRCLE_KR}
+    for bt, sigma in LEWIS_PANEL_FORMS:
+        for kb in LEWIS_KB:
+            out[f"lewis/{bt:g}-{sigma:g}-{kb:g}"] = _lewis(bt, sigma, kb)
+    return out
+
+
+@pytest.mark.parametrize("kr", SEMICIRCLE_KR)
+def test_semicircle_at_finite_frequency_agrees_with_a_panel_method(kr):
+    # Oracle: the panel method above (stored: python -m tests.oracle.generate_sections).
+    # Tolerance 1e-3: the panel method's extrapolated error, measured as at most 2.5e-4
+    # between the (128, 256) and (256, 512) extrapolations over these frequencies (the
+    # multipole series is converged to about 1e-7 here).
+    inputs = _semicircle(kr)
+    m, n = section_coefficients(*inputs, RHO, G0)
+    m_ref, n_ref = generate_sections.stored(f"semicircle/{kr:g}", inputs)
     assert_allclose([m, n], [m_ref, n_ref], rtol=1e-3)
+
+
+@pytest.mark.parametrize(("bt", "sigma"), LEWIS_PANEL_FORMS)
+@pytest.mark.parametrize("kb", LEWIS_KB)
+def test_lewis_forms_at_finite_frequency_agree_with_a_panel_method(bt, sigma, kb):
+    # Oracle and tolerance as for the semicircle (measured differences at most 2.6e-4).
+    inputs = _lewis(bt, sigma, kb)
+    m, n = section_coefficients(*inputs, RHO, G0)
+    m_ref, n_ref = generate_sections.stored(f"lewis/{bt:g}-{sigma:g}-{kb:g}", inputs)
+    assert_allclose([m, n], [m_ref, n_ref], rtol=1e-3)
+
+
+@pytest.mark.slow
+def test_the_stored_panel_solutions_are_what_the_panel_method_gives():
+    """The panel method rerun on one stored case (a Lewis form at kB/2 = 1): the stored
+    coefficients within 1e-9 (the same code: bit for bit on one machine; 1e-9 leaves room for
+    another LAPACK's rounding in the dense panel solve, far below the 1e-3 compared with)."""
+    name, inputs = "lewis/2.5-0.9-1", _lewis(2.5, 0.9, 1.0)
+    got = _panel_coefficients(*inputs, RHO, G0)
+    assert_allclose(got, generate_sections.stored(name, inputs), rtol=1e-9)
 
 
 def test_semicircle_values_on_the_scale_of_published_curves():
