@@ -125,7 +125,6 @@ def test_the_several_loads_calibration_agrees_with_the_paper_models_own():
         )
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("theta_term", [False, True])
 def test_every_path_against_the_reference_solver(theta_term):
     """Series, contact forces, losses of contact and departures of each kind of case against
@@ -168,7 +167,6 @@ def test_every_path_against_the_reference_solver(theta_term):
     assert seen == set(DEPARTURES)
 
 
-@pytest.mark.slow
 def test_the_refined_extrema_match_a_dense_reference():
     """z_max_norm, the pitch extremes and each load's P_min/P_max against the extremes of a
     dense (20001-sample) reference series: within the sampling error, 1e-6."""
@@ -292,7 +290,6 @@ def test_a_case_does_not_depend_on_its_batch(name):
     np.testing.assert_array_equal(together.series["z"][i], alone.series["z"][0])
 
 
-@pytest.mark.slow
 def test_every_path_meets_each_accuracy_target():
     """At rtol 1e-6, 1e-8 and 1e-10, the states and the contact forces of every kind of case
     stay within rtol of their scales (the reference: DOP853 at rtol 1e-13, stored). This is the
@@ -338,7 +335,6 @@ def _random_cases(n: int, seed: int) -> list[list[DL]]:
     return cases
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2])
 def test_random_cases_against_the_reference_solver(seed):
     """Random mixtures in one padded batch, each case against DOP853 at rtol 1e-12 (stored): states
@@ -381,6 +377,7 @@ def test_normalised_results_do_not_depend_on_the_unit_system():
     np.testing.assert_allclose(metric.metrics["z_st"], us.metrics["z_st"] * FT, rtol=1e-12)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("name", "case"), [("paths1", "launch"), ("targets", "landing"), ("random1", "3")]
 )

@@ -58,9 +58,8 @@ from tests.shipmodel.reference_metrics import reference_metrics
 from tests.shipmodel.test_loads_batch import PATHS
 from tests.strategies import V_REF, mixtures, random_cases
 
-#: Every test here starts Python processes or solves tight-tolerance references: make test
-#: runs them, make check does not.
-pytestmark = pytest.mark.slow
+#: The tests that run the oracle (DOP853 at rtol 1e-12) are slow-marked: make test runs them,
+#: make check does not; those against the stored oracle are not.
 
 SHIP = paper_ship()
 TAU = np.linspace(0.0, 2.0, 121)
@@ -285,6 +284,7 @@ def test_stored_random_mixtures_hold_every_accuracy_target(case):
     check_force_metrics(m)
 
 
+@pytest.mark.slow
 @settings(max_examples=LIVE_DRAWS, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(mixtures())
 def test_random_mixtures_hold_every_accuracy_target(case):
@@ -297,6 +297,7 @@ def test_random_mixtures_hold_every_accuracy_target(case):
     check_force_metrics(m)
 
 
+@pytest.mark.slow
 def test_the_stored_oracle_is_what_the_oracle_gives():
     """One stored case (the calibration case ``stern``) recomputed as the generator computes
     it: every array within 1e-11 of its scale (the same code on the same inputs: bit for bit
@@ -388,6 +389,7 @@ HEAVY_FAST = {
 }  # fmt: skip
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(HEAVY_FAST))
 def test_one_heavy_fast_load_holds_contact_force_metrics_to_10_rtol(name):
     """As above (the oracle: the single-load solve_reference at rtol 1e-12, whose P_max_ratio
