@@ -1,7 +1,7 @@
 """Write the stored references of ``tests/shipmodel/test_loads_batch.py``: the several-loads
 reference solver's (:func:`shipmodel.loads.solve_reference_loads`, DOP853 one case at a time)
 series of the cases that file holds the batch solver to, computed once instead of on every
-run (together about 15 CPU-s).
+run (together about 20 CPU-s).
 
     .venv/bin/python -m tests.oracle.generate_loads
 

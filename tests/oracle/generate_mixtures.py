@@ -1,7 +1,7 @@
 """Write the stored oracle of ``tests/shipmodel/test_step_rule_mixtures.py``: the several-loads
 reference (:func:`shipmodel.loads.solve_reference_loads`, DOP853 at rtol 1e-12) and the
 metrics derived from it alone (:func:`tests.shipmodel.reference_metrics.reference_metrics`)
-of the cases that file judges, computed once instead of on every run (about 25 CPU-s: each
+of the cases that file judges, computed once instead of on every run (about 45 CPU-s: each
 case is two or three runs of the reference at rtol 1e-12).
 
     .venv/bin/python -m tests.oracle.generate_mixtures

@@ -7,7 +7,7 @@ of the loaded hull, and the hand-derived moment ``m h a`` of a driven load on a 
 stiff) hull.
 
 The reference's series are computed once and stored (``tests/oracle/loads_reference.npz``,
-``python -m tests.oracle.generate_loads``; about 15 CPU-s); each test checks that its cases
+``python -m tests.oracle.generate_loads``; about 20 CPU-s); each test checks that its cases
 and sample times are the stored ones, and
 :func:`test_the_stored_references_are_what_the_reference_solver_gives` reruns the reference
 on one case of each set.
