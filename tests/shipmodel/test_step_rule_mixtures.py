@@ -137,11 +137,34 @@ def solve_all(ship, loads: list[DeckLoad], general: bool = False) -> dict:
     """The case solved by :func:`shipmodel.solve` at every rtol of :data:`ALL_RTOLS`
     (``general``: through the several-loads integrator even if it is one constant-speed
     load)."""
-    cases = LoadCases.from_cases(ship, [loads])
-    res = {
-        r: solve(cases, SolverSettings(rtol=r), tau=TAU, general=general)
-        for r in ALL_RTOLS
-    }
+    return solve_many([(ship, loads)], general)[0]
+
+
+@dataclass
+class _One:
+    """Case ``i`` of a batch's result, as a batch of one (what :func:`judge` reads)."""
+
+    metrics: dict
+    series: dict
+    load_metrics: dict
+    load_series: dict
+
+
+def solve_many(cases: list[tuple], general: bool = False) -> list[dict]:
+    """Each ``(ship, loads)`` of ``cases`` solved as by :func:`solve_all`, all in one batch per
+    rtol (a case's results do not depend on its batch: test_loads_batch and test_invariances
+    hold that bit for bit)."""
+    lc = LoadCases.from_cases([c[0] for c in cases], [c[1] for c in cases])
+    batch = {r: solve(lc, SolverSettings(rtol=r), tau=TAU, general=general) for r in ALL_RTOLS}
+    kinds = ("metrics", "series", "load_metrics", "load_series")
+    return [
+        {r: _One(*({k: v[i : i + 1] for k, v in getattr(b, kind).items()} for kind in kinds))
+         for r, b in batch.items()}
+        for i in range(len(cases))
+    ]  # fmt: skip
+
+
+def _same_run(res: dict) -> dict:
     m0 = res[ALL_RTOLS[0]].metrics
     for r in ALL_RTOLS:  # the kinematic time scale and the run do not depend on rtol
         assert res[r].metrics["t1"][0] == m0["t1"][0]
@@ -169,11 +192,13 @@ def live_oracle(ship, loads: list[DeckLoad], t_end: float, t: np.ndarray, at: np
     return Oracle(s.z, s.theta, s.P, ref.metrics, ref.load_metrics, ref.at.z, ref.at.theta)
 
 
-def measure(ship, loads: list[DeckLoad], general: bool = False, stored: str | None = None):
-    """Solve one case at every rtol and judge it against the oracle: the stored one of case
-    ``stored`` (``set/case`` of ``tests/oracle/mixtures_reference.npz``) if given and if the
-    batch solver's extrema lie within its stored windows, else the oracle run now."""
-    res = solve_all(ship, loads, general)
+def measure(ship, loads: list[DeckLoad], general: bool = False, stored: str | None = None,
+            res: dict | None = None):  # fmt: skip
+    """Solve one case at every rtol (unless its solutions ``res`` are given, from
+    :func:`solve_many`) and judge it against the oracle: the stored one of case ``stored``
+    (``set/case`` of ``tests/oracle/mixtures_reference.npz``) if given and if the batch
+    solver's extrema lie within its stored windows, else the oracle run now."""
+    res = _same_run(res if res is not None else solve_all(ship, loads, general))
     t1, t_end, t, at = instants(res)
     oracle = None
     if stored is not None:
@@ -262,8 +287,14 @@ RANDOM_DRAWS = generate_mixtures.cases("random")
 LIVE_DRAWS = 3
 
 
+@pytest.fixture(scope="module")
+def random_solved() -> dict[str, dict]:
+    """The stored draws solved at every rtol, in one batch per rtol."""
+    return dict(zip(RANDOM_DRAWS, solve_many([c[:2] for c in RANDOM_DRAWS.values()]), strict=True))
+
+
 @pytest.mark.parametrize("case", list(RANDOM_DRAWS))
-def test_stored_random_mixtures_hold_every_accuracy_target(case):
+def test_stored_random_mixtures_hold_every_accuracy_target(random_solved, case):
     """Series of z, theta and every load's contact force on 121 times of tau in [0, 2]
     within rtol of their scales (the largest |z| and |theta| of the oracle over the run,
     which is the static response up to the dynamic amplification; each load's weight) at
@@ -277,7 +308,7 @@ def test_stored_random_mixtures_hold_every_accuracy_target(case):
     oracle; a draw with a load that only grazes zero is not judged (as below), and none of
     the stored seed's does."""
     ship, loads, _ = RANDOM_DRAWS[case]
-    m = measure(ship, loads, stored=f"random/{case}")
+    m = measure(ship, loads, stored=f"random/{case}", res=random_solved[case])
     assert not m.grazing, "a grazing draw: pick another seed in tests/oracle/generate_mixtures"
     check_states(m)
     check_metrics(m)
@@ -321,7 +352,9 @@ def test_the_stored_oracle_is_what_the_oracle_gives():
 @pytest.fixture(scope="module")
 def calibration() -> dict[str, Measured]:
     """The calibration cases against their stored oracle."""
-    return {name: measure(SHIP, loads, stored=f"paths/{name}") for name, loads in PATHS.items()}
+    solved = solve_many([(SHIP, loads) for loads in PATHS.values()])
+    return {name: measure(SHIP, loads, stored=f"paths/{name}", res=res)
+            for (name, loads), res in zip(PATHS.items(), solved, strict=True)}  # fmt: skip
 
 
 @pytest.mark.parametrize("name", list(PATHS))
