@@ -129,10 +129,16 @@ def unpack(packed: dict[str, Any]) -> dict[str, Any]:
 
 
 #: The most cases the batch solver is given at once (several-loads cases: half of it, as
-#: their solver keeps every step of a case): a worker's memory, whatever the chunk's size.
-#: A chunk of more is solved in batches of it one after another, and its results joined: a
-#: case's result does not depend on its batch, so they are the same bit for bit.
+#: their solver keeps every step of a case): its working memory, whatever the chunk's size.
+#: A chunk of more is solved in batches of it one after another, and its results (a few
+#: hundred bytes a case) joined: a case's result does not depend on its batch, so they are
+#: the same bit for bit. The runner keeps the chunks of time-series, Cummins and
+#: several-loads cases at most this size (:meth:`pipeline.runner.Solving._groups`).
 SOLVE_ROWS = 2048
+
+
+#: The chunk inputs that are not one row per case (the Cummins models: one per model).
+_SHARED = frozenset({"radiation_models"})
 
 
 def _batches(inputs: dict[str, Any]) -> list[dict[str, Any]]:
@@ -142,14 +148,13 @@ def _batches(inputs: dict[str, Any]) -> list[dict[str, Any]]:
     size = SOLVE_ROWS // 2 if np.asarray(inputs["several"]).any() else SOLVE_ROWS
     if n <= size:
         return [inputs]
-    out = []
-    for lo in range(0, n, size):
-        part = {k: v for k, v in inputs.items()}
-        for k, v in inputs.items():
-            if isinstance(v, np.ndarray) and v.ndim and v.shape[0] == n:
-                part[k] = v[lo : lo + size]
-        out.append(part)
-    return out
+    for k, v in inputs.items():
+        if k not in _SHARED and not (isinstance(v, np.ndarray) and v.ndim and len(v) == n):
+            raise ValueError(f"chunk input {k!r} is not one row per case")
+    return [
+        {k: v if k in _SHARED else v[lo : lo + size] for k, v in inputs.items()}
+        for lo in range(0, n, size)
+    ]
 
 
 def _joined(parts: list[dict[str, Any]]) -> dict[str, Any]:

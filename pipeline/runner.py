@@ -34,6 +34,7 @@ from .chunks import (
     LOAD_SERIES_SCHEMA,
     LOADS_SCHEMA,
     SERIES_SCHEMA,
+    SOLVE_ROWS,
     by_value,
     case_id_bytes,
     metrics_table,
@@ -175,6 +176,8 @@ class Solving:
         self.keys = order_keys(self.ids)  # sorted as the ids
         self.first = first_occurrences(self.ids, self.keys)
         self.load_index = LoadIndex(table, loads)
+        rid = table.get("radiation_id")
+        self.cummins = np.zeros(len(table), bool) if rid is None else rid.to_numpy(object) != ""
         self.windows: list[Window] = []
         self.planned = False
         self.no_scheduler: str | None = None  # why runner=dask contacted no scheduler
@@ -224,29 +227,31 @@ class Solving:
         self.planned = True
 
     def _groups(self, todo: np.ndarray) -> list[tuple[np.ndarray, np.ndarray | None, bool]]:
-        """The chunks of a window's rows to solve: mixing models and speeds (ordered by the
-        hash), so that they cost about the same and the workers stay balanced (a case's result
-        does not depend on its chunk); time-series cases in their own chunks (they also return
-        series); several-loads cases in chunks of half the size (their solver keeps every step
-        of a case in memory, about 0.13 MB: a worker peaks near 215 MB on 1,000 launch cases),
-        yet large enough to amortise the solver's per-group overhead; as many chunks as a
-        multiple of the workers."""
+        """The chunks of a window's rows to solve, mixing models and speeds (in hash order:
+        chunks of about the same cost; a case's result does not depend on its chunk), as many
+        as a multiple of the workers. The paper's cheap cases (one load, constant radiation,
+        no series) in chunks of ``runner.chunk_size`` (the parent's cost is per chunk); the
+        time-series (~65 kB of results a case), Cummins (~10 times the cost) and several-loads
+        cases (a landing ~40 times) in their own, of at most :data:`~pipeline.chunks.SOLVE_ROWS`
+        (several-loads: half): a worker's memory, the progress lines and Ctrl-C as before."""
         spec = self.spec
         if self.keys is not None:
             order = todo[np.argsort(self.keys[todo], kind="stable")]
         else:
             order = todo[pc.sort_indices(self.ids.take(pa.array(todo))).to_numpy()]
         w, sev = self.wants_s[order], self.load_index.several[order]
+        dear = w | sev | self.cummins[order]
         groups = [
-            (order[~w & ~sev], None, False),
+            (order[~dear], None, False),
+            (order[dear & ~w & ~sev], None, False),  # Cummins cases
             (order[w & ~sev], spec.tau, False),
             (order[~w & sev], None, True),
             (order[w & sev], spec.tau, True),
         ]
         workers = max(1, spec.runner.n_jobs)
         out = []
-        for rows, tau, is_several in groups:
-            size = spec.runner.chunk_size
+        for k, (rows, tau, is_several) in enumerate(groups):
+            size = spec.runner.chunk_size if k == 0 else min(spec.runner.chunk_size, SOLVE_ROWS)
             if is_several:
                 size = max(1, size // 2)
             out += [(rows[sl], tau, is_several) for sl in chunk_slices(len(rows), size, workers)]

@@ -297,10 +297,11 @@ class RunnerConf:
     ----------
     backend : joblib backend (:class:`Backend`)
     n_jobs : parallel workers
-    chunk_size : cases per task (several-loads cases: half of it); a worker runs the batch
-        solver on a chunk 2,048 cases at a time (:data:`pipeline.chunks.SOLVE_ROWS`), so
-        that its memory does not grow with the chunk, while the run's own process handles
-        fewer, larger chunks (its time per chunk, not per case, is what a chunk costs it)
+    chunk_size : cases per task of the paper's single-load cases; a worker runs the batch
+        solver on a chunk 2,048 cases at a time (:data:`pipeline.chunks.SOLVE_ROWS`), while
+        the run's own process handles fewer, larger chunks (its cost is per chunk, not per
+        case); time-series, Cummins and several-loads cases go in chunks of at most 2,048
+        (several-loads: half of it, and of ``chunk_size``)
     cache : reuse solved cases (keyed by the case inputs and the solver settings)
     progress : progress bar on stderr (only when it is a terminal)
     max_cases : refuse larger studies unless raised

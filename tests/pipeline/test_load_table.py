@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -17,6 +18,7 @@ import pyarrow as pa
 import pytest
 
 import pipeline.chunks as chunks
+import pipeline.runner as runner_mod
 import pipeline.solve as solve_mod
 from pipeline.chunks import case_id_bytes, pack, solve_packed
 from pipeline.expand import DECK_LOAD_FIELDS, LOAD_TABLE_COLUMNS, expand_cases, loads_json
@@ -33,7 +35,10 @@ from shipmodel import (
     solve_batch,
 )
 from shipmodel.loads import DeckLoad
+from shipmodel.radiation import COLUMNS
 from tests.pipeline.conftest import spec_for
+
+TABLE = Path(__file__).parents[1] / "oracle" / "radiation_table1.npz"
 
 
 def _deck_loads(rows: pd.DataFrame) -> list[DeckLoad]:
@@ -296,14 +301,22 @@ def test_a_chunk_of_more_than_solve_rows_is_solved_in_batches_with_the_same_numb
         return solve_chunk(inputs, s, t)
 
     monkeypatch.setattr(chunks, "SOLVE_ROWS", 4)
-    for cases, loads, batches in ((sweep.cases, sweep.loads, [4, 4, 2]),
-                                  (mixed, mixed_loads, [2, 2, 2])):  # fmt: skip
+    index = {"sweep": LoadIndex(sweep.cases, sweep.loads), "mixed": LoadIndex(mixed, mixed_loads)}
+    runs = [  # (cases, inputs, settings, the batches' sizes, the cases that fail)
+        (sweep.cases, chunk_inputs(sweep.cases, index["sweep"], np.arange(10), "virtual"),
+         settings, [4, 4, 2], []),
+        (mixed, chunk_inputs(mixed, index["mixed"], np.arange(6), "virtual"),
+         settings, [2, 2, 2], []),
+    ]  # fmt: skip
+    parked = chunk_inputs(mixed, index["mixed"], np.arange(6), "virtual")
+    parked["t_start"][3, 2] = 5000.0  # a step budget it exceeds: it fails alone, in its batch
+    runs.append((mixed, parked, {**settings, "max_steps": 1000}, [2, 2, 2], [3]))
+    for cases, inputs, run_settings, batches, failing in runs:
         assert len(cases) == sum(batches)
-        inputs = chunk_inputs(cases, LoadIndex(cases, loads), np.arange(len(cases)), "virtual")
-        whole = solve_chunk(inputs, settings, tau)
+        whole = solve_chunk(inputs, run_settings, tau)
         sizes.clear()
         ids = case_id_bytes(pa.array(cases["case_id"], pa.string()))
-        got = solve_packed(counting, pack(inputs, 7, ids), settings, tau)
+        got = solve_packed(counting, pack(inputs, 7, ids), run_settings, tau)
         assert sizes == batches and got["key"] == 7
         for table in ("metrics", "series", "loads", "load_series"):
             if whole[table] is None:
@@ -312,4 +325,47 @@ def test_a_chunk_of_more_than_solve_rows_is_solved_in_batches_with_the_same_numb
             keys = [k for k in whole[table] if (table, k) != ("metrics", "case_id")]
             assert sorted(got[table]) == sorted(keys), table
             _assert_same(got[table], whole[table], keys)
-        assert list(got["metrics"]["status"]) == ["ok"] * len(cases)
+        status = got["metrics"]["status"]
+        assert [i for i in range(len(cases)) if status[i] != "ok"] == failing
+
+
+def test_cheap_cases_go_in_chunks_of_chunk_size_and_the_dearer_ones_in_batches(
+    tmp_path, monkeypatch
+):
+    """``runner.chunk_size`` sets the chunks of the paper's single-load cases; Cummins,
+    time-series and several-loads cases (dearer, or larger results) go in chunks of their
+    own of at most ``chunks.SOLVE_ROWS`` (several-loads: half of it), whatever the
+    chunk size (here 1,000 against SOLVE_ROWS 2). Oracle: the chunk sizes the runner hands
+    to the chunk solver, against the rule counted by hand for each study."""
+    sizes: list[tuple[int, bool]] = []
+    original = runner_mod.solve_packed
+
+    def recording(fn, packed, settings, tau):
+        sizes.append((len(packed["arrays"]["case_id"]), tau is not None))
+        return original(fn, packed, settings, tau)
+
+    monkeypatch.setattr(runner_mod, "solve_packed", recording)
+    monkeypatch.setattr(runner_mod, "SOLVE_ROWS", 2)
+    with np.load(TABLE) as z:  # the Table 1 hull's strip table, as a user's CSV
+        table = tmp_path / "table1.csv"
+        pd.DataFrame({k: z[k] for k in COLUMNS}).to_csv(table, index=False)
+    common = [f"results_dir={tmp_path}", "runner.n_jobs=1", "runner.chunk_size=1000",
+              "runner.cache=false", "runner.progress=false"]  # fmt: skip
+    studies = {
+        # 5 constant cases in one chunk; 5 Cummins cases in chunks of at most 2
+        "cummins": (["load.model=mass", "load.v0=null", "sweep.v0_norm=[0.3,0.5,0.6,0.9,1.2]",
+                     "sweep.radiation=[constant,cummins]", f"ship.hydro.file={table}",
+                     "ship.hydro.k_yy=4.8"], [(5, False), (2, False), (2, False), (1, False)]),
+        # five launch sequences: several loads, chunks of at most 2 // 2 = 1
+        "several": (["load=launch_sequence", "sweep.interval=[0.8,1.0,1.2,1.4,1.6]"],
+                    [(1, False)] * 5),
+        # the paper's two cases with their series: chunks of at most 2
+        "series": (["timeseries=true"], [(2, True)]),
+        # without series, the same two: one chunk of both
+        "plain": (["timeseries=false"], [(2, False)]),
+    }  # fmt: skip
+    for name, (overrides, expected) in studies.items():
+        sizes.clear()
+        result = run_study(spec_for([*common, f"name={name}", *overrides]))
+        assert result.counts["failed"] == 0, name
+        assert sorted(sizes, reverse=True) == sorted(expected, reverse=True), name
