@@ -14,7 +14,12 @@ modulus weighted by its mode's share of the hull's response) against independent
   their scales, the tolerance of test_radiation_block_against_references (measured at
   rtol 1e-8: at most 0.13 rtol, ``zdot``, the same as with the poles' moduli as the rate),
   in fewer steps than the poles' moduli give (91 against 128 at 0.15 sqrt(L g0), 16
-  against 23 at 1.0).
+  against 23 at 1.0);
+- a realisation of one fast pole (40 rad/s) whose mode dominates the hull's response (share
+  10): the rule keeps the pole's modulus, and the solver meets the same 2 rtol against the
+  same reference, where a rule that ignored the poles (the hull's rate alone) misses it by
+  far (measured: 0.25 rtol in 725 steps against 347 rtol in 32): so the comparison above can
+  tell an under-resolved mode.
 """
 
 from __future__ import annotations
@@ -29,7 +34,13 @@ from numpy.testing import assert_allclose
 
 from shipmodel import LoadCases, ShipParameters, SolverSettings, paper_ship, solve
 from shipmodel.loads import DeckLoad
-from shipmodel.radiation import COLUMNS, radiation_data_from_table, radiation_model
+from shipmodel.radiation import (
+    COLUMNS,
+    RadiationModel,
+    Realisation,
+    radiation_data_from_table,
+    radiation_model,
+)
 from shipmodel.radiation_block import (
     PAD_RATE,
     STABLE_FRACTION,
@@ -110,3 +121,31 @@ def test_the_step_rate_meets_rtol_against_the_augmented_state_reference(table1, 
                     atol=2 * RTOL * 10.0 * ship.g0)  # fmt: skip
     block.step_rate = block.rho.copy()  # the poles' moduli: more steps
     assert solve(lc, SolverSettings(rtol=RTOL)).metrics["n_steps"][0] > res.metrics["n_steps"][0]
+
+
+def test_a_dominant_fast_mode_keeps_its_pole_as_the_rate_and_the_reference_sees_why(table1):
+    ship, base = table1
+    p, share = 40.0, 10.0
+    M = base.M_inf
+    K = np.array([[ship.c, -ship.g], [-ship.G, ship.C]])
+    w_h = float(np.sqrt(np.abs(scipy.linalg.eigvals(np.linalg.solve(M, K))).max()))
+    gain = share * p * w_h * M[0, 0]  # Kr = gain exp(-p t) on heave: B(w) > 0, passive
+    model = RadiationModel(Ah_inf=base.Ah_inf, Mb=base.Mb, realisation=Realisation(
+        np.array([[-p]]), np.array([[1.0, 0.0]]), np.array([[gain], [0.0]])))  # fmt: skip
+    v0 = 0.3 * np.sqrt(ship.L * ship.g0)
+    load = [DeckLoad("mass", 10.0, 0.0, v0=v0)]
+    lc = with_radiation(LoadCases.from_cases(ship, [load]), model)
+    block = lc.blocks[-1]
+    assert_allclose(block.step_rate, [p], rtol=1e-12)  # share >= 1: the pole's modulus
+    errors = []
+    for rate in (block.step_rate.copy(), np.zeros(1)):  # the rule, then the hull's rate alone
+        block.step_rate = rate
+        res = solve(lc, SolverSettings(rtol=RTOL), np.linspace(0.0, 1.0, 21))
+        ref = solve_reference_cummins(ship, model, load, times=res.series["t"][0],
+                                      t_end=float(res.metrics["t_end"][0]), rtol=1e-11)  # fmt: skip
+        errors.append(max(
+            np.abs(res.series[k][0] - getattr(ref, k)).max() / np.abs(getattr(ref, k)).max()
+            for k in ("z", "theta", "zdot", "thetadot")
+        ) / RTOL)  # fmt: skip
+    assert errors[0] <= 2.0, errors  # the rule: within 2 rtol, as above
+    assert errors[1] > 10.0, errors  # ignoring the pole: the reference sees it
