@@ -113,7 +113,6 @@ def mixtures(draw, max_loads: int = 4, spread: float = 0.3, model: str | None = 
     return ship, [draw(deck_loads(ship, model=model)) for _ in range(n)]
 
 
-
 def random_mixtures(n: int, seed: int, max_loads: int = 4, spread: float = 0.3):
     """``n`` draws of :func:`mixtures` from a seeded generator instead of Hypothesis (for a
     stored oracle: the same draws every run): a ship with every coefficient within

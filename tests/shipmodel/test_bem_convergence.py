@@ -3,7 +3,7 @@
 Oracle: ``tests/oracle/bem_reference.json``, the Table 1 and Wigley hulls solved on meshes of
 4800 hull panels (three times ``DEFAULT_PANELS``, 0.58 times the panel size), written once by
 ``tests/oracle/bem_reference.py`` (about fifteen minutes). The test solves the default mesh at the
-same frequencies (``w sqrt(L/g0)`` from 2 to 6 for Table 1, see :data:`CHECKED`; 2, 3, 5 for
+same frequencies (``w sqrt(L/g0)`` from 1 to 6 for Table 1, see :data:`CHECKED`; 2, 3, 5 for
 the Wigley hull) and holds it to the reference within 2 %: ``a`` and ``A`` (hull plus added
 inertia) pointwise, the added parts ``a - rho_w nabla`` and ``A - k_yy^2 rho_w nabla`` and
 the damping ``b``, ``B`` relative to each one's largest value over the frequencies (the
@@ -30,12 +30,9 @@ from shipmodel.strip import added_mass_damping
 pytest.importorskip("capytaine", reason="the optional extra 'bem' (Capytaine) is not installed")
 
 REFERENCE = Path(__file__).parents[1] / "oracle" / "bem_reference.json"
-#: The frequencies ``w sqrt(L/g0)`` of the reference solved here, per hull. Table 1's
-#: reference also holds 1, left out: the longest waves (``lambda = 2 pi L`` there) are the
-#: best resolved by the panels, and its errors were the smallest of the six (measured
-#: 2026-12-18: at most 0.6 % at 1, against 1.5 % at 3 and 1.0 % at 4, the largest; 0.7 % at
-#: 6, the shortest waves, kept); each frequency costs ~2.2 CPU-s of panel solves.
-CHECKED = {"table1": (2.0, 3.0, 4.0, 5.0, 6.0), "wigley": (2.0, 3.0, 5.0)}
+#: The frequencies ``w sqrt(L/g0)`` of the reference solved here, per hull (each costs ~2.2
+#: CPU-s of panel solves): every one the reference holds.
+CHECKED = {"table1": (1.0, 2.0, 3.0, 4.0, 5.0, 6.0), "wigley": (2.0, 3.0, 5.0)}
 
 
 @pytest.mark.slow
