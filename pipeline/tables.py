@@ -157,7 +157,7 @@ _LOADS = [
     ("t_sep", pa.float64(), "s", "loss of contact; NaN when not separated"),
     ("t_leave", pa.float64(), "s", "when the load left the deck (over bow or stern, or by loss of contact); NaN if it stays"),
     ("tau_leave", pa.float64(), "-", "t_leave / t1"),
-    ("departure", pa.string(), "-", "bow, stern, separated, or stays (parked on the deck to the end)"),
+    ("departure", pa.string(), "-", "bow, stern, separated, or stays (parked on the deck to the end; a failed case's loads too: see status)"),
     ("gear_force_max", pa.float64(), "force", "peak gear force k s + c s' over the contact phase; NaN: no gear"),
     ("t_gear_force_max", pa.float64(), "s", "time of gear_force_max; NaN: no gear"),
     ("compression_max", pa.float64(), "length", "peak gear compression s over the contact phase; NaN: no gear"),
