@@ -24,7 +24,6 @@ modulus weighted by its mode's share of the hull's response) against independent
 
 from __future__ import annotations
 
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -32,14 +31,11 @@ import pytest
 import scipy.linalg
 from numpy.testing import assert_allclose
 
-from shipmodel import LoadCases, ShipParameters, SolverSettings, paper_ship, solve
+from shipmodel import LoadCases, SolverSettings, paper_ship, solve
 from shipmodel.loads import DeckLoad
 from shipmodel.radiation import (
-    COLUMNS,
     RadiationModel,
     Realisation,
-    radiation_data_from_table,
-    radiation_model,
 )
 from shipmodel.radiation_block import (
     PAD_RATE,
@@ -49,8 +45,8 @@ from shipmodel.radiation_block import (
     with_radiation,
 )
 from shipmodel.reference_cummins import solve_reference_cummins
+from tests.oracle.table1 import table1_ship_and_fit
 
-ORACLE = Path(__file__).parents[1] / "oracle"
 SHIP = paper_ship()
 RTOL = 1e-8
 
@@ -58,15 +54,7 @@ RTOL = 1e-8
 @pytest.fixture(scope="module")
 def table1():
     """The Table 1 hull (its stored ship fields) and the fit of its stored strip table."""
-    with np.load(ORACLE / "radiation_table1.npz") as z:
-        tab = {k: z[k] for k in z.files}
-    with np.load(ORACLE / "cummins_reference.npz") as z:
-        fields = {k[len("ship1_") :]: float(z[k]) for k in z.files if k.startswith("ship1_")}
-    data = radiation_data_from_table(
-        {k: tab[k] for k in COLUMNS}, body_mass=float(tab["body_mass"]),
-        body_inertia=float(tab["body_inertia"]), source="table1",
-    )  # fmt: skip
-    return ShipParameters(**fields), radiation_model(data)
+    return table1_ship_and_fit()
 
 
 @pytest.mark.parametrize("gain", [1e3, 1e-1, 1e-9])

@@ -29,12 +29,12 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from shipmodel import LoadCases, ShipParameters, SolverSettings, paper_ship, solve
+from shipmodel import LoadCases, SolverSettings, paper_ship, solve
 from shipmodel.loads import DeckLoad
-from shipmodel.radiation import COLUMNS, radiation_data_from_table, radiation_model
 from shipmodel.radiation_block import with_radiation
 from tests.oracle.generate_cummins import TABLE1_MASS, exact_model, paper_cases
 from tests.oracle.sprung_cases import CASES, RTOL
+from tests.oracle.table1 import table1_ship_and_fit
 
 SHIP = paper_ship()
 ORACLE = Path(__file__).parents[1] / "oracle"
@@ -44,15 +44,7 @@ TIME_TOL = 1e-8
 
 
 def _table1():
-    with np.load(ORACLE / "radiation_table1.npz") as z:
-        tab = {k: z[k] for k in z.files}
-    with np.load(ORACLE / "cummins_reference.npz") as z:
-        fields = {k[len("ship1_") :]: float(z[k]) for k in z.files if k.startswith("ship1_")}
-    data = radiation_data_from_table(
-        {k: tab[k] for k in COLUMNS}, body_mass=float(tab["body_mass"]),
-        body_inertia=float(tab["body_inertia"]), source="table1",
-    )  # fmt: skip
-    return ShipParameters(**fields), radiation_model(data)
+    return table1_ship_and_fit()
 
 
 def _radiation_cases() -> LoadCases:
