@@ -23,8 +23,6 @@ gives in a batch, bit for bit.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
@@ -37,7 +35,6 @@ from tests.oracle.sprung_cases import CASES, RTOL
 from tests.oracle.table1 import table1_ship_and_fit
 
 SHIP = paper_ship()
-ORACLE = Path(__file__).parents[1] / "oracle"
 TAU = np.linspace(0.0, 2.0, 41)
 VALUE_TOL = 1e-11
 TIME_TOL = 1e-8
