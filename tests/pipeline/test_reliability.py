@@ -20,8 +20,6 @@ import sys
 import time
 import tracemalloc
 import warnings
-from concurrent.futures import ThreadPoolExecutor
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -35,7 +33,7 @@ from omegaconf.errors import OmegaConfBaseException
 from pipeline.config import PROJECT_ROOT, ConfigError
 from pipeline.expand import expand_cases
 from pipeline.run import run_study
-from tests.pipeline.conftest import config_error, run_cli, spec_for
+from tests.pipeline.conftest import cli, config_error, run_cli, spec_for
 
 # (overrides, the key the message must name); each is invalid
 BAD_INPUTS = [
@@ -82,13 +80,14 @@ HYDRA_ERRORS = [
     (["load.m=heavy"], "load.m"),  # wrong type
     (["runner.n_jobs=two"], "runner.n_jobs"),
 ]
-# A handful through the real command line (exit code, one line, nothing written); every one
-# of BAD_INPUTS + HYDRA_ERRORS is checked in-process below, by the functions the CLI calls.
-#: Through the real command line, one of each way the CLI says a bad input (a value checked
-#: by pipeline.config after composition; a composition error from check_command_line's
-#: composition, the closed schema's ``+`` key, a missing option), alternately by ``python -m``
-#: and the console script. Every entry of BAD_INPUTS + HYDRA_ERRORS goes through the same two
-#: code paths in process above (config_error); a process costs ~2.5 CPU-s.
+#: Through the command line, one of each way the CLI says a bad input (a value checked by
+#: pipeline.config after composition; a composition error from check_command_line's
+#: composition, the closed schema's ``+`` key, a missing option): the first in a process of its
+#: own (``python -m pipeline.run``; the console script's composition error: the wheel's test,
+#: tests/test_install.py), the others by the command line's ``main()`` in this process
+#: (:func:`tests.pipeline.conftest.cli`: its parsing, Hydra, the line and the exit code; a
+#: process costs ~2.5 CPU-s in imports). Every entry of BAD_INPUTS + HYDRA_ERRORS goes through
+#: the same two code paths in process above (config_error).
 CLI_SAMPLE = [
     (["load.m=-1"], "load.m"),  # a value (pipeline.config)
     (["+sweep.vo=[1,2]"], "sweep.vo"),  # the closed schema
@@ -99,25 +98,14 @@ CLI_SAMPLE = [
 
 @pytest.fixture(scope="module")
 def bad_runs(tmp_path_factory):
-    """CLI_SAMPLE through the real command line, two at a time (2 cores), half of them by the
-    console script."""
+    """CLI_SAMPLE through the command line: the first in a process of its own."""
     base = tmp_path_factory.mktemp("bad")
-    script = str(Path(sys.executable).parent / "shipstudy-run")
-
-    def one(i_case):
-        i, (overrides, _) = i_case
+    runs = []
+    for i, (overrides, _) in enumerate(CLI_SAMPLE):
         results = base / f"r{i}"
         args = [f"results_dir={results}", *overrides]
-        if i % 2:
-            env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
-            proc = subprocess.run(
-                [script, *args], capture_output=True, text=True, env=env, timeout=300
-            )
-            return results, proc
-        return results, run_cli(args)
-
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        return list(pool.map(one, enumerate(CLI_SAMPLE)))
+        runs.append((results, run_cli(args) if i == 0 else cli(args)))
+    return runs
 
 
 def test_there_are_at_least_25_bad_inputs():
@@ -148,12 +136,39 @@ def test_bad_input_on_the_command_line_exits_2_with_one_line_and_writes_nothing(
     assert not results.exists()
 
 
+FAILING = ["name=fails", "load=moving_mass", "sweep.v0=[1.0e-9,5,20]"]
+
+#: ``python -m pipeline.run`` as the interpreter runs it (runpy, ``run_name="__main__"``,
+#: ``alter_sys``), with numpy's error state compared before and after, printed even when the
+#: run exits (``finally``): the command line in a fresh interpreter, its imports included.
+_RUN_AND_GETERR = (
+    "import runpy, sys, numpy as np\n"
+    "sys.argv = ['pipeline.run', *sys.argv[1:]]\n"
+    "before = np.geterr()\n"
+    "try:\n"
+    "    runpy.run_module('pipeline.run', run_name='__main__', alter_sys=True)\n"
+    "finally:\n"
+    "    print(np.geterr() == before, flush=True)\n"
+)
+
+
+@pytest.fixture(scope="module")
+def failing_run(tmp_path_factory):
+    """One run through the command line in a process of its own whose cases include one that
+    fails (a crawling load needs more steps than solver.max_steps: valid input, failing
+    numerics), for the two tests below."""
+    results = tmp_path_factory.mktemp("fails")
+    proc = subprocess.run(
+        [sys.executable, "-c", _RUN_AND_GETERR, f"results_dir={results}", *FAILING],
+        capture_output=True, text=True, cwd=PROJECT_ROOT, timeout=600,
+        env={k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"},
+    )  # fmt: skip
+    return results, proc
+
+
 @pytest.mark.slow
-def test_a_failing_case_is_recorded_and_the_others_complete(tmp_path):
-    # a crawling load needs more steps than solver.max_steps: valid input, failing numerics
-    proc = run_cli(
-        [f"results_dir={tmp_path}", "name=fails", "load=moving_mass", "sweep.v0=[1.0e-9,5,20]"]
-    )
+def test_a_failing_case_is_recorded_and_the_others_complete(failing_run):
+    tmp_path, proc = failing_run
     assert proc.returncode == 3, proc.stderr
     assert "3 cases (3 solved, 0 cached, 1 failed)" in proc.stderr.splitlines()[-1]
     df = pd.read_parquet(tmp_path / "fails" / "summary.parquet")
@@ -166,9 +181,7 @@ def test_a_failing_case_is_recorded_and_the_others_complete(tmp_path):
     # own path, pipeline.run.execute; its exit code 3, its last line in run.log)
     from pipeline.run import execute
 
-    again = spec_for(
-        [f"results_dir={tmp_path}", "name=fails", "load=moving_mass", "sweep.v0=[1.0e-9,5,20]"]
-    )
+    again = spec_for([f"results_dir={tmp_path}", *FAILING])
     assert execute(again) == 3
     assert "(1 solved, 2 cached, 1 failed)" in (again.folder / "run.log").read_text()
 
@@ -422,10 +435,13 @@ def _corrupt(path):
 
 @pytest.fixture(scope="module")
 def several_results(tmp_path_factory):
+    """A several-loads study's files (all four results tables), run in process (the command
+    line's own path, :func:`pipeline.run.execute`)."""
+    from pipeline.run import execute
+
     results = tmp_path_factory.mktemp("rep")
     args = [f"results_dir={results}", "name=two", "load=moving_mass", "+load.loads=[{},{x0:5.0}]"]
-    proc = run_cli(args)
-    assert proc.returncode == 0, proc.stderr
+    assert execute(spec_for(args)) == 0
     return results
 
 
@@ -452,14 +468,16 @@ def test_an_unreadable_results_file_is_named_and_no_report_built(several_results
 
 @pytest.mark.slow
 def test_report_of_an_unreadable_file_names_it_and_the_run_command(several_results, tmp_path):
-    """Through the command line (one file: a process costs ~2.5 CPU-s; each file's error is
-    the test above's): one line naming the file, exit 2, and the run command."""
+    """Through the report's command line (one file; each file's error is the test above's; in
+    this process, :func:`tests.pipeline.conftest.cli`: the report's command line in a process
+    of its own is tests/pipeline/test_report.py's): one line naming the file, exit 2, and the
+    run command."""
     name = RESULTS_FILES[-1]  # the last read: a report that got that far writes nothing
     folder = tmp_path / "two"
     shutil.copytree(several_results / "two", folder)
     _corrupt(folder / name)
     args = [f"results_dir={tmp_path}", "name=two", "load=moving_mass", "+load.loads=[{},{x0:5.0}]"]
-    proc = run_cli(args, module="pipeline.report")
+    proc = cli(args, module="pipeline.report")
     lines = proc.stderr.strip().splitlines()
     assert proc.returncode == 2 and len(lines) == 1, proc.stderr
     assert str(folder / name) in lines[0] and "unreadable" in lines[0]
@@ -506,19 +524,11 @@ def test_disk_full_leaves_the_previous_results_intact(tmp_path, monkeypatch, cap
 
 
 @pytest.mark.slow
-def test_the_run_leaves_numpy_error_handling_as_it_found_it(tmp_path):
-    # the command line's own module run in a fresh interpreter, then numpy's error state
-    code = (
-        "import runpy, sys, numpy as np\n"
-        f"sys.argv = ['pipeline.run', 'results_dir={tmp_path}', 'runner.n_jobs=1']\n"
-        "before = np.geterr()\n"
-        "runpy.run_module('pipeline.run', run_name='__main__', alter_sys=True)\n"
-        "print(np.geterr() == before)\n"
-    )
-    proc = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, cwd=PROJECT_ROOT
-    )
-    assert proc.returncode == 0, proc.stderr
+def test_the_run_leaves_numpy_error_handling_as_it_found_it(failing_run):
+    # the command line's own module run in a fresh interpreter (a run with a failing case:
+    # its numerics too), then numpy's error state
+    _, proc = failing_run
+    assert proc.returncode == 3, proc.stderr
     assert proc.stdout.strip() == "True"  # no process-wide np.seterr
 
 
@@ -551,8 +561,12 @@ def test_a_billion_case_grid_is_refused_quickly_in_small_memory(tmp_path):
     assert not list(tmp_path.iterdir())
 
 
+#: 160 cases solved in this process (the threading backend, one job): a summary of more rows
+#: than a row group stops loky's workers after a run (pipeline.runner), and the next run of
+#: this test process would start them again (~3 CPU-s); the row groups are the writer's.
 SMALL_GRID = ["sweep.v0_norm={start:0.05,stop:3.0,num:40}", "sweep.mass_ratio=[0.05,0.2]",
-              "load.m=null", "runner.cache=false", "name=groups"]  # fmt: skip
+              "load.m=null", "runner.cache=false", "name=groups", "runner.backend=threading",
+              "runner.n_jobs=1"]  # fmt: skip
 
 
 @pytest.mark.slow
@@ -574,12 +588,14 @@ def test_summary_in_many_row_groups_equals_one(tmp_path, monkeypatch):
 
 # --- concurrent runs, Ctrl-C: real processes ----------------------------------------------------
 
-# A run stopped mid-solve: 6,000 cases (2 models x 3 ratios x 1,000 speeds) in chunks of 32
-# (188 chunks, about two seconds of solving after the second chunk is stored: long enough to
-# be stopped while it solves; where a signal must find it mid-run it is frozen with SIGSTOP
-# first, so that no timing decides the outcome), small enough that a rerun costs little.
-STOPPED_CASES, STOPPED_CHUNK = 6000, 32
-STOPPED = ["sweep=speed", "sweep.v0_norm.num=1000", "sweep.mass_ratio=[0.03,0.06,0.1]",
+# A run stopped mid-solve: 3,000 cases (2 models x 3 ratios x 500 speeds) in chunks of 32
+# (94 chunks; from the second chunk stored to the run's end 6.6 s on the loaded machine, 10.4 s
+# for 6,000 cases, measured 2026-12-18; over a second idle): long enough to be caught while it
+# solves -- where a signal must find it mid-run it is frozen with SIGSTOP first, checked
+# frozen, so that only that window, polled every 10 ms, is timing -- and small enough that a
+# rerun costs little (the reruns solve what the stopped run had not: most of the cases).
+STOPPED_CASES, STOPPED_CHUNK = 3000, 32
+STOPPED = ["sweep=speed", "sweep.v0_norm.num=500", "sweep.mass_ratio=[0.03,0.06,0.1]",
            "load.m=null", f"runner.chunk_size={STOPPED_CHUNK}",
            "runner.progress=false"]  # fmt: skip
 
@@ -624,7 +640,9 @@ def test_a_second_run_of_the_same_name_is_refused_while_the_first_writes(tmp_pat
     assert _frozen_when(lambda: lock.exists() and lock.read_text().startswith("run pid"), first)
     try:
         assert first.poll() is None, "the first run ended before the second started"
-        second = run_cli([*common, "runner.n_jobs=1"])
+        # the second by the command line's main() in this process (another process than the
+        # first's, which holds the lock: what is tested); a process of its own costs ~2.5 CPU-s
+        second = cli([*common, "runner.n_jobs=1"])
     finally:
         os.kill(first.pid, signal.SIGCONT)
     lines = second.stderr.strip().splitlines()
