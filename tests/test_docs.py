@@ -20,7 +20,7 @@ from pipeline.tables import (
     summary_schema,
     timeseries_schema,
 )
-from tests.pipeline.conftest import run_cli, spec_for
+from tests.pipeline.conftest import cli, spec_for
 
 README = (PROJECT_ROOT / "README.md").read_text()
 
@@ -270,7 +270,10 @@ def _section_blocks(title: str) -> list[str]:
 def small_results(tmp_path_factory) -> Path:
     """``results/paper`` (the paper study, few speeds, a small map; run in process, the
     command line's own path) and ``results/damping`` (the README's multirun, two jobs of five
-    speeds, through the command line as a user makes it)."""
+    speeds, by the command line's ``main()`` in this process,
+    :func:`tests.pipeline.conftest.cli`: Hydra's multirun writes the job folders as a user's
+    does; the multirun's command line in a process of its own:
+    tests/pipeline/test_results_folders.py)."""
     from pipeline.run import execute
 
     work = tmp_path_factory.mktemp("reading")
@@ -291,7 +294,7 @@ def small_results(tmp_path_factory) -> Path:
     )
     assert execute(paper) == 0
     args = ["name=damping", "ship.b=80,130", "sweep=speed", f"sweep.v0_norm={few}"]
-    proc = run_cli(["-m", f"results_dir={results}", "runner.n_jobs=1", *args])
+    proc = cli(["-m", f"results_dir={results}", "runner.n_jobs=1", *args])
     assert proc.returncode == 0, proc.stderr
     return work
 

@@ -19,7 +19,7 @@ from pipeline.naming import config_digest
 from pipeline.report import MixedRunsError, build_report
 from pipeline.report.data import summary_digest
 from pipeline.run import run_study
-from tests.pipeline.conftest import compose_cfg, run_cli, spec_for
+from tests.pipeline.conftest import cli, compose_cfg, run_cli, spec_for
 
 
 def _readme_runs() -> list[list[str]]:
@@ -158,12 +158,16 @@ def test_overrides_that_do_not_change_results_keep_the_folder(tmp_path):
     assert compose_cfg(["name=mine", "ship.C=60000"]).name == "mine"  # a name is kept
 
 
-@pytest.mark.slow  # two runs through the CLI
+@pytest.mark.slow
 def test_two_readme_examples_in_a_row_land_in_two_folders_and_a_rerun_reuses_one(tmp_path):
+    """Two runs by the command line's ``main()`` in this process (:func:`tests.pipeline.
+    conftest.cli`; the single run's command line in a process of its own:
+    tests/test_end_to_end.py, the reliability tests), then the first again through the
+    compose API."""
     first = ["load=carrier_launch", f"results_dir={tmp_path}", "runner.progress=false"]
     second = [*first, "load.loads.0.a=35", "solver.theta_term=true"]
     for args in (first, second):
-        proc = run_cli(args)
+        proc = cli(args)
         assert proc.returncode == 0, proc.stderr
     folders = sorted(p.name for p in tmp_path.iterdir() if not p.name.startswith("."))
     assert len(folders) == 2 and folders[0] == "carrier_launch-single", folders
@@ -208,7 +212,7 @@ def test_a_report_over_files_of_two_runs_fails(tmp_path):
     with pytest.raises(MixedRunsError, match="timeseries.parquet is from another run"):
         build_report(first.folder)
     assert not (first.folder / "report.md").exists()
-    proc = run_cli(common, module="pipeline.report")
+    proc = cli(common, module="pipeline.report")  # its command line (main(), in this process)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("shipstudy: ") and "another run" in lines[0]
@@ -256,17 +260,21 @@ MULTIRUN = ["name=damping", "ship.b=80,106.7,130", "sweep=speed", "sweep.v0_norm
 
 @pytest.fixture(scope="module")
 def readme_multirun(tmp_path_factory):
-    """The README's multirun and its report through the command line, from the run's own
-    overrides: once, for the three tests below (the last works on a copy)."""
+    """The README's multirun through the command line in a process of its own (the multirun's
+    one; its later multiruns, and tests/test_docs.py's, run the command line's ``main()`` in
+    process), and its report from the run's own overrides by the report's ``main()`` in this
+    process (:func:`tests.pipeline.conftest.cli`: Hydra's multirun of the report, its index;
+    the report's command line in a process: tests/pipeline/test_report.py): once, for the
+    three tests below (the last works on a copy)."""
     results = tmp_path_factory.mktemp("multirun")
     run = run_cli(["-m", f"results_dir={results}", *MULTIRUN])
     assert run.returncode == 0, run.stderr
-    rep = run_cli(["-m", f"results_dir={results}", *MULTIRUN], module="pipeline.report")
+    rep = cli(["-m", f"results_dir={results}", *MULTIRUN], module="pipeline.report")
     assert rep.returncode == 0, rep.stderr
     return results
 
 
-@pytest.mark.slow  # three Hydra jobs, then their reports: two processes
+@pytest.mark.slow  # three Hydra jobs, then their reports
 def test_a_multiruns_report_from_the_runs_own_overrides(readme_multirun):
     """One report per job and an index of them."""
     parent = readme_multirun / "damping"
@@ -298,17 +306,20 @@ def test_multirun_jobs_read_as_one_table(readme_multirun):
     assert not (readme_multirun / "multirun").exists()
 
 
-@pytest.mark.slow  # two more multiruns through the CLI
+@pytest.mark.slow  # two more multiruns through the command line's main(), in process
 def test_a_second_multirun_of_a_name_leaves_no_job_of_the_first(readme_multirun, tmp_path):
     """The README's multirun run twice with fewer values: the job the second did not write
     and the index of the first's reports are gone, and it says so; a multirun that stops on
-    a bad job leaves the earlier jobs as they were; a single run of the name replaces them."""
+    a bad job leaves the earlier jobs as they were; a single run of the name replaces them.
+    (The multiruns by the command line's ``main()`` in this process,
+    :func:`tests.pipeline.conftest.cli`: Hydra's launcher and its callback, the lines and exit
+    codes; the fixture's multirun is the one in a process of its own.)"""
     shutil.copytree(readme_multirun, tmp_path, dirs_exist_ok=True)
     common = [*MULTIRUN[:1], *MULTIRUN[2:], f"results_dir={tmp_path}"]
     parent = tmp_path / "damping"
     old = sorted(p.name for p in parent.iterdir() if p.is_dir())
     assert len(old) == 3 and (parent / "index.html").is_file()
-    second = run_cli(["-m", *common, "ship.b=80,130"])
+    second = cli(["-m", *common, "ship.b=80,130"])
     assert second.returncode == 0, second.stderr
     jobs = sorted(p.name for p in parent.iterdir())
     assert jobs == [n for n in old if "106.7" not in n], jobs  # no index, no third job
@@ -317,7 +328,7 @@ def test_a_second_multirun_of_a_name_leaves_no_job_of_the_first(readme_multirun,
     for job in jobs:
         assert pd_b(parent / job) in (80.0, 130.0)
     # a multirun stopped by an invalid job: the earlier jobs stay, nothing is removed
-    bad = run_cli(["-m", *common, "ship.b=80", "load.m=10,-1"])
+    bad = cli(["-m", *common, "ship.b=80", "load.m=10,-1"])
     assert bad.returncode == 2 and "load.m=-1" in bad.stderr
     assert "did not write" not in bad.stderr
     assert set(jobs) <= {p.name for p in parent.iterdir()}
