@@ -1,8 +1,9 @@
 """``shipstudy-cache`` (``info``, ``prune``) and ``make clean-cache``, against caches whose
 content the test made: a real run's namespaces, a namespace of another solver fingerprint, one
-made before the cache's index, one in use by another process. Each way in (the console
-script, ``python -m pipeline.cache``, the make target) is run once as a user runs it; the
-selections are checked in process."""
+made before the cache's index, one in use by another process. Each way in is run once as a
+user runs it (``python -m pipeline.cache`` and the make target here, the console script
+``shipstudy-cache`` in tests/test_install.py's wheel); ``info`` by the command line's
+``main()`` in this process, the selections in process."""
 
 from __future__ import annotations
 
@@ -24,9 +25,8 @@ from pipeline.cache.store import INDEX_NAME, ChunkStore
 from pipeline.layout import PROJECT_ROOT
 from pipeline.run import run_study
 
-from .conftest import spec_for
+from .conftest import cli, spec_for
 
-DEV_BIN = PROJECT_ROOT / ".venv" / "bin"
 DAY = 86400.0
 
 
@@ -70,12 +70,9 @@ def cache(tmp_path_factory):
 
 
 def test_info_lists_every_namespace_with_its_fingerprint_and_size(cache):
-    out = subprocess.run(
-        [str(DEV_BIN / "shipstudy-cache"), "info", f"results_dir={cache}"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    # the console script's main() in this process (tests.pipeline.conftest.cli); the console
+    # script in a process of its own: tests/test_install.py's wheel (``shipstudy-cache info``)
+    out = cli(["info", f"results_dir={cache}"], module="pipeline.cache")
     assert out.returncode == 0, out.stderr
     lines = out.stdout.splitlines()
     assert lines[0].startswith(f"cache {cache / '.cache'}: 5 namespace(s), ")

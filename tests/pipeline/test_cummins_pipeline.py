@@ -29,7 +29,7 @@ from shipmodel.loads import DeckLoad
 from shipmodel.radiation import COLUMNS, radiation_data_from_table, radiation_model
 from shipmodel.radiation_block import with_radiation
 
-from .conftest import CONF, config_error, run_cli, spec_for
+from .conftest import CONF, cli, config_error, spec_for
 
 TABLE = Path(__file__).parents[1] / "oracle" / "radiation_table1.npz"
 K_YY = 4.8  # [ft]: the Table 1 hull's (its body_inertia / body_mass = k_yy^2)
@@ -104,7 +104,8 @@ def test_a_table_without_the_inf_row_is_refused_and_nothing_is_written(tmp_path,
     bad = tmp_path / "no_inf.csv"
     frame[np.isfinite(frame["omega"])].to_csv(bad, index=False)
     out = tmp_path / "results"
-    proc = run_cli([f"results_dir={out}", "ship.radiation=cummins", f"ship.hydro.file={bad}",
+    # the command line's main() in this process (tests.pipeline.conftest.cli)
+    proc = cli([f"results_dir={out}", "ship.radiation=cummins", f"ship.hydro.file={bad}",
                     f"ship.hydro.k_yy={K_YY}", "sweep=none"])  # fmt: skip
     assert proc.returncode == 2, proc.stderr
     line = proc.stderr.strip().splitlines()[-1]

@@ -10,10 +10,8 @@ test with a coarse mesh appended.
 
 from __future__ import annotations
 
-import re
 import shlex
 import shutil
-import subprocess
 import time
 from pathlib import Path
 
@@ -26,7 +24,7 @@ from pipeline.config import PROJECT_ROOT
 from pipeline.report import build_report
 from pipeline.run import run_study
 from shipmodel.hydro import Hull, MemoryStore, coefficients, hull_mesh
-from tests.pipeline.conftest import config_error, run_cli, spec_for
+from tests.pipeline.conftest import cli, config_error, spec_for
 
 pytest.importorskip("capytaine", reason="the optional extra 'bem' (Capytaine) is not installed")
 
@@ -154,9 +152,11 @@ def test_a_bad_mesh_file_is_one_line_naming_the_key(tmp_path, kind, says):
 
 
 def test_a_bad_mesh_on_the_command_line_exits_2_and_writes_nothing(tmp_path):
+    """The command line's ``main()`` in this process (:func:`tests.pipeline.conftest.cli`; a
+    bad value in a process of its own: tests/pipeline/test_reliability.py)."""
     path = _bad_mesh("open", tmp_path)
     results = tmp_path / "results"
-    proc = run_cli([f"results_dir={results}", *MESH, f"ship.hull.mesh={path}", *SMALL])
+    proc = cli([f"results_dir={results}", *MESH, f"ship.hull.mesh={path}", *SMALL])
     assert proc.returncode == 2, proc.stderr
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith("shipstudy: invalid configuration: ")
@@ -219,30 +219,34 @@ def _readme_bem_lines() -> list[str]:
 
 
 @pytest.mark.slow
-def test_the_readme_panel_code_example_runs_through_make(tmp_path, solved_store):
-    """The README's ``make run`` of the Table 1 hull by the panel code, as written, with small
-    grids and a coarse mesh appended; the panel code's solutions of that hull and mesh in the
-    results' store when the first test of this file has run (a copy of its store: the run
-    reads them, as a second run does; the panel code's solves are that test's and the hull
-    sweep's, in workers). Its report is built in process by the run test above (the panel
-    code's figures and table); ``make report`` is tested on the strip-theory hull's example
-    (test_hull_config.py): a paper report in a process costs ~20 CPU-s."""
+def test_the_readme_panel_code_example_runs_as_written(tmp_path, solved_store):
+    """The README's ``make run`` of the Table 1 hull by the panel code, its overrides as
+    written (ARGS split as the recipe's shell splits them: shlex), with small grids and a
+    coarse mesh appended, through the command line's own path in process
+    (:func:`pipeline.run.execute`; ``make run`` and ``make report`` themselves: the strip-theory
+    hull's README example, tests/pipeline/test_hull_config.py); the panel code's solutions of
+    that hull and mesh in the results' store when the first test of this file has run (a copy
+    of its store: the run reads them, as a second run does; the panel code's solves are that
+    test's and the hull sweep's, in workers). Its report is built in process by the run test
+    above (the panel code's figures and table)."""
+    from pipeline.run import execute
+
     (line,) = _readme_bem_lines()
     assert line == "make run ARGS='ship=table1_hull ship.hull.method=bem study=paper'"
     make, target, args = shlex.split(line)
+    assert (make, target) == ("make", "run") and args.startswith("ARGS=")
     if (solved_store / ".cache" / "bem").is_dir():  # the panel code's store only
         shutil.copytree(solved_store / ".cache" / "bem", tmp_path / ".cache" / "bem")
-    args += (f" results_dir={tmp_path} ship.hull.bem.panels=100"
-             " study.experiments.speed_sweep.sweep.v0_norm.num=3"
-             " study.experiments.mass_ratio_sweep.sweep.v0_norm.num=3"
-             " study.experiments.speed_mass_ratio_map.sweep.v0_norm.num=2"
-             " study.experiments.speed_mass_ratio_map.sweep.mass_ratio.num=2"
-             )  # 32 cases to solve: in the run's process (PARENT_CASES), no workers  # fmt: skip
-    proc = subprocess.run([make, target, args], cwd=PROJECT_ROOT, capture_output=True,
-                          text=True, timeout=1200)  # fmt: skip
-    assert proc.returncode == 0, proc.stderr
-    folder = Path(re.search(r"cases -> (\S+)", proc.stderr).group(1))
-    summary = pd.read_parquet(folder / "summary.parquet")
+    over = [*shlex.split(args[5:]), f"results_dir={tmp_path}", "ship.hull.bem.panels=100",
+            "study.experiments.speed_sweep.sweep.v0_norm.num=3",
+            "study.experiments.mass_ratio_sweep.sweep.v0_norm.num=3",
+            "study.experiments.speed_mass_ratio_map.sweep.v0_norm.num=2",
+            "study.experiments.speed_mass_ratio_map.sweep.mass_ratio.num=2",
+            "runner.progress=false"]  # fmt: skip
+    spec = spec_for(over, store=DiskStore(tmp_path / ".cache" / "bem"))
+    assert execute(spec) == 0
+    summary = pd.read_parquet(spec.folder / "summary.parquet")
     assert (summary["hull_method"] == "bem").all() and (summary["hull_panels"] > 0).all()
-    freqs = pd.read_parquet(folder / "hull_frequencies.parquet")
+    assert (summary["status"] == "ok").all()
+    freqs = pd.read_parquet(spec.folder / "hull_frequencies.parquet")
     assert set(freqs["method"]) == {"strip", "bem"}

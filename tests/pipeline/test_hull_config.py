@@ -19,7 +19,7 @@ from pipeline.report import build_report
 from pipeline.run import run_study
 from pipeline.tables import hull_frequencies_schema, hull_sections_schema, summary_schema
 from shipmodel.strip import Hull
-from tests.pipeline.conftest import compose_cfg, run_cli, spec_for
+from tests.pipeline.conftest import cli, compose_cfg, spec_for
 
 INF = ["ship.hull.frequency=inf"]  # the high-frequency limit: closed form, fast
 SMALL = ["sweep.v0_norm={start:0.1,stop:3.0,num:10}", "runner.cache=false"]
@@ -118,11 +118,12 @@ def test_a_table_hull_runs():
     assert spec.hull.hull.form == "table" and spec.ship.Lg == pytest.approx(9.6, rel=1e-12)
 
 
-@pytest.mark.slow
 def test_a_bad_hull_through_the_cli_exits_2_and_writes_nothing(tmp_path):
-    """One through the command line (a process costs ~2.5 CPU-s): every bad hull of
+    """One through the command line's ``main()`` in this process
+    (:func:`tests.pipeline.conftest.cli`; a bad value in a process of its own:
+    tests/pipeline/test_reliability.py): every bad hull of
     :func:`test_bad_hulls_are_named_by_their_key` takes the same path in process."""
-    proc = run_cli([f"results_dir={tmp_path}", "ship=table1_hull", *INF, "ship.hull.Cb=0.99"])
+    proc = cli([f"results_dir={tmp_path}", "ship=table1_hull", *INF, "ship.hull.Cb=0.99"])
     assert proc.returncode == 2, proc.stderr
     (line,) = proc.stderr.strip().splitlines()
     assert line.startswith("shipstudy: invalid configuration: ship.hull.Cb=0.99: "), line
@@ -136,12 +137,13 @@ def test_a_bad_hull_through_the_cli_exits_2_and_writes_nothing(tmp_path):
 def test_a_hull_key_on_a_coefficient_ship_is_one_line_exit_2(tmp_path, override, module):
     """Issue #26: on the default ship (its coefficients, no hull) a hull key was a 33-line
     traceback (OmegaConf's AssertionError, exit 1); the run and the report say it in one line
-    and point to a ship with a hull."""
+    and point to a ship with a hull. (Each command line's ``main()`` in this process:
+    :func:`tests.pipeline.conftest.cli`.)"""
     want = (
         f"shipstudy: invalid configuration: {override}: the ship is given by its coefficients, "
         "not by a hull (choose a ship option with a hull, e.g. ship=table1_hull)"
     )
-    proc = run_cli([f"results_dir={tmp_path}", override], module=module)
+    proc = cli([f"results_dir={tmp_path}", override], module=module)
     assert proc.returncode == 2, proc.stderr
     assert proc.stderr.strip().splitlines() == [want]
     assert not tmp_path.exists() or not any(tmp_path.iterdir())

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import signal
 
 import numpy as np
 import pandas as pd
@@ -17,7 +18,7 @@ from pipeline.report.figures import LANDING_FIGURES
 from pipeline.run import run_study
 from shipmodel import paper_ship
 from shipmodel.loads import DeckLoad, solve_reference_loads
-from tests.pipeline.conftest import config_error, run_cli, spec_for
+from tests.pipeline.conftest import cli, config_error, spec_for
 
 SHIP = paper_ship()
 # the carrier study with short sweeps
@@ -84,9 +85,10 @@ def test_bad_several_loads_values_name_their_key(overrides, key):
     assert line is not None and line.startswith(f"{key}="), line
 
 
-@pytest.mark.slow
 def test_a_bad_load_on_the_command_line_exits_2_and_writes_nothing(results):
-    proc = run_cli(["load=carrier_launch", "load.loads.0.x0=30", f"results_dir={results}"])
+    """The command line's ``main()`` in this process (:func:`tests.pipeline.conftest.cli`; a
+    bad value in a process of its own: tests/pipeline/test_reliability.py)."""
+    proc = cli(["load=carrier_launch", "load.loads.0.x0=30", f"results_dir={results}"])
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == [
         "shipstudy: invalid configuration: load.loads.0.x0=30.0: "
@@ -99,13 +101,15 @@ def test_a_bad_load_on_the_command_line_exits_2_and_writes_nothing(results):
 def carrier(tmp_path_factory):
     """The small carrier study, run in process by the command line's own path
     (:func:`pipeline.run.execute`; the run's command line is tested by the README's and the
-    reliability tests), and its report through the command line (``make report
-    ARGS='study=carrier'``: its lines are tested below), once for the tests below."""
+    reliability tests), and its report by the report's command line (``make report
+    ARGS='study=carrier'``: its lines are tested below) run in this process
+    (:func:`tests.pipeline.conftest.cli`; the report's command line in a process of its own:
+    tests/pipeline/test_report.py), once for the tests below."""
     from pipeline.run import execute
 
     results = tmp_path_factory.mktemp("carrier")
     assert execute(spec_for([*SMALL_CARRIER, f"results_dir={results}"])) == 0
-    report = run_cli([*SMALL_CARRIER, f"results_dir={results}"], module="pipeline.report")
+    report = cli([*SMALL_CARRIER, f"results_dir={results}"], module="pipeline.report")
     assert report.returncode == 0, report.stderr
     return results / "carrier", report
 
@@ -348,7 +352,9 @@ def test_a_several_loads_case_that_cannot_be_solved_fails_alone(results):
     """A launch interval of 3000 s leaves the later aircraft parked while the hull's transient
     decays (about 2,200 steps in all; the parked rest is one exact step), more than
     solver.max_steps=1000 allows: that case fails with its message, the other (64 steps)
-    completes, the run exits 3 and the failed case is not cached."""
+    completes, the run exits 3 and the failed case is not cached. (The command line's
+    ``main()`` in this process, :func:`tests.pipeline.conftest.cli`; exit 3 from a process of
+    its own: tests/pipeline/test_reliability.py.)"""
     args = [
         "load=launch_sequence",
         "sweep.interval=[1.0,3000.0]",
@@ -356,7 +362,7 @@ def test_a_several_loads_case_that_cannot_be_solved_fails_alone(results):
         f"results_dir={results}",
         "name=failing",
     ]
-    proc = run_cli(args)
+    proc = cli(args)
     assert proc.returncode == 3, proc.stderr
     assert "1 failed" in proc.stderr.splitlines()[-1]
     summary = pd.read_parquet(results / "failing" / "summary.parquet")
@@ -379,18 +385,22 @@ def test_a_several_loads_case_that_cannot_be_solved_fails_alone(results):
 def test_a_case_beyond_the_step_budget_fails_alone_within_seconds(results):
     """Issue #13: a gentle catapult (a = 1e-4 ft/s^2, leaving after about 590 s) needs more
     steps over its run than solver.max_steps=10000: it fails alone with its message, exit 3,
-    and the run does not wait for it (the budget is checked before any step)."""
-    proc = run_cli(
-        [
-            "load=carrier_launch",
-            "load.model=mass",
-            "sweep.a=[20.0,0.0001]",
-            "solver.max_steps=10000",
-            f"results_dir={results}",
-            "name=budget",
-        ],
-        timeout=120,
-    )
+    and the run does not wait for it (the budget is checked before any step). The command
+    line's ``main()`` in this process (:func:`tests.pipeline.conftest.cli`), stopped by an
+    alarm after 120 s (the time a process of its own was given)."""
+
+    def too_long(signum, frame):
+        raise TimeoutError("the run took over 120 s: the step budget was not checked first")
+
+    args = ["load=carrier_launch", "load.model=mass", "sweep.a=[20.0,0.0001]",
+            "solver.max_steps=10000", f"results_dir={results}", "name=budget"]  # fmt: skip
+    before = signal.signal(signal.SIGALRM, too_long)
+    signal.alarm(120)
+    try:
+        proc = cli(args)
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, before)
     assert proc.returncode == 3, proc.stderr
     summary = pd.read_parquet(results / "budget" / "summary.parquet")
     accel = summary["loads"].map(lambda text: json.loads(text)[0]["a"])  # the load's a

@@ -13,7 +13,7 @@ import pytest
 from pipeline.config import ConfigError
 from pipeline.run import run_study
 from shipmodel import paper_ship
-from tests.pipeline.conftest import config_error, run_cli, spec_for
+from tests.pipeline.conftest import cli, config_error, spec_for
 
 SPEEDS = ["sweep.v0_norm={start:0.1,stop:3.0,num:12}", "runner.n_jobs=1", "runner.cache=false"]
 METRICS = ["z_st", "theta_st", "z_max_norm", "theta_absmax_norm", "P_min_ratio", "t_end"]
@@ -120,9 +120,10 @@ def test_bad_ship_sweeps_are_named_by_their_key(overrides, key):
         assert msg.startswith(key), msg
 
 
-@pytest.mark.slow
 def test_an_unknown_ship_sweep_key_fails_through_the_cli(tmp_path):
-    proc = run_cli([f"results_dir={tmp_path}", "sweep.ship.foo=[1,2]"])
+    # the command line's main() in this process (tests.pipeline.conftest.cli; a composition
+    # error in a process of its own: tests/test_install.py's wheel)
+    proc = cli([f"results_dir={tmp_path}", "sweep.ship.foo=[1,2]"])
     assert proc.returncode != 0 and "sweep.ship.foo" in proc.stderr
     assert not tmp_path.exists() or not any(tmp_path.iterdir())
     # a bad swept value: the command line's line, in process (the CLI prints it after

@@ -17,7 +17,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from shipmodel import LoadCases, SolverSettings, paper_ship, solve
-from tests.pipeline.conftest import config_error, run_cli, spec_for
+from tests.pipeline.conftest import cli, config_error, spec_for
 
 SHIP = paper_ship()
 SWEEP = ["sweep.touchdown.sink_rate=[0.0,3.3]", "sweep.gear.k=[1.0e4,2.0e4]"]
@@ -65,7 +65,9 @@ def test_bad_sprung_values_name_their_key(overrides, key):
 
 
 def test_a_bad_gear_on_the_command_line_exits_2_and_writes_nothing(results):
-    proc = run_cli(["load=carrier_landing", "load.gear.lift=1.5", f"results_dir={results}"])
+    # the command line's main() in this process (tests.pipeline.conftest.cli; a bad value in a
+    # process of its own: tests/pipeline/test_reliability.py)
+    proc = cli(["load=carrier_landing", "load.gear.lift=1.5", f"results_dir={results}"])
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "load.gear.lift" in lines[0], proc.stderr
@@ -73,7 +75,8 @@ def test_a_bad_gear_on_the_command_line_exits_2_and_writes_nothing(results):
 
 
 def test_a_landing_sweep_writes_the_solvers_sprung_results_with_units(results):
-    proc = run_cli(["load=carrier_landing", *SWEEP, "name=landing", "solver.tau_num=21",
+    # the command line's main() in this process (tests.pipeline.conftest.cli)
+    proc = cli(["load=carrier_landing", *SWEEP, "name=landing", "solver.tau_num=21",
                     "timeseries=true", "runner.n_jobs=1", f"results_dir={results}"])  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     folder = results / "landing"
