@@ -5,21 +5,22 @@ README's multirun once for its tests.)"""
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 from matplotlib import image
 
+from pipeline.config import PROJECT_ROOT
 from pipeline.report import EXT_FIGURES, FIGURES, build_report
 from pipeline.report.conclusions import THRESHOLD_CLAIM
 from pipeline.report.data import summary_digest
 from pipeline.report.figures import LANDING_FIGURES
 from pipeline.run import run_study
-from tests.pipeline.conftest import run_cli, spec_for
+from tests.pipeline.conftest import cli, spec_for
 
 SMALL_PAPER = [
     "study=paper",
@@ -229,31 +230,35 @@ def test_a_users_speed_sweep_gets_the_sweep_figures(tmp_path):
 
 @pytest.mark.slow
 def test_report_cli_and_it_never_imports_the_solver(tmp_path):
-    """``python -m pipeline.report`` with the run's overrides (and a report key, which does not
-    change the folder) finds the folder of the run made in process; the report stage never
-    imports the solver."""
+    """``python -m pipeline.report`` in a process of its own (the report's command line as a
+    user runs it) with the run's overrides (and a report key, which does not change the
+    folder) finds the folder of the run made in process; the report stage never imports the
+    solver: no module of ``shipmodel`` among those the interpreter lists as it imports them
+    (``-X importtime``), over the whole report."""
     args = [f"results_dir={tmp_path}", "solver.tau_num=21"]
     spec = spec_for(args)
     run_study(spec)
-    proc = run_cli([*args, "report.peak_window=contact"], module="pipeline.report")
-    assert proc.returncode == 0, proc.stderr
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    proc = subprocess.run(
+        [sys.executable, "-X", "importtime", "-m", "pipeline.report", *args,
+         "report.peak_window=contact"],
+        capture_output=True, text=True, cwd=PROJECT_ROOT, env=env, timeout=600,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
     assert str(spec.folder / "report.html") in proc.stderr  # the same folder as the run's
-    code = "import sys, pipeline.report; print(any(m.startswith('shipmodel') for m in sys.modules))"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"
+    imported = [ln.rsplit("|", 1)[1].strip() for ln in proc.stderr.splitlines()
+                if ln.startswith("import time:") and "|" in ln]  # fmt: skip
+    assert "pipeline.report.build" in imported and "matplotlib" in imported  # the list is whole
+    assert not [m for m in imported if m.split(".")[0] == "shipmodel"]
 
 
 @pytest.mark.slow
 def test_the_console_script_finds_the_config_from_any_folder(tmp_path):
     """A missing study, from a folder outside the checkout: exit 2 and one line that says to
-    run the study first, with the command that does."""
-    script = Path(sys.executable).with_name("shipstudy-report")
-    if not script.exists():
-        pytest.skip("the package is not installed with its console scripts")
-    proc = subprocess.run(
-        [str(script), f"results_dir={tmp_path}", "name=nothing"],
-        capture_output=True, text=True, cwd=tmp_path, timeout=300,
-    )  # fmt: skip
+    run the study first, with the command that does. (The console script's ``main()`` in this
+    process, :func:`tests.pipeline.conftest.cli`; the console scripts in a process of their
+    own, from a folder outside the checkout: tests/test_install.py.)"""
+    proc = cli([f"results_dir={tmp_path}", "name=nothing"], "pipeline.report", cwd=tmp_path)
     assert "Traceback" not in proc.stderr
     assert proc.returncode == 2 and proc.stderr.strip().splitlines() == [
         f"shipstudy: {tmp_path / 'nothing' / 'summary.parquet'} does not exist: run the study "
