@@ -1,7 +1,8 @@
 """The ways in of an installed shipstudy, run as a user runs them: the console scripts from a
-folder outside the checkout (``--help``, ``--cfg job``, and the README's own-config example
-with ``--config-dir``: a run and its report), a wheel installed into a fresh venv, and the
-README's DuckDB example."""
+folder outside the checkout (the README's own-config example with ``--config-dir``: a run and
+its report), a wheel installed into a fresh venv (``--cfg job``, the example, ``shipstudy-cache
+info``, a bad input), and the README's DuckDB example. ``--help`` and the ``hydra.searchpath``
+rerun by the scripts' ``main()`` in this process (:func:`tests.pipeline.conftest.cli`)."""
 
 from __future__ import annotations
 
@@ -20,7 +21,7 @@ import yaml
 
 from pipeline.config import PROJECT_ROOT
 from pipeline.run import run_study
-from tests.pipeline.conftest import spec_for
+from tests.pipeline.conftest import cli, spec_for
 
 #: Every test here starts Python processes or solves tight-tolerance references: make test
 #: runs them, make check does not.
@@ -57,32 +58,34 @@ def _write_example(folder: Path) -> list[list[str]]:
 
 
 def test_console_scripts_and_the_readme_own_config_example_work_from_any_folder(tmp_path):
-    """The console scripts of the dev install, started in a folder outside the checkout:
-    ``--help`` of the report's (the run's and ``--cfg job``: the wheel's test), then the README's
-    own-config example as written (``--config-dir``: the run and its report) and the run
-    again with ``hydra.searchpath`` (its cases from the cache). The results go to a temporary
-    folder (in a checkout a relative ``results_dir`` would land in the project); nothing else
-    is written into the folder."""
+    """The README's own-config example as written (``--config-dir``), started in a folder
+    outside the checkout: its run by the dev install's console script ``shipstudy-run``, its
+    report by ``shipstudy-report``'s ``main()`` in this process run in that folder
+    (:func:`tests.pipeline.conftest.cli`; the installed ``shipstudy-report`` in a process of
+    its own: the wheel's test below), then, the same way, ``--help`` of each and the run again
+    with ``hydra.searchpath`` (its cases from the cache). The results go to a temporary folder
+    (in a checkout a relative ``results_dir`` would land in the project); nothing else is
+    written into the folder. (``--cfg job``: the wheel's test.)"""
     work = tmp_path / "work"
     work.mkdir()
-    run, report = str(DEV_BIN / "shipstudy-run"), str(DEV_BIN / "shipstudy-report")
-    # shipstudy-run --help: the wheel's test below (the same entry point, installed)
-    proc = _run([report, "--help"], work)
-    assert proc.returncode == 0, proc.stderr
-    assert "study: carrier, cummins, paper" in proc.stdout
-    assert "runner: dask, local" in proc.stdout
-    # shipstudy-run --cfg job: the wheel's test below
     commands = _write_example(work)
     out = tmp_path / "results"
     assert [c[0] for c in commands] == ["shipstudy-run", "shipstudy-report"]
-    for cmd in commands:
-        proc = _run([str(DEV_BIN / cmd[0]), *cmd[1:], f"results_dir={out}"], work)
-        assert proc.returncode == 0, proc.stderr
+    run, report = commands
+    proc = _run([str(DEV_BIN / run[0]), *run[1:], f"results_dir={out}"], work)
+    assert proc.returncode == 0, proc.stderr
+    proc = cli([*report[1:], f"results_dir={out}"], "pipeline.report", cwd=work)
+    assert proc.returncode == 0, proc.stderr
     summary = pd.read_parquet(out / "mine" / "summary.parquet")
     assert len(summary) == 5 and set(summary["model"]) == {"mass"}
     assert (out / "mine" / "report.html").is_file()
+    for module in ("pipeline.run", "pipeline.report"):
+        proc = cli(["--help"], module, cwd=work)
+        assert proc.returncode == 0, proc.stderr
+        assert "study: carrier, cummins, paper" in proc.stdout
+        assert "runner: dask, local" in proc.stdout
     searchpath = f"hydra.searchpath=[file://{work / 'myconf'}]"
-    proc = _run([run, searchpath, "study=mine", f"results_dir={out}"], work)
+    proc = cli([searchpath, "study=mine", f"results_dir={out}"], cwd=work)
     assert proc.returncode == 0, proc.stderr
     assert "5 cases (0 solved, 5 cached" in proc.stderr
     assert [p.name for p in work.iterdir()] == ["myconf"]  # nothing written into the folder
@@ -134,9 +137,8 @@ def test_a_wheel_in_a_fresh_venv_runs_a_study_from_any_folder(tmp_path):
     ).stdout
     assert where.startswith(str(site)), where  # the wheel's code, not the checkout's
     bin_ = venv / "bin"
-    proc = _run([str(bin_ / "shipstudy-run"), "--help"], work)
-    assert proc.returncode == 0 and "study: carrier, cummins, paper" in proc.stdout, proc.stderr
-    assert "runner: dask, local" in proc.stdout
+    # the installed config tree: its study option composes (the options' list, --help: the
+    # dev test's, from the same entry point)
     proc = _run([str(bin_ / "shipstudy-run"), "--cfg", "job", "study=paper"], work)
     assert proc.returncode == 0, proc.stderr
     assert yaml.safe_load(proc.stdout)["study"]["name"] == "paper"
