@@ -367,17 +367,17 @@ def bench_sprung(repeats: int, quick: bool = False) -> dict:
     }
 
 
-def bench_sprung_runner(n_landings: int) -> dict:
+def bench_sprung_runner(n_landings: int, n_masses: int = 10) -> dict:
     """The landing sweep through the whole run stage (``run_study``, 2 workers, no cache):
-    ``load=carrier_landing sweep=landing`` with 10 aircraft masses (5 to 20 slug) x the sweep's
-    5 gear stiffnesses x ``n_landings / 50`` sink rates (0 to 4.95 ft/s): issue #24's 10^4-case
-    throughput target by default. One run, no warm-up (it would double the part's minutes;
-    the pool's start is a user's cost too)."""
+    ``load=carrier_landing sweep=landing`` with ``n_masses`` aircraft masses (5 to 20 slug; 10)
+    x the sweep's 5 gear stiffnesses x ``n_landings / (5 n_masses)`` sink rates (0 to 4.95
+    ft/s, at least 2): issue #24's 10^4-case throughput target by default. One run, no warm-up
+    (it would double the part's minutes; the pool's start is a user's cost too)."""
     from pipeline.config import compose_study
     from pipeline.run import run_study
 
-    n_sink = max(2, round(n_landings / 50))  # a range of one point needs start == stop
-    masses = ",".join(f"{m:.6g}" for m in np.linspace(5.0, 20.0, 10))
+    n_sink = max(2, round(n_landings / (5 * n_masses)))  # one point needs start == stop
+    masses = ",".join(f"{m:.6g}" for m in np.linspace(5.0, 20.0, n_masses))
     with tempfile.TemporaryDirectory() as tmp:
         spec = compose_study([f"results_dir={tmp}", "name=bench_sprung_runner",
                               "load=carrier_landing", "sweep=landing", f"sweep.m=[{masses}]",
@@ -638,8 +638,8 @@ PARTS = (
 #: The sizes of the workloads: (default, with ``--quick``). A size given on the command line
 #: is used as given, with or without ``--quick``. ``--quick``'s runs have at most 32 cases
 #: (``pipeline.runner.PARENT_CASES``): they are solved in the run's process, no worker is
-#: started (the few CPU-s of their imports would be most of a quick bench); but the landings
-#: of ``sprung_runner`` (at least 10 masses x 5 gears x 2 sink rates, on two workers).
+#: started (the few CPU-s of their imports would be most of a quick bench); ``sprung_runner``'s
+#: 20 landings too (2 masses x 5 gears x 2 sink rates: QUICK_FIXED's ``landing_masses``).
 SIZES = {
     "speeds": (2000, 20),
     "subsample": (50, 2),
@@ -649,7 +649,7 @@ SIZES = {
     "cache_other": (1_000_000, 2000),
     "cache_lookup": (100_000, 100),
     "cache_study": ("study=paper", "sweep=speed sweep.v0_norm.num=10"),
-    "landings": (10_000, 100),  # the sprung_runner part's landings (at least 100: 10 x 5 x 2)
+    "landings": (10_000, 20),  # the sprung_runner part's landings (at least 2 sink rates)
 }
 #: The fixed workloads of some parts: (default, with ``--quick``).
 QUICK_FIXED = {
@@ -659,6 +659,7 @@ QUICK_FIXED = {
     "loads_speeds": (1000, 20),  # its paper speed sweep (general=True)
     "loads_ref": (3, 1),  # its cases against the reference
     "loads_runner_interval": (240, 3),  # the loads runner's sequence (x10 for _large)
+    "landing_masses": (10, 2),  # the sprung_runner part's aircraft masses
 }
 
 
@@ -722,7 +723,7 @@ def main() -> None:
             fixed["loads_runner_interval"], args.loads_side, max(1, args.repeats // 2)
         ),
         "sprung": lambda: bench_sprung(args.repeats, args.quick),
-        "sprung_runner": lambda: bench_sprung_runner(args.landings),
+        "sprung_runner": lambda: bench_sprung_runner(args.landings, fixed["landing_masses"]),
         "bem": bench_bem,
         "cummins": lambda: bench_cummins(args.speeds, args.repeats),
         "cache": lambda: bench_cache(

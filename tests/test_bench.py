@@ -95,7 +95,7 @@ def test_make_bench_writes_its_fields_and_merges_them_into_bench_json(tmp_path):
     assert not list(out.parent.glob("*.tmp"))  # written through a temporary name
     assert bench["cache_study_cases"] == 20 and bench["cache_lookup_cases"] == 200
     assert bench["sprung_cases"] == 2 and bench["sprung_bounces_max"] >= 0
-    assert bench["sprung_runner_cases"] == 100  # 10 masses x 5 gears x 2 sink rates
+    assert bench["sprung_runner_cases"] == 20  # --quick: 2 masses x 5 gears x 2 sink rates
     # merged: the part not run keeps its field and time, the parts run replace theirs
     assert bench["study_wall_s"] == 42.0 and bench["measured"]["study"] == "2025-01-01T00:00:00"
     assert bench["batch_series_us_per_case"] > 0
