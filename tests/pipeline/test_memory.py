@@ -103,7 +103,8 @@ def test_the_workers_import_the_solver_not_the_pipeline(tmp_path):
     assert len({pid for pid, *_ in seen}) == 2, seen
     assert not any(pandas or arrow for _, pandas, arrow, _ in seen), seen
     assert all(solver for *_, solver in seen), seen  # they were sent chunks
-    stop_workers()
+    # left running, as a run leaves them: the next run of this process reuses them (starting
+    # two again costs ~2-3 CPU-s)
 
 
 def test_repeated_cases_are_solved_once_and_written_in_every_row(tmp_path):
