@@ -34,26 +34,35 @@ if os.environ.get("CI"):
 
 
 #: Test files in the order of their cost (CPU-s, and wall time where they wait on worker
-#: processes), most expensive first, measured on 2026-12-18 (each file run alone, CPU-s of
-#: its process tree). A new expensive file belongs here; a file not listed runs after these.
+#: processes), most expensive first, measured on 2026-12-18 (session 5: each file of
+#: tests/pipeline and the top-level tests run alone, CPU-s of its process tree; the others from
+#: the whole suite's per-test profile). A new expensive file belongs here; a file not listed
+#: runs after these.
 HEAVY_FIRST = (
     "tests/pipeline/test_reliability.py",
     "tests/pipeline/test_results_folders.py",
-    "tests/pipeline/test_several_loads.py",
     "tests/shipmodel/test_bem_convergence.py",
-    "tests/test_install.py",
-    "tests/shipmodel/test_step_rule_mixtures.py",
-    "tests/shipmodel/test_loads_batch.py",
-    "tests/pipeline/test_hull_bem.py",
-    "tests/pipeline/test_report.py",
-    "tests/pipeline/test_config.py",
     "tests/pipeline/test_hull_config.py",
+    "tests/pipeline/test_several_loads.py",
+    "tests/test_install.py",
+    "tests/pipeline/test_report.py",
+    "tests/pipeline/test_hull_bem.py",
+    "tests/shipmodel/test_loads_batch.py",
+    "tests/shipmodel/test_step_rule_mixtures.py",
+    "tests/pipeline/test_config.py",
     "tests/test_bench.py",
     "tests/pipeline/test_ship_sweep.py",
-    "tests/pipeline/test_dask_runs.py",
-    "tests/pipeline/test_runner.py",
     "tests/pipeline/test_cummins_pipeline.py",
+    "tests/pipeline/test_memory.py",
+    "tests/pipeline/test_runner.py",
     "tests/shipmodel/test_kernels.py",
+    "tests/pipeline/test_sprung_pipeline.py",
+    "tests/pipeline/test_cache_cli.py",
+    "tests/pipeline/test_streaming.py",
+    "tests/shipmodel/test_shallow_loss_of_contact.py",
+    "tests/pipeline/test_cummins_bem_wiring.py",
+    "tests/pipeline/test_cache_store.py",
+    "tests/pipeline/test_dask_runs.py",
 )
 
 
