@@ -35,9 +35,10 @@ if os.environ.get("CI"):
 
 #: Test files in the order of their cost (CPU-s, and wall time where they wait on worker
 #: processes), most expensive first, measured on 2026-12-18 (session 5: each file of
-#: tests/pipeline and the top-level tests run alone, CPU-s of its process tree; the others from
-#: the whole suite's per-test profile). A new expensive file belongs here; a file not listed
-#: runs after these.
+#: tests/pipeline and the top-level tests run alone, CPU-s of its process tree; the shipmodel
+#: files as their engineer measured them: the stored oracles made the loads batch and the
+#: mixtures cheap, the panel code's convergence solves in the test process, ~19 CPU-s). A new
+#: expensive file belongs here; a file not listed runs after these.
 HEAVY_FIRST = (
     "tests/pipeline/test_reliability.py",
     "tests/pipeline/test_results_folders.py",
@@ -47,8 +48,6 @@ HEAVY_FIRST = (
     "tests/test_install.py",
     "tests/pipeline/test_report.py",
     "tests/pipeline/test_hull_bem.py",
-    "tests/shipmodel/test_loads_batch.py",
-    "tests/shipmodel/test_step_rule_mixtures.py",
     "tests/pipeline/test_config.py",
     "tests/test_bench.py",
     "tests/pipeline/test_ship_sweep.py",
@@ -56,6 +55,7 @@ HEAVY_FIRST = (
     "tests/pipeline/test_memory.py",
     "tests/pipeline/test_runner.py",
     "tests/shipmodel/test_kernels.py",
+    "tests/shipmodel/test_step_rule_mixtures.py",
     "tests/pipeline/test_sprung_pipeline.py",
     "tests/pipeline/test_cache_cli.py",
     "tests/pipeline/test_streaming.py",
