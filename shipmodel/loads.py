@@ -562,8 +562,12 @@ def solve_reference_loads(
     ts = np.linspace(0.0, t_end, samples) if times is None else np.asarray(times, float)
     out = np.full((4, ts.size), np.nan)
     P = np.zeros((len(loads), ts.size))
+    # a piece of no length is a loss of contact at its start (a load whose contact force
+    # would be negative from then on, e.g. braking from t = 0): a sample there is taken in
+    # the piece after it, where that load is off the deck (its P zero, not negative)
+    held = [pc for pc in pieces if pc[0] < pc[1]] + [pc for pc in pieces if pc[0] == pc[1]]
     for k, tk in enumerate(ts):
-        for ta, tb_, fn, on in pieces:
+        for ta, tb_, fn, on in held:
             if ta <= tk <= tb_:
                 out[:, k] = fn(tk)
                 qdd = accel(tk, out[:, k], on)  # once per sample, for every load

@@ -335,7 +335,9 @@ def _load_metrics(lc, info: dict, hm: dict, gone, t_ref, out: dict) -> dict:
     rows = np.arange(n_cases)
     out["P_min_ratio"] = pm[rows, first]
     out["tau_P_min"] = t_pmin[rows, first] / t_ref
-    out["P_max_ratio"] = np.where(lc.present, p_max, -np.inf).max(axis=1)
+    # over the loads with a contact phase (one that lifts off at t = 0 has none: NaN)
+    top = np.where(lc.present & ~np.isnan(p_max), p_max, -np.inf).max(axis=1)
+    out["P_max_ratio"] = np.where(top > -np.inf, top, np.nan)
     out["separated"] = separated.any(axis=1)
     first_sep = np.where(separated, t_sep, np.inf).min(axis=1)
     out["tau_sep"] = np.where(out["separated"], first_sep, np.nan) / t_ref

@@ -6,7 +6,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from shipmodel import MovingLoad, ParameterError, paper_ship, solve_reference, static_equilibrium
+from shipmodel import (
+    LoadCases,
+    MovingLoad,
+    ParameterError,
+    SolverSettings,
+    paper_ship,
+    solve,
+    solve_reference,
+    static_equilibrium,
+)
 from shipmodel.loads import DeckLoad, kinematics, leave_time, solve_reference_loads, system_matrices
 
 SHIP = paper_ship()
@@ -51,6 +60,30 @@ def test_a_parked_load_is_a_static_added_mass():
     np.testing.assert_allclose(res.theta, th_st, rtol=1e-9)
     np.testing.assert_allclose(res.P[0], 25.0 * SHIP.g0, rtol=1e-9)
     assert res.t_leave == [float("inf")]
+
+
+def test_a_load_that_lifts_off_at_t_0_is_off_the_deck_in_the_first_sample():
+    """A driven load braking hard from t = 0 (its pitch push at height ``h``) would need a
+    negative contact force at once: it loses contact at t = 0, and the sample at t = 0 is the
+    motion's start, with it off the deck: its P zero (never negative), the other load's P
+    the limit of the samples just after (1e-9 s: within 1e-9 of its weight), not the value
+    with the lifting load still on."""
+    loads = [DeckLoad("mass", 10.0, 2.0, v0=15.0),
+             DeckLoad("mass", 20.0, 12.0, v0=25.0, a=-800.0, h=3.0, driven=True)]  # fmt: skip
+    res = solve_reference_loads(SHIP, loads, rtol=1e-12, times=np.array([0.0, 1e-9, 0.1]))
+    assert res.separated == [False, True] and res.t_sep[1] == 0.0
+    assert (res.P >= 0.0).all() and (res.P[1] == 0.0).all()
+    np.testing.assert_allclose(res.P[0, 0], res.P[0, 1], rtol=0, atol=1e-9 * 10.0 * SHIP.g0)
+    # the batched solver: the lifting load has no contact phase (its P_max_ratio NaN), and
+    # the case's P_max_ratio is the other's (it was NaN), the reference's maximum of its
+    # P / (m g0) over a fine grid within 1e-6
+    out = solve(LoadCases.from_cases(SHIP, [loads]), SolverSettings())
+    lm = out.load_metrics
+    assert lm["separated"][0].tolist() == [False, True] and np.isnan(lm["P_max_ratio"][0, 1])
+    assert out.metrics["P_max_ratio"][0] == lm["P_max_ratio"][0, 0]
+    fine = solve_reference_loads(SHIP, loads, rtol=1e-12, samples=4001)
+    np.testing.assert_allclose(out.metrics["P_max_ratio"][0], fine.P[0].max() / (10.0 * SHIP.g0),
+                               rtol=1e-6)  # fmt: skip
 
 
 def test_kinematics_take_off_landing_and_parked_start():

@@ -39,12 +39,13 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 
 from shipmodel import (
     CaseArrays,
     LoadCases,
     MovingLoad,
+    ShipParameters,
     SolverSettings,
     paper_ship,
     solve,
@@ -315,9 +316,28 @@ def test_stored_random_mixtures_hold_every_accuracy_target(random_solved, case):
     check_force_metrics(m)
 
 
+#: A draw that found a defect of the oracle (2026-12-18): a driven load braking from t = 0
+#: lost contact at once, and the oracle's sample at t = 0 had it still on the deck, its
+#: contact force negative (the solver's was right).
+_LIFTS_AT_T0 = (
+    ShipParameters(a=213.71999999999997, b=74.69, c=2847.3500000000004, d=-15.697000000000001,
+                   e=-78.911, g=-869.75, A=2446.5367561847142, B=2217.9234888626706,
+                   C=38296.35149179078, D=-9.988999999999999, E=-134.0719549347151,
+                   G=-1468.1489365125892, L=19.2, Lg=9.6, g0=32.2, displacement=2837.76,
+                   units="US"),
+    [DeckLoad("mass", 33.26850343779161, 12.573692773095337, v0=-16.738502453336203, h=1.5),
+     DeckLoad("mass", 42.419765052166184, 15.192055304416398, v0=27.421745206373167,
+              a=-351.21085635116975, h=2.8023994277026274, driven=True),
+     DeckLoad("mass", 2.1371999999999995, 11.52, v0=-1.989154594293767, h=0.1),
+     DeckLoad("mass", 2.1371999999999995, 12.90195209453149, v0=-1.989154594293767,
+              h=0.8411233628721336)],
+)  # fmt: skip
+
+
 @pytest.mark.slow
 @settings(max_examples=LIVE_DRAWS, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(mixtures())
+@example(_LIFTS_AT_T0)
 def test_random_mixtures_hold_every_accuracy_target(case):
     """As above, on draws of the Hypothesis strategy ``mixtures``, against the oracle run
     now."""
