@@ -69,6 +69,7 @@ def cache(tmp_path_factory):
     return results
 
 
+@pytest.mark.slow
 def test_info_lists_every_namespace_with_its_fingerprint_and_size(cache):
     # the console script's main() in this process (tests.pipeline.conftest.cli); the console
     # script in a process of its own: tests/test_install.py's wheel (``shipstudy-cache info``)
@@ -122,6 +123,7 @@ def test_sizes_and_ages_are_read_as_documented():
             parse_size(bad)
 
 
+@pytest.mark.slow
 def test_prune_dry_run_removes_nothing_and_prune_skips_a_namespace_in_use(tmp_path, capsys):
     root = tmp_path / ".cache"
     _fake(root, "summary-f0f0f0f0f0f0f0f0", "0123456789abcdef")
@@ -156,6 +158,7 @@ def test_prune_dry_run_removes_nothing_and_prune_skips_a_namespace_in_use(tmp_pa
     assert sorted(p.name for p in root.iterdir()) == ["summary-0f0f0f0f0f0f0f0f"]
 
 
+@pytest.mark.slow
 def test_python_m_pipeline_cache_refuses_a_bad_argument_in_one_line(tmp_path):
     proc = subprocess.run(
         [sys.executable, "-m", "pipeline.cache", "prune", f"results_dir={tmp_path}"],
@@ -171,6 +174,7 @@ def test_python_m_pipeline_cache_refuses_a_bad_argument_in_one_line(tmp_path):
     ]
 
 
+@pytest.mark.slow
 def test_make_clean_cache_removes_the_cache_and_nothing_else(tmp_path):
     _fake(tmp_path / ".cache", "summary-f0f0f0f0f0f0f0f0", "0123456789abcdef")
     (tmp_path / "mine").mkdir()

@@ -157,6 +157,7 @@ _WRITER = textwrap.dedent(
 )
 
 
+@pytest.mark.slow
 def test_concurrent_writers_in_processes_lose_and_duplicate_nothing(tmp_path):
     """Four processes store into one namespace at once (two committing every chunk, two
     queueing all their chunks' index rows, one of them killed before it commits); afterwards

@@ -39,6 +39,7 @@ def test_every_option_composes_and_loads(group, option):
     assert spec.n_cases >= 1
 
 
+@pytest.mark.slow
 def test_defaults_are_the_paper_case():
     cfg = compose_cfg([])
     assert cfg.results_dir == "results" and cfg.mass_reference == "virtual"
@@ -58,6 +59,7 @@ def test_si_ship_is_the_us_ship_converted():
         np.testing.assert_allclose(getattr(spec.ship, k), getattr(ref, k), rtol=1e-15)
 
 
+@pytest.mark.slow
 def test_paper_study_experiments():
     spec = spec_for(["study=paper"])
     assert spec.name == "paper"
@@ -76,6 +78,7 @@ def test_paper_study_experiments():
     assert ex["speed_sweep"].n_cases == 2 * v.size
 
 
+@pytest.mark.slow
 def test_study_takes_ship_solver_runner_overrides():
     spec = spec_for(["study=paper", "ship.b=150", "solver.rtol=1.0e-9", "runner.n_jobs=1"])
     assert spec.ship.b == 150 and spec.solver.rtol == 1e-9 and spec.runner.n_jobs == 1
@@ -167,6 +170,7 @@ def test_composition_errors_are_one_line_naming_the_override(overrides, line):
     assert config_error(overrides) == line
 
 
+@pytest.mark.slow
 def test_enumerations_are_checked_at_composition():
     for bad in ("runner.backend=mpi", "mass_reference=hull", "report.peak_window=middle"):
         with pytest.raises(ConfigCompositionException):
@@ -246,6 +250,7 @@ def test_studies_reference_their_options_through_the_defaults_list():
 # --- results_dir ---------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_relative_results_dir_resolves_against_the_checkout_or_the_current_folder(
     tmp_path, monkeypatch
 ):

@@ -56,6 +56,7 @@ def _point(panels: int) -> ShipPoint:
     return ShipPoint(ship, hull=hull, hull_config={"method": "bem", "bem": {"panels": panels}})
 
 
+@pytest.mark.slow
 def test_the_panel_code_is_asked_only_for_frequencies_its_mesh_resolves(panel_calls, tmp_path):
     point, store = _point(2500), DiskStore(tmp_path / "bem")
     run = radiation_for(point, {}, store)
@@ -76,6 +77,7 @@ def test_the_panel_code_is_asked_only_for_frequencies_its_mesh_resolves(panel_ca
     np.testing.assert_array_equal(run.model.Ar, want.Ar)
 
 
+@pytest.mark.slow
 def test_a_mesh_too_coarse_for_the_model_names_the_panels_key(panel_calls):
     # 100 panels resolve up to 5.7 rad/s, where the damping is still 45 % of its peak
     with pytest.raises(ConfigError) as err:
@@ -92,6 +94,7 @@ def test_a_mesh_too_coarse_for_the_model_names_the_panels_key(panel_calls):
     )
 
 
+@pytest.mark.slow
 def test_a_hull_sweeps_models_are_fitted_over_the_mapper_once_each(monkeypatch):
     """Each distinct hull's model once, all in one call of the mapper (the run's workers),
     equal to the model fitted here, serially, on the same hull; a hull whose fit fails names

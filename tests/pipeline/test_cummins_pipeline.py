@@ -51,6 +51,7 @@ def _common(tmp_path: Path, table: Path) -> list[str]:
             f"ship.hydro.k_yy={K_YY}", "runner.n_jobs=1"]  # fmt: skip
 
 
+@pytest.mark.slow
 def test_constant_and_cummins_in_one_study(tmp_path, table_csv):
     both = run_study(spec_for([*_common(tmp_path, table_csv), "name=both",
                                "sweep.radiation=[constant,cummins]"]))  # fmt: skip
@@ -99,6 +100,7 @@ def test_constant_and_cummins_in_one_study(tmp_path, table_csv):
     assert math.isclose(z["largest_change"], peak[np.argmax(np.abs(peak))], rel_tol=1e-12)
 
 
+@pytest.mark.slow
 def test_a_table_without_the_inf_row_is_refused_and_nothing_is_written(tmp_path, table_csv):
     frame = pd.read_csv(table_csv)
     bad = tmp_path / "no_inf.csv"
@@ -140,6 +142,7 @@ def test_a_fit_that_cannot_meet_its_accuracy_names_max_order(table_csv):
     assert line is not None and "ship.hydro.fit.max_order" in line, line
 
 
+@pytest.mark.slow
 def test_the_cummins_study_runs_both_models_on_the_table1_hull():
     """``study=cummins`` as composed (not run: strip theory's table takes seconds; the README's
     example runs it): the Table 1 hull, both radiation models in each experiment."""

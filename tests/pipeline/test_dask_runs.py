@@ -11,6 +11,7 @@ from __future__ import annotations
 import socket
 
 import dask
+import pytest
 from omegaconf import OmegaConf
 
 from pipeline.run import execute
@@ -26,6 +27,7 @@ def _closed_port() -> int:
         return s.getsockname()[1]
 
 
+@pytest.mark.slow
 def test_an_unreachable_scheduler_is_named_exit_5_and_a_cached_run_contacts_none(tmp_path):
     with dask.config.set({"distributed.comm.timeouts.connect": "2s"}):
         _unreachable_then_cached(tmp_path)

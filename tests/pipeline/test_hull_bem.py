@@ -48,6 +48,7 @@ def solved_store(tmp_path_factory) -> Path:
     return tmp_path_factory.mktemp("bem_results")
 
 
+@pytest.mark.slow
 def test_a_bem_run_carries_the_panel_codes_coefficients_and_a_rerun_solves_nothing(
     monkeypatch, solved_store
 ):
@@ -93,6 +94,7 @@ def test_a_bem_run_carries_the_panel_codes_coefficients_and_a_rerun_solves_nothi
     assert "## Eq. (22) against strip theory and the panel code from Table 1's dimensions" in text
 
 
+@pytest.mark.slow
 def test_a_hull_sweep_solves_each_hull_once_in_workers_and_keeps_their_solutions(tmp_path):
     # Oracle: each hull alone through shipmodel.hydro (workers must change nothing), and the
     # store: one file per hull, written by the parent.
@@ -151,6 +153,7 @@ def test_a_bad_mesh_file_is_one_line_naming_the_key(tmp_path, kind, says):
     assert line.startswith(f"ship.hull.mesh='{path}'") and says in line, line
 
 
+@pytest.mark.slow
 def test_a_bad_mesh_on_the_command_line_exits_2_and_writes_nothing(tmp_path):
     """The command line's ``main()`` in this process (:func:`tests.pipeline.conftest.cli`; a
     bad value in a process of its own: tests/pipeline/test_reliability.py)."""
@@ -164,6 +167,7 @@ def test_a_bad_mesh_on_the_command_line_exits_2_and_writes_nothing(tmp_path):
     assert not results.exists()
 
 
+@pytest.mark.slow
 def test_a_mesh_file_gives_the_coefficients_of_its_mesh(tmp_path):
     # Oracle: shipmodel.hydro on the MeshHull the file holds (the reader's part is capytaine's).
     hull = Hull.table1(n=21)
@@ -197,11 +201,13 @@ def test_a_mesh_file_gives_the_coefficients_of_its_mesh(tmp_path):
          "ship.hull.beam"),  # the parametric keys still set: the mesh form refuses them
     ],
 )
+@pytest.mark.slow
 def test_bad_panel_code_keys_are_named(over, key, tmp_path):
     line = config_error([f"results_dir={tmp_path}", *BEM, *over, *SMALL])
     assert line is not None and "\n" not in line and key in line, line
 
 
+@pytest.mark.slow
 def test_a_mesh_hull_by_strip_theory_and_panels_of_a_mesh_are_refused(tmp_path):
     hull = Hull.table1(n=21)
     mesh = hull_mesh(hull, panels=100, lid=False)

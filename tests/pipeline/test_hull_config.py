@@ -36,6 +36,7 @@ def _table(x, beam, draft, sigma) -> list[str]:
     return [*TABLE, *(f"ship.hull.table.{k}={v}" for k, v in table.items())]
 
 
+@pytest.mark.slow
 def test_the_hull_options_compose_with_overrides():
     cfg = compose_cfg(["ship=table1_hull", "ship.hull.beam=3.0", "ship.hull.frequency=inf"])
     assert cfg.ship.hull.beam == 3.0 and cfg.ship.hull.form == "parametric"
@@ -56,6 +57,7 @@ def test_table1_hull_is_the_table1_hull_of_shipmodel():
     assert spec.ship.L == 19.2 and spec.ship.Lg == 9.6 and spec.ship.units == "US"
 
 
+@pytest.mark.slow
 def test_an_overridden_beam_scales_the_waterplane():
     """Oracle: with Cwp fixed every waterline beam is proportional to B, so c = rho_w g0 int
     B1 dx scales by 3.0/2.592 (up to rounding, 1e-12), and the hull keeps its L."""
@@ -106,6 +108,7 @@ def test_the_frequency_rule(rule, omega):
         (_table([0, 9.6, 19.2], [1, 2], [1, 1, 1], [0.9] * 3), "ship.hull.table.beam="),
     ],
 )
+@pytest.mark.slow
 def test_bad_hulls_are_named_by_their_key(overrides, start):
     with pytest.raises(ConfigError) as info:
         spec_for(overrides)
@@ -118,6 +121,7 @@ def test_a_table_hull_runs():
     assert spec.hull.hull.form == "table" and spec.ship.Lg == pytest.approx(9.6, rel=1e-12)
 
 
+@pytest.mark.slow
 def test_a_bad_hull_through_the_cli_exits_2_and_writes_nothing(tmp_path):
     """One through the command line's ``main()`` in this process
     (:func:`tests.pipeline.conftest.cli`; a bad value in a process of its own:
@@ -134,6 +138,7 @@ def test_a_bad_hull_through_the_cli_exits_2_and_writes_nothing(tmp_path):
     "override, module",
     [("ship.hull.beam=3", "pipeline.run"), ("ship.hull.form=box", "pipeline.report")],
 )
+@pytest.mark.slow
 def test_a_hull_key_on_a_coefficient_ship_is_one_line_exit_2(tmp_path, override, module):
     """Issue #26: on the default ship (its coefficients, no hull) a hull key was a 33-line
     traceback (OmegaConf's AssertionError, exit 1); the run and the report say it in one line
@@ -168,6 +173,7 @@ def test_a_hull_sweep_equals_the_hulls_run_one_by_one(tmp_path):
     assert list(swept["hull_beam"]) == [2.4] * 20 + [2.8] * 20
 
 
+@pytest.mark.slow
 def test_a_hull_sweeps_report_shows_every_hull_or_says_which_one_and_why(tmp_path):
     """Issue #26: the critical speeds carry the swept hull key, one row per hull and model;
     Fig. 8 and the figures drawn from its sweep draw one hull and say which (its beam, of

@@ -142,6 +142,7 @@ def test_the_loads_column_is_what_json_dumps_writes(loads):
     assert [DeckLoad(**d) for d in json.loads(loads_json(loads))] == list(loads)
 
 
+@pytest.mark.slow
 def test_one_chunk_solver_on_a_mixed_chunk(tmp_path):
     """One-load and several-loads cases in one chunk give, bit for bit, what each kind gives
     in a chunk of its own and what shipmodel gives called directly: solve_batch for the
@@ -188,6 +189,7 @@ def test_one_chunk_solver_on_a_mixed_chunk(tmp_path):
     )
 
 
+@pytest.mark.slow
 def test_a_failing_case_in_a_mixed_chunk_fails_alone(tmp_path):
     """A case the solver refuses (a step budget it exceeds) fails alone with its message;
     the others of the chunk, of both kinds, keep the results they have on their own."""
@@ -208,6 +210,7 @@ def test_a_failing_case_in_a_mixed_chunk_fails_alone(tmp_path):
     }
 
 
+@pytest.mark.slow
 def test_no_json_is_parsed_in_the_worker_path(tmp_path, monkeypatch):
     """The chunk solver's inputs are plain numeric arrays (and the ids): no ``loads`` column,
     no string but the case ids; and it never parses JSON while it solves."""
@@ -251,6 +254,7 @@ def test_no_json_is_parsed_in_the_worker_path(tmp_path, monkeypatch):
     assert len(result.loads) == 6 and result.load_timeseries is not None
 
 
+@pytest.mark.slow
 def test_a_case_gets_the_same_numbers_whatever_sprung_loads_share_its_chunk(tmp_path):
     """Rigid launches and landings on a gear in one chunk: each case bit for bit what it
     gets in a chunk of its own (a sprung block is as large as its
@@ -283,6 +287,7 @@ def test_a_case_gets_the_same_numbers_whatever_sprung_loads_share_its_chunk(tmp_
                          alone[table])  # fmt: skip
 
 
+@pytest.mark.slow
 def test_a_chunk_of_more_than_solve_rows_is_solved_in_batches_with_the_same_numbers(
     tmp_path, monkeypatch
 ):
@@ -329,6 +334,7 @@ def test_a_chunk_of_more_than_solve_rows_is_solved_in_batches_with_the_same_numb
         assert [i for i in range(len(cases)) if status[i] != "ok"] == failing
 
 
+@pytest.mark.slow
 def test_cheap_cases_go_in_chunks_of_chunk_size_and_the_dearer_ones_in_batches(
     tmp_path, monkeypatch
 ):

@@ -532,6 +532,7 @@ def test_the_run_leaves_numpy_error_handling_as_it_found_it(failing_run):
     assert proc.stdout.strip() == "True"  # no process-wide np.seterr
 
 
+@pytest.mark.slow
 def test_a_run_raises_no_floating_point_warning(tmp_path):
     # every expected 0/0 or overflow is silenced where it happens (np.errstate); the threading
     # backend runs the solver in this process, so any other warning would be recorded here
@@ -547,6 +548,7 @@ def test_a_run_raises_no_floating_point_warning(tmp_path):
     assert not [w for w in seen if issubclass(w.category, RuntimeWarning)], seen
 
 
+@pytest.mark.slow
 def test_a_billion_case_grid_is_refused_quickly_in_small_memory(tmp_path):
     tracemalloc.start()
     start = time.perf_counter()

@@ -124,6 +124,7 @@ def _data_lines(ax):
     return [ln for ln in ax.lines if len(ln.get_xdata()) > 2]
 
 
+@pytest.mark.slow
 def test_the_paper_family_draws_the_known_data(paper_like):
     data, _, _ = paper_like
     fig, note = paper.fig05(data)
@@ -258,6 +259,7 @@ def several_loads(tmp_path_factory):
     return StudyData(folder)
 
 
+@pytest.mark.slow
 def test_the_several_loads_family_draws_the_known_data(several_loads):
     data = several_loads
     assert len(data.summary) == 0 and len(data.several) == 1 + 4 + 3 + 3
@@ -369,6 +371,7 @@ def landings(tmp_path_factory):
     return StudyData(folder)
 
 
+@pytest.mark.slow
 def test_the_landing_family_draws_the_known_data(landings):
     from pipeline.report.figures import landing
 

@@ -84,6 +84,7 @@ def _coarse(args: list[str]) -> list[str]:
     return out
 
 
+@pytest.mark.slow
 def test_coarse_cuts_every_range_and_only_ranges():
     assert _coarse(["name=fine", "sweep.v0={start:0.5,stop:60,num:2000}"]) == [
         f"sweep.v0.num={COARSE}"
@@ -123,6 +124,7 @@ def test_every_readme_run_example_runs_as_written(tmp_path):
     assert len(folders) == len(runs)
 
 
+@pytest.mark.slow
 def test_the_remembered_reference_config_follows_an_edited_config_file(tmp_path, monkeypatch):
     """The name compares the config with what its study, load and sweep options alone compose
     to; that reference is remembered between compositions, and composed again once a file of

@@ -52,6 +52,7 @@ def test_summary_identical_on_dask(tmp_path, reference_summary):
     pd.testing.assert_frame_equal(got, reference_summary, check_exact=True)
 
 
+@pytest.mark.slow
 def test_warm_cache_gives_the_same_and_solves_nothing(tmp_path, reference_summary):
     spec = spec_for([f"results_dir={tmp_path}", *SMALL])
     cold = run_study(spec)
@@ -80,6 +81,7 @@ def test_unchanged_rerun_through_the_cli_solves_nothing(tmp_path):
     assert "(100 solved, 0 cached" in log.read_text()
 
 
+@pytest.mark.slow
 def test_case_ids_are_stable_content_hashes(tmp_path, reference_summary):
     again = _summary(tmp_path, ["runner.cache=false", "name=other"])
     assert list(again["case_id"]) == list(reference_summary["case_id"])

@@ -34,6 +34,7 @@ SMALL_CARRIER = [
 ]
 
 
+@pytest.mark.slow
 def test_a_key_comes_from_the_sweep_then_the_entry_then_the_load_case():
     spec = spec_for(
         [
@@ -54,6 +55,7 @@ def test_a_key_comes_from_the_sweep_then_the_entry_then_the_load_case():
     assert all(ld.driven and ld.h == 1.0 for ld in first)
 
 
+@pytest.mark.slow
 def test_the_load_case_model_list_runs_every_load_as_each_model():
     exp = spec_for(["load=carrier_launch"]).experiments[0]
     assert [s[0].model for s in exp.load_sets] == ["mass", "force"]
@@ -85,6 +87,7 @@ def test_bad_several_loads_values_name_their_key(overrides, key):
     assert line is not None and line.startswith(f"{key}="), line
 
 
+@pytest.mark.slow
 def test_a_bad_load_on_the_command_line_exits_2_and_writes_nothing(results):
     """The command line's ``main()`` in this process (:func:`tests.pipeline.conftest.cli`; a
     bad value in a process of its own: tests/pipeline/test_reliability.py)."""
@@ -233,6 +236,7 @@ def test_a_rerun_of_the_carrier_study_solves_nothing(carrier, tmp_path):
     assert (loads["status"] == "ok").all()
 
 
+@pytest.mark.slow
 def test_one_constant_speed_load_gives_the_single_load_row(results):
     """The paper's case through the single-load keys and as a one-entry ``loads`` list: the
     same metrics value for value (the several-loads path hands it to the same solver)."""
@@ -245,6 +249,7 @@ def test_one_constant_speed_load_gives_the_single_load_row(results):
         assert many[k].iloc[0] == one[k].iloc[0], k
 
 
+@pytest.mark.slow
 def test_several_loads_runs_are_identical_across_runners(results):
     common = [
         "load=launch_sequence",

@@ -79,6 +79,7 @@ def test_mass_reference_follows_each_ships_displacement(tmp_path):
     assert sorted(summary["displacement"].unique()) == [2000.0, 3000.0]
 
 
+@pytest.mark.slow
 def test_several_loads_with_a_ship_sweep_equal_one_by_one(tmp_path):
     over = ["load=carrier_launch", "runner.n_jobs=1", "runner.cache=false"]
     swept = run_study(
@@ -109,6 +110,7 @@ def test_several_loads_with_a_ship_sweep_equal_one_by_one(tmp_path):
         (["study=paper", "study.experiments.speed_sweep.sweep.ship.Lg=[9.6,20.0]"], None),
     ],
 )
+@pytest.mark.slow
 def test_bad_ship_sweeps_are_named_by_their_key(overrides, key):
     with pytest.raises(ConfigError) as info:
         spec_for(overrides)

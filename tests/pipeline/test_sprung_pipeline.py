@@ -23,6 +23,7 @@ SHIP = paper_ship()
 SWEEP = ["sweep.touchdown.sink_rate=[0.0,3.3]", "sweep.gear.k=[1.0e4,2.0e4]"]
 
 
+@pytest.mark.slow
 def test_the_gear_and_touchdown_keys_reach_the_loads():
     """The load case's gear, a per-load override, and the sweep axes (innermost last)."""
     exp = spec_for(["load=carrier_landing", *SWEEP, "load.loads.0.gear.lift=0.25"]).experiments[0]
@@ -64,6 +65,7 @@ def test_bad_sprung_values_name_their_key(overrides, key):
     assert "\n" not in line
 
 
+@pytest.mark.slow
 def test_a_bad_gear_on_the_command_line_exits_2_and_writes_nothing(results):
     # the command line's main() in this process (tests.pipeline.conftest.cli; a bad value in a
     # process of its own: tests/pipeline/test_reliability.py)
@@ -74,6 +76,7 @@ def test_a_bad_gear_on_the_command_line_exits_2_and_writes_nothing(results):
     assert not results.exists() or not any(results.rglob("*.parquet"))
 
 
+@pytest.mark.slow
 def test_a_landing_sweep_writes_the_solvers_sprung_results_with_units(results):
     # the command line's main() in this process (tests.pipeline.conftest.cli)
     proc = cli(["load=carrier_landing", *SWEEP, "name=landing", "solver.tau_num=21",

@@ -52,6 +52,7 @@ def _events(monkeypatch) -> list[str]:
     return events
 
 
+@pytest.mark.slow
 def test_the_summary_is_written_while_the_chunks_are_solved(tmp_path, monkeypatch):
     """Row groups of 40 rows (the windows): the first is written before the last chunk is
     solved (on main, every row group came after every chunk), and the file equals the one
@@ -75,6 +76,7 @@ def _cached_ids(results) -> set[str]:
 
 
 @pytest.mark.parametrize("where", ["after a chunk", "in a summary row group"])
+@pytest.mark.slow
 def test_ctrl_c_at_any_moment_keeps_every_chunk_that_arrived(tmp_path, monkeypatch, where):
     """Ctrl-C (KeyboardInterrupt in the parent) after the fourth chunk was stored, or while the
     second row group of the summary is written: the cache holds every chunk that had
@@ -115,6 +117,7 @@ def test_ctrl_c_at_any_moment_keeps_every_chunk_that_arrived(tmp_path, monkeypat
     assert err.value.stored > 0 and err.value.kept > 8  # 8 of the study's were cached before
 
 
+@pytest.mark.slow
 def test_the_interrupted_message_gives_what_the_cache_holds(tmp_path, monkeypatch, capsys):
     common = [f"results_dir={tmp_path}", "name=stop", *GRID]
     events = _events(monkeypatch)
@@ -137,6 +140,7 @@ def test_the_interrupted_message_gives_what_the_cache_holds(tmp_path, monkeypatc
     assert rerun.counts == {"solved": 240 - kept, "cached": kept, "failed": 0}
 
 
+@pytest.mark.slow
 def test_progress_lines_go_to_run_log_and_off_a_terminal_to_stderr(tmp_path, monkeypatch):
     monkeypatch.setattr(pipeline.progress, "EVERY_S", 0.0)  # a line for every chunk
     monkeypatch.setattr(pipeline.progress, "MIN_GAP_S", 0.0)
@@ -165,6 +169,7 @@ def test_progress_lines_go_to_run_log_and_off_a_terminal_to_stderr(tmp_path, mon
         assert "cases/s, ETA " in lines[-1]
 
 
+@pytest.mark.slow
 def test_a_case_of_two_experiments_is_solved_once_and_written_twice(tmp_path, monkeypatch):
     """study=paper's experiments share a few cases (the time histories' are the contact-force
     histories' and sweep points); in windows of 300 rows the later rows of such a case, in

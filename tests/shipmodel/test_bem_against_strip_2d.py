@@ -29,6 +29,7 @@ pytest.importorskip("capytaine", reason="the optional extra 'bem' (Capytaine) is
 R, RHO, G0 = 1.0, 1025.0, 9.81
 
 
+@pytest.mark.slow
 def test_a_long_semicircular_prism_has_the_2d_coefficients_per_length():
     L = 20.0 * R
     prism = Hull(x=[0.0, L / 2, L], beam=[2 * R] * 3, draft=[R] * 3, sigma=[math.pi / 4] * 3,

@@ -94,6 +94,7 @@ def test_a_fore_and_aft_symmetric_hull_has_no_couplings_and_an_aft_waterplane_st
     assert np.all(np.abs(bem.e - bem.E) <= 0.02 * np.sqrt(bem.b * bem.B))
 
 
+@pytest.mark.slow
 def test_workers_and_the_store_change_nothing():
     # Oracle: the same solve in this process; exact equality (one thread each way).
     hull = Hull.table1(n=21)

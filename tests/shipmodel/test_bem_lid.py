@@ -23,6 +23,7 @@ def roughness(f: np.ndarray) -> float:
     return float(np.max(np.abs(f[1:-1] - 0.5 * (f[:-2] + f[2:]))) / np.max(np.abs(f)))
 
 
+@pytest.mark.slow
 def test_no_spike_over_a_fine_grid_with_the_lid_and_spikes_without():
     hull = Hull.table1(n=21)
     omega = np.linspace(5.5, 8.5, 13)  # step 0.25 rad/s

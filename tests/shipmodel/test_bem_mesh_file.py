@@ -38,6 +38,7 @@ def write_gdf(path: Path, vertices: np.ndarray, faces: np.ndarray, isy: int) -> 
     path.write_text("\n".join(lines) + "\n")
 
 
+@pytest.mark.slow
 def test_a_gdf_file_of_the_mesh_gives_the_hulls_coefficients(tmp_path):
     hull = Hull.table1(n=21)
     mesh = hull_mesh(hull, panels=200, lid=False)

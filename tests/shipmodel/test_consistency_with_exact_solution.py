@@ -78,6 +78,7 @@ def test_static_equilibrium_solves_the_stiffness_equations():
     )
 
 
+@pytest.mark.slow
 def test_quasi_static_limit():
     """v0 -> 0: the heave follows K^-1 F(t) (the static response at the load's place), with a
     lag that shrinks in proportion to v0."""
@@ -129,6 +130,7 @@ def test_integrator_converges_at_eighth_order():
     assert orders[0] > 6.0, (errors, orders)
 
 
+@pytest.mark.slow
 def test_accuracy_target_is_met_and_followed():
     """The per-case step choice meets the target, and a tighter target gives more steps."""
     load = MovingLoad("mass", 10.0, 0.0, 0.05 * V_REF)  # slow: many natural periods

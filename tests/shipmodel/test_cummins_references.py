@@ -200,6 +200,7 @@ def test_a_fast_kernel_is_the_constant_model(load):
         assert_allclose(res.t_sep[0] / t1, ref["tau_sep"], rtol=2e-4)
 
 
+@pytest.mark.slow
 def test_a_fast_kernel_with_several_loads_is_the_constant_model():
     # Oracle: solve_reference_loads: a catapult launch parked until 0.3 s and driven, and a
     # braking mass that parks on the deck (kinematic instants inside the run).

@@ -53,6 +53,7 @@ def test_solve_batch_still_validates_its_loads():
 
 
 @pytest.mark.parametrize("theta_term", [False, True])
+@pytest.mark.slow
 def test_solve_loads_batch_warns_and_forwards_theta_term_and_kernel(theta_term):
     lc = LoadCases.from_cases(
         SHIP,

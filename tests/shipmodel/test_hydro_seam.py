@@ -37,6 +37,7 @@ HULL = Hull.table1(n=21)
 OMEGAS = np.array([1.5, 3.0, 4.5, np.inf])
 
 
+@pytest.mark.slow
 def test_strip_theory_through_the_seam_is_shipmodel_strip_bit_for_bit():
     # Oracle: shipmodel.strip's own functions; exact equality (no arithmetic in between).
     hd = hydrodynamics(HULL, OMEGAS)
@@ -85,6 +86,7 @@ def test_without_the_extra_the_panel_code_is_one_line_naming_it(monkeypatch):
     assert isinstance(err.value, ImportError)
 
 
+@pytest.mark.slow
 def test_the_panel_codes_frequency_rule_meets_its_definition():
     # Oracle: the fixed-point equations themselves, evaluated again by hydrodynamics() at the
     # returned frequencies (from the same store, so no new solve): the residual is below the

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -51,6 +52,7 @@ def test_paper_ship_in_si_gives_the_same_normalised_metrics():
     mass=st.floats(0.01, 100.0),
     time=st.floats(0.1, 10.0),
 )
+@pytest.mark.slow
 def test_consistent_rescaling_leaves_normalised_outputs_unchanged(data, length, mass, time):
     ship = data.draw(ships())
     load = data.draw(loads(ship))
@@ -66,6 +68,7 @@ def test_consistent_rescaling_leaves_normalised_outputs_unchanged(data, length, 
 
 @SLOW
 @given(data=st.data(), factor=st.floats(0.1, 10.0))
+@pytest.mark.slow
 def test_moving_force_response_is_linear_in_the_load(data, factor):
     """Eqs. (1)-(2) with P = m g0 are linear: the normalised response does not depend on m."""
     ship = data.draw(ships())
@@ -79,6 +82,7 @@ def test_moving_force_response_is_linear_in_the_load(data, factor):
 
 @SLOW
 @given(data=st.data())
+@pytest.mark.slow
 def test_batch_results_do_not_depend_on_the_company_a_case_keeps(data):
     """A case solved alone or inside a batch of other ships and loads gives the same metrics."""
     ship = data.draw(ships())

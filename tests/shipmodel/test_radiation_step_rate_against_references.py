@@ -111,6 +111,7 @@ def test_the_step_rate_meets_rtol_against_the_augmented_state_reference(table1, 
     assert solve(lc, SolverSettings(rtol=RTOL)).metrics["n_steps"][0] > res.metrics["n_steps"][0]
 
 
+@pytest.mark.slow
 def test_a_dominant_fast_mode_keeps_its_pole_as_the_rate_and_the_reference_sees_why(table1):
     ship, base = table1
     p, share = 40.0, 10.0

@@ -97,6 +97,7 @@ def test_the_two_oracles_give_the_same_states(both):
     np.testing.assert_allclose(r.P[0], s["P"], rtol=0, atol=STATE_TOL * weight, err_msg=name)
 
 
+@pytest.mark.slow
 def test_the_two_oracles_give_the_same_metrics(both):
     """Every metric both compute: within 1e-9 of its scale (the value, at least 1: the
     normalised extrema start from 1 or -1 at the static start; contact forces in weights)."""

@@ -62,6 +62,7 @@ def test_a_parked_load_is_a_static_added_mass():
     assert res.t_leave == [float("inf")]
 
 
+@pytest.mark.slow
 def test_a_load_that_lifts_off_at_t_0_is_off_the_deck_in_the_first_sample():
     """A driven load braking hard from t = 0 (its pitch push at height ``h``) would need a
     negative contact force at once: it loses contact at t = 0, and the sample at t = 0 is the

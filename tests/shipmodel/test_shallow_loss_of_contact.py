@@ -235,6 +235,7 @@ def test_the_single_load_reference_and_the_batch_solver_agree_on_the_dip(brute):
 
 
 @pytest.mark.parametrize(("name", "v0"), [("one", V_DIP), ("two", V_DIP_TWO)])
+@pytest.mark.slow
 def test_the_several_loads_reference_separates_where_the_brute_force_and_the_batch_do(
     brute, name, v0
 ):
@@ -251,6 +252,7 @@ def test_the_several_loads_reference_separates_where_the_brute_force_and_the_bat
     assert after.any() and (ref.P[0][after] == 0).all()
 
 
+@pytest.mark.slow
 def test_a_little_slower_both_references_keep_contact(brute):
     """At ``v0 / sqrt(L g0) = 1.78`` (one load) and 1.85 (two) the minimum of P stays above
     zero by MARGIN: no loss of contact in either reference, the brute force or the batch
@@ -291,6 +293,7 @@ def test_system_matrices_at_an_array_of_times_equal_each_time_alone_bit_for_bit(
             np.testing.assert_array_equal(got[k], want)
 
 
+@pytest.mark.slow
 def test_a_dip_a_thousand_times_shallower_is_found_too():
     """At ``v0 / sqrt(L g0) = 1.78325`` P dips to only -3.6e-7 m g0 (the minimum with the
     search off), for about 0.4 ms. Its slope at the crossing, ``sqrt(2 d P'')`` with

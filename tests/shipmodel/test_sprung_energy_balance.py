@@ -23,6 +23,7 @@ energy ``ms Vs^2 / 2`` in every stretch when this was written; held to 1e-8.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from numpy.polynomial.legendre import leggauss
 from numpy.testing import assert_allclose
 
@@ -143,6 +144,7 @@ def test_the_unsprung_masss_impacts_lose_what_the_plastic_impact_formula_says():
         assert expected < 0
 
 
+@pytest.mark.slow
 def test_impacts_among_carried_masses_lose_what_the_plastic_impact_formula_says():
     """Two landings on wheels of 1 and 0.5 slug, 0.15 s apart, beside a geared vehicle (wheel
     of 1 slug) and a parked rigid mass: at a re-contact of wheel ``i`` the masses riding on

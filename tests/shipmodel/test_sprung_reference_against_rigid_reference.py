@@ -39,6 +39,7 @@ RIGID_CASES = {
 
 
 @pytest.mark.parametrize("case", list(RIGID_CASES))
+@pytest.mark.slow
 def test_rigid_loads_match_the_rigid_reference(case):
     loads = RIGID_CASES[case]
     ts = np.linspace(0.0, 2.5, 241)  # no sample on a departure (the two differ there by side)

@@ -45,6 +45,7 @@ def solved():
 
 
 @pytest.mark.parametrize("name", list(CASES))
+@pytest.mark.slow
 def test_series_follow_the_reference(solved, name):
     names, res = solved
     i = names.index(name)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from numpy.testing import assert_allclose
 
 from shipmodel import paper_ship, static_equilibrium
@@ -40,6 +41,7 @@ def _deviation(kind, k, ts):
     return dz, dth, sprung.P[0] - rigid.P[0]
 
 
+@pytest.mark.slow
 def test_heave_and_pitch_converge_to_the_rigid_mass_as_one_over_k():
     """Quadrupling ``k`` divides the largest heave and pitch deviations over the first 0.5 s
     by 4: measured 3.98 to 4.03 from 1e5 to 4e5 lbf/ft (4.01 to 4.05 up to 1.6e6; the next

@@ -189,6 +189,7 @@ def _reference(loads: list[DeckLoad], kappa: float, t_end: float, times, theta_t
 
 
 @pytest.mark.parametrize(("kernel", "theta_term"), [("auto", False), ("rk", False), ("auto", True)])
+@pytest.mark.slow
 def test_a_two_way_filter_under_a_moving_mass_matches_the_reference(kernel, theta_term):
     """A catapult launch (a driven mass accelerating from rest, ``h = 1 ft``) with the two-way
     filter, through the step maps, the DOP853 loop, and with eq. (16)'s term (the loop): ``z``,

@@ -80,6 +80,7 @@ def _fields(res):
 
 
 @pytest.mark.parametrize("name", list(BUILDS))
+@pytest.mark.slow
 def test_states_equal_the_maps_to_rounding(name):
     lc = BUILDS[name]()
     settings = SolverSettings(rtol=RTOL)
@@ -106,6 +107,7 @@ def test_states_equal_the_maps_to_rounding(name):
 
 
 @pytest.mark.parametrize("name", ["table1", "landings"])
+@pytest.mark.slow
 def test_a_case_alone_gets_what_it_gets_in_the_batch(name):
     """``auto`` (the states kernel for the short pieces with blocks, the maps for the long
     ones, by each piece's own step count): every case alone, bit for bit its batch's."""

@@ -295,6 +295,7 @@ def random_solved() -> dict[str, dict]:
 
 
 @pytest.mark.parametrize("case", list(RANDOM_DRAWS))
+@pytest.mark.slow
 def test_stored_random_mixtures_hold_every_accuracy_target(random_solved, case):
     """Series of z, theta and every load's contact force on 121 times of tau in [0, 2]
     within rtol of their scales (the largest |z| and |theta| of the oracle over the run,
