@@ -79,16 +79,12 @@ def _concat(arrays: list[np.ndarray]) -> np.ndarray:
     return np.concatenate(arrays)
 
 
-def _digest(row: np.ndarray, person: bytes) -> str:
-    data = np.ascontiguousarray(row.astype("<f8") + 0.0)  # -0.0 folded into 0.0
-    return hashlib.blake2b(data.tobytes(), digest_size=8, person=person).hexdigest()
-
-
 def _digests(rows: np.ndarray, person: bytes) -> list[str]:
-    """:func:`_digest` of each row of ``rows``, the conversion done once for all of them, and
-    each row's hash a copy of one started with the parameters (a third faster than a new
-    one a row)."""
-    data = np.ascontiguousarray(rows.astype("<f8") + 0.0)
+    """The BLAKE2b digest (8 bytes, ``person``, as 16 hex digits) of each row of ``rows`` as
+    little-endian doubles, ``-0.0`` folded into ``0.0``: the conversion done once for all of
+    them, and each row's hash a copy of one started with the parameters (a third faster than
+    a new one a row)."""
+    data = np.ascontiguousarray(rows.astype("<f8") + 0.0)  # -0.0 folded into 0.0
     raw, width = data.tobytes(), max(1, data[0].nbytes if len(data) else 1)
     start = hashlib.blake2b(digest_size=8, person=person)
     out = []
