@@ -263,7 +263,6 @@ class Solving:
         (:func:`pipeline.chunks.pack`), the chunk solver pickled once for worker processes."""
         radiation = {k: run.model for k, run in self.spec.radiation_runs.items()}
         index, ref = self.load_index, self.spec.mass_reference
-        columns = {k: self.table[k].to_numpy() for k in self.table.columns}  # views
         fn = solve.solve_chunk  # looked up here: a test may replace it
         if not here and self.spec.runner.backend != "threading":
             fn = by_value(fn)
@@ -272,7 +271,7 @@ class Solving:
                 key = len(self.chunk_rows)
                 self.chunk_rows.append(rows)
                 ids = case_id_bytes(self.ids.take(pa.array(rows)))
-                inputs = chunk_inputs(columns, index, rows, ref, radiation)
+                inputs = chunk_inputs(self.table, index, rows, ref, radiation)
                 yield (fn, pack(inputs, key, ids), tau)
 
     # --- the solve --------------------------------------------------------------------------
